@@ -1,0 +1,73 @@
+"""Neighbour grids. Both are rebuilt from the positions at the start of every step.
+
+- SortedGrid: Warp's HashGrid (points sorted by hashed cell, cell start/end ranges). The hash has
+  no domain bounds and a cell lists every point in it, so no contact is ever lost.
+- SlotsGrid: the seed's fixed grid (64^3 cells x 4 slots filled with atomics). Particles that find
+  their cell full, or fall outside the domain, are invisible to their neighbours; it counts them.
+"""
+from __future__ import annotations
+
+import numpy as np
+import warp as wp
+
+from .step_kernels import make_cast_kernel, make_slots_build_kernel, scalar_type
+
+
+class SortedGrid:
+    name = "grid_build[sorted]"
+
+    def __init__(self, count: int, cell_size: float, precision: str, device, hash_dim: int = 128):
+        self.cell_size = float(cell_size)
+        self.precision = precision
+        self.device = device
+        self.grid = wp.HashGrid(hash_dim, hash_dim, hash_dim, device=device)
+        # HashGrid stores float32 points: float64 worlds keep a float32 copy for the build only;
+        # the contact test itself is done in the world's precision.
+        self.points32 = (wp.empty(count, dtype=wp.vec3, device=device)
+                         if precision == "float64" else None)
+
+    def build(self, x: wp.array):
+        pts = x
+        if self.points32 is not None:
+            wp.launch(make_cast_kernel(self.precision), dim=len(x), inputs=[x, self.points32],
+                      device=self.device)
+            pts = self.points32
+        self.grid.build(pts, self.cell_size)
+
+    @property
+    def id(self):
+        return self.grid.id
+
+    def dropped(self) -> int:
+        return 0
+
+
+class SlotsGrid:
+    name = "grid_build[slots]"
+
+    def __init__(self, dims, slots_per_cell: int, lower, cell_size: float, precision: str, device):
+        self.dims = tuple(int(d) for d in dims)
+        self.slots_per_cell = int(slots_per_cell)
+        self.lower = tuple(float(c) for c in lower)
+        self.cell_size = float(cell_size)
+        self.precision = precision
+        self.device = device
+        cells = int(np.prod(self.dims))
+        self.count = wp.zeros(cells, dtype=wp.int32, device=device)
+        self.items = wp.zeros(cells * self.slots_per_cell, dtype=wp.int32, device=device)
+        self.dropped_arr = wp.zeros(1, dtype=wp.int32, device=device)
+        vec3 = wp.types.vector(3, scalar_type(precision))
+        self.lower_vec = vec3(*self.lower)
+        self.inv_cell = scalar_type(precision)(1.0 / self.cell_size)
+        self.dims_vec = wp.vec3i(*self.dims)
+
+    def build(self, x: wp.array):
+        self.count.zero_()
+        self.dropped_arr.zero_()
+        wp.launch(make_slots_build_kernel(self.precision), dim=len(x),
+                  inputs=[x, self.lower_vec, self.inv_cell, self.dims_vec, self.slots_per_cell,
+                          self.count, self.items, self.dropped_arr], device=self.device)
+
+    def dropped(self) -> int:
+        """Particles left out of the grid at the last build (full cell or outside the domain)."""
+        return int(self.dropped_arr.numpy()[0])

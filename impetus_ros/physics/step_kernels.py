@@ -1,0 +1,333 @@
+"""Generated step kernels: one fused contact + integrate kernel per scene variant.
+
+A variant is (solver, precision, planes?, control sphere?, particle contacts?, friction?, grid).
+Passes a scene does not need are removed at code generation with ``wp.static``, so a scene
+without planes runs no plane code, without friction no tangential/torque code, and so on.
+
+Each kernel reads state_in and writes state_out (double buffering), so every particle sees its
+neighbours at the start of the step: the pair force i<-j is exactly minus j<-i and momentum is
+conserved. Contact normals point from the other body towards particle i.
+"""
+from __future__ import annotations
+
+import functools
+from dataclasses import dataclass
+
+import warp as wp
+
+INT_MAX = 2147483647
+
+
+@dataclass(frozen=True)
+class Variant:
+    solver: str  # "dem" | "impulse"
+    precision: str  # "float32" | "float64"
+    planes: bool
+    control_sphere: bool
+    particles: bool
+    friction: bool
+    grid: str  # "sorted" | "slots" (ignored without particle contacts)
+    record_pairs: bool = False  # test hook: also list every contact pair found
+
+    @property
+    def name(self) -> str:
+        parts = [p for p, on in (("planes", self.planes), ("control_sphere", self.control_sphere),
+                                 ("particles", self.particles), ("friction", self.friction)) if on]
+        return f"{self.solver}_step[{'+'.join(parts) or 'free'}]"
+
+
+def scalar_type(precision: str):
+    return wp.float64 if precision == "float64" else wp.float32
+
+
+@functools.lru_cache(maxsize=None)
+def make_step_kernel(var: Variant):
+    scalar = scalar_type(var.precision)
+    vec3 = wp.types.vector(3, scalar)
+    vec4 = wp.types.vector(4, scalar)
+    quat = wp.types.quaternion(scalar)
+    DEM = var.solver == "dem"
+    PLANES, BALL, PAIRS, FRICTION = var.planes, var.control_sphere, var.particles, var.friction
+    SORTED = var.grid == "sorted"
+    RECORD = var.record_pairs
+    zero = scalar(0.0)
+    one = scalar(1.0)
+
+    @wp.func
+    def coincident_normal(i: int, j: int):
+        # Centres on top of each other have no direction: pick one from the pair's indices, the
+        # same for both (with opposite signs), so the push is finite and momentum-conserving.
+        lo = wp.min(i, j)
+        hi = wp.max(i, j)
+        state = wp.rand_init(lo * 7919 + 17, hi)
+        d = wp.sample_unit_sphere_surface(state)
+        s = scalar(1.0)
+        if i < j:
+            s = scalar(-1.0)
+        return vec3(scalar(d[0]), scalar(d[1]), scalar(d[2])) * s
+
+    @wp.func
+    def contact_response(n: vec3, delta: scalar, vrel: vec3, vcp: vec3, m_eff: scalar,
+                         mt_eff: scalar, share: scalar, k: scalar, zeta: scalar, e: scalar,
+                         mu: scalar, dt: scalar, v_cap: scalar, v_rest: scalar):
+        """Force (dem) or velocity impulse per unit mass-share (impulse) on i, normal and tangential.
+
+        Returns (normal part, tangential part, position correction) as vectors acting on i, in
+        force units for dem and impulse units (N s) for impulse.
+        """
+        vn = wp.dot(vrel, n)  # > 0: separating
+        fn = zero
+        corr = zero
+        if wp.static(DEM):
+            fn = k * delta - scalar(2.0) * zeta * wp.sqrt(k * m_eff) * vn
+            # Never pull, and never push apart faster than v_cap (deep initial overlaps).
+            fn = wp.max(wp.min(fn, (v_cap - vn) * m_eff / dt), zero)
+        else:
+            if vn < zero:
+                ee = e
+                if -vn < v_rest:  # resting contact: no bounce from gravity's own velocity
+                    ee = zero
+                fn = -(one + ee) * vn * m_eff / share
+            corr = wp.min(scalar(0.2) * delta, v_cap * dt) / share
+        ft = vec3(zero, zero, zero)
+        if wp.static(FRICTION):
+            vt = vcp - n * wp.dot(vcp, n)
+            s = wp.length(vt)
+            if s > scalar(1.0e-12):
+                # Coulomb limit, or exactly what stops the slip this step (stick) if smaller.
+                stop = s * mt_eff / share
+                if wp.static(DEM):
+                    stop = stop / dt
+                ft = vt * (-wp.min(mu * fn, stop) / s)
+        return n * fn, ft, n * corr
+
+    @wp.func
+    def pair_contact(i: int, j: int, xi: vec3, vi: vec3, wi: vec3, ri: scalar, im: scalar,
+                     ii: scalar, x: wp.array(dtype=vec3), v: wp.array(dtype=vec3),
+                     w: wp.array(dtype=vec3), radius: wp.array(dtype=scalar),
+                     inv_mass: wp.array(dtype=scalar), inv_inertia: wp.array(dtype=scalar),
+                     ncontact: wp.array(dtype=wp.int32), k: scalar, zeta: scalar, e: scalar,
+                     mu: scalar, gravity: vec3, dt: scalar, v_cap: scalar, v_rest: scalar):
+        """Contact of particle i with particle j: (force or impulse, torque, correction, overlap)."""
+        d = xi - x[j]
+        dist = wp.length(d)
+        rj = radius[j]
+        delta = ri + rj - dist
+        fz = vec3(zero, zero, zero)
+        if delta <= zero:
+            return fz, fz, fz, delta
+        n = coincident_normal(i, j)
+        if dist > scalar(1.0e-9) * (ri + rj):
+            n = d / dist
+        jm = inv_mass[j]
+        vj = v[j]
+        if wp.static(not DEM):
+            vj = vj + gravity * dt
+        vrel = vi - vj
+        vcp = vrel + wp.cross(wi, n * (-ri)) - wp.cross(w[j], n * rj)
+        m_eff = one / (im + jm)
+        mt_eff = one / (im + ri * ri * ii + jm + rj * rj * inv_inertia[j])
+        share = scalar(wp.max(wp.max(ncontact[i], ncontact[j]), 1))
+        fn, ft, c = contact_response(n, delta, vrel, vcp, m_eff, mt_eff, share, k, zeta, e, mu,
+                                     dt, v_cap, v_rest)
+        # Position correction is split by inverse mass, like the impulse itself.
+        return fn + ft, wp.cross(n * (-ri), ft), c * (m_eff * im), delta
+
+    @wp.func
+    def record_pair(i: int, j: int, pairs: wp.array(dtype=wp.vec2i),
+                    pair_count: wp.array(dtype=wp.int32)):
+        if j > i:
+            slot = wp.atomic_add(pair_count, 0, 1)
+            if slot < pairs.shape[0]:
+                pairs[slot] = wp.vec2i(i, j)
+
+    @wp.kernel(module="unique")
+    def step(
+        x: wp.array(dtype=vec3), v: wp.array(dtype=vec3), w: wp.array(dtype=vec3),
+        q: wp.array(dtype=quat), ncontact: wp.array(dtype=wp.int32),
+        radius: wp.array(dtype=scalar), inv_mass: wp.array(dtype=scalar),
+        inv_inertia: wp.array(dtype=scalar),
+        planes: wp.array(dtype=vec4), num_planes: int,
+        ball_pos: vec3, ball_vel: vec3, ball_radius: scalar,
+        grid: wp.uint64, r_max: scalar,
+        slot_count: wp.array(dtype=wp.int32), slot_items: wp.array(dtype=wp.int32),
+        slot_lower: vec3, slot_inv_cell: scalar, slot_dims: wp.vec3i, slots_per_cell: int,
+        k: scalar, zeta: scalar, e: scalar, mu: scalar, gravity: vec3, dt: scalar,
+        v_cap: scalar, v_rest: scalar, step_index: int,
+        x_out: wp.array(dtype=vec3), v_out: wp.array(dtype=vec3), w_out: wp.array(dtype=vec3),
+        q_out: wp.array(dtype=quat), ncontact_out: wp.array(dtype=wp.int32),
+        penetration: wp.array(dtype=scalar), bad: wp.array(dtype=wp.int32),
+        pairs: wp.array(dtype=wp.vec2i), pair_count: wp.array(dtype=wp.int32),
+    ):
+        tid = wp.tid()
+        i = tid
+        if wp.static(PAIRS and SORTED):
+            i = wp.hash_grid_point_id(grid, tid)  # walk particles in cell order: coherent reads
+        xi = x[i]
+        vi = v[i]
+        wi = w[i]
+        ri = radius[i]
+        im = inv_mass[i]
+        ii = inv_inertia[i]
+        if wp.static(not DEM):
+            vi = vi + gravity * dt  # impulses act on the velocity after this step's gravity
+        f = vec3(zero, zero, zero)  # dem: force; impulse: momentum change
+        tau = vec3(zero, zero, zero)
+        dx = vec3(zero, zero, zero)
+        pen = zero
+        count = int(0)
+        share_i = scalar(wp.max(ncontact[i], 1))
+
+        if wp.static(PLANES):
+            for p in range(num_planes):
+                pl = planes[p]
+                n = vec3(pl[0], pl[1], pl[2])
+                delta = ri - (wp.dot(n, xi) + pl[3])
+                if delta > zero:
+                    vcp = vi + wp.cross(wi, n * (-ri))
+                    m_eff = one / im
+                    mt_eff = one / (im + ri * ri * ii)
+                    fn, ft, c = contact_response(n, delta, vi, vcp, m_eff, mt_eff, share_i,
+                                                 k, zeta, e, mu, dt, v_cap, v_rest)
+                    f = f + fn + ft
+                    tau = tau + wp.cross(n * (-ri), ft)
+                    dx = dx + c
+                    pen = wp.max(pen, delta)
+                    count += 1
+
+        if wp.static(BALL):
+            d = xi - ball_pos
+            dist = wp.length(d)
+            delta = ri + ball_radius - dist
+            if delta > zero:
+                n = vec3(zero, zero, one)
+                if dist > scalar(1.0e-9) * (ri + ball_radius):
+                    n = d / dist
+                vrel = vi - ball_vel
+                vcp = vrel + wp.cross(wi, n * (-ri))
+                m_eff = one / im
+                mt_eff = one / (im + ri * ri * ii)
+                fn, ft, c = contact_response(n, delta, vrel, vcp, m_eff, mt_eff, share_i,
+                                             k, zeta, e, mu, dt, v_cap, v_rest)
+                f = f + fn + ft
+                tau = tau + wp.cross(n * (-ri), ft)
+                dx = dx + c
+                pen = wp.max(pen, delta)
+                count += 1
+
+        if wp.static(PAIRS):
+            if wp.static(SORTED):
+                qp = wp.vec3(float(xi[0]), float(xi[1]), float(xi[2]))
+                query = wp.hash_grid_query(grid, qp, float(ri + r_max) * 1.0001)
+                for j in query:
+                    if j != i:
+                        fp, tp, cp, delta = pair_contact(i, j, xi, vi, wi, ri, im, ii, x, v, w, radius,
+                                                         inv_mass, inv_inertia, ncontact, k, zeta, e,
+                                                         mu, gravity, dt, v_cap, v_rest)
+                        if delta > zero:
+                            f = f + fp
+                            tau = tau + tp
+                            dx = dx + cp
+                            pen = wp.max(pen, delta)
+                            count += 1
+                            if wp.static(RECORD):
+                                record_pair(i, j, pairs, pair_count)
+            else:
+                rel = (xi - slot_lower) * slot_inv_cell
+                cx = int(wp.floor(rel[0]))
+                cy = int(wp.floor(rel[1]))
+                cz = int(wp.floor(rel[2]))
+                for oz in range(-1, 2):
+                    for oy in range(-1, 2):
+                        for ox in range(-1, 2):
+                            gx = cx + ox
+                            gy = cy + oy
+                            gz = cz + oz
+                            if (gx >= 0 and gy >= 0 and gz >= 0 and gx < slot_dims[0]
+                                    and gy < slot_dims[1] and gz < slot_dims[2]):
+                                cell = (gz * slot_dims[1] + gy) * slot_dims[0] + gx
+                                filled = wp.min(slot_count[cell], slots_per_cell)
+                                for s in range(filled):
+                                    j = slot_items[cell * slots_per_cell + s]
+                                    if j != i:
+                                        fp, tp, cp, delta = pair_contact(
+                                            i, j, xi, vi, wi, ri, im, ii, x, v, w, radius, inv_mass,
+                                            inv_inertia, ncontact, k, zeta, e, mu, gravity, dt,
+                                            v_cap, v_rest)
+                                        if delta > zero:
+                                            f = f + fp
+                                            tau = tau + tp
+                                            dx = dx + cp
+                                            pen = wp.max(pen, delta)
+                                            count += 1
+                                            if wp.static(RECORD):
+                                                record_pair(i, j, pairs, pair_count)
+
+        # Symplectic Euler: velocities first, then positions with the new velocities.
+        if wp.static(DEM):
+            v_new = vi + (f * im + gravity) * dt
+            w_new = wi + tau * (ii * dt)
+        else:
+            v_new = vi + f * im
+            w_new = wi + tau * ii
+        x_new = xi + v_new * dt + dx
+        q_new = q[i]
+        speed = wp.length(w_new)
+        if speed * dt > scalar(1.0e-12):
+            # Exact rotation for constant omega over the step (the inertia of a sphere is isotropic).
+            half = scalar(0.5) * speed * dt
+            axis = w_new * (wp.sin(half) / speed)
+            q_new = wp.normalize(quat(axis[0], axis[1], axis[2], wp.cos(half)) * q_new)
+        if not (wp.isfinite(x_new) and wp.isfinite(v_new) and wp.isfinite(w_new)):
+            wp.atomic_min(bad, 0, step_index)
+            wp.atomic_min(bad, 1, i)
+        x_out[i] = x_new
+        v_out[i] = v_new
+        w_out[i] = w_new
+        q_out[i] = q_new
+        ncontact_out[i] = count
+        penetration[i] = pen
+
+    return step
+
+
+@functools.lru_cache(maxsize=None)
+def make_cast_kernel(precision: str):
+    """float64 positions -> float32 copy for Warp's HashGrid, which stores float32 points."""
+    vec3 = wp.types.vector(3, scalar_type(precision))
+
+    @wp.kernel(module="unique")
+    def cast(src: wp.array(dtype=vec3), dst: wp.array(dtype=wp.vec3)):
+        i = wp.tid()
+        p = src[i]
+        dst[i] = wp.vec3(float(p[0]), float(p[1]), float(p[2]))
+
+    return cast
+
+
+@functools.lru_cache(maxsize=None)
+def make_slots_build_kernel(precision: str):
+    """The seed's grid: each particle takes a slot in its cell with an atomic; overflow is counted."""
+    scalar = scalar_type(precision)
+    vec3 = wp.types.vector(3, scalar)
+
+    @wp.kernel(module="unique")
+    def fill_slots(x: wp.array(dtype=vec3), lower: vec3, inv_cell: scalar, dims: wp.vec3i,
+                   slots_per_cell: int, slot_count: wp.array(dtype=wp.int32),
+                   slot_items: wp.array(dtype=wp.int32), dropped: wp.array(dtype=wp.int32)):
+        i = wp.tid()
+        rel = (x[i] - lower) * inv_cell
+        cx = int(wp.floor(rel[0]))
+        cy = int(wp.floor(rel[1]))
+        cz = int(wp.floor(rel[2]))
+        if cx < 0 or cy < 0 or cz < 0 or cx >= dims[0] or cy >= dims[1] or cz >= dims[2]:
+            wp.atomic_add(dropped, 0, 1)  # outside the fixed domain: nobody can find it
+            return
+        cell = (cz * dims[1] + cy) * dims[0] + cx
+        slot = wp.atomic_add(slot_count, cell, 1)
+        if slot < slots_per_cell:
+            slot_items[cell * slots_per_cell + slot] = i
+        else:
+            wp.atomic_add(dropped, 0, 1)
+
+    return fill_slots
