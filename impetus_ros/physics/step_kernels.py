@@ -8,7 +8,6 @@ Each kernel reads state_in and writes state_out (double buffering), so every par
 neighbours at the start of the step: the pair force i<-j is exactly minus j<-i and momentum is
 conserved. Contact normals point from the other body towards particle i.
 """
-from __future__ import annotations
 
 import functools
 from dataclasses import dataclass
@@ -237,31 +236,31 @@ def make_step_kernel(var: Variant):
                 cx = int(wp.floor(rel[0]))
                 cy = int(wp.floor(rel[1]))
                 cz = int(wp.floor(rel[2]))
-                for oz in range(-1, 2):
-                    for oy in range(-1, 2):
-                        for ox in range(-1, 2):
-                            gx = cx + ox
-                            gy = cy + oy
-                            gz = cz + oz
-                            if (gx >= 0 and gy >= 0 and gz >= 0 and gx < slot_dims[0]
-                                    and gy < slot_dims[1] and gz < slot_dims[2]):
-                                cell = (gz * slot_dims[1] + gy) * slot_dims[0] + gx
-                                filled = wp.min(slot_count[cell], slots_per_cell)
-                                for s in range(filled):
-                                    j = slot_items[cell * slots_per_cell + s]
-                                    if j != i:
-                                        fp, tp, cp, delta = pair_contact(
-                                            i, j, xi, vi, wi, ri, im, ii, x, v, w, radius, inv_mass,
-                                            inv_inertia, ncontact, k, zeta, e, mu, gravity, dt,
-                                            v_cap, v_rest)
-                                        if delta > zero:
-                                            f = f + fp
-                                            tau = tau + tp
-                                            dx = dx + cp
-                                            pen = wp.max(pen, delta)
-                                            count += 1
-                                            if wp.static(RECORD):
-                                                record_pair(i, j, pairs, pair_count)
+                # One flat loop over the 27 cells (27 > Warp's unroll limit, so it stays a loop:
+                # three nested 3-loops would be unrolled into 27 inlined copies of the contact code).
+                for c in range(27):
+                    gx = cx + c % 3 - 1
+                    gy = cy + (c // 3) % 3 - 1
+                    gz = cz + c // 9 - 1
+                    if (gx >= 0 and gy >= 0 and gz >= 0 and gx < slot_dims[0]
+                            and gy < slot_dims[1] and gz < slot_dims[2]):
+                        cell = (gz * slot_dims[1] + gy) * slot_dims[0] + gx
+                        filled = wp.min(slot_count[cell], slots_per_cell)
+                        for s in range(filled):
+                            j = slot_items[cell * slots_per_cell + s]
+                            if j != i:
+                                fp, tp, cp, delta = pair_contact(
+                                    i, j, xi, vi, wi, ri, im, ii, x, v, w, radius, inv_mass,
+                                    inv_inertia, ncontact, k, zeta, e, mu, gravity, dt,
+                                    v_cap, v_rest)
+                                if delta > zero:
+                                    f = f + fp
+                                    tau = tau + tp
+                                    dx = dx + cp
+                                    pen = wp.max(pen, delta)
+                                    count += 1
+                                    if wp.static(RECORD):
+                                        record_pair(i, j, pairs, pair_count)
 
         # Symplectic Euler: velocities first, then positions with the new velocities.
         if wp.static(DEM):

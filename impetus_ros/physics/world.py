@@ -1,0 +1,356 @@
+"""The particle world: a scene's model (radius, mass, inertia), its state, and the step loop.
+
+Model/state/solver split in the manner of Newton: the model is fixed per scene, the state is
+double-buffered (every step reads one buffer and writes the other), and the step kernel is a
+generated variant holding only the passes the scene needs (see ``world.stages``).
+"""
+from __future__ import annotations
+
+import logging
+import math
+from pathlib import Path
+
+import numpy as np
+import warp as wp
+
+from .contact_law import critical_dt, damping_for_restitution
+from .grids import SlotsGrid, SortedGrid
+from .scene import Scene, SceneError, load_scene
+from .step_kernels import INT_MAX, Variant, make_step_kernel, scalar_type
+
+log = logging.getLogger("impetus_ros.physics")
+
+# Automatic substeps keep the step at this fraction of the stable limit of the stiffest contact:
+# a particle in a pile feels several springs at once, which lowers the limit below the one-spring value.
+STABILITY_SAFETY = 0.5
+PAIR_CAPACITY = 1 << 16  # contact pairs the record_pairs test hook can list
+
+
+class NonFiniteStateError(FloatingPointError):
+    """The state became NaN/Inf; names the first step and the particle where it happened."""
+
+
+def resolve_device(name: str) -> str:
+    if name == "auto":
+        return "cuda:0" if wp.get_cuda_device_count() > 0 else "cpu"
+    if name.startswith("cuda") and wp.get_cuda_device_count() == 0:
+        raise SceneError(f"world.device: {name!r} requested but no CUDA device is available")
+    return name
+
+
+class _State:
+    """One buffer of per-particle state in the world's precision."""
+
+    def __init__(self, n: int, precision: str, device: str):
+        scalar = scalar_type(precision)
+        vec3 = wp.types.vector(3, scalar)
+        self.x = wp.zeros(n, dtype=vec3, device=device)
+        self.v = wp.zeros(n, dtype=vec3, device=device)
+        self.w = wp.zeros(n, dtype=vec3, device=device)
+        self.q = wp.zeros(n, dtype=wp.types.quaternion(scalar), device=device)
+        self.ncontact = wp.zeros(n, dtype=wp.int32, device=device)
+
+
+class World:
+    def __init__(self, scene: Scene, device: str | None = None):
+        wp.init()
+        self.scene = scene
+        self.device = resolve_device(device or scene.device)
+        self.precision = scene.precision
+        self.scalar = scalar_type(self.precision)
+        self.vec3 = wp.types.vector(3, self.scalar)
+        self.vec4 = wp.types.vector(4, self.scalar)
+        self.count = n = scene.count
+        np_dtype = np.float64 if self.precision == "float64" else np.float32
+        self._np = np_dtype
+
+        # ---- model: fixed per scene -----------------------------------------------------------
+        self.mass = scene.mass.astype(np.float64)
+        self.radius = scene.radius.astype(np.float64)
+        inertia = 0.4 * self.mass * self.radius ** 2  # solid sphere, 2/5 m r^2
+        dev = self.device
+        self._radius = wp.array(self.radius.astype(np_dtype), dtype=self.scalar, device=dev)
+        self._inv_mass = wp.array((1.0 / self.mass).astype(np_dtype), dtype=self.scalar, device=dev)
+        self._inv_inertia = wp.array((1.0 / inertia).astype(np_dtype), dtype=self.scalar, device=dev)
+        self._planes = wp.array(scene.planes.astype(np_dtype).reshape(-1, 4), dtype=self.vec4,
+                                device=dev) if len(scene.planes) else wp.zeros(1, dtype=self.vec4, device=dev)
+        self.r_max = float(self.radius.max()) if n else 0.0
+        self.gravity = np.array(scene.gravity, dtype=np.float64)
+        self.restitution = scene.restitution
+        self.friction = scene.friction
+        self.stiffness = scene.stiffness
+        self.v_cap = scene.max_separation_speed
+
+        self._has_pairs = scene.particle_collisions and n > 1
+        self._grid = None
+        if self._has_pairs:
+            if scene.grid == "sorted":
+                self._grid = SortedGrid(n, 2.0 * self.r_max, self.precision, dev)
+            else:
+                self._grid = self._make_slots_grid(scene)
+
+        # ---- state: double-buffered -----------------------------------------------------------
+        self._a = _State(n, self.precision, dev)
+        self._b = _State(n, self.precision, dev)
+        self._penetration = wp.zeros(max(n, 1), dtype=self.scalar, device=dev)
+        self._bad = wp.array([INT_MAX, INT_MAX], dtype=wp.int32, device=dev)
+        self._pairs = wp.zeros(1, dtype=wp.vec2i, device=dev)
+        self._pair_count = wp.zeros(1, dtype=wp.int32, device=dev)
+        self._dummy_i32 = wp.zeros(1, dtype=wp.int32, device=dev)
+        self.substeps = self._choose_substeps(scene.substeps, scene.dt)
+        self.reset()
+
+    @classmethod
+    def from_scene(cls, source: str | Path | dict | Scene, device: str | None = None,
+                   **world_overrides) -> "World":
+        scene = source if isinstance(source, Scene) else load_scene(source, **world_overrides)
+        return cls(scene, device=device)
+
+    # ---- setup helpers ------------------------------------------------------------------------
+    def _make_slots_grid(self, scene: Scene) -> SlotsGrid:
+        cfg = scene.slots
+        cell = cfg.cell_size or 2.0 * self.r_max
+        if cell < 2.0 * self.r_max:
+            raise SceneError(f"world.slots_grid.cell_size: must be >= the largest diameter "
+                             f"({2.0 * self.r_max:g}) for a 27-cell search, got {cell:g}")
+        dims = np.array(cfg.dims)
+        if cfg.lower is not None:
+            lower = np.array(cfg.lower)
+        else:  # centred on the initial particles
+            centre = 0.5 * (scene.position.min(axis=0) + scene.position.max(axis=0))
+            lower = centre - 0.5 * dims * cell
+        return SlotsGrid(cfg.dims, cfg.slots_per_cell, lower, cell, self.precision, self.device)
+
+    def stable_dt(self) -> float:
+        """Stable step of the stiffest contact (dem); infinite for the impulse solver."""
+        if self.scene.solver != "dem" or self.count == 0:
+            return math.inf
+        m = float(self.mass.min())
+        m_eff = 0.5 * m if self._has_pairs else m  # two of the lightest particles
+        return critical_dt(self.stiffness, m_eff, self._zeta())
+
+    def _choose_substeps(self, requested: int | None, dt: float) -> int:
+        limit = self.stable_dt()
+        if requested is not None:
+            if dt / requested > limit:
+                raise SceneError(
+                    f"world.dt: dt/substeps = {dt / requested:.3g} s exceeds the stable limit "
+                    f"{limit:.3g} s of the stiffest contact (stiffness {self.stiffness:g}, lightest "
+                    f"mass {self.mass.min():.3g} kg); use substeps >= {math.ceil(dt / limit)} or 'auto'")
+            return requested
+        if math.isinf(limit):
+            return 1
+        n = max(1, math.ceil(dt / (STABILITY_SAFETY * limit)))
+        if n > 1:
+            log.info("dt %.3g s is above %.0f%% of the stable limit %.3g s: running %d substeps of %.3g s",
+                     dt, 100 * STABILITY_SAFETY, limit, n, dt / n)
+        return n
+
+    def _zeta(self) -> float:
+        return damping_for_restitution(self.restitution)
+
+    # ---- public API ---------------------------------------------------------------------------
+    @property
+    def dt(self) -> float:
+        return self.scene.dt
+
+    @property
+    def dt_sub(self) -> float:
+        return self.scene.dt / self.substeps
+
+    def variant(self, record_pairs: bool = False) -> Variant:
+        return Variant(
+            solver=self.scene.solver, precision=self.precision,
+            planes=len(self.scene.planes) > 0,
+            control_sphere=self.scene.control_sphere is not None,
+            particles=self._has_pairs,
+            friction=self.friction > 0.0,
+            grid=self.scene.grid if self._has_pairs else "none",
+            record_pairs=record_pairs)
+
+    @property
+    def stages(self) -> list[str]:
+        """Names of the passes one step runs, in order."""
+        if self.count == 0:
+            return []
+        stages = [self._grid.name] if self._grid is not None else []
+        return stages + [self.variant().name]
+
+    def reset(self):
+        """Back to the scene's initial state; ``time`` restarts at 0."""
+        s, np_dtype = self.scene, self._np
+        self._a.x.assign(s.position.astype(np_dtype))
+        self._a.v.assign(s.velocity.astype(np_dtype))
+        self._a.w.assign(s.angular_velocity.astype(np_dtype))
+        self._a.q.assign(s.orientation.astype(np_dtype))
+        self._a.ncontact.zero_()
+        self._bad.assign(np.array([INT_MAX, INT_MAX], dtype=np.int32))
+        self._penetration.zero_()
+        self.steps = 0
+        self.time = 0.0
+        self._dropped = 0
+        ball = s.control_sphere
+        self.ball_position = None if ball is None else np.array(ball["position"], dtype=np.float64)
+        self.ball_velocity = None if ball is None else np.array(ball["velocity"], dtype=np.float64)
+        self._ball_set_time = None
+
+    def set_control_sphere(self, position, velocity=None):
+        """Move the kinematic control sphere. ``velocity`` None: from the last position and time.
+
+        Between calls the sphere moves on with its velocity (dead reckoning), so a ball driven at
+        a lower rate than the physics step sweeps through particles instead of teleporting.
+        """
+        if self.scene.control_sphere is None:
+            raise RuntimeError("this scene has no control_sphere")
+        p = np.asarray(position, dtype=np.float64).reshape(3)
+        if not np.all(np.isfinite(p)):
+            raise ValueError(f"control sphere position must be finite, got {p.tolist()}")
+        if velocity is None:
+            if self._ball_set_time is not None and self.time > self._ball_set_time:
+                velocity = (p - self._ball_set_position) / (self.time - self._ball_set_time)
+            else:
+                velocity = np.zeros(3)
+        vel = np.asarray(velocity, dtype=np.float64).reshape(3)
+        if not np.all(np.isfinite(vel)):
+            raise ValueError(f"control sphere velocity must be finite, got {vel.tolist()}")
+        self.ball_position, self.ball_velocity = p.copy(), vel
+        self._ball_set_position, self._ball_set_time = p.copy(), self.time
+
+    def set_material(self, restitution: float | None = None, friction: float | None = None):
+        """Takes effect at the next step; friction 0 switches to the variant without friction."""
+        if restitution is not None:
+            if not 0.0 <= restitution <= 1.0:
+                raise ValueError(f"restitution must be in [0, 1], got {restitution}")
+            self.restitution = float(restitution)
+        if friction is not None:
+            if not (friction >= 0.0 and math.isfinite(friction)):
+                raise ValueError(f"friction must be finite and >= 0, got {friction}")
+            self.friction = float(friction)
+
+    def set_gravity(self, gravity):
+        g = np.asarray(gravity, dtype=np.float64).reshape(3)
+        if not np.all(np.isfinite(g)):
+            raise ValueError(f"gravity must be finite, got {g.tolist()}")
+        self.gravity = g
+
+    def set_substeps(self, substeps: int):
+        if substeps < 1:
+            raise ValueError(f"substeps must be >= 1, got {substeps}")
+        limit = self.stable_dt()
+        if self.dt / substeps > limit:
+            raise ValueError(f"dt/substeps = {self.dt / substeps:.3g} s exceeds the stable limit "
+                             f"{limit:.3g} s; need substeps >= {math.ceil(self.dt / limit)}")
+        self.substeps = int(substeps)
+
+    def step(self, n: int = 1):
+        """Advance ``n`` steps of ``dt`` (each made of ``substeps`` kernel launches)."""
+        for _ in range(n * self.substeps):
+            self._substep(self.variant())
+        self._check_finite()
+        if self._grid is not None:
+            self._dropped = self._grid.dropped()
+        self.steps += n
+
+    def _substep(self, var: Variant, advance: bool = True):
+        dt = self.dt_sub
+        if self.count:
+            self._launch(var, self._a, self._b, dt)
+        if not advance:
+            return
+        self._a, self._b = self._b, self._a
+        self.time += dt
+        if self.ball_position is not None:
+            self.ball_position = self.ball_position + self.ball_velocity * dt
+
+    def _launch(self, var: Variant, src: _State, dst: _State, dt: float):
+        S, V = self.scalar, self.vec3
+        if self._grid is not None:
+            self._grid.build(src.x)
+        grid_id = self._grid.id if isinstance(self._grid, SortedGrid) else 0
+        slots = self._grid if isinstance(self._grid, SlotsGrid) else None
+        ball = self.scene.control_sphere
+        bp = self.ball_position if ball is not None else np.zeros(3)
+        bv = self.ball_velocity if ball is not None else np.zeros(3)
+        # A resting contact's approach speed is what gravity adds in one step: no bounce from it.
+        v_rest = 2.0 * float(np.linalg.norm(self.gravity)) * dt
+        wp.launch(
+            make_step_kernel(var), dim=self.count, device=self.device,
+            inputs=[
+                src.x, src.v, src.w, src.q, src.ncontact,
+                self._radius, self._inv_mass, self._inv_inertia,
+                self._planes, len(self.scene.planes),
+                V(*bp), V(*bv), S(ball["radius"] if ball else 0.0),
+                wp.uint64(grid_id), S(self.r_max),
+                slots.count if slots else self._dummy_i32, slots.items if slots else self._dummy_i32,
+                slots.lower_vec if slots else V(0.0, 0.0, 0.0),
+                slots.inv_cell if slots else S(1.0),
+                slots.dims_vec if slots else wp.vec3i(1, 1, 1),
+                slots.slots_per_cell if slots else 1,
+                S(self.stiffness), S(self._zeta()), S(self.restitution), S(self.friction),
+                V(*self.gravity), S(dt), S(self.v_cap), S(v_rest), self.steps,
+            ],
+            outputs=[dst.x, dst.v, dst.w, dst.q, dst.ncontact, self._penetration, self._bad,
+                     self._pairs, self._pair_count],
+        )
+
+    def _check_finite(self):
+        bad = self._bad.numpy()
+        if bad[0] != INT_MAX:
+            raise NonFiniteStateError(
+                f"non-finite particle state at step {int(bad[0])} (particle {int(bad[1])}, "
+                f"radius {self.radius[bad[1]]:g} m, mass {self.mass[bad[1]]:g} kg); "
+                f"dt_sub={self.dt_sub:.3g} s, stiffness={self.stiffness:g}")
+
+    def contact_pairs(self) -> set[tuple[int, int]]:
+        """Every particle pair (i < j) the neighbour pass finds in contact now (test hook)."""
+        if not self._has_pairs:
+            return set()
+        if self._pairs.shape[0] < PAIR_CAPACITY:
+            self._pairs = wp.zeros(PAIR_CAPACITY, dtype=wp.vec2i, device=self.device)
+        self._pair_count.zero_()
+        scratch = _State(self.count, self.precision, self.device)
+        self._launch(self.variant(record_pairs=True), self._a, scratch, self.dt_sub)
+        k = int(self._pair_count.numpy()[0])
+        if k > PAIR_CAPACITY:
+            raise RuntimeError(f"{k} pairs exceed the test hook's capacity {PAIR_CAPACITY}")
+        return {tuple(map(int, p)) for p in self._pairs.numpy()[:k]}
+
+    def state(self) -> dict[str, np.ndarray]:
+        """Copies of the current state as numpy arrays (world precision; mass and radius float64)."""
+        return {
+            "position": self._a.x.numpy().copy(),
+            "velocity": self._a.v.numpy().copy(),
+            "angular_velocity": self._a.w.numpy().copy(),
+            "orientation": self._a.q.numpy().copy(),
+            "radius": self.radius.copy(),
+            "mass": self.mass.copy(),
+        }
+
+    def positions(self) -> np.ndarray:
+        return self._a.x.numpy()
+
+    def orientations(self) -> np.ndarray:
+        return self._a.q.numpy()
+
+    def stats(self) -> dict:
+        s = self.state()
+        v = s["velocity"].astype(np.float64)
+        w = s["angular_velocity"].astype(np.float64)
+        x = s["position"].astype(np.float64)
+        inertia = 0.4 * self.mass * self.radius ** 2
+        speed = np.linalg.norm(v, axis=1) if self.count else np.zeros(0)
+        return {
+            "particles": self.count,
+            "time": self.time,
+            "steps": self.steps,
+            "substeps": self.substeps,
+            "dt_sub": self.dt_sub,
+            "device": self.device,
+            "dropped_particles": self._dropped,
+            "max_penetration": float(self._penetration.numpy()[: self.count].max()) if self.count else 0.0,
+            "contacts": int(self._a.ncontact.numpy().sum()) if self.count else 0,
+            "kinetic_energy": float(0.5 * np.sum(self.mass * np.sum(v * v, axis=1))
+                                    + 0.5 * np.sum(inertia * np.sum(w * w, axis=1))),
+            "potential_energy": float(-np.sum(self.mass * (x @ self.gravity))),
+            "max_speed": float(speed.max()) if self.count else 0.0,
+        }
