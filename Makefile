@@ -16,6 +16,8 @@ $(STAMP): requirements.txt constraints.txt setup.py package.xml
 	@test -x $(VPY) || $(PY) -m venv $(VENV)
 	$(PIP) install -r requirements.txt -c constraints.txt
 	$(PIP) install --no-deps --no-build-isolation -e .
+	@# setup.cfg puts console scripts where ros2 run looks (lib/impetus_ros); link them onto the venv's PATH too.
+	@for s in $(VENV)/lib/impetus_ros/*; do ln -sf ../lib/impetus_ros/$$(basename $$s) $(VENV)/bin/; done
 	@touch $@
 
 test: venv

@@ -6,6 +6,7 @@ so a user never sees a traceback from deep inside the engine.
 from __future__ import annotations
 
 import math
+import re
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -71,7 +72,13 @@ def _fail(path: str, reason: str):
     raise SceneError(f"{path}: {reason}")
 
 
+_YAML11_FLOAT = re.compile(r"^[-+]?(\d+\.?\d*|\.\d+)[eE][-+]?\d+$")
+
+
 def _number(v: Any, path: str, *, lo=None, hi=None, lo_open=False) -> float:
+    # YAML 1.1 (PyYAML) reads 1e5 and 2.0e3 as strings: accept exactly that spelling as a number.
+    if isinstance(v, str) and _YAML11_FLOAT.match(v.strip()):
+        v = float(v)
     if isinstance(v, bool) or not isinstance(v, (int, float)):
         _fail(path, f"must be a number, got {type(v).__name__} {v!r}")
     v = float(v)
