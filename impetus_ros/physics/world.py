@@ -97,6 +97,7 @@ class World:
         self._pairs = wp.zeros(1, dtype=wp.vec2i, device=dev)
         self._pair_count = wp.zeros(1, dtype=wp.int32, device=dev)
         self._dummy_i32 = wp.zeros(1, dtype=wp.int32, device=dev)
+        self._dt = scene.dt
         self.substeps = self._choose_substeps(scene.substeps, scene.dt)
         self.reset()
 
@@ -152,11 +153,21 @@ class World:
     # ---- public API ---------------------------------------------------------------------------
     @property
     def dt(self) -> float:
-        return self.scene.dt
+        return self._dt
 
     @property
     def dt_sub(self) -> float:
-        return self.scene.dt / self.substeps
+        return self._dt / self.substeps
+
+    def set_dt(self, dt: float):
+        """New physics step; substeps follow the scene's rule (auto, or refused past the limit)."""
+        if not (dt > 0.0 and math.isfinite(dt)):
+            raise ValueError(f"dt must be finite and > 0, got {dt}")
+        try:
+            substeps = self._choose_substeps(self.scene.substeps, dt)
+        except SceneError as exc:
+            raise ValueError(str(exc).removeprefix("world.dt: ")) from None
+        self._dt, self.substeps = float(dt), substeps
 
     def variant(self, record_pairs: bool = False) -> Variant:
         return Variant(
@@ -237,9 +248,9 @@ class World:
         if substeps < 1:
             raise ValueError(f"substeps must be >= 1, got {substeps}")
         limit = self.stable_dt()
-        if self.dt / substeps > limit:
-            raise ValueError(f"dt/substeps = {self.dt / substeps:.3g} s exceeds the stable limit "
-                             f"{limit:.3g} s; need substeps >= {math.ceil(self.dt / limit)}")
+        if self._dt / substeps > limit:
+            raise ValueError(f"dt/substeps = {self._dt / substeps:.3g} s exceeds the stable limit "
+                             f"{limit:.3g} s; need substeps >= {math.ceil(self._dt / limit)}")
         self.substeps = int(substeps)
 
     def step(self, n: int = 1):
@@ -328,6 +339,9 @@ class World:
 
     def positions(self) -> np.ndarray:
         return self._a.x.numpy()
+
+    def velocities(self) -> np.ndarray:
+        return self._a.v.numpy()
 
     def orientations(self) -> np.ndarray:
         return self._a.q.numpy()

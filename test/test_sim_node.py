@@ -1,0 +1,183 @@
+"""sim_node in-process, over real DDS on localhost: topics, control ball, parameters, services."""
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+import rclpy
+from diagnostic_msgs.msg import DiagnosticArray
+from geometry_msgs.msg import PoseArray, PoseStamped
+from rclpy.executors import SingleThreadedExecutor
+from rclpy.parameter import Parameter
+from rclpy.parameter_client import AsyncParameterClient
+from rosgraph_msgs.msg import Clock
+from std_srvs.srv import SetBool, Trigger
+from visualization_msgs.msg import Marker, MarkerArray
+
+from impetus_ros.ros.sim_node import SimNode
+
+SCENE = str(Path(__file__).parent / "scenes" / "small_box.yaml")
+
+
+@pytest.fixture
+def ros():
+    rclpy.init()
+    node = SimNode(parameter_overrides=[Parameter("scene", value=SCENE),
+                                        Parameter("rate_hz", value=100.0),
+                                        Parameter("steps_per_tick", value=4)])
+    peer = rclpy.create_node("test_peer")
+    ex = SingleThreadedExecutor()
+    ex.add_node(node)
+    ex.add_node(peer)
+
+    def spin_until(cond, timeout=10.0):
+        import time
+        end = time.monotonic() + timeout
+        while time.monotonic() < end:
+            ex.spin_once(timeout_sec=0.02)
+            if cond():
+                return True
+        return False
+
+    yield node, peer, spin_until
+    ex.shutdown()
+    node.destroy_node()
+    peer.destroy_node()
+    rclpy.try_shutdown()
+
+
+def collect(peer, msg_type, topic):
+    got = []
+    peer.create_subscription(msg_type, topic, got.append, 10)
+    return got
+
+
+def call(peer, spin_until, srv_type, name, request):
+    client = peer.create_client(srv_type, name)
+    assert spin_until(client.service_is_ready), f"{name} not available"
+    fut = client.call_async(request)
+    assert spin_until(fut.done)
+    return fut.result()
+
+
+def test_topics_arrive_with_types_counts_and_frame(ros):
+    node, peer, spin_until = ros
+    poses = collect(peer, PoseArray, "particles/poses")
+    markers = collect(peer, MarkerArray, "particles/markers")
+    clocks = collect(peer, Clock, "/clock")
+    diags = collect(peer, DiagnosticArray, "/diagnostics")
+    assert spin_until(lambda: len(poses) >= 3 and markers and len(clocks) >= 3 and diags)
+    n = node.world.count
+    assert len(poses[-1].poses) == n and poses[-1].header.frame_id == "world"
+    m = markers[-1].markers
+    assert m[0].action == Marker.DELETEALL
+    assert m[1].type == Marker.SPHERE_LIST and len(m[1].points) == len(m[1].colors) == n
+    assert [x.type for x in m[2:]] == [Marker.SPHERE, Marker.CUBE, Marker.CUBE]  # ball, 2 planes
+    stamps = [c.clock.sec + 1e-9 * c.clock.nanosec for c in clocks]
+    assert all(b > a for a, b in zip(stamps, stamps[1:]))
+    keys = {kv.key for kv in diags[-1].status[0].values}
+    assert {"particles", "device", "step_time_ms", "real_time_factor", "dropped_particles",
+            "max_penetration", "kinetic_energy"} <= keys
+    # positions on the wire are the world's (stamped with the simulation time)
+    p = poses[-1].poses[0].position
+    assert math.isfinite(p.x) and abs(p.z) < 0.1
+
+
+def test_nothing_is_encoded_without_subscribers(ros):
+    node, peer, spin_until = ros
+    spin_until(lambda: node.world.time > 0.05)
+    assert node.published == {"poses": 0, "markers": 0}
+
+
+def test_control_sphere_pushes_the_particles_it_touches(ros):
+    node, peer, spin_until = ros
+    pub = peer.create_publisher(PoseStamped, "control_sphere/pose", 10)
+    x_start = node.world.state()["position"].copy()
+    assert spin_until(lambda: node.world.time > 0.3)
+    x0 = node.world.state()["position"].copy()
+    resting = np.linalg.norm(x0 - x_start, axis=1).max()
+    assert resting < 1e-3  # untouched, the layer stays where it is
+    t = [0.0]
+
+    def drive():  # sweep the ball through the layer along +x at 0.5 m/s, stamped in sim time
+        msg = PoseStamped()
+        msg.header.frame_id = "world"
+        t[0] += 0.01
+        msg.header.stamp.sec, msg.header.stamp.nanosec = int(t[0]), int((t[0] % 1) * 1e9)
+        msg.pose.position.x, msg.pose.position.z = -0.2 + 0.5 * t[0], 0.02
+        pub.publish(msg)
+        return t[0] > 0.8
+
+    assert spin_until(drive, timeout=30)
+    spin_until(lambda: False, timeout=0.5)
+    assert node.world.ball_position[0] > 0.1
+    moved = np.linalg.norm(node.world.state()["position"] - x0, axis=1)
+    on_path = (np.abs(x0[:, 1]) < 0.03) & (x0[:, 0] < 0.15)
+    assert moved[on_path].min() > 10 * resting  # everything in the ball's path was pushed
+
+
+def test_nan_and_absurd_poses_are_rejected_and_the_node_survives(ros):
+    node, peer, spin_until = ros
+    pub = peer.create_publisher(PoseStamped, "control_sphere/pose", 10)
+    before = node.world.ball_position.copy()
+    for bad in ([math.nan, 0, 0], [0, math.inf, 0], [1e9, 0, 0]):
+        msg = PoseStamped()
+        msg.pose.position.x, msg.pose.position.y, msg.pose.position.z = bad
+        pub.publish(msg)
+    t0 = node.world.time
+    assert spin_until(lambda: node.world.time > t0 + 0.05)
+    np.testing.assert_array_equal(node.world.ball_position, before)
+    assert np.isfinite(node.world.state()["position"]).all()
+
+
+def test_parameters_accepted_and_refused_through_the_service(ros):
+    node, peer, spin_until = ros
+    client = AsyncParameterClient(peer, "sim_node")
+    assert spin_until(lambda: client.services_are_ready())
+
+    def set_(name, value):
+        fut = client.set_parameters([Parameter(name, value=value)])
+        assert spin_until(fut.done)
+        return fut.result().results[0]
+
+    assert set_("restitution", 0.7).successful and node.world.restitution == 0.7
+    assert set_("friction", 0.0).successful and "friction" not in node.world.stages[-1]
+    assert set_("gravity", [0.0, 0.0, -1.62]).successful
+    np.testing.assert_array_equal(node.world.gravity, [0, 0, -1.62])
+    r = set_("restitution", 1.5)
+    assert not r.successful and "1.5" in r.reason or "range" in r.reason
+    assert node.world.restitution == 0.7
+    r = set_("gravity", [0.0, 0.0])
+    assert not r.successful and "gravity must be 3" in r.reason
+    assert not set_("frame_id", "").successful
+    r = set_("scene", "/tmp/other.yaml")
+    assert not r.successful and "read-only" in r.reason
+    assert not set_("rate_hz", 0.0).successful
+    assert set_("rate_hz", 20.0).successful
+    assert set_("dt", 2.5e-4).successful and node.world.dt == 2.5e-4
+    t0 = node.world.time
+    assert spin_until(lambda: node.world.time > t0 + 0.01)  # still running
+
+
+def test_pause_step_and_reset(ros):
+    node, peer, spin_until = ros
+    clocks = collect(peer, Clock, "/clock")
+    assert spin_until(lambda: node.world.time > 0.02)
+    assert call(peer, spin_until, SetBool, "/sim_node/pause", SetBool.Request(data=True)).success
+    t_paused = node.world.time
+    spin_until(lambda: False, timeout=0.3)
+    assert node.world.time == t_paused
+    r = call(peer, spin_until, Trigger, "/sim_node/step", Trigger.Request())
+    assert r.success and node.world.time == pytest.approx(t_paused + 4 * node.world.dt)
+    before_reset = node.sim_time
+    r = call(peer, spin_until, Trigger, "/sim_node/reset", Trigger.Request())
+    assert r.success and node.world.time == 0.0
+    np.testing.assert_allclose(node.world.state()["position"], node.world.scene.position, atol=1e-6)
+    assert node.sim_time == pytest.approx(before_reset)  # simulation time stays monotonic
+    assert call(peer, spin_until, SetBool, "/sim_node/pause", SetBool.Request(data=False)).success
+    n = len(clocks)
+    assert spin_until(lambda: len(clocks) > n + 3)
+    stamps = [c.clock.sec + 1e-9 * c.clock.nanosec for c in clocks]
+    assert all(b >= a for a, b in zip(stamps, stamps[1:]))
+    r = call(peer, spin_until, Trigger, "/sim_node/step", Trigger.Request())
+    assert not r.success and "not paused" in r.message
