@@ -22,7 +22,6 @@ setup(
     maintainer_email="dev@impetus-ros.invalid",
     description="Real-time GPU particle / granular simulator (NVIDIA Warp) on a ROS 2 graph.",
     license="Apache-2.0",
-    tests_require=["pytest"],
     entry_points={
         "console_scripts": [
             "sim_node = impetus_ros.ros.sim_node:main",
