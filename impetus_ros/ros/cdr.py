@@ -179,3 +179,17 @@ def speed_colors(speed: np.ndarray, vmax: float = 1.0) -> np.ndarray:
     rgba[:, 2] = 1.0 - t
     rgba[:, 3] = 1.0
     return rgba
+
+
+def decode_pose_array(data: bytes):
+    """Inverse of pose_array with numpy: ((sec, nanosec), frame_id, positions, orientations)."""
+    buf = memoryview(data)[4:]  # alignment counts from after the encapsulation header
+    sec, nanosec, slen = struct.unpack_from("<iII", buf, 0)
+    frame_id = bytes(buf[12:12 + slen - 1]).decode("utf-8")
+    off = 12 + slen
+    off += -off % 4
+    (n,) = struct.unpack_from("<I", buf, off)
+    off += 4
+    off += -off % 8 if n else 0
+    block = np.frombuffer(buf, dtype="<f8", count=7 * n, offset=off).reshape(n, 7)
+    return (sec, nanosec), frame_id, block[:, :3], block[:, 3:]

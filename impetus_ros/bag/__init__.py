@@ -1,0 +1,1 @@
+"""Rosbag2 output: a raw recorder and an inspector (info, preview plots, reindex)."""
