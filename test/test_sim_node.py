@@ -86,7 +86,8 @@ def test_topics_arrive_with_types_counts_and_frame(ros):
 def test_nothing_is_encoded_without_subscribers(ros):
     node, peer, spin_until = ros
     spin_until(lambda: node.world.time > 0.05)
-    assert node.published == {"poses": 0, "markers": 0}
+    assert node.published["poses"] == node.published["markers"] == 0
+    assert node.published["clock"] > 0
 
 
 def test_control_sphere_pushes_the_particles_it_touches(ros):

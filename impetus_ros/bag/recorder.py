@@ -72,7 +72,11 @@ class Recorder(Node):
             offered = [to_bag_qos(i.qos_profile) for i in infos]
             qos = QoSProfile(depth=100, reliability=infos[0].qos_profile.reliability,
                              durability=infos[0].qos_profile.durability)
-            conn = self.writer.add_connection(topic, ros_type, typestore=TYPESTORE,
+            msgdef, _ = TYPESTORE.generate_msgdef(ros_type, ros_version=2)
+            h = infos[0].topic_type_hash  # the hash on the graph, as rosbag2 records it
+            rihs01 = (f"RIHS{h.version:02d}_{h.value.hex()}" if h.version == 1
+                      else TYPESTORE.hash_rihs01(ros_type))
+            conn = self.writer.add_connection(topic, ros_type, msgdef=msgdef, rihs01=rihs01,
                                               offered_qos_profiles=offered)
             self.connections[topic] = conn
             self.counts[topic] = 0

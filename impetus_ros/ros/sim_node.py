@@ -104,10 +104,10 @@ class SimNode(Node):
         self._step_wall = 0.0  # EMA of wall seconds per tick's stepping
         self._rtf_window = [time.monotonic(), self.sim_time]
         self.rtf = 0.0
-        self.published = {"poses": 0, "markers": 0}
+        self.published = {"poses": 0, "markers": 0, "clock": 0, "diagnostics": 0}
         self.step_timer = self.create_timer(1.0 / self._p("rate_hz"), self._on_tick)
         self.pub_timer = self.create_timer(1.0 / self._p("publish_rate_hz"), self.publish_state)
-        self.create_timer(1.0, self.publish_diagnostics)
+        self.diag_timer = self.create_timer(1.0, self.publish_diagnostics)
         self.get_logger().info(
             f"{w.count} particles on {w.device}, dt {w.dt:g} s x {w.substeps} substep(s); "
             f"stages: {' -> '.join(w.stages) or 'none'}")
@@ -184,6 +184,7 @@ class SimNode(Node):
         self._step_wall = 0.8 * self._step_wall + 0.2 * (time.perf_counter() - t0)
         if self._p("publish_clock"):
             self.pub_clock.publish(Clock(clock=self._stamp_msg()))
+            self.published["clock"] += 1
 
     def _stamp(self):
         return cdr.split_stamp(self.sim_time)
@@ -245,6 +246,7 @@ class SimNode(Node):
         msg = DiagnosticArray(status=[status])
         msg.header.stamp = self._stamp_msg()
         self.pub_diag.publish(msg)
+        self.published["diagnostics"] += 1
 
     # ---- control sphere -----------------------------------------------------------------------
     def _reject(self, why: str):

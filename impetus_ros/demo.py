@@ -1,0 +1,112 @@
+"""`make demo`: run sim_node on the default scene, sweep the ball through the pile, record a bag,
+then print the bag's info and write preview PNGs (default: output/demo/)."""
+from __future__ import annotations
+
+import argparse
+import os
+import shutil
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+REPO = Path(__file__).resolve().parents[1]
+
+
+def spawn(name: str, args: list[str], log_dir: Path) -> subprocess.Popen:
+    log = (log_dir / f"{name}.log").open("w")
+    return subprocess.Popen([sys.executable, "-m", *args], stdout=log, stderr=subprocess.STDOUT)
+
+
+def stop(proc: subprocess.Popen, name: str, timeout: float = 30.0) -> int:
+    if proc.poll() is None:
+        proc.send_signal(signal.SIGINT)
+        try:
+            proc.wait(timeout)
+        except subprocess.TimeoutExpired:
+            proc.kill()
+            print(f"  {name} did not stop on SIGINT; killed")
+    return proc.returncode
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(prog="impetus-demo", description=__doc__)
+    ap.add_argument("--sim-seconds", type=float, default=3.0, help="simulated time to record")
+    ap.add_argument("--out", type=Path, default=REPO / "output" / "demo")
+    ap.add_argument("--scene", default=str(REPO / "config" / "default.yaml"))
+    ap.add_argument("--device", default="auto")
+    ap.add_argument("--timeout", type=float, default=900.0, help="wall-clock limit, s")
+    args = ap.parse_args(argv)
+
+    os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
+    os.environ.setdefault("ROS_DOMAIN_ID", str(30 + os.getpid() % 50))
+    import rclpy
+    from diagnostic_msgs.msg import DiagnosticArray
+    from rosgraph_msgs.msg import Clock
+
+    from impetus_ros.bag import inspect
+
+    out = args.out
+    bag = out / "bag"
+    if bag.exists():
+        shutil.rmtree(bag)
+    out.mkdir(parents=True, exist_ok=True)
+    print(f"==> impetus_ros demo: {args.sim_seconds:g} s of simulated time, scene {args.scene}")
+    print(f"    ROS_DOMAIN_ID={os.environ['ROS_DOMAIN_ID']} "
+          f"ROS_AUTOMATIC_DISCOVERY_RANGE={os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE']}; logs in {out}")
+    procs = {"recorder": spawn("recorder", ["impetus_ros.bag.recorder", "-o", str(bag)], out)}
+    time.sleep(1.0)  # let the recorder's node come up before the first message
+    procs["sim_node"] = spawn("sim_node", ["impetus_ros.ros.sim_node", "--ros-args",
+                                           "-p", f"scene:={args.scene}", "-p", f"device:={args.device}"], out)
+    procs["ball_driver"] = spawn("ball_driver", ["impetus_ros.ros.ball_driver", "--path", "figure8",
+                                                 "--speed", "0.4", "--height", "0.07"], out)
+
+    rclpy.init()
+    node = rclpy.create_node("impetus_demo_monitor")
+    latest = {"t": 0.0, "diag": {}}
+
+    def on_clock(msg):
+        latest["t"] = msg.clock.sec + 1e-9 * msg.clock.nanosec
+
+    def on_diag(msg):
+        latest["diag"] = {kv.key: kv.value for s in msg.status for kv in s.values}
+
+    node.create_subscription(Clock, "/clock", on_clock, 10)
+    node.create_subscription(DiagnosticArray, "/diagnostics", on_diag, 10)
+    start, last_print, ok = time.monotonic(), 0.0, True
+    try:
+        while latest["t"] < args.sim_seconds:
+            rclpy.spin_once(node, timeout_sec=0.1)
+            now = time.monotonic()
+            dead = [n for n, p in procs.items() if p.poll() is not None]
+            if dead or now - start > args.timeout:
+                print(f"  stopped early: {', '.join(dead) or 'timeout'} "
+                      f"(see {out}/{dead[0] if dead else 'sim_node'}.log)")
+                ok = False
+                break
+            if now - last_print >= 2.0:
+                d = latest["diag"]
+                print(f"  sim {latest['t']:6.2f} / {args.sim_seconds:g} s   wall {now - start:6.1f} s"
+                      f"   real-time factor {d.get('real_time_factor', '?')}   "
+                      f"{d.get('particles', '?')} particles on {d.get('device', '?')}", flush=True)
+                last_print = now
+    except KeyboardInterrupt:
+        ok = False
+    finally:
+        codes = {n: stop(procs[n], n) for n in ("recorder", "ball_driver", "sim_node")}
+        node.destroy_node()
+        rclpy.try_shutdown()
+    print(f"==> processes exited with {codes}")
+    if not (bag / "metadata.yaml").exists():
+        print("no bag was written", file=sys.stderr)
+        return 1
+    print(inspect.info(bag))
+    for f in inspect.plot(bag, out_dir=out):
+        print(f"==> wrote {f}")
+    print(f"==> bag: {bag}  (read it with rosbags, mcap, or `ros2 bag info {bag}` on a ROS system)")
+    return 0 if ok and not any(codes.values()) else 1
+
+
+if __name__ == "__main__":
+    sys.exit(main())
