@@ -27,3 +27,17 @@ def sphere_on_plane():
             "collisions": {"particles": False},
         }
     return make
+
+
+# IMPETUS_TEST_DEVICE=cuda:0 runs the physics tests on a GPU: every World whose caller does not
+# name a device gets this one (the scenes' own "device: cpu" is overridden).
+_test_device = os.environ.get("IMPETUS_TEST_DEVICE")
+if _test_device:
+    from impetus_ros.physics import World
+
+    _init = World.__init__
+
+    def _init_on_test_device(self, scene, device=None):
+        _init(self, scene, device=device or _test_device)
+
+    World.__init__ = _init_on_test_device

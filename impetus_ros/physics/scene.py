@@ -7,7 +7,7 @@ from __future__ import annotations
 
 import math
 import re
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
@@ -64,6 +64,20 @@ class Scene:
     @property
     def count(self) -> int:
         return len(self.radius)
+
+    def with_particles(self, position, radius, mass=None, velocity=None) -> "Scene":
+        """A copy with these particles instead (arrays, for programs that build big scenes;
+        mass defaults to the material density)."""
+        x = np.asarray(position, dtype=np.float64).reshape(-1, 3)
+        n = len(x)
+        r = np.broadcast_to(np.asarray(radius, dtype=np.float64), (n,)).copy()
+        if not (np.isfinite(x).all() and np.isfinite(r).all() and (r > 0).all()):
+            raise SceneError("particles: positions must be finite and radii > 0")
+        m = (self.density * 4.0 / 3.0 * math.pi * r ** 3 if mass is None
+             else np.broadcast_to(np.asarray(mass, dtype=np.float64), (n,)).copy())
+        v = np.zeros((n, 3)) if velocity is None else np.asarray(velocity, np.float64).reshape(n, 3)
+        return replace(self, position=x, velocity=v, angular_velocity=np.zeros((n, 3)),
+                       orientation=np.tile([0.0, 0.0, 0.0, 1.0], (n, 1)), radius=r, mass=m)
 
 
 # ---- small typed readers: each raises SceneError with the key path -----------------------------
