@@ -15,6 +15,8 @@ from dataclasses import dataclass
 import warp as wp
 
 INT_MAX = 2147483647
+# dem: overlaps never grow past this fraction of the smaller radius (see contact_response).
+HARD_CORE_FRACTION = 0.5
 
 
 @dataclass(frozen=True)
@@ -51,6 +53,7 @@ def make_step_kernel(var: Variant):
     RECORD = var.record_pairs
     zero = scalar(0.0)
     one = scalar(1.0)
+    HARD_CORE = scalar(HARD_CORE_FRACTION)
 
     @wp.func
     def coincident_normal(i: int, j: int):
@@ -66,9 +69,9 @@ def make_step_kernel(var: Variant):
         return vec3(scalar(d[0]), scalar(d[1]), scalar(d[2])) * s
 
     @wp.func
-    def contact_response(n: vec3, delta: scalar, vrel: vec3, vcp: vec3, m_eff: scalar,
-                         mt_eff: scalar, share: scalar, k: scalar, zeta: scalar, e: scalar,
-                         mu: scalar, dt: scalar, v_cap: scalar, v_rest: scalar):
+    def contact_response(n: vec3, delta: scalar, delta_max: scalar, vrel: vec3, vcp: vec3,
+                         m_eff: scalar, mt_eff: scalar, share: scalar, k: scalar, zeta: scalar,
+                         e: scalar, mu: scalar, dt: scalar, v_cap: scalar, v_rest: scalar):
         """Force (dem) or velocity impulse per unit mass-share (impulse) on i, normal and tangential.
 
         Returns (normal part, tangential part, position correction) as vectors acting on i, in
@@ -79,8 +82,15 @@ def make_step_kernel(var: Variant):
         corr = zero
         if wp.static(DEM):
             fn = k * delta - scalar(2.0) * zeta * wp.sqrt(k * m_eff) * vn
-            # Never pull, and never push apart faster than v_cap (deep initial overlaps).
-            fn = wp.max(wp.min(fn, (v_cap - vn) * m_eff / dt), zero)
+            # Never push apart faster than v_cap (deep initial overlaps) ...
+            fn = wp.min(fn, (v_cap - vn) * m_eff / (dt * share))
+            # ... and never let an overlap grow past delta_max: a hard core that stops impacts
+            # too fast for the spring (it would let them sink through or tunnel). Both limits
+            # are split over the contacts a particle had last step, so that a particle with many
+            # deep overlaps is not pushed at many times v_cap.
+            target = wp.min((delta - delta_max) / dt, v_cap)
+            fn = wp.max(fn, (target - vn) * m_eff / (dt * share))
+            fn = wp.max(fn, zero)  # never pull
         else:
             if vn < zero:
                 ee = e
@@ -127,8 +137,8 @@ def make_step_kernel(var: Variant):
         m_eff = one / (im + jm)
         mt_eff = one / (im + ri * ri * ii + jm + rj * rj * inv_inertia[j])
         share = scalar(wp.max(wp.max(ncontact[i], ncontact[j]), 1))
-        fn, ft, c = contact_response(n, delta, vrel, vcp, m_eff, mt_eff, share, k, zeta, e, mu,
-                                     dt, v_cap, v_rest)
+        fn, ft, c = contact_response(n, delta, HARD_CORE * wp.min(ri, rj), vrel, vcp, m_eff,
+                                     mt_eff, share, k, zeta, e, mu, dt, v_cap, v_rest)
         # Position correction is split by inverse mass, like the impulse itself.
         return fn + ft, wp.cross(n * (-ri), ft), c * (m_eff * im), delta
 
@@ -156,6 +166,7 @@ def make_step_kernel(var: Variant):
         x_out: wp.array(dtype=vec3), v_out: wp.array(dtype=vec3), w_out: wp.array(dtype=vec3),
         q_out: wp.array(dtype=quat), ncontact_out: wp.array(dtype=wp.int32),
         penetration: wp.array(dtype=scalar), bad: wp.array(dtype=wp.int32),
+        travel: wp.array(dtype=scalar),
         pairs: wp.array(dtype=wp.vec2i), pair_count: wp.array(dtype=wp.int32),
     ):
         tid = wp.tid()
@@ -186,8 +197,8 @@ def make_step_kernel(var: Variant):
                     vcp = vi + wp.cross(wi, n * (-ri))
                     m_eff = one / im
                     mt_eff = one / (im + ri * ri * ii)
-                    fn, ft, c = contact_response(n, delta, vi, vcp, m_eff, mt_eff, share_i,
-                                                 k, zeta, e, mu, dt, v_cap, v_rest)
+                    fn, ft, c = contact_response(n, delta, HARD_CORE * ri, vi, vcp, m_eff, mt_eff,
+                                                 share_i, k, zeta, e, mu, dt, v_cap, v_rest)
                     f = f + fn + ft
                     tau = tau + wp.cross(n * (-ri), ft)
                     dx = dx + c
@@ -206,8 +217,8 @@ def make_step_kernel(var: Variant):
                 vcp = vrel + wp.cross(wi, n * (-ri))
                 m_eff = one / im
                 mt_eff = one / (im + ri * ri * ii)
-                fn, ft, c = contact_response(n, delta, vrel, vcp, m_eff, mt_eff, share_i,
-                                             k, zeta, e, mu, dt, v_cap, v_rest)
+                fn, ft, c = contact_response(n, delta, HARD_CORE * ri, vrel, vcp, m_eff, mt_eff,
+                                             share_i, k, zeta, e, mu, dt, v_cap, v_rest)
                 f = f + fn + ft
                 tau = tau + wp.cross(n * (-ri), ft)
                 dx = dx + c
@@ -286,6 +297,7 @@ def make_step_kernel(var: Variant):
         q_out[i] = q_new
         ncontact_out[i] = count
         penetration[i] = pen
+        wp.atomic_max(travel, 0, wp.length(v_new) * dt)  # fastest particle's step length
 
     return step
 

@@ -23,7 +23,9 @@ log = logging.getLogger("impetus_ros.physics")
 # Automatic substeps keep the step at this fraction of the stable limit of the stiffest contact:
 # a particle in a pile feels several springs at once, which lowers the limit below the one-spring value.
 STABILITY_SAFETY = 0.5
-PAIR_CAPACITY = 1 << 16  # contact pairs the record_pairs test hook can list
+PAIR_CAPACITY = 1 << 16
+MAX_TRAVEL = 0.5  # radii of the smallest particle a pair may close in by per substep
+MAX_SUBSTEPS = 10000  # contact pairs the record_pairs test hook can list
 
 
 class NonFiniteStateError(FloatingPointError):
@@ -94,11 +96,15 @@ class World:
         self._b = _State(n, self.precision, dev)
         self._penetration = wp.zeros(max(n, 1), dtype=self.scalar, device=dev)
         self._bad = wp.array([INT_MAX, INT_MAX], dtype=wp.int32, device=dev)
+        self._travel = wp.zeros(1, dtype=self.scalar, device=dev)
         self._pairs = wp.zeros(1, dtype=wp.vec2i, device=dev)
         self._pair_count = wp.zeros(1, dtype=wp.int32, device=dev)
         self._dummy_i32 = wp.zeros(1, dtype=wp.int32, device=dev)
         self._dt = scene.dt
-        self.substeps = self._choose_substeps(scene.substeps, scene.dt)
+        self.base_substeps = self._choose_substeps(scene.substeps, scene.dt)
+        self.substeps = self.base_substeps
+        self.r_min = float(self.radius.min()) if n else 1.0
+        self._warn_heavy_load()
         self.reset()
 
     @classmethod
@@ -121,6 +127,18 @@ class World:
             centre = 0.5 * (scene.position.min(axis=0) + scene.position.max(axis=0))
             lower = centre - 0.5 * dims * cell
         return SlotsGrid(cfg.dims, cfg.slots_per_cell, lower, cell, self.precision, self.device)
+
+    def _warn_heavy_load(self):
+        """A particle whose weight alone presses one contact past the hard core will sink in."""
+        if not self.count or self.scene.solver != "dem":
+            return
+        weight = float(self.mass.max()) * float(np.linalg.norm(self.gravity))
+        overlap = weight / self.stiffness
+        if overlap > 0.5 * self.r_min:
+            log.warning("heaviest particle (%.3g kg) needs %.3g m of overlap to carry its own weight "
+                        "at stiffness %g: more than half the smallest radius (%.3g m); it will sink "
+                        "into what it rests on. Raise material.stiffness above %.3g N/m",
+                        self.mass.max(), overlap, self.stiffness, self.r_min, weight / (0.1 * self.r_min))
 
     def stable_dt(self) -> float:
         """Stable step of the stiffest contact (dem); infinite for the impulse solver."""
@@ -167,7 +185,8 @@ class World:
             substeps = self._choose_substeps(self.scene.substeps, dt)
         except SceneError as exc:
             raise ValueError(str(exc).removeprefix("world.dt: ")) from None
-        self._dt, self.substeps = float(dt), substeps
+        self._dt, self.base_substeps = float(dt), substeps
+        self._speed_substeps()
 
     def variant(self, record_pairs: bool = False) -> Variant:
         return Variant(
@@ -199,11 +218,19 @@ class World:
         self._penetration.zero_()
         self.steps = 0
         self.time = 0.0
+        speeds = np.linalg.norm(s.velocity, axis=1) if self.count else np.zeros(1)
+        self._max_speed = float(speeds.max())
         self._dropped = 0
         ball = s.control_sphere
         self.ball_position = None if ball is None else np.array(ball["position"], dtype=np.float64)
         self.ball_velocity = None if ball is None else np.array(ball["velocity"], dtype=np.float64)
         self._ball_set_time = None
+        if self.count and (self._has_pairs or len(s.planes) or s.control_sphere):
+            # Count the initial contacts (a dry run into the spare buffer): the first step then
+            # splits its limits over them like every later step does.
+            self._launch(self.variant(), self._a, self._b, self.dt_sub)
+            wp.copy(self._a.ncontact, self._b.ncontact)
+            self._penetration.zero_()
 
     def set_control_sphere(self, position, velocity=None):
         """Move the kinematic control sphere. ``velocity`` None: from the last position and time.
@@ -251,13 +278,34 @@ class World:
         if self._dt / substeps > limit:
             raise ValueError(f"dt/substeps = {self._dt / substeps:.3g} s exceeds the stable limit "
                              f"{limit:.3g} s; need substeps >= {math.ceil(self._dt / limit)}")
-        self.substeps = int(substeps)
+        self.base_substeps = int(substeps)
+        self._speed_substeps()
+
+    def _speed_substeps(self):
+        """Substeps so that no two bodies close in by more than MAX_TRAVEL radii per substep:
+        beyond that a fast pair can pass through each other between two contact checks."""
+        ball = float(np.linalg.norm(self.ball_velocity)) if self.ball_velocity is not None else 0.0
+        v_rel = self._max_speed + max(self._max_speed, ball)
+        need = math.ceil(v_rel * self._dt / (MAX_TRAVEL * self.r_min)) if v_rel > 0 else 1
+        n = max(self.base_substeps, min(need, MAX_SUBSTEPS))
+        if n != self.substeps:
+            log.info("fastest closing speed %.3g m/s: %d substeps of dt (%s)", v_rel, n,
+                     "no pair moves more than half a radius per substep" if need <= MAX_SUBSTEPS
+                     else f"capped at {MAX_SUBSTEPS}: contacts may be missed")
+        self.substeps = n
 
     def step(self, n: int = 1):
-        """Advance ``n`` steps of ``dt`` (each made of ``substeps`` kernel launches)."""
+        """Advance ``n`` steps of ``dt`` (each made of ``substeps`` kernel launches).
+
+        The substep count is re-chosen at every call from the fastest particle of the previous
+        call and the control sphere's speed (see _speed_substeps), and never below the stable one.
+        """
+        self._speed_substeps()
+        self._travel.zero_()
         for _ in range(n * self.substeps):
             self._substep(self.variant())
         self._check_finite()
+        self._max_speed = float(self._travel.numpy()[0]) / self.dt_sub
         if self._grid is not None:
             self._dropped = self._grid.dropped()
         self.steps += n
@@ -301,7 +349,7 @@ class World:
                 V(*self.gravity), S(dt), S(self.v_cap), S(v_rest), self.steps,
             ],
             outputs=[dst.x, dst.v, dst.w, dst.q, dst.ncontact, self._penetration, self._bad,
-                     self._pairs, self._pair_count],
+                     self._travel, self._pairs, self._pair_count],
         )
 
     def _check_finite(self):

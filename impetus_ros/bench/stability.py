@@ -1,0 +1,214 @@
+"""Stability matrix: stiff and extreme cases, each ending finite or with a clear diagnostic.
+
+    python -m impetus_ros.bench.stability [--device cuda] [--scale 4]
+
+One row per case: finite or not, energy growth, max penetration (in radii), dropped particles,
+and what the engine did (ran, substepped, refused with its message, clamped the separation speed).
+test/test_stability_matrix.py pins this matrix on the CPU at small N (scale 1).
+Results: impetus_ros/bench/results/stability_<device>.md
+"""
+from __future__ import annotations
+
+import argparse
+import logging
+import math
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from impetus_ros.physics import NonFiniteStateError, SceneError, World
+from impetus_ros.physics.contact_law import critical_dt, damping_for_restitution
+
+RESULTS = Path(__file__).parent / "results"
+R = 0.02  # particle radius of the matrix scenes
+MASS = 1000.0 * 4 / 3 * math.pi * R ** 3
+
+
+@dataclass
+class Row:
+    case: str
+    finite: bool
+    energy_growth: float  # max over time of (KE + PE) - initial, J (PE = m g z)
+    max_penetration: float  # in radii of the smallest particle
+    dropped: int
+    action: str
+    wall: float
+    e0: float = 0.0  # initial KE + PE, J
+
+
+def pile(n_side, *, solver="dem", grid="sorted", stiffness=2e3, dt=2e-4, substeps=None,
+         ball=False, spacing=2.1 * R, extra=(), mass=None, walls=True):
+    world = {"dt": dt, "solver": solver, "grid": grid}
+    if substeps is not None:
+        world["substeps"] = substeps
+    block = {"lower": [-n_side * R, -n_side * R, 0.1 * R], "upper": [n_side * R, n_side * R, 2 * n_side * R],
+             "radius": R, "spacing": spacing, "jitter": 0.05}  # no initial overlap at 2.1 r
+    if mass:
+        block["mass"] = mass
+    s = {"world": world, "material": {"restitution": 0.3, "friction": 0.4, "stiffness": stiffness},
+         "particles": [{"block": block}, *extra],
+         "planes": [{"normal": [0, 0, 1]}] + ([{"normal": [1, 0, 0], "offset": 0.5},
+                    {"normal": [-1, 0, 0], "offset": 0.5}, {"normal": [0, 1, 0], "offset": 0.5},
+                    {"normal": [0, -1, 0], "offset": 0.5}] if walls else [])}
+    if ball:
+        s["control_sphere"] = {"position": [-0.45, 0.0, n_side * R], "radius": 3 * R}
+    return s
+
+
+def energy(world) -> float:
+    s = world.stats()
+    return s["kinetic_energy"] + s["potential_energy"]
+
+
+class _Warnings(logging.Handler):
+    def __init__(self):
+        super().__init__(logging.WARNING)
+        self.messages = []
+
+    def emit(self, record):
+        self.messages.append(record.getMessage())
+
+
+def run_case(name, scene, steps, device, drive=None, check=None) -> Row:
+    t0 = time.perf_counter()
+    warnings = _Warnings()
+    logging.getLogger("impetus_ros.physics").addHandler(warnings)
+    try:
+        row = _run_case(name, scene, steps, device, drive, check)
+    finally:
+        logging.getLogger("impetus_ros.physics").removeHandler(warnings)
+    if warnings.messages:
+        row.action += "; warned: " + " / ".join(dict.fromkeys(warnings.messages))
+    row.wall = time.perf_counter() - t0
+    return row
+
+
+def _run_case(name, scene, steps, device, drive=None, check=None) -> Row:
+    t0 = time.perf_counter()
+    try:
+        w = World.from_scene(scene, device=device)
+    except SceneError as exc:
+        return Row(name, True, 0.0, 0.0, 0, f"refused: {exc}", time.perf_counter() - t0)
+    substeps = {w.substeps}
+    e0, growth, pen, dropped, action = energy(w), 0.0, 0.0, 0, ""
+    r_min = float(w.radius.min()) if w.count else 1.0
+    try:
+        chunk = max(1, steps // 20)
+        for k in range(0, steps, chunk):
+            if drive:
+                drive(w, k)
+            w.step(chunk)
+            substeps.add(w.substeps)
+            st = w.stats()
+            growth = max(growth, st["kinetic_energy"] + st["potential_energy"] - e0)
+            pen = max(pen, st["max_penetration"] / r_min)
+            dropped = max(dropped, st["dropped_particles"])
+            if st["max_speed"] > 0.999 * w.v_cap and "clamped" not in action:
+                action += f"; separation speed clamped at {w.v_cap:g} m/s"
+    except NonFiniteStateError as exc:
+        return Row(name, False, growth, pen, dropped, f"stopped: {exc}", time.perf_counter() - t0)
+    action = (f"substepped x{min(substeps)}" + (f"..{max(substeps)}" if len(substeps) > 1 else "")
+              if max(substeps) > 1 else "ran") + action
+    finite = all(np.isfinite(a).all() for a in w.state().values())
+    if check:
+        action += "; " + check(w)
+    return Row(name, finite, growth, pen, dropped, action, time.perf_counter() - t0, e0)
+
+
+def cases(scale: int):
+    """(name, scene, steps, drive, check) for each case; scale multiplies the particle counts."""
+    n = 3 * scale  # pile half-width in radii: (n)^2 * 2n / 8 ~ n^3 particles
+    k = 2e3
+    m_eff = 0.5 * MASS
+    limit = critical_dt(k, m_eff, damping_for_restitution(0.3))
+    out = [
+        ("stiff contacts (stiffness x1e3 at dt 2e-4)", pile(n, stiffness=k * 1e3), 200, None, None),
+        ("dt at 0.9x the stable limit", pile(n, dt=0.9 * limit, substeps=1), 200, None, None),
+        ("dt at 1.5x the stable limit", pile(n, dt=1.5 * limit, substeps=1), 200, None, None),
+        ("dt at 1.5x the stable limit, substeps auto", pile(n, dt=1.5 * limit), 200, None, None),
+    ]
+    for v in (100.0, 1000.0):
+        plane_hit = pile(n, extra=[{"position": [0.3, 0.3, 0.1], "radius": R, "velocity": [0, 0, -v]}])
+        out.append((f"impact {v:g} m/s on the floor plane", plane_hit, 500, None, above_floor))
+        pair = {"world": {"dt": 1e-4, "gravity": [0, 0, 0]},
+                "material": {"restitution": 0.5, "friction": 0.3, "stiffness": 2e3},
+                "particles": [{"position": [0, 0, 0], "radius": R, "velocity": [v, 0, 0]},
+                              {"position": [0.1, 0, 0], "radius": R}]}
+        out.append((f"impact {v:g} m/s particle on particle", pair, 500, None, passed_through))
+    dense = {"world": {"dt": 1e-4, "grid": "sorted"}, "material": {"stiffness": 2e3},
+             "particles": [{"random": {"count": 100 * scale, "lower": [0, 0, 0.1],
+                                       "upper": [2 * R, 2 * R, 0.1 + 2 * R], "radius": R}}],
+             "planes": [{"normal": [0, 0, 1]}]}
+    out.append((f"dense packing ({100 * scale} centres in one 2r cell), sorted", dense, 300, None, None))
+    dense_slots = {**dense, "world": {"dt": 1e-4, "grid": "slots"}}
+    out.append((f"dense packing ({100 * scale} centres in one 2r cell), slots", dense_slots, 300, None, None))
+    out.append(("coincident centres (10 at one point)",
+                {"world": {"dt": 1e-4, "gravity": [0, 0, 0]},
+                 "particles": [{"position": [0, 0, 0], "radius": R}] * 10}, 300, None, None))
+    big = {"position": [0.0, 0.0, 2 * n * R + 51 * R], "radius": 50 * R}  # resting on the pile top
+    out.append(("radius ratio 1:50 (big sphere, same density, on the pile)", pile(n, extra=[big], walls=False),
+                1000, None, None))
+    out.append(("radius ratio 1:50, big sphere as light as 100 small ones",
+                pile(n, extra=[{**big, "mass": 100 * MASS}], walls=False), 1000, None, None))
+    heavy = [{"position": [0.0, 0.0, 2 * n * R + 1.5 * R], "radius": R, "mass": MASS * 1e5}]
+    out.append(("mass ratio 1:1e5 (heavy sphere on the pile)", pile(n, extra=heavy), 1000, None, None))
+    out.append(("deep initial overlaps (spacing 0.5 r)", pile(n, spacing=0.5 * R), 300, None, None))
+    out.append(("N = 0", {"particles": [], "planes": [{"normal": [0, 0, 1]}],
+                          "control_sphere": {"position": [0, 0, 1], "radius": 0.1}}, 100, None, None))
+    out.append(("N = 1", {"particles": [{"position": [0, 0, 0.5], "radius": R}],
+                          "planes": [{"normal": [0, 0, 1]}]}, 100, None, None))
+    out.append(("control sphere at 100 m/s through the pile", pile(n, ball=True), 300, sweep_ball, None))
+    return out
+
+
+def sweep_ball(world, k):
+    x = -0.45 + 100.0 * world.time
+    world.set_control_sphere([x if x < 0.45 else 0.45, 0.0, 0.05], [100.0 if x < 0.45 else 0.0, 0, 0])
+
+
+def above_floor(world):
+    z = world.state()["position"][:, 2]
+    return "no tunnelling (all above the floor)" if z.min() > 0 else f"TUNNELLED: z min {z.min():.3g}"
+
+
+def passed_through(world):
+    x = world.state()["position"][:, 0]
+    return ("no tunnelling (order kept)" if x[0] < x[1]
+            else "TUNNELLED: the pair passed through each other (travel per step > diameter)")
+
+
+def run_matrix(scale: int = 1, device: str | None = "cpu") -> list[Row]:
+    return [run_case(name, scene, steps, device, drive, check)
+            for name, scene, steps, drive, check in cases(scale)]
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--device", default="cpu")
+    ap.add_argument("--scale", type=int, default=2, help="multiplies the particle counts")
+    ap.add_argument("--out", type=Path, default=RESULTS)
+    args = ap.parse_args(argv)
+    import warp as wp
+    wp.config.quiet = True
+    wp.init()
+    card = wp.get_device(args.device).name
+    rows = run_matrix(args.scale, args.device)
+    lines = [f"Stability matrix on **{card}** ({args.device}), scale {args.scale}, "
+             f"{time.strftime('%Y-%m-%d %H:%M')}.", "",
+             "| case | finite | energy growth [J] | max penetration [r] | dropped | what the engine did |",
+             "|---|---|---:|---:|---:|---|"]
+    for r in rows:
+        lines.append(f"| {r.case} | {'yes' if r.finite else 'NO'} | {r.energy_growth:.3g} | "
+                     f"{r.max_penetration:.3g} | {r.dropped} | {r.action} |")
+        print(f"{r.case:55s} finite={r.finite!s:5s} dE={r.energy_growth:9.3g} J  pen={r.max_penetration:7.3g} r  "
+              f"dropped={r.dropped:4d}  {r.action}")
+    tag = "cpu" if args.device == "cpu" else card.replace(" ", "_")
+    args.out.mkdir(parents=True, exist_ok=True)
+    (args.out / f"stability_{tag}.md").write_text("\n".join(lines) + "\n")
+    print(f"wrote {args.out / f'stability_{tag}.md'}")
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,62 @@
+"""The stability benchmark's matrix, pinned on the CPU at small N: every case ends finite or
+with a clear diagnostic, and the engine's actions are the ones the README promises."""
+import re
+
+import pytest
+
+from impetus_ros.bench.stability import run_matrix
+
+
+@pytest.fixture(scope="module")
+def rows():
+    return {r.case: r for r in run_matrix(scale=1, device="cpu")}
+
+
+def test_every_case_is_finite_or_stopped_with_a_message(rows):
+    assert len(rows) == 18
+    for r in rows.values():
+        assert r.finite or r.action.startswith("stopped: non-finite particle state at step"), r
+
+
+def test_nothing_tunnels(rows):
+    for r in rows.values():
+        assert "TUNNELLED" not in r.action, r
+    for name in ("impact 100 m/s on the floor plane", "impact 1000 m/s on the floor plane",
+                 "impact 100 m/s particle on particle", "impact 1000 m/s particle on particle"):
+        assert "no tunnelling" in rows[name].action
+        assert rows[name].max_penetration < 0.6  # the hard core holds (0.5 r) within a step
+    # 1000 m/s at dt 2e-4 is 10 radii per step: the world substeps to half a radius per substep
+    m = re.search(r"substepped x1\.\.(\d+)", rows["impact 1000 m/s on the floor plane"].action)
+    assert m and int(m.group(1)) >= 20
+
+
+def test_step_size_limits(rows):
+    refused = rows["dt at 1.5x the stable limit"]
+    assert refused.action.startswith("refused: world.dt:") and "stable limit" in refused.action
+    assert rows["dt at 1.5x the stable limit, substeps auto"].action.startswith("substepped x")
+    assert rows["stiff contacts (stiffness x1e3 at dt 2e-4)"].action.startswith("substepped x")
+
+
+def test_passive_cases_do_not_gain_energy(rows):
+    # These start without overlaps: any energy gain would be the integrator's, not stored springs.
+    for name in ("stiff contacts (stiffness x1e3 at dt 2e-4)", "dt at 0.9x the stable limit",
+                 "dt at 1.5x the stable limit, substeps auto", "mass ratio 1:1e5 (heavy sphere on the pile)",
+                 "impact 1000 m/s on the floor plane"):
+        r = rows[name]
+        assert r.energy_growth <= 1e-3 * r.e0, r
+
+
+def test_overlaps_are_released_at_the_speed_cap(rows):
+    for name in ("coincident centres (10 at one point)", "deep initial overlaps (spacing 0.5 r)",
+                 "dense packing (100 centres in one 2r cell), sorted"):
+        assert "separation speed clamped at 10 m/s" in rows[name].action
+
+
+def test_slots_grid_reports_drops_in_dense_packing(rows):
+    assert rows["dense packing (100 centres in one 2r cell), slots"].dropped > 0
+    assert rows["dense packing (100 centres in one 2r cell), sorted"].dropped == 0
+
+
+def test_heavy_bodies_are_warned_about_and_held_by_the_hard_core(rows):
+    r = rows["mass ratio 1:1e5 (heavy sphere on the pile)"]
+    assert "warned: heaviest particle" in r.action and r.max_penetration < 0.6
