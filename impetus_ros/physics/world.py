@@ -79,6 +79,7 @@ class World:
         self.r_max = float(self.radius.max()) if n else 0.0
         self.gravity = np.array(scene.gravity, dtype=np.float64)
         self.restitution = scene.restitution
+        self._zeta_for = None
         self.friction = scene.friction
         self.stiffness = scene.stiffness
         self.v_cap = scene.max_separation_speed
@@ -166,7 +167,10 @@ class World:
         return n
 
     def _zeta(self) -> float:
-        return damping_for_restitution(self.restitution)
+        # damping_for_restitution bisects: cache it per restitution value (set_material changes it)
+        if self._zeta_for != self.restitution:
+            self._zeta_value, self._zeta_for = damping_for_restitution(self.restitution), self.restitution
+        return self._zeta_value
 
     # ---- public API ---------------------------------------------------------------------------
     @property
