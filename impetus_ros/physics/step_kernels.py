@@ -143,12 +143,43 @@ def make_step_kernel(var: Variant):
         return fn + ft, wp.cross(n * (-ri), ft), c * (m_eff * im), delta
 
     @wp.func
+    def fixed_body_contact(n: vec3, delta: scalar, vrel: vec3, wi: vec3, ri: scalar, im: scalar,
+                           ii: scalar, share: scalar, k: scalar, zeta: scalar, e: scalar, mu: scalar,
+                           dt: scalar, v_cap: scalar, v_rest: scalar):
+        """Contact with a body that does not move in response (a plane, the kinematic ball):
+        (force or impulse, torque, position correction) on the particle."""
+        vcp = vrel + wp.cross(wi, n * (-ri))
+        fn, ft, c = contact_response(n, delta, HARD_CORE * ri, vrel, vcp, one / im,
+                                     one / (im + ri * ri * ii), share, k, zeta, e, mu, dt, v_cap,
+                                     v_rest)
+        return fn + ft, wp.cross(n * (-ri), ft), c
+
+    @wp.func
     def record_pair(i: int, j: int, pairs: wp.array(dtype=wp.vec2i),
                     pair_count: wp.array(dtype=wp.int32)):
         if j > i:
             slot = wp.atomic_add(pair_count, 0, 1)
             if slot < pairs.shape[0]:
                 pairs[slot] = wp.vec2i(i, j)
+
+    @wp.func
+    def add_neighbour(i: int, j: int, xi: vec3, vi: vec3, wi: vec3, ri: scalar, im: scalar,
+                      ii: scalar, x: wp.array(dtype=vec3), v: wp.array(dtype=vec3),
+                      w: wp.array(dtype=vec3), radius: wp.array(dtype=scalar),
+                      inv_mass: wp.array(dtype=scalar), inv_inertia: wp.array(dtype=scalar),
+                      ncontact: wp.array(dtype=wp.int32), k: scalar, zeta: scalar, e: scalar,
+                      mu: scalar, gravity: vec3, dt: scalar, v_cap: scalar, v_rest: scalar,
+                      pairs: wp.array(dtype=wp.vec2i), pair_count: wp.array(dtype=wp.int32),
+                      f: vec3, tau: vec3, dx: vec3, pen: scalar, count: int):
+        """Add candidate neighbour j's contact (if touching) to particle i's running sums."""
+        fp, tp, cp, delta = pair_contact(i, j, xi, vi, wi, ri, im, ii, x, v, w, radius, inv_mass,
+                                         inv_inertia, ncontact, k, zeta, e, mu, gravity, dt, v_cap,
+                                         v_rest)
+        if delta > zero:
+            if wp.static(RECORD):
+                record_pair(i, j, pairs, pair_count)
+            return f + fp, tau + tp, dx + cp, wp.max(pen, delta), count + 1
+        return f, tau, dx, pen, count
 
     @wp.kernel(module="unique")
     def step(
@@ -194,14 +225,11 @@ def make_step_kernel(var: Variant):
                 n = vec3(pl[0], pl[1], pl[2])
                 delta = ri - (wp.dot(n, xi) + pl[3])
                 if delta > zero:
-                    vcp = vi + wp.cross(wi, n * (-ri))
-                    m_eff = one / im
-                    mt_eff = one / (im + ri * ri * ii)
-                    fn, ft, c = contact_response(n, delta, HARD_CORE * ri, vi, vcp, m_eff, mt_eff,
-                                                 share_i, k, zeta, e, mu, dt, v_cap, v_rest)
-                    f = f + fn + ft
-                    tau = tau + wp.cross(n * (-ri), ft)
-                    dx = dx + c
+                    fb, tb, cb = fixed_body_contact(n, delta, vi, wi, ri, im, ii, share_i, k, zeta,
+                                                    e, mu, dt, v_cap, v_rest)
+                    f = f + fb
+                    tau = tau + tb
+                    dx = dx + cb
                     pen = wp.max(pen, delta)
                     count += 1
 
@@ -213,15 +241,11 @@ def make_step_kernel(var: Variant):
                 n = vec3(zero, zero, one)
                 if dist > scalar(1.0e-9) * (ri + ball_radius):
                     n = d / dist
-                vrel = vi - ball_vel
-                vcp = vrel + wp.cross(wi, n * (-ri))
-                m_eff = one / im
-                mt_eff = one / (im + ri * ri * ii)
-                fn, ft, c = contact_response(n, delta, HARD_CORE * ri, vrel, vcp, m_eff, mt_eff,
-                                             share_i, k, zeta, e, mu, dt, v_cap, v_rest)
-                f = f + fn + ft
-                tau = tau + wp.cross(n * (-ri), ft)
-                dx = dx + c
+                fb, tb, cb = fixed_body_contact(n, delta, vi - ball_vel, wi, ri, im, ii, share_i,
+                                                k, zeta, e, mu, dt, v_cap, v_rest)
+                f = f + fb
+                tau = tau + tb
+                dx = dx + cb
                 pen = wp.max(pen, delta)
                 count += 1
 
@@ -231,17 +255,10 @@ def make_step_kernel(var: Variant):
                 query = wp.hash_grid_query(grid, qp, float(ri + r_max) * 1.0001)
                 for j in query:
                     if j != i:
-                        fp, tp, cp, delta = pair_contact(i, j, xi, vi, wi, ri, im, ii, x, v, w, radius,
-                                                         inv_mass, inv_inertia, ncontact, k, zeta, e,
-                                                         mu, gravity, dt, v_cap, v_rest)
-                        if delta > zero:
-                            f = f + fp
-                            tau = tau + tp
-                            dx = dx + cp
-                            pen = wp.max(pen, delta)
-                            count += 1
-                            if wp.static(RECORD):
-                                record_pair(i, j, pairs, pair_count)
+                        f, tau, dx, pen, count = add_neighbour(
+                            i, j, xi, vi, wi, ri, im, ii, x, v, w, radius, inv_mass, inv_inertia,
+                            ncontact, k, zeta, e, mu, gravity, dt, v_cap, v_rest, pairs, pair_count,
+                            f, tau, dx, pen, count)
             else:
                 rel = (xi - slot_lower) * slot_inv_cell
                 cx = int(wp.floor(rel[0]))
@@ -260,18 +277,10 @@ def make_step_kernel(var: Variant):
                         for s in range(filled):
                             j = slot_items[cell * slots_per_cell + s]
                             if j != i:
-                                fp, tp, cp, delta = pair_contact(
+                                f, tau, dx, pen, count = add_neighbour(
                                     i, j, xi, vi, wi, ri, im, ii, x, v, w, radius, inv_mass,
-                                    inv_inertia, ncontact, k, zeta, e, mu, gravity, dt,
-                                    v_cap, v_rest)
-                                if delta > zero:
-                                    f = f + fp
-                                    tau = tau + tp
-                                    dx = dx + cp
-                                    pen = wp.max(pen, delta)
-                                    count += 1
-                                    if wp.static(RECORD):
-                                        record_pair(i, j, pairs, pair_count)
+                                    inv_inertia, ncontact, k, zeta, e, mu, gravity, dt, v_cap,
+                                    v_rest, pairs, pair_count, f, tau, dx, pen, count)
 
         # Symplectic Euler: velocities first, then positions with the new velocities.
         if wp.static(DEM):
