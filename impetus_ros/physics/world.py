@@ -101,6 +101,7 @@ class World:
         self._pairs = wp.zeros(1, dtype=wp.vec2i, device=dev)
         self._pair_count = wp.zeros(1, dtype=wp.int32, device=dev)
         self._dummy_i32 = wp.zeros(1, dtype=wp.int32, device=dev)
+        self._launches = {}  # recorded step launches, per (variant, source, destination buffer)
         self._dt = scene.dt
         self.base_substeps = self._choose_substeps(scene.substeps, scene.dt)
         self.substeps = self.base_substeps
@@ -325,36 +326,63 @@ class World:
         if self.ball_position is not None:
             self.ball_position = self.ball_position + self.ball_velocity * dt
 
-    def _launch(self, var: Variant, src: _State, dst: _State, dt: float):
-        S, V = self.scalar, self.vec3
+    # Step-kernel arguments that can change between launches; the rest are fixed per buffer pair.
+    _VARYING = ("ball_pos", "ball_vel", "k", "zeta", "e", "mu", "gravity", "dt", "v_cap", "v_rest",
+                "step_index")
+
+    def _launch(self, var: Variant, src: _State, dst: _State, dt: float, cache: bool = True):
         if self._grid is not None:
             self._grid.build(src.x)
-        grid_id = self._grid.id if isinstance(self._grid, SortedGrid) else 0
-        slots = self._grid if isinstance(self._grid, SlotsGrid) else None
-        ball = self.scene.control_sphere
-        bp = self.ball_position if ball is not None else np.zeros(3)
-        bv = self.ball_velocity if ball is not None else np.zeros(3)
+        varying = self._varying_args(dt)
+        key = (var, id(src), id(dst))
+        cmd = self._launches.get(key) if cache else None
+        if cmd is None:
+            args = self._fixed_args(src, dst)
+            args.update(varying)
+            kernel = make_step_kernel(var)
+            names = [a.label for a in kernel.adj.args]
+            cmd = wp.launch(kernel, dim=self.count, device=self.device,
+                            inputs=[args[n] for n in names], record_cmd=True)
+            cmd.index = {n: names.index(n) for n in self._VARYING}
+            if cache:
+                self._launches[key] = cmd
+        else:  # replay the recorded launch: re-pack only what may have changed (cheaper)
+            for name, value in varying.items():
+                cmd.set_param_at_index(cmd.index[name], value)
+        cmd.launch()
+
+    def _varying_args(self, dt: float) -> dict:
+        S, V = self.scalar, self.vec3
+        ball = self.scene.control_sphere is not None
         # A resting contact's approach speed is what gravity adds in one step: no bounce from it.
         v_rest = 2.0 * float(np.linalg.norm(self.gravity)) * dt
-        wp.launch(
-            make_step_kernel(var), dim=self.count, device=self.device,
-            inputs=[
-                src.x, src.v, src.w, src.q, src.ncontact,
-                self._radius, self._inv_mass, self._inv_inertia,
-                self._planes, len(self.scene.planes),
-                V(*bp), V(*bv), S(ball["radius"] if ball else 0.0),
-                wp.uint64(grid_id), S(self.r_max),
-                slots.count if slots else self._dummy_i32, slots.items if slots else self._dummy_i32,
-                slots.lower_vec if slots else V(0.0, 0.0, 0.0),
-                slots.inv_cell if slots else S(1.0),
-                slots.dims_vec if slots else wp.vec3i(1, 1, 1),
-                slots.slots_per_cell if slots else 1,
-                S(self.stiffness), S(self._zeta()), S(self.restitution), S(self.friction),
-                V(*self.gravity), S(dt), S(self.v_cap), S(v_rest), self.steps,
-            ],
-            outputs=[dst.x, dst.v, dst.w, dst.q, dst.ncontact, self._penetration, self._bad,
-                     self._travel, self._pairs, self._pair_count],
-        )
+        return {"ball_pos": V(*(self.ball_position if ball else np.zeros(3))),
+                "ball_vel": V(*(self.ball_velocity if ball else np.zeros(3))),
+                "k": S(self.stiffness), "zeta": S(self._zeta()), "e": S(self.restitution),
+                "mu": S(self.friction), "gravity": V(*self.gravity), "dt": S(dt),
+                "v_cap": S(self.v_cap), "v_rest": S(v_rest), "step_index": self.steps}
+
+    def _fixed_args(self, src: _State, dst: _State) -> dict:
+        S, V = self.scalar, self.vec3
+        slots = self._grid if isinstance(self._grid, SlotsGrid) else None
+        ball = self.scene.control_sphere
+        return {
+            "x": src.x, "v": src.v, "w": src.w, "q": src.q, "ncontact": src.ncontact,
+            "radius": self._radius, "inv_mass": self._inv_mass, "inv_inertia": self._inv_inertia,
+            "planes": self._planes, "num_planes": len(self.scene.planes),
+            "ball_radius": S(ball["radius"] if ball else 0.0),
+            "grid": wp.uint64(self._grid.id if isinstance(self._grid, SortedGrid) else 0),
+            "r_max": S(self.r_max),
+            "slot_count": slots.count if slots else self._dummy_i32,
+            "slot_items": slots.items if slots else self._dummy_i32,
+            "slot_lower": slots.lower_vec if slots else V(0.0, 0.0, 0.0),
+            "slot_inv_cell": slots.inv_cell if slots else S(1.0),
+            "slot_dims": slots.dims_vec if slots else wp.vec3i(1, 1, 1),
+            "slots_per_cell": slots.slots_per_cell if slots else 1,
+            "x_out": dst.x, "v_out": dst.v, "w_out": dst.w, "q_out": dst.q,
+            "ncontact_out": dst.ncontact, "penetration": self._penetration, "bad": self._bad,
+            "travel": self._travel, "pairs": self._pairs, "pair_count": self._pair_count,
+        }
 
     def _check_finite(self):
         bad = self._bad.numpy()
@@ -372,7 +400,7 @@ class World:
             self._pairs = wp.zeros(PAIR_CAPACITY, dtype=wp.vec2i, device=self.device)
         self._pair_count.zero_()
         scratch = _State(self.count, self.precision, self.device)
-        self._launch(self.variant(record_pairs=True), self._a, scratch, self.dt_sub)
+        self._launch(self.variant(record_pairs=True), self._a, scratch, self.dt_sub, cache=False)
         k = int(self._pair_count.numpy()[0])
         if k > PAIR_CAPACITY:
             raise RuntimeError(f"{k} pairs exceed the test hook's capacity {PAIR_CAPACITY}")
