@@ -44,6 +44,7 @@ def main(argv=None) -> int:
     import rclpy
     from diagnostic_msgs.msg import DiagnosticArray
     from rosgraph_msgs.msg import Clock
+    from std_srvs.srv import SetBool
 
     from impetus_ros.bag import inspect
 
@@ -58,7 +59,8 @@ def main(argv=None) -> int:
     procs = {"recorder": spawn("recorder", ["impetus_ros.bag.recorder", "-o", str(bag)], out)}
     time.sleep(1.0)  # let the recorder's node come up before the first message
     procs["sim_node"] = spawn("sim_node", ["impetus_ros.ros.sim_node", "--ros-args",
-                                           "-p", f"scene:={args.scene}", "-p", f"device:={args.device}"], out)
+                                           "-p", f"scene:={args.scene}", "-p", f"device:={args.device}",
+                                           "-p", "paused:=true"], out)
     procs["ball_driver"] = spawn("ball_driver", ["impetus_ros.ros.ball_driver", "--path", "figure8",
                                                  "--speed", "0.4", "--height", "0.07"], out)
 
@@ -74,6 +76,18 @@ def main(argv=None) -> int:
 
     node.create_subscription(Clock, "/clock", on_clock, 10)
     node.create_subscription(DiagnosticArray, "/diagnostics", on_diag, 10)
+    # The node starts paused; run it once the recorder listens to every topic, so the bag
+    # starts at t = 0.
+    print("    waiting for sim_node and the recorder to find each other ...", flush=True)
+    pause = node.create_client(SetBool, "/sim_node/pause")
+    end = time.monotonic() + 120
+    while time.monotonic() < end and not (
+            pause.service_is_ready() and all(
+                "impetus_recorder" in {i.node_name for i in node.get_subscriptions_info_by_topic(t)}
+                for t in ("/particles/poses", "/particles/markers", "/clock", "/diagnostics"))):
+        rclpy.spin_once(node, timeout_sec=0.1)
+    fut = pause.call_async(SetBool.Request(data=False))
+    rclpy.spin_until_future_complete(node, fut, timeout_sec=10)
     start, last_print, ok = time.monotonic(), 0.0, True
     try:
         while latest["t"] < args.sim_seconds:

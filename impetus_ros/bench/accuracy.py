@@ -9,7 +9,8 @@ Analytic scenes (error against theory):
   oblique   plane impacts at 20..70 deg from the normal: rebound tangential velocity and spin
             against rigid-body impact theory with Coulomb friction, worst angle, relative to |v|
 Many-particle scenes (error against a float64 reference run at a quarter of the smallest dt):
-  dense_pile (10,648 spheres) and default (2,560): top-surface height profile (RMS, in radii),
+  dense_pile (10,648 spheres) and default (2,560): top-surface height profile (8x8 bins, 90th
+  percentile of particle tops per bin; RMS difference in radii),
   packing fraction, kinetic-energy history (RMS / peak), max penetration (in radii).
 Each row: scene, solver, grid, precision, dt, wall seconds per simulated second, errors.
 Writes results/accuracy_<device>.{csv,json,png,md}.
@@ -136,8 +137,14 @@ def pile_metrics(w, ke_history):
     lo, hi = x[:, :2].min(axis=0), x[:, :2].max(axis=0)
     bins = 8
     ij = np.clip(((x[:, :2] - lo) / (hi - lo + 1e-12) * bins).astype(int), 0, bins - 1)
+    # top surface per bin: the 90th percentile of the particle tops, so one particle still
+    # bouncing does not define the height of a bin (the max would)
+    top = x[:, 2] + r
     height = np.zeros((bins, bins))
-    np.maximum.at(height, (ij[:, 0], ij[:, 1]), x[:, 2] + r)
+    for a in range(bins):
+        for b in range(bins):
+            sel = top[(ij[:, 0] == a) & (ij[:, 1] == b)]
+            height[a, b] = np.percentile(sel, 90) if len(sel) else 0.0
     # packing fraction of the pile's central core: sphere volume of centres inside / core volume
     centre = 0.5 * (lo + hi)
     half = 0.25 * (hi - lo)

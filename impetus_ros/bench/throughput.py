@@ -40,7 +40,7 @@ def scene(points, solver, grid, planes=True, ball=True, friction=True, device="c
     world = {"dt": 1e-4, "solver": solver, "grid": grid, "device": device}
     if grid == "slots":  # fixed grid sized to the domain, with room for the pile to spread
         cell = 2 * RADIUS
-        margin = np.array([0.3, 0.3, 4 * cell])
+        margin = np.array([hi[0] - lo[0] + 0.3, hi[1] - lo[1] + 0.3, 4 * cell])  # 3x as wide
         dims = [int(np.ceil((h - l + 2 * m) / cell)) for l, h, m in zip(lo, hi, margin)]
         world["slots_grid"] = {"dims": dims, "lower": (lo - margin).tolist(), "cell_size": cell,
                                "slots_per_cell": 4}

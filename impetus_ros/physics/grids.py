@@ -16,7 +16,10 @@ from .step_kernels import make_cast_kernel, make_slots_build_kernel, scalar_type
 class SortedGrid:
     name = "grid_build[sorted]"
 
-    def __init__(self, count: int, cell_size: float, precision: str, device, hash_dim: int = 128):
+    def __init__(self, count: int, cell_size: float, precision: str, device, hash_dim: int | None = None):
+        # Hash table of dim^3 cells: past ~1M particles a 128^3 table aliases distant cells onto
+        # each other and every query walks their particles too; 256^3 costs 134 MB.
+        hash_dim = hash_dim or (128 if count <= 1_000_000 else 256)
         self.cell_size = float(cell_size)
         self.precision = precision
         self.device = device

@@ -17,6 +17,8 @@ import warp as wp
 INT_MAX = 2147483647
 # dem: overlaps never grow past this fraction of the smaller radius (see contact_response).
 HARD_CORE_FRACTION = 0.5
+# impulse: fraction of an overlap the separating velocity removes per step (Baumgarte bias)
+BAUMGARTE = 0.2
 
 
 @dataclass(frozen=True)
@@ -92,12 +94,15 @@ def make_step_kernel(var: Variant):
             fn = wp.max(fn, (target - vn) * m_eff / (dt * share))
             fn = wp.max(fn, zero)  # never pull
         else:
-            if vn < zero:
-                ee = e
-                if -vn < v_rest:  # resting contact: no bounce from gravity's own velocity
-                    ee = zero
-                fn = -(one + ee) * vn * m_eff / share
-            corr = wp.min(scalar(0.2) * delta, v_cap * dt) / share
+            # Leave at -e * vn (restitution), and at least at a fraction of the overlap per step
+            # (Baumgarte bias): without it a single Jacobi pass cannot carry a pile's weight and
+            # every layer sinks into the one below.
+            ee = e
+            if -vn < v_rest:  # resting contact: no bounce from gravity's own velocity
+                ee = zero
+            target = wp.min(wp.max(-ee * vn, scalar(BAUMGARTE) * delta / dt), v_cap)
+            if target > vn:
+                fn = (target - vn) * m_eff / share
         ft = vec3(zero, zero, zero)
         if wp.static(FRICTION):
             vt = vcp - n * wp.dot(vcp, n)
