@@ -195,7 +195,14 @@ def main(argv=None):
     ap.add_argument("--skip-piles", action="store_true")
     ap.add_argument("--pile-time", type=float, default=None, help="simulated seconds per pile run")
     ap.add_argument("--out", type=Path, default=RESULTS)
+    ap.add_argument("--from-json", type=Path, default=None,
+                    help="only rewrite csv/md/png from an earlier run's json (e.g. one from a GPU "
+                         "machine without matplotlib)")
     args = ap.parse_args(argv)
+    if args.from_json:
+        d = json.loads(args.from_json.read_text())
+        tag = "cpu" if d["device"] == "cpu" else d["card"].replace(" ", "_")
+        return write(d["rows"], args.out, tag, d["card"], d["device"], d["date"])
     wp.config.quiet = True
     wp.init()
     device = args.device or ("cuda:0" if wp.get_cuda_device_count() else "cpu")
@@ -241,7 +248,8 @@ def main(argv=None):
     write(rows, args.out, tag, card, device)
 
 
-def write(rows, out: Path, tag, card, device):
+def write(rows, out: Path, tag, card, device, date=None):
+    date = date or time.strftime("%Y-%m-%d %H:%M")
     out.mkdir(parents=True, exist_ok=True)
     keys = sorted({k for r in rows for k in r}, key=lambda k: (k not in ("scene", "solver", "grid",
                   "precision", "dt", "wall_per_sim_s", "error"), k))
@@ -250,8 +258,7 @@ def write(rows, out: Path, tag, card, device):
         wr.writeheader()
         wr.writerows(rows)
     (out / f"accuracy_{tag}.json").write_text(json.dumps({"device": device, "card": card,
-                                                          "date": time.strftime("%Y-%m-%d %H:%M"),
-                                                          "rows": rows}, indent=1))
+                                                          "date": date, "rows": rows}, indent=1))
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
@@ -276,7 +283,7 @@ def write(rows, out: Path, tag, card, device):
         ax.axis("off")
     fig.suptitle(f"impetus_ros: error against run time on {card} ({device}); along each curve dt shrinks")
     fig.savefig(out / f"accuracy_{tag}.png", dpi=80)
-    lines = [f"Error against run time on **{card}** ({device}), {time.strftime('%Y-%m-%d %H:%M')}. "
+    lines = [f"Error against run time on **{card}** ({device}), {date}. "
              "Best configuration per scene for each error level: lowest wall time per simulated second.", "",
              "| scene | solver | grid | precision | dt | wall s / sim s | error | notes |",
              "|---|---|---|---|---:|---:|---:|---|"]

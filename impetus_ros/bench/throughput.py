@@ -122,7 +122,11 @@ def main(argv=None):
     ap.add_argument("--sizes", type=int, nargs="+", default=None)
     ap.add_argument("--min-time", type=float, default=None, help="seconds per measurement")
     ap.add_argument("--out", type=Path, default=RESULTS)
+    ap.add_argument("--from-json", type=Path, default=None, help="only rewrite the md from a json")
     args = ap.parse_args(argv)
+    if args.from_json:
+        d = json.loads(args.from_json.read_text())
+        return write(d["meta"], d["rows"], args.out)
     wp.config.quiet = True
     wp.init()
     device = args.device or ("cuda:0" if wp.get_cuda_device_count() else "cpu")
@@ -151,20 +155,28 @@ def main(argv=None):
             print(f"N={n:>8d}  {label:46s} {pps:10.3e} particle-steps/s  x{pps / base[1]:.2f} "
                   f"(vs rebuilt each step)  x{pps / base[64]:.2f} (vs as shipped)"
                   + (f"  dropped {r['dropped']}" if r["dropped"] else ""))
-    tag = "cpu" if not cuda else card.replace(" ", "_")
-    args.out.mkdir(parents=True, exist_ok=True)
     meta = {"device": device, "card": card, "warp": wp.__version__, "host": platform.node(),
             "date": time.strftime("%Y-%m-%d %H:%M"), "radius": RADIUS, "dt": 1e-4}
-    (args.out / f"throughput_{tag}.json").write_text(json.dumps({"meta": meta, "rows": rows}, indent=1))
-    lines = [f"Throughput on **{card}** ({device}), warp {wp.__version__}, {meta['date']}. "
-             "particle-steps/s (higher is better); ratio = ours / Warp's example_dem kernels.", "",
-             "| N | configuration | stages | particle-steps/s | vs warp (grid every step) | vs warp (as shipped) |",
-             "|---:|---|---|---:|---:|---:|"]
+    write(meta, rows, args.out)
+
+
+def write(meta, rows, out: Path):
+    card, device = meta["card"], meta["device"]
+    tag = "cpu" if device == "cpu" else card.replace(" ", "_")
+    out.mkdir(parents=True, exist_ok=True)
+    (out / f"throughput_{tag}.json").write_text(json.dumps({"meta": meta, "rows": rows}, indent=1))
+    lines = [f"Throughput on **{card}** ({device}), warp {meta['warp']}, {meta['date']}. "
+             "particle-steps/s (higher is better); ratio = ours / Warp's example_dem kernels "
+             "(same N, radius, lattice, device, process). `dropped`: particles the slots grid "
+             "lost at the end of the run (its speed then covers fewer contacts).", "",
+             "| N | configuration | stages | particle-steps/s | vs warp (grid every step) | "
+             "vs warp (as shipped) | dropped |", "|---:|---|---|---:|---:|---:|---:|"]
     for r in rows:
+        ratio = lambda k: f"{r[k]:.2f}" if k in r else "1 (baseline)"  # noqa: E731
         lines.append(f"| {r['n']} | {r['config']} | `{r['stages']}` | {r['pps']:.3e} | "
-                     f"{r.get('vs_warp_each_step', float('nan')):.2f} | {r.get('vs_warp_as_shipped', float('nan')):.2f} |")
-    (args.out / f"throughput_{tag}.md").write_text("\n".join(lines) + "\n")
-    print(f"wrote {args.out / f'throughput_{tag}.md'}")
+                     f"{ratio('vs_warp_each_step')} | {ratio('vs_warp_as_shipped')} | {r['dropped']} |")
+    (out / f"throughput_{tag}.md").write_text("\n".join(lines) + "\n")
+    print(f"wrote {out / f'throughput_{tag}.md'}")
 
 
 if __name__ == "__main__":
