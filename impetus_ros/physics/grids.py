@@ -7,19 +7,27 @@
 """
 from __future__ import annotations
 
+import math
+
 import numpy as np
 import warp as wp
 
 from .step_kernels import make_cast_kernel, make_slots_build_kernel, scalar_type
 
 
+def hash_dim_for(count: int) -> int:
+    """Cells per axis of the hash table: at least 8 cells per particle, so distant cells seldom
+    alias onto each other (a query then walks their particles too), and no bigger, because every
+    build clears the whole table (128^3 is 16 MB a step, most of a small scene's step time)."""
+    want = 2.0 * max(count, 1) ** (1.0 / 3.0)
+    return int(min(256, max(16, 2 ** math.ceil(math.log2(want)))))
+
+
 class SortedGrid:
     name = "grid_build[sorted]"
 
     def __init__(self, count: int, cell_size: float, precision: str, device, hash_dim: int | None = None):
-        # Hash table of dim^3 cells: past ~1M particles a 128^3 table aliases distant cells onto
-        # each other and every query walks their particles too; 256^3 costs 134 MB.
-        hash_dim = hash_dim or (128 if count <= 1_000_000 else 256)
+        hash_dim = hash_dim or hash_dim_for(count)
         self.cell_size = float(cell_size)
         self.precision = precision
         self.device = device
