@@ -14,8 +14,11 @@
   <exec_depend>rosgraph_msgs</exec_depend>
   <exec_depend>diagnostic_msgs</exec_depend>
   <exec_depend>rcl_interfaces</exec_depend>
+  <exec_depend>ament_index_python</exec_depend>
+  <exec_depend>launch_ros</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
   <exec_depend>python3-yaml</exec_depend>
+  <!-- NVIDIA Warp has no rosdep key: `pip install warp-lang` (pinned in requirements.txt). -->
 
   <test_depend>python3-pytest</test_depend>
 
