@@ -146,7 +146,7 @@ def test_parameters_accepted_and_refused_through_the_service(ros):
     assert set_("gravity", [0.0, 0.0, -1.62]).successful
     np.testing.assert_array_equal(node.world.gravity, [0, 0, -1.62])
     r = set_("restitution", 1.5)
-    assert not r.successful and "1.5" in r.reason or "range" in r.reason
+    assert not r.successful and "out of range" in r.reason
     assert node.world.restitution == 0.7
     r = set_("gravity", [0.0, 0.0])
     assert not r.successful and "gravity must be 3" in r.reason
