@@ -13,6 +13,7 @@ from pathlib import Path
 
 import numpy as np
 import rclpy
+from builtin_interfaces.msg import Time
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from geometry_msgs.msg import PoseArray, PoseStamped
 from rcl_interfaces.msg import (FloatingPointRange, IntegerRange, ParameterDescriptor,
@@ -190,7 +191,6 @@ class SimNode(Node):
         return cdr.split_stamp(self.sim_time)
 
     def _stamp_msg(self):
-        from builtin_interfaces.msg import Time
         sec, nsec = self._stamp()
         return Time(sec=sec, nanosec=nsec)
 
