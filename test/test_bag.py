@@ -165,3 +165,29 @@ def test_killed_recording_is_recovered_by_reindex(tmp_path):
         assert counts["/particles/poses"] >= 10  # 2 MiB of 143 kB PoseArrays
         for c, _, raw in r.messages(connections=[c for c in r.connections if c.topic == "/particles/poses"]):
             assert len(TYPESTORE.deserialize_cdr(raw, c.msgtype).poses) == 2560
+
+
+def test_sigint_closes_the_bag_cleanly(tmp_path):
+    bag = tmp_path / "interrupted"
+    node = subprocess.Popen([sys.executable, "-m", "impetus_ros.ros.sim_node", "--ros-args",
+                             "-p", f"scene:={SCENE}", "-p", "device:=cpu"],
+                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    rec = subprocess.Popen([sys.executable, "-m", "impetus_ros.bag.recorder", "-o", str(bag)],
+                           stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    try:
+        end = time.monotonic() + 60
+        while time.monotonic() < end and not (bag / "interrupted.mcap").exists():
+            time.sleep(0.1)
+        time.sleep(2.0)  # record a while
+        rec.send_signal(signal.SIGINT)
+        out, _ = rec.communicate(timeout=30)
+    finally:
+        node.send_signal(signal.SIGINT)
+        node.wait(30)
+        rec.kill()
+    assert rec.returncode == 0, out
+    meta = yaml.safe_load((bag / "metadata.yaml").read_text())["rosbag2_bagfile_information"]
+    counts = {t["topic_metadata"]["name"]: t["message_count"] for t in meta["topics_with_message_count"]}
+    assert counts["/particles/poses"] > 0 and counts["/clock"] > 0
+    with inspect.Reader(bag) as r:  # and it reads back whole
+        assert r.message_count == sum(counts.values())
