@@ -76,12 +76,11 @@ def make_step_kernel(var: Variant):
                          e: scalar, mu: scalar, dt: scalar, v_cap: scalar, v_rest: scalar):
         """Force (dem) or velocity impulse per unit mass-share (impulse) on i, normal and tangential.
 
-        Returns (normal part, tangential part, position correction) as vectors acting on i, in
-        force units for dem and impulse units (N s) for impulse.
+        Returns (normal part, tangential part) as vectors acting on i, in force units for dem
+        and impulse units (N s) for impulse.
         """
         vn = wp.dot(vrel, n)  # > 0: separating
         fn = zero
-        corr = zero
         if wp.static(DEM):
             fn = k * delta - scalar(2.0) * zeta * wp.sqrt(k * m_eff) * vn
             # Never push apart faster than v_cap (deep initial overlaps) ...
@@ -113,7 +112,7 @@ def make_step_kernel(var: Variant):
                 if wp.static(DEM):
                     stop = stop / dt
                 ft = vt * (-wp.min(mu * fn, stop) / s)
-        return n * fn, ft, n * corr
+        return n * fn, ft
 
     @wp.func
     def pair_contact(i: int, j: int, xi: vec3, vi: vec3, wi: vec3, ri: scalar, im: scalar,
@@ -122,14 +121,14 @@ def make_step_kernel(var: Variant):
                      inv_mass: wp.array(dtype=scalar), inv_inertia: wp.array(dtype=scalar),
                      ncontact: wp.array(dtype=wp.int32), k: scalar, zeta: scalar, e: scalar,
                      mu: scalar, gravity: vec3, dt: scalar, v_cap: scalar, v_rest: scalar):
-        """Contact of particle i with particle j: (force or impulse, torque, correction, overlap)."""
+        """Contact of particle i with particle j: (force or impulse, torque, overlap)."""
         d = xi - x[j]
         dist = wp.length(d)
         rj = radius[j]
         delta = ri + rj - dist
         fz = vec3(zero, zero, zero)
         if delta <= zero:
-            return fz, fz, fz, delta
+            return fz, fz, delta
         n = coincident_normal(i, j)
         if dist > scalar(1.0e-9) * (ri + rj):
             n = d / dist
@@ -142,22 +141,21 @@ def make_step_kernel(var: Variant):
         m_eff = one / (im + jm)
         mt_eff = one / (im + ri * ri * ii + jm + rj * rj * inv_inertia[j])
         share = scalar(wp.max(wp.max(ncontact[i], ncontact[j]), 1))
-        fn, ft, c = contact_response(n, delta, HARD_CORE * wp.min(ri, rj), vrel, vcp, m_eff,
+        fn, ft = contact_response(n, delta, HARD_CORE * wp.min(ri, rj), vrel, vcp, m_eff,
                                      mt_eff, share, k, zeta, e, mu, dt, v_cap, v_rest)
-        # Position correction is split by inverse mass, like the impulse itself.
-        return fn + ft, wp.cross(n * (-ri), ft), c * (m_eff * im), delta
+        return fn + ft, wp.cross(n * (-ri), ft), delta
 
     @wp.func
     def fixed_body_contact(n: vec3, delta: scalar, vrel: vec3, wi: vec3, ri: scalar, im: scalar,
                            ii: scalar, share: scalar, k: scalar, zeta: scalar, e: scalar, mu: scalar,
                            dt: scalar, v_cap: scalar, v_rest: scalar):
         """Contact with a body that does not move in response (a plane, the kinematic ball):
-        (force or impulse, torque, position correction) on the particle."""
+        (force or impulse, torque) on the particle."""
         vcp = vrel + wp.cross(wi, n * (-ri))
-        fn, ft, c = contact_response(n, delta, HARD_CORE * ri, vrel, vcp, one / im,
+        fn, ft = contact_response(n, delta, HARD_CORE * ri, vrel, vcp, one / im,
                                      one / (im + ri * ri * ii), share, k, zeta, e, mu, dt, v_cap,
                                      v_rest)
-        return fn + ft, wp.cross(n * (-ri), ft), c
+        return fn + ft, wp.cross(n * (-ri), ft)
 
     @wp.func
     def record_pair(i: int, j: int, pairs: wp.array(dtype=wp.vec2i),
@@ -175,16 +173,16 @@ def make_step_kernel(var: Variant):
                       ncontact: wp.array(dtype=wp.int32), k: scalar, zeta: scalar, e: scalar,
                       mu: scalar, gravity: vec3, dt: scalar, v_cap: scalar, v_rest: scalar,
                       pairs: wp.array(dtype=wp.vec2i), pair_count: wp.array(dtype=wp.int32),
-                      f: vec3, tau: vec3, dx: vec3, pen: scalar, count: int):
+                      f: vec3, tau: vec3, pen: scalar, count: int):
         """Add candidate neighbour j's contact (if touching) to particle i's running sums."""
-        fp, tp, cp, delta = pair_contact(i, j, xi, vi, wi, ri, im, ii, x, v, w, radius, inv_mass,
+        fp, tp, delta = pair_contact(i, j, xi, vi, wi, ri, im, ii, x, v, w, radius, inv_mass,
                                          inv_inertia, ncontact, k, zeta, e, mu, gravity, dt, v_cap,
                                          v_rest)
         if delta > zero:
             if wp.static(RECORD):
                 record_pair(i, j, pairs, pair_count)
-            return f + fp, tau + tp, dx + cp, wp.max(pen, delta), count + 1
-        return f, tau, dx, pen, count
+            return f + fp, tau + tp, wp.max(pen, delta), count + 1
+        return f, tau, pen, count
 
     @wp.kernel(module="unique")
     def step(
@@ -219,7 +217,6 @@ def make_step_kernel(var: Variant):
             vi = vi + gravity * dt  # impulses act on the velocity after this step's gravity
         f = vec3(zero, zero, zero)  # dem: force; impulse: momentum change
         tau = vec3(zero, zero, zero)
-        dx = vec3(zero, zero, zero)
         pen = zero
         count = int(0)
         share_i = scalar(wp.max(ncontact[i], 1))
@@ -230,11 +227,10 @@ def make_step_kernel(var: Variant):
                 n = vec3(pl[0], pl[1], pl[2])
                 delta = ri - (wp.dot(n, xi) + pl[3])
                 if delta > zero:
-                    fb, tb, cb = fixed_body_contact(n, delta, vi, wi, ri, im, ii, share_i, k, zeta,
+                    fb, tb = fixed_body_contact(n, delta, vi, wi, ri, im, ii, share_i, k, zeta,
                                                     e, mu, dt, v_cap, v_rest)
                     f = f + fb
                     tau = tau + tb
-                    dx = dx + cb
                     pen = wp.max(pen, delta)
                     count += 1
 
@@ -246,11 +242,10 @@ def make_step_kernel(var: Variant):
                 n = vec3(zero, zero, one)
                 if dist > scalar(1.0e-9) * (ri + ball_radius):
                     n = d / dist
-                fb, tb, cb = fixed_body_contact(n, delta, vi - ball_vel, wi, ri, im, ii, share_i,
+                fb, tb = fixed_body_contact(n, delta, vi - ball_vel, wi, ri, im, ii, share_i,
                                                 k, zeta, e, mu, dt, v_cap, v_rest)
                 f = f + fb
                 tau = tau + tb
-                dx = dx + cb
                 pen = wp.max(pen, delta)
                 count += 1
 
@@ -260,10 +255,10 @@ def make_step_kernel(var: Variant):
                 query = wp.hash_grid_query(grid, qp, float(ri + r_max) * 1.0001)
                 for j in query:
                     if j != i:
-                        f, tau, dx, pen, count = add_neighbour(
+                        f, tau, pen, count = add_neighbour(
                             i, j, xi, vi, wi, ri, im, ii, x, v, w, radius, inv_mass, inv_inertia,
                             ncontact, k, zeta, e, mu, gravity, dt, v_cap, v_rest, pairs, pair_count,
-                            f, tau, dx, pen, count)
+                            f, tau, pen, count)
             else:
                 rel = (xi - slot_lower) * slot_inv_cell
                 cx = int(wp.floor(rel[0]))
@@ -282,10 +277,10 @@ def make_step_kernel(var: Variant):
                         for s in range(filled):
                             j = slot_items[cell * slots_per_cell + s]
                             if j != i:
-                                f, tau, dx, pen, count = add_neighbour(
+                                f, tau, pen, count = add_neighbour(
                                     i, j, xi, vi, wi, ri, im, ii, x, v, w, radius, inv_mass,
                                     inv_inertia, ncontact, k, zeta, e, mu, gravity, dt, v_cap,
-                                    v_rest, pairs, pair_count, f, tau, dx, pen, count)
+                                    v_rest, pairs, pair_count, f, tau, pen, count)
 
         # Symplectic Euler: velocities first, then positions with the new velocities.
         if wp.static(DEM):
@@ -294,7 +289,7 @@ def make_step_kernel(var: Variant):
         else:
             v_new = vi + f * im
             w_new = wi + tau * ii
-        x_new = xi + v_new * dt + dx
+        x_new = xi + v_new * dt
         q_new = q[i]
         speed = wp.length(w_new)
         if speed * dt > scalar(1.0e-12):
