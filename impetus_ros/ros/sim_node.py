@@ -106,6 +106,8 @@ class SimNode(Node):
         self._rtf_window = [time.monotonic(), self.sim_time]
         self.rtf = 0.0
         self.published = {"poses": 0, "markers": 0, "clock": 0, "diagnostics": 0}
+        # SPHERE_LIST has one scale for all: the median diameter (radii are fixed per scene)
+        self.marker_diameter = 2.0 * float(np.median(w.radius)) if w.count else 0.0
         self.step_timer = self.create_timer(1.0 / self._p("rate_hz"), self._on_tick)
         self.pub_timer = self.create_timer(1.0 / self._p("publish_rate_hz"), self.publish_state)
         self.diag_timer = self.create_timer(1.0, self.publish_diagnostics)
@@ -210,8 +212,7 @@ class SimNode(Node):
             ball = None
             if w.ball_position is not None:
                 ball = (w.ball_position, w.scene.control_sphere["radius"])
-            diameter = 2.0 * float(np.median(w.radius)) if w.count else 0.0
-            self.pub_markers.publish(cdr.marker_array(stamp, frame, x, diameter,
+            self.pub_markers.publish(cdr.marker_array(stamp, frame, x, self.marker_diameter,
                                                       cdr.speed_colors(speed), ball, w.scene.planes))
             self.published["markers"] += 1
 
