@@ -13,6 +13,7 @@ from pathlib import Path
 import numpy as np
 import warp as wp
 
+from . import limits
 from .contact_law import critical_dt, damping_for_restitution
 from .grids import SlotsGrid, SortedGrid
 from .scene import Scene, SceneError, load_scene
@@ -25,11 +26,20 @@ log = logging.getLogger("impetus_ros.physics")
 STABILITY_SAFETY = 0.5
 PAIR_CAPACITY = 1 << 16
 MAX_TRAVEL = 0.5  # radii of the smallest particle a pair may close in by per substep
-MAX_SUBSTEPS = 10000  # contact pairs the record_pairs test hook can list
+MAX_SUBSTEPS = limits.MAX_SUBSTEPS
 
 
-class NonFiniteStateError(FloatingPointError):
-    """The state became NaN/Inf; names the first step and the particle where it happened."""
+class SimulationFault(FloatingPointError):
+    """The state can no longer be trusted; the message names the step, the particle and why.
+    Stepping must stop (a caller may reset)."""
+
+
+class NonFiniteStateError(SimulationFault):
+    """The state became NaN/Inf; names the first step and a particle bad at that step."""
+
+
+class RunawayStateError(SimulationFault):
+    """A finite but absurd speed (past limits.RUNAWAY_SPEED): an instability, not physics."""
 
 
 def resolve_device(name: str) -> str:
@@ -142,35 +152,46 @@ class World:
                         "into what it rests on. Raise material.stiffness above %.3g N/m",
                         self.mass.max(), overlap, self.stiffness, self.r_min, weight / (0.1 * self.r_min))
 
-    def stable_dt(self) -> float:
-        """Stable step of the stiffest contact (dem); infinite for the impulse solver."""
+    def stable_dt(self, restitution: float | None = None) -> float:
+        """Stable step of the stiffest contact (dem), at the world's restitution or the one given
+        (the damping it implies lowers the limit); infinite for the impulse solver."""
         if self.scene.solver != "dem" or self.count == 0:
             return math.inf
         m = float(self.mass.min())
         m_eff = 0.5 * m if self._has_pairs else m  # two of the lightest particles
-        return critical_dt(self.stiffness, m_eff, self._zeta())
+        return critical_dt(self.stiffness, m_eff, self._zeta(restitution))
 
-    def _choose_substeps(self, requested: int | None, dt: float) -> int:
-        limit = self.stable_dt()
+    def _choose_substeps(self, requested: int | None, dt: float,
+                         restitution: float | None = None, quiet: bool = False) -> int:
+        """Substeps for ``dt``: the requested count if it is stable, else automatic; SceneError
+        (key world.dt) when no count up to MAX_SUBSTEPS is stable."""
+        limit = self.stable_dt(restitution)
+        need = dt / limit if math.isfinite(limit) else 0.0
         if requested is not None:
-            if dt / requested > limit:
+            if need > requested:
                 raise SceneError(
                     f"world.dt: dt/substeps = {dt / requested:.3g} s exceeds the stable limit "
                     f"{limit:.3g} s of the stiffest contact (stiffness {self.stiffness:g}, lightest "
-                    f"mass {self.mass.min():.3g} kg); use substeps >= {math.ceil(dt / limit)} or 'auto'")
+                    f"mass {self.mass.min():.3g} kg); use substeps >= {math.ceil(need)} or 'auto'")
             return requested
-        if math.isinf(limit):
-            return 1
-        n = max(1, math.ceil(dt / (STABILITY_SAFETY * limit)))
-        if n > 1:
+        n = max(1, math.ceil(need / STABILITY_SAFETY)) if need < 1e12 else math.inf
+        if n > MAX_SUBSTEPS:
+            raise SceneError(
+                f"world.dt: dt {dt:.3g} s needs {n:.3g} substeps of the stable limit {limit:.3g} s "
+                f"(stiffness {self.stiffness:g}, lightest mass {self.mass.min():.3g} kg), more than "
+                f"{MAX_SUBSTEPS}: lower dt or the stiffness, or raise the lightest mass")
+        if n > 1 and not quiet:
             log.info("dt %.3g s is above %.0f%% of the stable limit %.3g s: running %d substeps of %.3g s",
                      dt, 100 * STABILITY_SAFETY, limit, n, dt / n)
         return n
 
-    def _zeta(self) -> float:
+    def _zeta(self, restitution: float | None = None) -> float:
+        e = self.restitution if restitution is None else restitution
+        if e != self.restitution:
+            return damping_for_restitution(e)
         # damping_for_restitution bisects: cache it per restitution value (set_material changes it)
-        if self._zeta_for != self.restitution:
-            self._zeta_value, self._zeta_for = damping_for_restitution(self.restitution), self.restitution
+        if self._zeta_for != e:
+            self._zeta_value, self._zeta_for = damping_for_restitution(e), e
         return self._zeta_value
 
     # ---- public API ---------------------------------------------------------------------------
@@ -182,16 +203,51 @@ class World:
     def dt_sub(self) -> float:
         return self._dt / self.substeps
 
+    @property
+    def has_control_sphere(self) -> bool:
+        return self.scene.control_sphere is not None
+
+    @property
+    def control_sphere_radius(self) -> float | None:
+        return self.scene.control_sphere["radius"] if self.has_control_sphere else None
+
+    @property
+    def planes(self) -> np.ndarray:
+        """(P, 4) unit normal and offset of each plane n.x + offset = 0 (a copy)."""
+        return self.scene.planes.copy()
+
+    def configure(self, *, dt: float | None = None, restitution: float | None = None,
+                  friction: float | None = None, gravity=None, dry_run: bool = False):
+        """Change several settings at once, checked together as they will be (a new restitution
+        changes the damping and so the stable step a new dt is checked against). Raises
+        ValueError with the reason and changes nothing if any is refused; ``dry_run`` only checks.
+        Takes effect at the next step."""
+        new_dt = self._dt if dt is None else limits.DT.check(dt, "dt")
+        e = self.restitution if restitution is None else limits.RESTITUTION.check(restitution, "restitution")
+        mu = self.friction if friction is None else limits.FRICTION.check(friction, "friction")
+        g = self.gravity
+        if gravity is not None:
+            g = np.asarray(gravity, dtype=np.float64).reshape(-1)
+            if g.shape != (3,):
+                raise ValueError(f"gravity must be 3 values, got {g.size}")
+            for i, c in enumerate(g):
+                limits.GRAVITY_COMPONENT.check(float(c), f"gravity[{i}]")
+        try:
+            substeps = self._choose_substeps(self.scene.substeps, new_dt, e, quiet=dry_run)
+        except SceneError as exc:
+            why = str(exc).removeprefix("world.dt: ")
+            if restitution is not None and dt is None:
+                why = f"restitution {e:g} changes the damping: {why}"
+            raise ValueError(why) from None
+        if dry_run:
+            return
+        self._dt, self.base_substeps = float(new_dt), substeps
+        self.restitution, self.friction, self.gravity = float(e), float(mu), g.copy()
+        self._speed_substeps()
+
     def set_dt(self, dt: float):
         """New physics step; substeps follow the scene's rule (auto, or refused past the limit)."""
-        if not (dt > 0.0 and math.isfinite(dt)):
-            raise ValueError(f"dt must be finite and > 0, got {dt}")
-        try:
-            substeps = self._choose_substeps(self.scene.substeps, dt)
-        except SceneError as exc:
-            raise ValueError(str(exc).removeprefix("world.dt: ")) from None
-        self._dt, self.base_substeps = float(dt), substeps
-        self._speed_substeps()
+        self.configure(dt=dt)
 
     def variant(self, record_pairs: bool = False) -> Variant:
         return Variant(
@@ -261,30 +317,10 @@ class World:
 
     def set_material(self, restitution: float | None = None, friction: float | None = None):
         """Takes effect at the next step; friction 0 switches to the variant without friction."""
-        if restitution is not None:
-            if not 0.0 <= restitution <= 1.0:
-                raise ValueError(f"restitution must be in [0, 1], got {restitution}")
-            self.restitution = float(restitution)
-        if friction is not None:
-            if not (friction >= 0.0 and math.isfinite(friction)):
-                raise ValueError(f"friction must be finite and >= 0, got {friction}")
-            self.friction = float(friction)
+        self.configure(restitution=restitution, friction=friction)
 
     def set_gravity(self, gravity):
-        g = np.asarray(gravity, dtype=np.float64).reshape(3)
-        if not np.all(np.isfinite(g)):
-            raise ValueError(f"gravity must be finite, got {g.tolist()}")
-        self.gravity = g
-
-    def set_substeps(self, substeps: int):
-        if substeps < 1:
-            raise ValueError(f"substeps must be >= 1, got {substeps}")
-        limit = self.stable_dt()
-        if self._dt / substeps > limit:
-            raise ValueError(f"dt/substeps = {self._dt / substeps:.3g} s exceeds the stable limit "
-                             f"{limit:.3g} s; need substeps >= {math.ceil(self._dt / limit)}")
-        self.base_substeps = int(substeps)
-        self._speed_substeps()
+        self.configure(gravity=gravity)
 
     def _speed_substeps(self):
         """Substeps so that no two bodies close in by more than MAX_TRAVEL radii per substep:

@@ -1,0 +1,66 @@
+"""One rule per quantity: the accepted range of every number a scene file, the World API or a node
+parameter can set. The scene loader, World's setters and sim_node's parameter descriptors all read
+this table, so a value refused in one place is refused in all of them, with the same words.
+
+The bounds are wide enough for any granular scene we can simulate and narrow enough that float32
+state cannot overflow and the automatic substep count stays finite (see MAX_SUBSTEPS in world.py).
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+
+@dataclass(frozen=True)
+class Range:
+    lo: float
+    hi: float
+    unit: str = ""
+    lo_open: bool = False  # lo itself excluded (a strictly positive quantity)
+
+    def check(self, value: float, name: str) -> float:
+        """``value`` as a float, or ValueError saying why not (the name, the rule, a short quote)."""
+        if isinstance(value, bool) or not isinstance(value, (int, float)):
+            raise ValueError(f"{name} must be a number, got {type(value).__name__}")
+        v = float(value)
+        if not math.isfinite(v):
+            raise ValueError(f"{name} must be finite, got {v}")
+        if (v <= self.lo) if self.lo_open else (v < self.lo):
+            raise ValueError(f"{name} must be {'>' if self.lo_open else '>='} {self.lo:g}{self._u}, "
+                             f"got {v:.6g}")
+        if v > self.hi:
+            raise ValueError(f"{name} must be <= {self.hi:g}{self._u}, got {v:.6g}")
+        return v
+
+    @property
+    def _u(self) -> str:
+        return f" {self.unit}" if self.unit else ""
+
+    def text(self) -> str:
+        """The rule in words, for parameter descriptions and the README."""
+        lo = f"{'>' if self.lo_open else '>='} {self.lo:g}"
+        return f"{lo} and <= {self.hi:g}{self._u}"
+
+
+DT = Range(0.0, 0.1, "s", lo_open=True)
+RESTITUTION = Range(0.0, 1.0)
+FRICTION = Range(0.0, 10.0)
+STIFFNESS = Range(0.0, 1.0e10, "N/m", lo_open=True)
+DENSITY = Range(0.0, 1.0e5, "kg/m^3", lo_open=True)
+MASS = Range(1.0e-9, 1.0e9, "kg")
+RADIUS = Range(1.0e-5, 1.0e3, "m")
+GRAVITY_COMPONENT = Range(-1.0e3, 1.0e3, "m/s^2")
+COORDINATE = Range(-1.0e4, 1.0e4, "m")  # float32 still resolves a millimetre out here
+SPEED = Range(0.0, 1.0e4, "m/s")  # of an initial velocity, and of a kinematic body
+ANGULAR_SPEED = Range(0.0, 1.0e6, "rad/s")
+MAX_SEPARATION_SPEED = Range(0.0, 1.0e3, "m/s", lo_open=True)
+JITTER = Range(0.0, 1.0)  # fraction of the radius
+
+# A state speed past this is a runaway (an instability the limits above could not foresee), not
+# physics: an order of magnitude above any speed accepted as input.
+RUNAWAY_SPEED = 10.0 * SPEED.hi
+
+MAX_PARTICLES = 1 << 24  # 16.7 M: ~3.5 GB of device state and model
+MAX_SLOTS = 1 << 26  # slots-grid cells x slots per cell (256 MB of int32)
+MAX_SUBSTEPS = 10000  # per step, automatic or explicit: beyond it a step never ends in practice
+BYTES_PER_PARTICLE = 240  # device arrays a particle needs (both state buffers, model, grid)
