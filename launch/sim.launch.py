@@ -1,6 +1,9 @@
 """Launch sim_node with its scene and parameters as launch arguments.
 
     ros2 launch impetus_ros sim.launch.py scene:=/path/scene.yaml rate_hz:=100 rviz:=true
+
+sim_node publishes /clock, so it runs on wall time and is never given use_sim_time (it would wait
+for its own clock); RViz may follow that clock (rviz_use_sim_time:=true).
 """
 import os
 
@@ -11,7 +14,7 @@ from launch.conditions import IfCondition
 from launch.substitutions import LaunchConfiguration
 from launch_ros.actions import Node
 
-ARGS = {  # name: (default, description)
+NODE_ARGS = {  # sim_node parameters offered as launch arguments: name: (default, description)
     "scene": (os.path.join(get_package_share_directory("impetus_ros"), "config", "default.yaml"),
               "scene YAML file"),
     "device": ("auto", "auto | cpu | cuda | cuda:N"),
@@ -20,18 +23,21 @@ ARGS = {  # name: (default, description)
     "publish_rate_hz": ("30.0", "poses/markers publish rate"),
     "frame_id": ("world", "frame of the published messages"),
     "publish_clock": ("true", "publish /clock"),
-    "use_sim_time": ("false", "use /clock for this node's own time"),
+}
+VIEWER_ARGS = {
     "rviz": ("false", "also start RViz with config/impetus.rviz"),
+    "rviz_use_sim_time": ("false", "RViz on sim_node's /clock (needs publish_clock:=true)"),
 }
 
 
 def generate_launch_description():
-    args = [DeclareLaunchArgument(k, default_value=v, description=d) for k, (v, d) in ARGS.items()]
-    params = {k: LaunchConfiguration(k) for k in ARGS if k != "rviz"}
+    args = [DeclareLaunchArgument(k, default_value=v, description=d)
+            for k, (v, d) in {**NODE_ARGS, **VIEWER_ARGS}.items()]
     rviz_config = os.path.join(get_package_share_directory("impetus_ros"), "config", "impetus.rviz")
     return LaunchDescription(args + [
         Node(package="impetus_ros", executable="sim_node", name="sim_node", output="screen",
-             parameters=[params]),
+             parameters=[{k: LaunchConfiguration(k) for k in NODE_ARGS}]),
         Node(package="rviz2", executable="rviz2", arguments=["-d", rviz_config],
+             parameters=[{"use_sim_time": LaunchConfiguration("rviz_use_sim_time")}],
              condition=IfCondition(LaunchConfiguration("rviz"))),
     ])

@@ -1,5 +1,6 @@
 """sim_node in-process, over real DDS on localhost: topics, control ball, parameters, services."""
 import math
+import time
 from pathlib import Path
 
 import numpy as np
@@ -20,30 +21,43 @@ SCENE = str(Path(__file__).parent / "scenes" / "small_box.yaml")
 
 
 @pytest.fixture
-def ros():
-    rclpy.init()
-    node = SimNode(parameter_overrides=[Parameter("scene", value=SCENE),
-                                        Parameter("rate_hz", value=100.0),
-                                        Parameter("steps_per_tick", value=4)])
-    peer = rclpy.create_node("test_peer")
-    ex = SingleThreadedExecutor()
-    ex.add_node(node)
-    ex.add_node(peer)
+def ros_node():
+    """start(**overrides) -> (node, peer, spin_until): sim_node on the small scene (100 Hz, 4 steps a
+    tick unless overridden) and a peer node, spun by one executor; torn down after the test."""
+    made = []
 
-    def spin_until(cond, timeout=10.0):
-        import time
-        end = time.monotonic() + timeout
-        while time.monotonic() < end:
-            ex.spin_once(timeout_sec=0.02)
-            if cond():
-                return True
-        return False
+    def start(scene=SCENE, **overrides):
+        rclpy.init()
+        params = {"scene": scene, "rate_hz": 100.0, "steps_per_tick": 4}
+        params.update(overrides)
+        node = SimNode(parameter_overrides=[Parameter(k, value=v) for k, v in params.items()])
+        peer = rclpy.create_node("test_peer")
+        ex = SingleThreadedExecutor()
+        ex.add_node(node)
+        ex.add_node(peer)
+        made.append((ex, node, peer))
 
-    yield node, peer, spin_until
-    ex.shutdown()
-    node.destroy_node()
-    peer.destroy_node()
+        def spin_until(cond, timeout=10.0):
+            end = time.monotonic() + timeout
+            while time.monotonic() < end:
+                ex.spin_once(timeout_sec=0.02)
+                if cond():
+                    return True
+            return False
+
+        return node, peer, spin_until
+
+    yield start
+    for ex, node, peer in made:
+        ex.shutdown()
+        node.destroy_node()
+        peer.destroy_node()
     rclpy.try_shutdown()
+
+
+@pytest.fixture
+def ros(ros_node):
+    return ros_node()
 
 
 def collect(peer, msg_type, topic):
@@ -77,10 +91,32 @@ def test_topics_arrive_with_types_counts_and_frame(ros):
     assert all(b > a for a, b in zip(stamps, stamps[1:]))
     keys = {kv.key for kv in diags[-1].status[0].values}
     assert {"particles", "device", "step_time_ms", "real_time_factor", "dropped_particles",
-            "max_penetration", "kinetic_energy"} <= keys
-    # positions on the wire are the world's (stamped with the simulation time)
-    p = poses[-1].poses[0].position
-    assert math.isfinite(p.x) and abs(p.z) < 0.1
+            "max_penetration", "kinetic_energy", "steps_skipped"} <= keys
+
+
+def stamp_of(msg):
+    return msg.header.stamp.sec + 1e-9 * msg.header.stamp.nanosec
+
+
+def test_poses_on_the_wire_are_the_world_state_at_their_stamp(ros):
+    """Paused, the state holds still: a message stamped with the paused time carries exactly it."""
+    node, peer, spin_until = ros
+    poses = collect(peer, PoseArray, "particles/poses")
+    assert spin_until(lambda: node.world.time > 0.05 and poses)  # the layer is still settling
+    assert call(peer, spin_until, SetBool, "/sim_node/pause", SetBool.Request(data=True)).success
+    paused_at = node._stamp()
+    expected = node.world.state()["position"].astype(np.float64)  # float32 widens exactly
+
+    def stamped_now():
+        return [m for m in poses if (m.header.stamp.sec, m.header.stamp.nanosec) == paused_at]
+
+    assert spin_until(stamped_now)
+    got = np.array([[q.position.x, q.position.y, q.position.z] for q in stamped_now()[0].poses])
+    np.testing.assert_array_equal(got, expected)
+    # and the comparison tells states apart: the first message (earlier stamp) differs
+    first = poses[0]
+    assert stamp_of(first) < paused_at[0] + 1e-9 * paused_at[1]
+    assert not np.array_equal([[q.position.x, q.position.y, q.position.z] for q in first.poses], got)
 
 
 def test_nothing_is_encoded_without_subscribers(ros):

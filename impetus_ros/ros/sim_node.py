@@ -1,91 +1,83 @@
 """sim_node: steps the particle world on a timer and publishes it to ROS.
 
 A thin adapter: the physics lives in impetus_ros.physics (no ROS there); this file maps
-parameters, topics and services onto the World API, and writes the two big messages as
-numpy-built CDR bytes (impetus_ros.ros.cdr), only when someone subscribes.
+parameters (parameters.py), topics and services onto the World API, and writes the two big
+messages as numpy-built CDR bytes (cdr.py), only when someone subscribes. Stepping is bounded
+by a wall budget per tick (pacing.py); control poses are checked in ball_input.py; no callback
+lets an exception reach the executor (guards.py).
+
+Clocks: timers run on the steady wall clock (this node publishes /clock, so it never waits for
+one); everything about the simulation (stamps, the ball's hold timeout) is simulation time.
 """
 from __future__ import annotations
 
-import math
 import sys
 import time
-from pathlib import Path
 
 import numpy as np
 import rclpy
 from builtin_interfaces.msg import Time
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from geometry_msgs.msg import PoseArray, PoseStamped
-from rcl_interfaces.msg import (FloatingPointRange, IntegerRange, ParameterDescriptor,
-                                SetParametersResult)
+from rcl_interfaces.msg import SetParametersResult
 from rclpy._rclpy_pybind11 import RCLError
+from rclpy.clock import Clock as RclClock
+from rclpy.clock_type import ClockType
+from rclpy.exceptions import ParameterException
 from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rclpy.parameter import Parameter
-from rclpy.qos import QoSProfile, ReliabilityPolicy, HistoryPolicy
+from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rosgraph_msgs.msg import Clock
 from std_srvs.srv import SetBool, Trigger
 from visualization_msgs.msg import MarkerArray
 
-from impetus_ros.physics import NonFiniteStateError, SceneError, World
+from impetus_ros.physics import SimulationFault, World, limits
 
-from . import cdr
+from . import cdr, parameters
+from .ball_input import BallInput, PoseRefused
+from .guards import guarded, guarded_service, guarded_validator
+from .pacing import Pacer
+from .parameters import StartupRefused
+from .throttle import KindThrottle
 
-MAX_BALL_COORD = 1.0e4  # m: a pose farther than this is a bug upstream, not a ball position
-MAX_BALL_SPEED = 1.0e3  # m/s
-BALL_HOLD_AFTER = 0.5  # s without a pose: the ball stops (no dead reckoning into the void)
-
-
-def default_scene() -> str:
-    """The installed config/default.yaml (ament share dir), else the source tree's."""
-    try:
-        from ament_index_python.packages import get_package_share_directory
-        path = Path(get_package_share_directory("impetus_ros")) / "config" / "default.yaml"
-        if path.exists():
-            return str(path)
-    except Exception:  # not installed through colcon/ament: fall back to the source tree
-        pass
-    return str(Path(__file__).resolve().parents[2] / "config" / "default.yaml")
-
-
-def _double(lo, hi, text, step=0.0):
-    return ParameterDescriptor(description=text, floating_point_range=[
-        FloatingPointRange(from_value=float(lo), to_value=float(hi), step=step)])
+# Stepping may use this fraction of the timer period; the rest is for publishing and answering.
+WALL_BUDGET = 0.8
 
 
 class SimNode(Node):
     def __init__(self, **kwargs):
-        super().__init__("sim_node", **kwargs)
-        ro = dict(read_only=True)
-        self.declare_parameter("scene", default_scene(), ParameterDescriptor(
-            description="scene YAML file (read-only: restart to change)", **ro))
-        self.declare_parameter("device", "auto", ParameterDescriptor(
-            description="auto | cpu | cuda | cuda:N (read-only)", **ro))
         try:
-            self.world = World.from_scene(self.get_parameter("scene").value,
-                                          device=self._device_param())
-        except SceneError as exc:
-            raise SystemExit(f"sim_node: {exc}") from None
+            super().__init__("sim_node", **kwargs)
+        except ParameterException as exc:  # use_sim_time of a wrong type (rclpy declares it)
+            raise StartupRefused(f"sim_node: {exc}") from None
+        try:
+            self._setup()
+        except BaseException:
+            self.destroy_node()
+            raise
+
+    def _setup(self):
+        self._wall_clock = RclClock(clock_type=ClockType.STEADY_TIME)
+        self._run_on_wall_time()
+        scene, device = parameters.declare_setup(self)
+        try:
+            self.world = World.from_scene(scene, device=device)
+        except (ValueError, RuntimeError) as exc:  # SceneError, or a device warp cannot open
+            raise StartupRefused(f"sim_node: {exc}") from None
         w = self.world
-        self.declare_parameter("rate_hz", 50.0, _double(1.0, 1000.0, "physics timer rate"))
-        self.declare_parameter("dt", w.dt, _double(1e-6, 0.01, "physics step, s (checked "
-                                                   "against the stable limit of the stiffest contact)"))
-        self.declare_parameter("steps_per_tick", 0, ParameterDescriptor(
-            description="physics steps per timer tick; 0: real time (1 / (rate_hz * dt))",
-            integer_range=[IntegerRange(from_value=0, to_value=100000, step=1)]))
-        self.declare_parameter("publish_rate_hz", 30.0, _double(0.1, 1000.0,
-                                                                "poses/markers publish rate"))
-        self.declare_parameter("frame_id", "world", ParameterDescriptor(
-            description="header.frame_id of published messages; expected on control poses"))
-        self.declare_parameter("publish_clock", True, ParameterDescriptor(
-            description="publish simulation time on /clock"))
-        self.declare_parameter("restitution", w.restitution, _double(0.0, 1.0, "material restitution"))
-        self.declare_parameter("friction", w.friction, _double(0.0, 10.0, "Coulomb friction coefficient"))
-        self.declare_parameter("gravity", [float(g) for g in w.gravity], ParameterDescriptor(
-            description="gravity vector, m/s^2 (3 finite values, |g| <= 1000)"))
-        self.declare_parameter("paused", False, ParameterDescriptor(description="stop stepping"))
-        self.add_on_set_parameters_callback(self._validate)
-        self.add_post_set_parameters_callback(self._apply)
+        self.time_offset = 0.0  # sim time before the last reset: /clock never goes back
+        self.fault: str | None = None
+        self.ball = BallInput(self.sim_time)
+        self.pacer = Pacer()
+        self.reject = KindThrottle(lambda text: self.get_logger().warn(text))
+        self._step_wall = 0.0  # EMA of wall seconds per tick's stepping
+        self._rtf_window = [time.monotonic(), self.sim_time]
+        self.rtf = 0.0
+        self.published = {"poses": 0, "markers": 0, "clock": 0, "diagnostics": 0}
+        # Fixed per scene: SPHERE_LIST has one scale for all (the median diameter), and the planes.
+        self.marker_diameter = 2.0 * float(np.median(w.radius)) if w.count else 0.0
+        self.planes = w.planes
 
         reliable = QoSProfile(depth=2, reliability=ReliabilityPolicy.RELIABLE,
                               history=HistoryPolicy.KEEP_LAST)
@@ -93,71 +85,56 @@ class SimNode(Node):
         self.pub_markers = self.create_publisher(MarkerArray, "particles/markers", reliable)
         self.pub_clock = self.create_publisher(Clock, "/clock", 10)
         self.pub_diag = self.create_publisher(DiagnosticArray, "/diagnostics", 10)
-        self.create_subscription(PoseStamped, "control_sphere/pose", self._on_ball_pose, 10)
-        self.create_service(Trigger, "~/reset", self._on_reset)
-        self.create_service(SetBool, "~/pause", self._on_pause)
-        self.create_service(Trigger, "~/step", self._on_step)
 
-        self.time_offset = 0.0  # sim time before the last reset: /clock never goes back
-        self.fault: str | None = None
-        self._last_ball = None  # (stamp seconds, position) of the last accepted pose
-        self._last_ball_wall = None
-        self._step_wall = 0.0  # EMA of wall seconds per tick's stepping
-        self._rtf_window = [time.monotonic(), self.sim_time]
-        self.rtf = 0.0
-        self.published = {"poses": 0, "markers": 0, "clock": 0, "diagnostics": 0}
-        # SPHERE_LIST has one scale for all: the median diameter (radii are fixed per scene)
-        self.marker_diameter = 2.0 * float(np.median(w.radius)) if w.count else 0.0
-        self.step_timer = self.create_timer(1.0 / self._p("rate_hz"), self._on_tick)
-        self.pub_timer = self.create_timer(1.0 / self._p("publish_rate_hz"), self.publish_state)
-        self.diag_timer = self.create_timer(1.0, self.publish_diagnostics)
+        # Startup values take the same check and apply as any later change (which also makes
+        # the step and publish timers).
+        startup = parameters.declare_runtime(self, w)
+        why = parameters.refusal(startup, w)
+        if why:
+            raise StartupRefused(f"sim_node: {why}")
+        self.step_timer = self.pub_timer = None
+        self._apply(startup)
+        self.add_on_set_parameters_callback(guarded_validator(self, "parameter check", self._validate))
+        self.add_post_set_parameters_callback(guarded(self, "parameter apply", self._apply))
+
+        self.create_subscription(PoseStamped, "control_sphere/pose",
+                                 guarded(self, "control_sphere/pose", self._on_ball_pose), 10)
+        self.create_service(Trigger, "~/reset", guarded_service(self, "~/reset", self._on_reset))
+        self.create_service(SetBool, "~/pause", guarded_service(self, "~/pause", self._on_pause))
+        self.create_service(Trigger, "~/step", guarded_service(self, "~/step", self._on_step))
+        self.diag_timer = self._timer(1.0, self.publish_diagnostics, "diagnostics")
         self.get_logger().info(
             f"{w.count} particles on {w.device}, dt {w.dt:g} s x {w.substeps} substep(s); "
             f"stages: {' -> '.join(w.stages) or 'none'}")
+
+    def _run_on_wall_time(self):
+        if self.get_parameter("use_sim_time").value:
+            self.get_logger().warn(f"use_sim_time:=true ignored: {parameters.USE_SIM_TIME_REFUSED}")
+            self.set_parameters([Parameter("use_sim_time", value=False)])
+
+    def _timer(self, period_s: float, callback, what: str, old=None):
+        if old is not None:
+            self.destroy_timer(old)
+        return self.create_timer(period_s, guarded(self, what, callback), clock=self._wall_clock)
 
     # ---- parameters ---------------------------------------------------------------------------
     def _p(self, name):
         return self.get_parameter(name).value
 
-    def _device_param(self):
-        d = self.get_parameter("device").value
-        return None if d == "auto" else d
-
     def _validate(self, params: list[Parameter]) -> SetParametersResult:
-        """Reasons beyond the declared ranges (which rclpy checks itself)."""
-        for p in params:
-            if p.name == "gravity":
-                g = list(p.value) if p.value is not None else []
-                if len(g) != 3 or not all(math.isfinite(x) and abs(x) <= 1000 for x in g):
-                    return SetParametersResult(successful=False, reason=(
-                        f"gravity must be 3 finite values with |g_i| <= 1000, got {g}"))
-            elif p.name == "frame_id" and not p.value:
-                return SetParametersResult(successful=False, reason="frame_id must not be empty")
-            elif p.name == "dt":
-                limit = self.world.stable_dt()
-                if self.world.scene.substeps is not None and p.value / self.world.scene.substeps > limit:
-                    return SetParametersResult(successful=False, reason=(
-                        f"dt {p.value:g} s exceeds the stable limit {limit:.3g} s with "
-                        f"{self.world.scene.substeps} fixed substeps"))
-        return SetParametersResult(successful=True)
+        why = parameters.refusal(params, self.world)
+        return SetParametersResult(successful=why is None, reason=why or "")
 
     def _apply(self, params: list[Parameter]):
-        w = self.world
+        settings = parameters.world_settings(params)
+        if settings:
+            self.world.configure(**settings)  # checked together in _validate: as it was dry-run
         for p in params:
-            if p.name == "restitution":
-                w.set_material(restitution=p.value)
-            elif p.name == "friction":
-                w.set_material(friction=p.value)
-            elif p.name == "gravity":
-                w.set_gravity(p.value)
-            elif p.name == "dt":
-                w.set_dt(p.value)
-            elif p.name == "rate_hz":
-                self.step_timer.destroy()
-                self.step_timer = self.create_timer(1.0 / p.value, self._on_tick)
+            if p.name == "rate_hz":
+                self.step_timer = self._timer(1.0 / p.value, self._on_tick, "step", self.step_timer)
             elif p.name == "publish_rate_hz":
-                self.pub_timer.destroy()
-                self.pub_timer = self.create_timer(1.0 / p.value, self.publish_state)
+                # self.publish_state looked up now: a wrapper set on the instance is kept
+                self.pub_timer = self._timer(1.0 / p.value, self.publish_state, "publish", self.pub_timer)
 
     # ---- stepping -----------------------------------------------------------------------------
     @property
@@ -165,29 +142,47 @@ class SimNode(Node):
         return self.time_offset + self.world.time
 
     def steps_per_tick(self) -> int:
+        """Steps a tick asks for (the wall budget may allow fewer)."""
         n = self._p("steps_per_tick")
         return n if n > 0 else max(1, round(1.0 / (self._p("rate_hz") * self.world.dt)))
+
+    def wall_budget(self) -> float:
+        return WALL_BUDGET / self._p("rate_hz")
 
     def _on_tick(self):
         if self._p("paused") or self.fault:
             return
         self.advance()
 
-    def advance(self):
-        w = self.world
-        if (self._last_ball_wall is not None and w.ball_velocity is not None
-                and time.monotonic() - self._last_ball_wall > BALL_HOLD_AFTER):
-            w.ball_velocity = np.zeros(3)
+    def advance(self) -> int:
+        """One tick: up to steps_per_tick() steps within the wall budget, then /clock."""
         t0 = time.perf_counter()
+        done = 0
         try:
-            w.step(self.steps_per_tick())
-        except NonFiniteStateError as exc:
-            self.fault = str(exc)
-            self.get_logger().error(f"{exc}; stepping stopped, call ~/reset to recover")
+            done = self.pacer.run(self.steps_per_tick(), self.wall_budget(), self._step_chunk)
+        except Exception as exc:  # SimulationFault: the state can't be trusted; else a bug: same remedy
+            why = str(exc) if isinstance(exc, SimulationFault) else f"{type(exc).__name__}: {exc}"
+            self.fault = why
+            self.get_logger().error(f"{why}; stepping stopped, call ~/reset to recover")
         self._step_wall = 0.8 * self._step_wall + 0.2 * (time.perf_counter() - t0)
         if self._p("publish_clock"):
             self.pub_clock.publish(Clock(clock=self._stamp_msg()))
             self.published["clock"] += 1
+        return done
+
+    def _step_chunk(self, k: int) -> int:
+        if self.ball.hold_due(self.sim_time):
+            self._stop_ball()
+        until_hold = self.ball.steps_before_hold(self.sim_time, self.world.dt)
+        k = min(k, until_hold) if until_hold else k
+        self.world.step(k)
+        return k
+
+    def _stop_ball(self):
+        # Dead reckoning may have carried it past the coordinates the World accepts: stop it at the edge.
+        p = np.clip(self.world.ball_position, limits.COORDINATE.lo, limits.COORDINATE.hi)
+        self.world.set_control_sphere(p, np.zeros(3))
+        self.ball.held()
 
     def _stamp(self):
         return cdr.split_stamp(self.sim_time)
@@ -209,11 +204,9 @@ class SimNode(Node):
             self.published["poses"] += 1
         if want_markers:
             speed = np.linalg.norm(w.velocities(), axis=1)
-            ball = None
-            if w.ball_position is not None:
-                ball = (w.ball_position, w.scene.control_sphere["radius"])
+            ball = (w.ball_position, w.control_sphere_radius) if w.has_control_sphere else None
             self.pub_markers.publish(cdr.marker_array(stamp, frame, x, self.marker_diameter,
-                                                      cdr.speed_colors(speed), ball, w.scene.planes))
+                                                      cdr.speed_colors(speed), ball, self.planes))
             self.published["markers"] += 1
 
     def publish_diagnostics(self):
@@ -222,26 +215,37 @@ class SimNode(Node):
         if wall > 0:
             self.rtf = (self.sim_time - self._rtf_window[1]) / wall
         self._rtf_window = [now, self.sim_time]
+        requested, done = self.pacer.take_counts()
+        skipped = requested - done
         w = self.world
         st = w.stats()
         status = DiagnosticStatus(name="impetus_ros: physics", hardware_id=w.device)
         status.level, status.message = DiagnosticStatus.OK, "running"
+        warnings = []
+        if skipped:
+            warnings.append(f"behind: {skipped} of {requested} steps skipped in {wall:.2g} s (they "
+                            f"did not fit the {1e3 * self.wall_budget():.3g} ms wall budget per "
+                            f"tick); real-time factor {self.rtf:.3g}")
+        if st["dropped_particles"]:
+            warnings.append(f"slots grid dropped {st['dropped_particles']} particles")
         if self.fault:
             status.level, status.message = DiagnosticStatus.ERROR, self.fault
         elif self._p("paused"):
             status.message = "paused"
-        elif st["dropped_particles"]:
-            status.level = DiagnosticStatus.WARN
-            status.message = f"slots grid dropped {st['dropped_particles']} particles"
+        elif warnings:
+            status.level, status.message = DiagnosticStatus.WARN, "; ".join(warnings)
         values = {
             "particles": st["particles"], "device": w.device,
             "step_time_ms": f"{1e3 * self._step_wall:.3f}",
-            "steps_per_tick": self.steps_per_tick(), "dt": w.dt, "substeps": w.substeps,
+            "wall_per_step_us": f"{1e6 * self.pacer.step_seconds:.1f}",
+            "steps_per_tick": self.steps_per_tick(), "steps_done": done, "steps_skipped": skipped,
+            "dt": w.dt, "substeps": w.substeps,
             "real_time_factor": f"{self.rtf:.3f}", "sim_time": f"{self.sim_time:.4f}",
             "dropped_particles": st["dropped_particles"],
             "max_penetration": f"{st['max_penetration']:.6g}",
             "kinetic_energy": f"{st['kinetic_energy']:.6g}",
             "stages": " -> ".join(w.stages),
+            "rejected_poses": ", ".join(f"{k}: {n}" for k, n in sorted(self.reject.counts.items())),
         }
         status.values = [KeyValue(key=k, value=str(v)) for k, v in values.items()]
         msg = DiagnosticArray(status=[status])
@@ -250,48 +254,38 @@ class SimNode(Node):
         self.published["diagnostics"] += 1
 
     # ---- control sphere -----------------------------------------------------------------------
-    def _reject(self, why: str):
-        self.get_logger().warn(f"control_sphere/pose rejected: {why}", throttle_duration_sec=2.0)
-
     def _on_ball_pose(self, msg: PoseStamped):
-        w = self.world
-        if w.scene.control_sphere is None:
-            return self._reject("this scene has no control_sphere")
-        frame = self._p("frame_id")
-        if msg.header.frame_id and msg.header.frame_id != frame:
-            return self._reject(f"frame_id {msg.header.frame_id!r}, expected {frame!r}")
-        p = np.array([msg.pose.position.x, msg.pose.position.y, msg.pose.position.z])
-        if not np.all(np.isfinite(p)):
-            return self._reject(f"non-finite position {p.tolist()}")
-        if np.abs(p).max() > MAX_BALL_COORD:
-            return self._reject(f"position {p.tolist()} beyond {MAX_BALL_COORD:g} m")
+        w, pos = self.world, msg.pose.position
+        p = np.array([pos.x, pos.y, pos.z])
         stamp = msg.header.stamp.sec + 1e-9 * msg.header.stamp.nanosec
-        velocity = np.zeros(3)
-        if self._last_ball is not None and stamp > 0:
-            dt = stamp - self._last_ball[0]
-            if 0 < dt < 1.0:
-                velocity = (p - self._last_ball[1]) / dt
-        if np.linalg.norm(velocity) > MAX_BALL_SPEED:
-            return self._reject(f"implied speed {np.linalg.norm(velocity):.3g} m/s beyond "
-                                f"{MAX_BALL_SPEED:g} m/s")
-        w.set_control_sphere(p, velocity)
-        self._last_ball = (stamp, p)
-        self._last_ball_wall = time.monotonic()
+        try:
+            if not w.has_control_sphere:
+                raise PoseRefused("scene", "this scene has no control_sphere")
+            velocity = self.ball.check(p, stamp, msg.header.frame_id, self._p("frame_id"),
+                                       w.ball_position, self.sim_time)
+            try:
+                w.set_control_sphere(p, velocity)
+            except ValueError as exc:  # the World's own rule, should it be stricter than ours
+                raise PoseRefused("world", str(exc)) from None
+        except PoseRefused as exc:
+            self.reject(exc.kind, f"control_sphere/pose rejected: {exc}")
+            return
+        self.ball.accepted(p, stamp, bool(np.any(velocity)), self.sim_time)
 
     # ---- services -----------------------------------------------------------------------------
     def _on_reset(self, request, response):
         self.time_offset += self.world.time
         self.world.reset()
         self.fault = None
-        self._last_ball = None
+        self.ball.restart(self.sim_time)
         response.success, response.message = True, (
             f"reset to the scene's initial state; simulation time continues at {self.sim_time:.4f} s")
         return response
 
     def _on_pause(self, request, response):
-        self.set_parameters([Parameter("paused", Parameter.Type.BOOL, bool(request.data))])
-        response.success = True
-        response.message = "paused" if request.data else "running"
+        result = self.set_parameters([Parameter("paused", value=bool(request.data))])[0]
+        response.success = result.successful
+        response.message = ("paused" if request.data else "running") if result.successful else result.reason
         return response
 
     def _on_step(self, request, response):
@@ -300,13 +294,21 @@ class SimNode(Node):
         elif self.fault:
             response.success, response.message = False, self.fault
         else:
-            self.advance()
-            response.success, response.message = True, f"stepped to {self.sim_time:.4f} s"
+            asked = self.steps_per_tick()
+            done = self.advance()
+            response.success = self.fault is None
+            response.message = self.fault or (
+                f"stepped to {self.sim_time:.4f} s" + ("" if done == asked else
+                                                       f" ({done} of {asked} steps: wall budget)"))
         return response
 
 
 def main(args=None) -> int:
-    rclpy.init(args=args)
+    try:
+        rclpy.init(args=args)
+    except RCLError as exc:  # malformed --ros-args
+        print(f"sim_node: {exc}", file=sys.stderr)
+        return 2
     node = None
     try:
         node = SimNode()
