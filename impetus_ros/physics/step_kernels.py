@@ -14,11 +14,22 @@ from dataclasses import dataclass
 
 import warp as wp
 
+from .limits import RUNAWAY_SPEED
+
 INT_MAX = 2147483647
 # dem: overlaps never grow past this fraction of the smaller radius (see contact_response).
 HARD_CORE_FRACTION = 0.5
 # impulse: fraction of an overlap the separating velocity removes per step (Baumgarte bias)
 BAUMGARTE = 0.2
+# dem: an overlap this far past the hard core was not made by an impact (the hard core stops
+# those at delta_max): the particle is released at the speed cap (see contact_response).
+DEEP_FRACTION = 1.25
+RELEASE_END = 0.03
+DEEP = wp.constant(1)  # contact flags returned by contact_response
+HELD = wp.constant(2)
+# bad[2] says what went wrong first: a runaway speed, or non-finite state
+FAULT_RUNAWAY = wp.constant(1)
+FAULT_NON_FINITE = wp.constant(2)
 
 
 @dataclass(frozen=True)
@@ -72,36 +83,62 @@ def make_step_kernel(var: Variant):
 
     @wp.func
     def contact_response(n: vec3, delta: scalar, delta_max: scalar, vrel: vec3, vcp: vec3,
-                         m_eff: scalar, mt_eff: scalar, share: scalar, k: scalar, zeta: scalar,
-                         e: scalar, mu: scalar, dt: scalar, v_cap: scalar, v_rest: scalar):
+                         m_eff: scalar, mt_eff: scalar, share: scalar, releasing: int, k: scalar,
+                         zeta: scalar, e: scalar, mu: scalar, dt: scalar, v_cap: scalar,
+                         v_rest: scalar):
         """Force (dem) or velocity impulse per unit mass-share (impulse) on i, normal and tangential.
 
-        Returns (normal part, tangential part) as vectors acting on i, in force units for dem
-        and impulse units (N s) for impulse.
+        Returns (normal part, tangential part, flags) with the parts as vectors acting on i, in
+        force units for dem and impulse units (N s) for impulse; flags (dem) tell the caller
+        about this contact's overlap: DEEP (past what any impact can make: it must be released
+        at the speed cap) and HELD (the spring alone still stores more than v_cap's energy).
         """
         vn = wp.dot(vrel, n)  # > 0: separating
         fn = zero
+        flags = int(0)
         if wp.static(DEM):
             fn = k * delta - scalar(2.0) * zeta * wp.sqrt(k * m_eff) * vn
-            # Never push apart faster than v_cap (deep initial overlaps) ...
-            fn = wp.min(fn, (v_cap - vn) * m_eff / (dt * share))
-            # ... and never let an overlap grow past delta_max: a hard core that stops impacts
-            # too fast for the spring (it would let them sink through or tunnel). Both limits
-            # are split over the contacts a particle had last step, so that a particle with many
-            # deep overlaps is not pushed at many times v_cap.
-            target = wp.min((delta - delta_max) / dt, v_cap)
-            fn = wp.max(fn, (target - vn) * m_eff / (dt * share))
+            stored = k * delta * delta / m_eff  # speed^2 the spring would give back undamped
+            if releasing != 0:
+                # An overlap no approach explains (an initial overlap, a crushed pile): push
+                # apart no faster than v_cap, and never let it grow. Both limits are split over
+                # the contacts the particle had last step, so many overlaps together do not push
+                # at many times v_cap. The release ends once the spring holds less than
+                # RELEASE_END * v_cap of speed, so what it gives back after adds under 1%.
+                fn = wp.min(fn, (v_cap - vn) * m_eff / (dt * share))
+                target = wp.min((delta - delta_max) / dt, v_cap)
+                fn = wp.max(fn, (target - vn) * m_eff / (dt * share))
+            else:
+                # A hard core for impacts too fast for the spring: if this step would carry the
+                # overlap past delta_max, bounce off it now at e times the approach speed. For
+                # the clamped linear law the spring then gives back what it holds at the same
+                # ratio (an impact that just reaches overlap d came in at omega d / sqrt(e), and
+                # a release from rest at d leaves at omega d sqrt(e)), so the contact still
+                # leaves at e times its approach speed, at any impact speed.
+                vn_next = vn + fn * dt / (m_eff * share)
+                if delta - vn_next * dt > delta_max:
+                    fn = wp.max(fn, (-e * vn - vn) * m_eff / (dt * share))
             fn = wp.max(fn, zero)  # never pull
+            if stored > scalar(RELEASE_END * RELEASE_END) * v_cap * v_cap:
+                flags = flags | HELD
         else:
-            # Leave at -e * vn (restitution), and at least at a fraction of the overlap per step
-            # (Baumgarte bias): without it a single Jacobi pass cannot carry a pile's weight and
-            # every layer sinks into the one below.
+            # Leave at -e * vn (restitution, at any impact speed), and at least at a fraction of
+            # the overlap per step (Baumgarte bias): without it a single Jacobi pass cannot carry
+            # a pile's weight and every layer sinks into the one below. Only the bias, which
+            # releases overlaps, is capped at v_cap.
             ee = e
             if -vn < v_rest:  # resting contact: no bounce from gravity's own velocity
                 ee = zero
-            target = wp.min(wp.max(-ee * vn, scalar(BAUMGARTE) * delta / dt), v_cap)
+            bias = scalar(BAUMGARTE) * delta / dt
+            target = wp.max(-ee * vn, wp.min(bias, v_cap))
             if target > vn:
                 fn = (target - vn) * m_eff / share
+            if bias > scalar(RELEASE_END) * v_cap:
+                flags = flags | HELD
+        if delta > scalar(DEEP_FRACTION) * delta_max:
+            flags = flags | DEEP
+        if releasing == 0:
+            flags = flags & DEEP  # HELD only counts for a contact that is being released
         ft = vec3(zero, zero, zero)
         if wp.static(FRICTION):
             vt = vcp - n * wp.dot(vcp, n)
@@ -112,23 +149,24 @@ def make_step_kernel(var: Variant):
                 if wp.static(DEM):
                     stop = stop / dt
                 ft = vt * (-wp.min(mu * fn, stop) / s)
-        return n * fn, ft
+        return n * fn, ft, flags
 
     @wp.func
     def pair_contact(i: int, j: int, xi: vec3, vi: vec3, wi: vec3, ri: scalar, im: scalar,
                      ii: scalar, x: wp.array(dtype=vec3), v: wp.array(dtype=vec3),
                      w: wp.array(dtype=vec3), radius: wp.array(dtype=scalar),
                      inv_mass: wp.array(dtype=scalar), inv_inertia: wp.array(dtype=scalar),
-                     ncontact: wp.array(dtype=wp.int32), k: scalar, zeta: scalar, e: scalar,
+                     ncontact: wp.array(dtype=wp.int32), release: wp.array(dtype=wp.int32),
+                     k: scalar, zeta: scalar, e: scalar,
                      mu: scalar, gravity: vec3, dt: scalar, v_cap: scalar, v_rest: scalar):
-        """Contact of particle i with particle j: (force or impulse, torque, overlap)."""
+        """Contact of particle i with particle j: (force or impulse, torque, overlap, flags)."""
         d = xi - x[j]
         dist = wp.length(d)
         rj = radius[j]
         delta = ri + rj - dist
         fz = vec3(zero, zero, zero)
         if delta <= zero:
-            return fz, fz, delta
+            return fz, fz, delta, int(0)
         n = coincident_normal(i, j)
         if dist > scalar(1.0e-9) * (ri + rj):
             n = d / dist
@@ -141,21 +179,23 @@ def make_step_kernel(var: Variant):
         m_eff = one / (im + jm)
         mt_eff = one / (im + ri * ri * ii + jm + rj * rj * inv_inertia[j])
         share = scalar(wp.max(wp.max(ncontact[i], ncontact[j]), 1))
-        fn, ft = contact_response(n, delta, HARD_CORE * wp.min(ri, rj), vrel, vcp, m_eff,
-                                     mt_eff, share, k, zeta, e, mu, dt, v_cap, v_rest)
-        return fn + ft, wp.cross(n * (-ri), ft), delta
+        releasing = release[i] | release[j]  # both sides see the same: momentum is conserved
+        fn, ft, flags = contact_response(n, delta, HARD_CORE * wp.min(ri, rj), vrel, vcp, m_eff,
+                                         mt_eff, share, releasing, k, zeta, e, mu, dt, v_cap,
+                                         v_rest)
+        return fn + ft, wp.cross(n * (-ri), ft), delta, flags
 
     @wp.func
     def fixed_body_contact(n: vec3, delta: scalar, vrel: vec3, wi: vec3, ri: scalar, im: scalar,
-                           ii: scalar, share: scalar, k: scalar, zeta: scalar, e: scalar, mu: scalar,
-                           dt: scalar, v_cap: scalar, v_rest: scalar):
+                           ii: scalar, share: scalar, releasing: int, k: scalar, zeta: scalar,
+                           e: scalar, mu: scalar, dt: scalar, v_cap: scalar, v_rest: scalar):
         """Contact with a body that does not move in response (a plane, the kinematic ball):
-        (force or impulse, torque) on the particle."""
+        (force or impulse, torque, flags) on the particle."""
         vcp = vrel + wp.cross(wi, n * (-ri))
-        fn, ft = contact_response(n, delta, HARD_CORE * ri, vrel, vcp, one / im,
-                                     one / (im + ri * ri * ii), share, k, zeta, e, mu, dt, v_cap,
-                                     v_rest)
-        return fn + ft, wp.cross(n * (-ri), ft)
+        fn, ft, flags = contact_response(n, delta, HARD_CORE * ri, vrel, vcp, one / im,
+                                         one / (im + ri * ri * ii), share, releasing, k, zeta, e,
+                                         mu, dt, v_cap, v_rest)
+        return fn + ft, wp.cross(n * (-ri), ft), flags
 
     @wp.func
     def record_pair(i: int, j: int, pairs: wp.array(dtype=wp.vec2i),
@@ -170,25 +210,26 @@ def make_step_kernel(var: Variant):
                       ii: scalar, x: wp.array(dtype=vec3), v: wp.array(dtype=vec3),
                       w: wp.array(dtype=vec3), radius: wp.array(dtype=scalar),
                       inv_mass: wp.array(dtype=scalar), inv_inertia: wp.array(dtype=scalar),
-                      ncontact: wp.array(dtype=wp.int32), k: scalar, zeta: scalar, e: scalar,
+                      ncontact: wp.array(dtype=wp.int32), release: wp.array(dtype=wp.int32),
+                      k: scalar, zeta: scalar, e: scalar,
                       mu: scalar, gravity: vec3, dt: scalar, v_cap: scalar, v_rest: scalar,
                       pairs: wp.array(dtype=wp.vec2i), pair_count: wp.array(dtype=wp.int32),
-                      f: vec3, tau: vec3, pen: scalar, count: int):
+                      f: vec3, tau: vec3, pen: scalar, count: int, flags: int):
         """Add candidate neighbour j's contact (if touching) to particle i's running sums."""
-        fp, tp, delta = pair_contact(i, j, xi, vi, wi, ri, im, ii, x, v, w, radius, inv_mass,
-                                         inv_inertia, ncontact, k, zeta, e, mu, gravity, dt, v_cap,
-                                         v_rest)
+        fp, tp, delta, fl = pair_contact(i, j, xi, vi, wi, ri, im, ii, x, v, w, radius, inv_mass,
+                                         inv_inertia, ncontact, release, k, zeta, e, mu, gravity,
+                                         dt, v_cap, v_rest)
         if delta > zero:
             if wp.static(RECORD):
                 record_pair(i, j, pairs, pair_count)
-            return f + fp, tau + tp, wp.max(pen, delta), count + 1
-        return f, tau, pen, count
+            return f + fp, tau + tp, wp.max(pen, delta), count + 1, flags | fl
+        return f, tau, pen, count, flags
 
     @wp.kernel(module="unique")
     def step(
         x: wp.array(dtype=vec3), v: wp.array(dtype=vec3), w: wp.array(dtype=vec3),
         q: wp.array(dtype=quat), ncontact: wp.array(dtype=wp.int32),
-        radius: wp.array(dtype=scalar), inv_mass: wp.array(dtype=scalar),
+        release: wp.array(dtype=wp.int32), v_ref: wp.array(dtype=vec3), radius: wp.array(dtype=scalar), inv_mass: wp.array(dtype=scalar),
         inv_inertia: wp.array(dtype=scalar),
         planes: wp.array(dtype=vec4), num_planes: int,
         ball_pos: vec3, ball_vel: vec3, ball_radius: scalar,
@@ -199,7 +240,7 @@ def make_step_kernel(var: Variant):
         v_cap: scalar, v_rest: scalar, step_index: int,
         x_out: wp.array(dtype=vec3), v_out: wp.array(dtype=vec3), w_out: wp.array(dtype=vec3),
         q_out: wp.array(dtype=quat), ncontact_out: wp.array(dtype=wp.int32),
-        penetration: wp.array(dtype=scalar), bad: wp.array(dtype=wp.int32),
+        release_out: wp.array(dtype=wp.int32), penetration: wp.array(dtype=scalar), bad: wp.array(dtype=wp.int32),
         travel: wp.array(dtype=scalar),
         pairs: wp.array(dtype=wp.vec2i), pair_count: wp.array(dtype=wp.int32),
     ):
@@ -219,7 +260,9 @@ def make_step_kernel(var: Variant):
         tau = vec3(zero, zero, zero)
         pen = zero
         count = int(0)
+        flags = int(0)  # DEEP / HELD over all of i's contacts
         share_i = scalar(wp.max(ncontact[i], 1))
+        release_i = release[i]
 
         if wp.static(PLANES):
             for p in range(num_planes):
@@ -227,8 +270,9 @@ def make_step_kernel(var: Variant):
                 n = vec3(pl[0], pl[1], pl[2])
                 delta = ri - (wp.dot(n, xi) + pl[3])
                 if delta > zero:
-                    fb, tb = fixed_body_contact(n, delta, vi, wi, ri, im, ii, share_i, k, zeta,
-                                                    e, mu, dt, v_cap, v_rest)
+                    fb, tb, fl = fixed_body_contact(n, delta, vi, wi, ri, im, ii, share_i,
+                                                    release_i, k, zeta, e, mu, dt, v_cap, v_rest)
+                    flags = flags | fl
                     f = f + fb
                     tau = tau + tb
                     pen = wp.max(pen, delta)
@@ -242,8 +286,9 @@ def make_step_kernel(var: Variant):
                 n = vec3(zero, zero, one)
                 if dist > scalar(1.0e-9) * (ri + ball_radius):
                     n = d / dist
-                fb, tb = fixed_body_contact(n, delta, vi - ball_vel, wi, ri, im, ii, share_i,
-                                                k, zeta, e, mu, dt, v_cap, v_rest)
+                fb, tb, fl = fixed_body_contact(n, delta, vi - ball_vel, wi, ri, im, ii, share_i,
+                                                release_i, k, zeta, e, mu, dt, v_cap, v_rest)
+                flags = flags | fl
                 f = f + fb
                 tau = tau + tb
                 pen = wp.max(pen, delta)
@@ -255,10 +300,10 @@ def make_step_kernel(var: Variant):
                 query = wp.hash_grid_query(grid, qp, float(ri + r_max) * 1.0001)
                 for j in query:
                     if j != i:
-                        f, tau, pen, count = add_neighbour(
+                        f, tau, pen, count, flags = add_neighbour(
                             i, j, xi, vi, wi, ri, im, ii, x, v, w, radius, inv_mass, inv_inertia,
-                            ncontact, k, zeta, e, mu, gravity, dt, v_cap, v_rest, pairs, pair_count,
-                            f, tau, pen, count)
+                            ncontact, release, k, zeta, e, mu, gravity, dt, v_cap, v_rest, pairs,
+                            pair_count, f, tau, pen, count, flags)
             else:
                 rel = (xi - slot_lower) * slot_inv_cell
                 cx = int(wp.floor(rel[0]))
@@ -277,10 +322,24 @@ def make_step_kernel(var: Variant):
                         for s in range(filled):
                             j = slot_items[cell * slots_per_cell + s]
                             if j != i:
-                                f, tau, pen, count = add_neighbour(
+                                f, tau, pen, count, flags = add_neighbour(
                                     i, j, xi, vi, wi, ri, im, ii, x, v, w, radius, inv_mass,
-                                    inv_inertia, ncontact, k, zeta, e, mu, gravity, dt, v_cap,
-                                    v_rest, pairs, pair_count, f, tau, pen, count)
+                                    inv_inertia, ncontact, release, k, zeta, e, mu, gravity, dt,
+                                    v_cap, v_rest, pairs, pair_count, f, tau, pen, count, flags)
+
+        # Released while a released contact of i (its own release, or its neighbour's) holds
+        # more than RELEASE_END of v_cap; newly released when an overlap is deeper than an
+        # impact can make. A neighbour's release spreads to i so i too is held to v_cap.
+        released = int(0)
+        if flags != 0:
+            released = int(1)
+        if released != 0 and release_i == 0 and (flags & DEEP) != 0:
+            # A new deep overlap: released relative to the velocity it has now. A release that
+            # spreads from a neighbour keeps the reference of the particle's last release (or of
+            # its initial velocity): taking its present velocity would let a cluster ratchet up
+            # by v_cap every time a particle leaves and rejoins it.
+            v_ref[i] = v[i]  # only i's own thread reads or writes v_ref[i]: no double buffer
+        release_out[i] = released
 
         # Symplectic Euler: velocities first, then positions with the new velocities.
         if wp.static(DEM):
@@ -289,6 +348,14 @@ def make_step_kernel(var: Variant):
         else:
             v_new = vi + f * im
             w_new = wi + tau * ii
+        if released != 0:
+            # Being released from an overlap no approach explains: no faster than v_cap relative
+            # to the velocity the particle had when its release began. The pair limits alone
+            # bound only relative speeds, which add up across the layers of a crushed cluster.
+            dv = v_new - v_ref[i]
+            dv_len = wp.length(dv)
+            if dv_len > v_cap:
+                v_new = v_ref[i] + dv * (v_cap / dv_len)
         x_new = xi + v_new * dt
         q_new = q[i]
         speed = wp.length(w_new)
@@ -297,9 +364,17 @@ def make_step_kernel(var: Variant):
             half = scalar(0.5) * speed * dt
             axis = w_new * (wp.sin(half) / speed)
             q_new = wp.normalize(quat(axis[0], axis[1], axis[2], wp.cos(half)) * q_new)
+        fault = int(0)
         if not (wp.isfinite(x_new) and wp.isfinite(v_new) and wp.isfinite(w_new)):
-            wp.atomic_min(bad, 0, step_index)
-            wp.atomic_min(bad, 1, i)
+            fault = FAULT_NON_FINITE
+        elif wp.length(v_new) > scalar(RUNAWAY_SPEED):
+            fault = FAULT_RUNAWAY
+        if fault != 0:
+            # The first bad step wins; only particles bad at that step may name the particle.
+            first = wp.atomic_min(bad, 0, step_index)
+            if step_index <= first:
+                wp.atomic_min(bad, 1, i)
+                wp.atomic_max(bad, 2, fault)
         x_out[i] = x_new
         v_out[i] = v_new
         w_out[i] = w_new

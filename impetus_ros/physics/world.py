@@ -17,7 +17,8 @@ from . import limits
 from .contact_law import critical_dt, damping_for_restitution
 from .grids import SlotsGrid, SortedGrid
 from .scene import Scene, SceneError, load_scene
-from .step_kernels import INT_MAX, Variant, make_step_kernel, scalar_type
+from .step_kernels import (FAULT_NON_FINITE, INT_MAX, Variant, make_step_kernel,
+                           scalar_type)
 
 log = logging.getLogger("impetus_ros.physics")
 
@@ -27,6 +28,10 @@ STABILITY_SAFETY = 0.5
 PAIR_CAPACITY = 1 << 16
 MAX_TRAVEL = 0.5  # radii of the smallest particle a pair may close in by per substep
 MAX_SUBSTEPS = limits.MAX_SUBSTEPS
+# Load-time warnings for scenes that run but hopelessly (see _warn_hopeless)
+CPU_PARTICLES_WARN = 1_000_000
+RADIUS_RATIO_WARN = 20.0
+MASS_RATIO_WARN = 1.0e4
 
 
 class SimulationFault(FloatingPointError):
@@ -61,6 +66,7 @@ class _State:
         self.w = wp.zeros(n, dtype=vec3, device=device)
         self.q = wp.zeros(n, dtype=wp.types.quaternion(scalar), device=device)
         self.ncontact = wp.zeros(n, dtype=wp.int32, device=device)
+        self.release = wp.zeros(n, dtype=wp.int32, device=device)  # 1: being released at v_cap
 
 
 class World:
@@ -106,7 +112,8 @@ class World:
         self._a = _State(n, self.precision, dev)
         self._b = _State(n, self.precision, dev)
         self._penetration = wp.zeros(max(n, 1), dtype=self.scalar, device=dev)
-        self._bad = wp.array([INT_MAX, INT_MAX], dtype=wp.int32, device=dev)
+        self._v_ref = wp.zeros(n, dtype=self.vec3, device=dev)  # velocity when a release began
+        self._bad = wp.array([INT_MAX, INT_MAX, 0], dtype=wp.int32, device=dev)  # step, particle, kind
         self._travel = wp.zeros(1, dtype=self.scalar, device=dev)
         self._pairs = wp.zeros(1, dtype=wp.vec2i, device=dev)
         self._pair_count = wp.zeros(1, dtype=wp.int32, device=dev)
@@ -116,7 +123,7 @@ class World:
         self.base_substeps = self._choose_substeps(scene.substeps, scene.dt)
         self.substeps = self.base_substeps
         self.r_min = float(self.radius.min()) if n else 1.0
-        self._warn_heavy_load()
+        self._warn_hopeless()
         self.reset()
 
     @classmethod
@@ -140,9 +147,29 @@ class World:
             lower = centre - 0.5 * dims * cell
         return SlotsGrid(cfg.dims, cfg.slots_per_cell, lower, cell, self.precision, self.device)
 
+    def _warn_hopeless(self):
+        """Say at load when a scene will run, but hopelessly slowly or wrongly."""
+        if not self.count:
+            return
+        if self.device == "cpu" and self.count > CPU_PARTICLES_WARN:
+            log.warning("%d particles on the CPU: expect seconds per step (one core runs ~2e6 "
+                        "particle-steps/s); use device cuda for scenes this big", self.count)
+        ratio = self.r_max / self.r_min
+        if self._has_pairs and ratio > RADIUS_RATIO_WARN:
+            log.warning("radius ratio %.3g (%.3g m to %.3g m): the grid cell follows the largest "
+                        "radius and the substeps the smallest, so each step walks ~%.3g small "
+                        "spheres per query and runs many substeps; expect a very slow run",
+                        ratio, self.r_max, self.r_min, min(ratio ** 3, 1e12))
+        m_ratio = float(self.mass.max() / self.mass.min())
+        if m_ratio > MASS_RATIO_WARN:
+            log.warning("mass ratio %.3g: a contact between the heaviest and the lightest particle "
+                        "is as stiff as the light one allows, so a heavy body pressing on a light "
+                        "one squeezes it through what it rests on (planes included)", m_ratio)
+        self._warn_heavy_load()
+
     def _warn_heavy_load(self):
         """A particle whose weight alone presses one contact past the hard core will sink in."""
-        if not self.count or self.scene.solver != "dem":
+        if self.scene.solver != "dem":
             return
         weight = float(self.mass.max()) * float(np.linalg.norm(self.gravity))
         overlap = weight / self.stiffness
@@ -275,9 +302,12 @@ class World:
         self._a.w.assign(s.angular_velocity.astype(np_dtype))
         self._a.q.assign(s.orientation.astype(np_dtype))
         self._a.ncontact.zero_()
-        self._bad.assign(np.array([INT_MAX, INT_MAX], dtype=np.int32))
+        self._v_ref.assign(s.velocity.astype(np_dtype))
+        self._a.release.fill_(1)  # the dry run below keeps it where an initial overlap is deep
+        self._bad.assign(np.array([INT_MAX, INT_MAX, 0], dtype=np.int32))
         self._penetration.zero_()
         self.steps = 0
+        self._step_index = 0
         self.time = 0.0
         speeds = np.linalg.norm(s.velocity, axis=1) if self.count else np.zeros(1)
         self._max_speed = float(speeds.max())
@@ -291,7 +321,10 @@ class World:
             # splits its limits over them like every later step does.
             self._launch(self.variant(), self._a, self._b, self.dt_sub)
             wp.copy(self._a.ncontact, self._b.ncontact)
+            wp.copy(self._a.release, self._b.release)
             self._penetration.zero_()
+        else:
+            self._a.release.zero_()
 
     def set_control_sphere(self, position, velocity=None):
         """Move the kinematic control sphere. ``velocity`` None: from the last position and time.
@@ -302,8 +335,8 @@ class World:
         if self.scene.control_sphere is None:
             raise RuntimeError("this scene has no control_sphere")
         p = np.asarray(position, dtype=np.float64).reshape(3)
-        if not np.all(np.isfinite(p)):
-            raise ValueError(f"control sphere position must be finite, got {p.tolist()}")
+        for i, c in enumerate(p):
+            limits.COORDINATE.check(float(c), f"control sphere position[{i}]")
         if velocity is None:
             if self._ball_set_time is not None and self.time > self._ball_set_time:
                 velocity = (p - self._ball_set_position) / (self.time - self._ball_set_time)
@@ -312,6 +345,7 @@ class World:
         vel = np.asarray(velocity, dtype=np.float64).reshape(3)
         if not np.all(np.isfinite(vel)):
             raise ValueError(f"control sphere velocity must be finite, got {vel.tolist()}")
+        limits.SPEED.check(float(np.linalg.norm(vel)), "control sphere speed")
         self.ball_position, self.ball_velocity = p.copy(), vel
         self._ball_set_position, self._ball_set_time = p.copy(), self.time
 
@@ -327,8 +361,11 @@ class World:
         beyond that a fast pair can pass through each other between two contact checks."""
         ball = float(np.linalg.norm(self.ball_velocity)) if self.ball_velocity is not None else 0.0
         v_rel = self._max_speed + max(self._max_speed, ball)
-        need = math.ceil(v_rel * self._dt / (MAX_TRAVEL * self.r_min)) if v_rel > 0 else 1
-        n = max(self.base_substeps, min(need, MAX_SUBSTEPS))
+        # In floats until capped: an absurd speed must not overflow the integer conversion (a
+        # runaway state is reported by the kernel's fault flag, not by an OverflowError here).
+        need_f = v_rel * self._dt / (MAX_TRAVEL * self.r_min)
+        need = math.ceil(need_f) if need_f <= MAX_SUBSTEPS else MAX_SUBSTEPS + 1
+        n = max(self.base_substeps, min(max(need, 1), MAX_SUBSTEPS))
         if n != self.substeps:
             log.info("fastest closing speed %.3g m/s: %d substeps of dt (%s)", v_rel, n,
                      "no pair moves more than half a radius per substep" if need <= MAX_SUBSTEPS
@@ -340,16 +377,23 @@ class World:
 
         The substep count is re-chosen at every call from the fastest particle of the previous
         call and the control sphere's speed (see _speed_substeps), and never below the stable one.
+        Raises SimulationFault (naming the first bad step) once the state cannot be trusted; it
+        keeps raising until ``reset``.
         """
+        if isinstance(n, bool) or not isinstance(n, (int, np.integer)) or n < 0:
+            raise ValueError(f"step(n): n must be a whole number >= 0, got {n!r}")
+        self._check_finite()
         self._speed_substeps()
         self._travel.zero_()
-        for _ in range(n * self.substeps):
-            self._substep(self.variant())
+        var = self.variant()
+        for k in range(int(n) * self.substeps):
+            self._step_index = self.steps + k // self.substeps
+            self._substep(var)
+        self.steps += int(n)
         self._check_finite()
         self._max_speed = float(self._travel.numpy()[0]) / self.dt_sub
         if self._grid is not None:
             self._dropped = self._grid.dropped()
-        self.steps += n
 
     def _substep(self, var: Variant, advance: bool = True):
         dt = self.dt_sub
@@ -396,7 +440,7 @@ class World:
                 "ball_vel": V(*(self.ball_velocity if ball else np.zeros(3))),
                 "k": S(self.stiffness), "zeta": S(self._zeta()), "e": S(self.restitution),
                 "mu": S(self.friction), "gravity": V(*self.gravity), "dt": S(dt),
-                "v_cap": S(self.v_cap), "v_rest": S(v_rest), "step_index": self.steps}
+                "v_cap": S(self.v_cap), "v_rest": S(v_rest), "step_index": self._step_index}
 
     def _fixed_args(self, src: _State, dst: _State) -> dict:
         S, V = self.scalar, self.vec3
@@ -404,6 +448,7 @@ class World:
         ball = self.scene.control_sphere
         return {
             "x": src.x, "v": src.v, "w": src.w, "q": src.q, "ncontact": src.ncontact,
+            "release": src.release, "release_out": dst.release, "v_ref": self._v_ref,
             "radius": self._radius, "inv_mass": self._inv_mass, "inv_inertia": self._inv_inertia,
             "planes": self._planes, "num_planes": len(self.scene.planes),
             "ball_radius": S(ball["radius"] if ball else 0.0),
@@ -421,12 +466,14 @@ class World:
         }
 
     def _check_finite(self):
-        bad = self._bad.numpy()
-        if bad[0] != INT_MAX:
-            raise NonFiniteStateError(
-                f"non-finite particle state at step {int(bad[0])} (particle {int(bad[1])}, "
-                f"radius {self.radius[bad[1]]:g} m, mass {self.mass[bad[1]]:g} kg); "
-                f"dt_sub={self.dt_sub:.3g} s, stiffness={self.stiffness:g}")
+        step, i, kind = (int(x) for x in self._bad.numpy())
+        if step == INT_MAX:
+            return
+        where = (f"at step {step} (particle {i}, radius {self.radius[i]:g} m, mass "
+                 f"{self.mass[i]:g} kg); dt_sub={self.dt_sub:.3g} s, stiffness={self.stiffness:g}")
+        if kind == FAULT_NON_FINITE:
+            raise NonFiniteStateError(f"non-finite particle state {where}")
+        raise RunawayStateError(f"runaway particle speed (> {limits.RUNAWAY_SPEED:g} m/s) {where}")
 
     def contact_pairs(self) -> set[tuple[int, int]]:
         """Every particle pair (i < j) the neighbour pass finds in contact now (test hook)."""

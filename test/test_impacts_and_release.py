@@ -1,0 +1,173 @@
+"""Real impacts keep their restitution at any speed; only overlaps no approach explains are
+released at the speed cap, and that release adds no more than the cap's energy."""
+from dataclasses import replace
+
+import numpy as np
+import pytest
+
+from impetus_ros.physics import NonFiniteStateError, RunawayStateError, SimulationFault, World, load_scene
+
+SPEEDS = [2.0, 20.0, 50.0, 200.0, 1000.0]  # the cap is 10 m/s; the hard core engages above ~25
+
+
+def rebound(world, separated):
+    """Step until the bodies separate again; return the world."""
+    for _ in range(2000):
+        world.step(1)
+        if separated(world.state()):
+            return world
+    raise AssertionError("never separated")
+
+
+def plane_impact(v, e, solver):
+    s = {"world": {"device": "cpu", "dt": 1e-4, "gravity": [0, 0, 0], "precision": "float64",
+                   "solver": solver},
+         "material": {"restitution": e, "friction": 0.0, "stiffness": 1e5},
+         "particles": [{"position": [0, 0, 0.0501], "velocity": [0, 0, -v], "radius": 0.05,
+                        "mass": 0.1}],
+         "planes": [{"normal": [0, 0, 1]}], "collisions": {"particles": False}}
+    w = rebound(World.from_scene(s), lambda st: st["velocity"][0, 2] > 0 and st["position"][0, 2] > 0.0501)
+    return w.state()["velocity"][0, 2] / v
+
+
+def pair_impact(v, e, solver):
+    s = {"world": {"device": "cpu", "dt": 1e-4, "gravity": [0, 0, 0], "precision": "float64",
+                   "solver": solver},
+         "material": {"restitution": e, "friction": 0.0, "stiffness": 1e5},
+         "particles": [{"position": [-0.0501, 0, 0], "velocity": [v / 2, 0, 0], "radius": 0.05, "mass": 0.1},
+                       {"position": [0.0501, 0, 0], "velocity": [-v / 2, 0, 0], "radius": 0.05, "mass": 0.1}]}
+
+    def apart(st):
+        return st["velocity"][1, 0] > st["velocity"][0, 0] and st["position"][1, 0] - st["position"][0, 0] > 0.1002
+
+    w = rebound(World.from_scene(s), apart)
+    vel = w.state()["velocity"]
+    assert abs(vel.sum(axis=0)).max() < 1e-9 * v  # momentum, exactly
+    return (vel[1, 0] - vel[0, 0]) / v
+
+
+@pytest.mark.parametrize("v", SPEEDS)
+@pytest.mark.parametrize("e", [0.3, 0.6, 0.9])
+def test_plane_impact_keeps_its_restitution_at_any_speed(v, e):
+    # dem at dt 1e-4 resolves a 3 ms contact in ~30 steps (first-order error ~3%); where the
+    # hard core engages the bounce is exact in both limits and within ~15% between them.
+    assert plane_impact(v, e, "dem") == pytest.approx(e, rel=0.15)
+    assert plane_impact(v, e, "impulse") == pytest.approx(e, rel=1e-9)
+
+
+@pytest.mark.parametrize("v", SPEEDS)
+def test_pair_impact_keeps_its_restitution_at_any_speed(v):
+    assert pair_impact(v, 0.6, "dem") == pytest.approx(0.6, rel=0.15)
+    assert pair_impact(v, 0.6, "impulse") == pytest.approx(0.6, rel=1e-9)
+
+
+@pytest.mark.parametrize("solver", ["dem", "impulse"])
+def test_a_cluster_started_at_one_point_is_released_no_faster_than_the_cap(solver):
+    n, r, v_cap = 400, 0.02, 10.0
+    s = {"world": {"device": "cpu", "dt": 1e-4, "gravity": [0, 0, 0], "solver": solver,
+                   "max_separation_speed": v_cap},
+         "material": {"friction": 0.3},
+         "particles": [{"position": [0, 0, 1], "radius": r} for _ in range(n)]}
+    w = World.from_scene(s)
+    mass = w.state()["mass"]
+    bound = 0.5 * mass.sum() * v_cap ** 2  # every particle leaving at the cap
+    top, ke = 0.0, 0.0
+    for _ in range(60):
+        w.step(5)
+        st = w.stats()
+        top, ke = max(top, st["max_speed"]), max(ke, st["kinetic_energy"])
+    x = w.state()["position"]
+    assert np.ptp(x, axis=0).min() > 4 * r  # it did spread
+    assert ke <= bound
+    # Released particles then collide with each other at up to twice the cap: ordinary
+    # collisions among them can leave a few slightly faster than the cap, never layers faster.
+    assert top <= 1.2 * v_cap
+    # The per-particle limit is not a pair force: momentum is kept to ~1% of the cluster's at the cap.
+    p = np.linalg.norm((mass[:, None] * w.state()["velocity"]).sum(axis=0))
+    assert p < 0.02 * mass.sum() * v_cap
+
+
+def test_a_released_pair_separates_at_the_cap_not_with_the_springs_energy():
+    s = {"world": {"device": "cpu", "dt": 1e-4, "gravity": [0, 0, 0], "precision": "float64",
+                   "max_separation_speed": 2.0},
+         "material": {"stiffness": 1e5},
+         "particles": [{"position": [0, 0, 0], "radius": 0.05, "mass": 0.1},
+                       {"position": [0.03, 0, 0], "radius": 0.05, "mass": 0.1}]}  # 0.7 r overlap
+    w = World.from_scene(s)
+    w.step(400)
+    v = w.state()["velocity"]
+    assert v[1, 0] - v[0, 0] == pytest.approx(2.0, rel=0.05)  # the spring alone would give ~50
+
+
+def test_negative_step_count_is_refused():
+    w = World.from_scene({"world": {"device": "cpu"}, "particles": [{"position": [0, 0, 1], "radius": 0.05}]})
+    for bad in (-5, 1.5, True):
+        with pytest.raises(ValueError, match=r"step\(n\): n must be a whole number >= 0"):
+            w.step(bad)
+    w.step(0)
+    assert w.steps == 0
+
+
+def free_fall(velocities, gravity):
+    """A scene the loader would refuse (gravity past its limit), built from code: the runaway
+    guard must catch what input checks cannot foresee."""
+    base = load_scene({"world": {"device": "cpu", "dt": 0.1},
+                       "particles": [{"position": [10.0 * i, 0, 0], "radius": 100.0}
+                                     for i in range(len(velocities))],
+                       "collisions": {"particles": False}})
+    vel = np.array([[0.0, 0.0, v] for v in velocities])
+    return replace(base, velocity=vel, gravity=np.array([0.0, 0.0, gravity]))
+
+
+def test_a_runaway_speed_is_a_fault_naming_the_first_bad_step_and_a_particle_bad_then():
+    # Speeds grow by 1e4 m/s a step; particle 1 passes 1e5 m/s at step 3, particle 0 at step 10.
+    world = World(free_fall([0.0, -7.0e4 + 1.0], -1.0e5))
+    world.step(2)
+    with pytest.raises(RunawayStateError, match=r"at step 3 \(particle 1,"):
+        world.step(20)
+    with pytest.raises(SimulationFault, match=r"at step 3 \(particle 1,"):  # until reset
+        world.step(1)
+    world.reset()
+    world.step(2)
+
+
+@pytest.mark.filterwarnings("ignore:overflow encountered in cast")
+def test_an_absurd_initial_speed_is_a_fault_not_an_overflow_error():
+    # 1e39 m/s is finite in float64 but overflows float32 on the device: non-finite at step 0;
+    # 1e30 m/s is finite in float32 but far past any physics: a runaway at step 0.
+    with pytest.raises(NonFiniteStateError, match=r"non-finite particle state at step 0 \(particle 0,"):
+        World(free_fall([1e39], 0.0)).step(3)
+    with pytest.raises(RunawayStateError, match=r"at step 0 \(particle 0,"):
+        World(free_fall([1e30], 0.0)).step(3)
+
+
+def test_control_sphere_refuses_an_absurd_velocity():
+    w = World.from_scene({"world": {"device": "cpu"}, "particles": [],
+                          "control_sphere": {"position": [0, 0, 1], "radius": 0.1}})
+    with pytest.raises(ValueError, match="control sphere speed must be <= 10000 m/s"):
+        w.set_control_sphere([0, 0, 1], [1e30, 0, 0])
+    with pytest.raises(ValueError, match=r"control sphere position\[0\] must be <= 10000 m"):
+        w.set_control_sphere([1e39, 0, 1])
+    w.step(1)
+
+
+@pytest.mark.parametrize("scene,match", [
+    ({"particles": [{"position": [0, 0, 0.1], "radius": 0.05},
+                    {"position": [1, 0, 0.1], "radius": 0.0001}]}, "radius ratio 500"),
+    ({"particles": [{"position": [0, 0, 0.1], "radius": 0.05, "mass": 1e3},
+                    {"position": [1, 0, 0.1], "radius": 0.05, "mass": 1e-5}]}, "mass ratio 1e\\+08"),
+])
+def test_hopeless_scenes_are_warned_about_at_load(scene, match, caplog):
+    scene["world"] = {"device": "cpu", "dt": 1e-5}
+    scene["material"] = {"stiffness": 1e7}
+    with caplog.at_level("WARNING", logger="impetus_ros.physics"):
+        World.from_scene(scene)
+    assert any(__import__("re").search(match, r.getMessage()) for r in caplog.records), caplog.text
+
+
+def test_millions_of_particles_on_the_cpu_are_warned_about(caplog):
+    s = load_scene({"world": {"device": "cpu"}, "particles": [], "collisions": {"particles": False}})
+    x = np.random.default_rng(0).random((1_200_000, 3))
+    with caplog.at_level("WARNING", logger="impetus_ros.physics"):
+        World(s.with_particles(x, 0.001))
+    assert "1200000 particles on the CPU" in caplog.text
