@@ -88,7 +88,7 @@ def test_message_counts_match_what_was_published(recorded):
 
 
 def test_rosbags_reader_decodes_the_world_states(recorded):
-    bag, states, _, _ = recorded
+    bag, states, (published, _), _ = recorded
     seen = 0
     with inspect.Reader(bag) as r:
         conns = [c for c in r.connections if c.topic == "/particles/poses"]
@@ -98,14 +98,14 @@ def test_rosbags_reader_decodes_the_world_states(recorded):
             np.testing.assert_array_equal(x, states[(msg.header.stamp.sec, msg.header.stamp.nanosec)])
             assert msg.header.frame_id == "world"
             seen += 1
-    assert seen == len(states)
+    assert seen == published["poses"]  # a tick that did not step publishes its stamp again
 
 
 def test_mcap_ros2_decoder_reads_the_same(recorded):
     from mcap.reader import make_reader
     from mcap_ros2.decoder import DecoderFactory
 
-    bag, states, _, _ = recorded
+    bag, states, (published, _), _ = recorded
     seen, kinds = 0, set()
     with open(bag / "run.mcap", "rb") as f:
         reader = make_reader(f, decoder_factories=[DecoderFactory()])
@@ -117,7 +117,7 @@ def test_mcap_ros2_decoder_reads_the_same(recorded):
                 seen += 1
             elif channel.topic == "/particles/markers":
                 assert msg.markers[0].action == 3 and len(msg.markers[1].points) == 49
-    assert seen == len(states)
+    assert seen == published["poses"]  # a tick that did not step publishes its stamp again
     assert kinds == {"/particles/poses", "/particles/markers", "/clock", "/diagnostics"}
 
 

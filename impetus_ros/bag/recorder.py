@@ -5,9 +5,11 @@
 
 Like `ros2 bag record`: it subscribes to serialized messages (no decode), with the QoS the
 publisher offers, and stores those offered QoS profiles so `ros2 bag play` can reproduce them.
-Timestamps are receive times (ns, system clock). SIGINT/SIGTERM close the bag cleanly. The MCAP
-file is flushed at every closed chunk (~1 MiB), so a killed recording keeps its complete chunks:
-`impetus-bag reindex BAG` (or `ros2 bag reindex`) rebuilds metadata.yaml from them.
+Timestamps are receive times (ns, system clock). SIGINT/SIGTERM close the bag cleanly. Each
+finished MCAP chunk (~1 MiB) goes to disk at once, so a killed recording keeps its complete chunks:
+`impetus-bag reindex BAG` (or `ros2 bag reindex`) rebuilds the bag from them. When the disk fills
+up, the recorder stops and closes the bag at its last complete chunk (readable, metadata.yaml
+written) and exits with status 2.
 """
 from __future__ import annotations
 
@@ -21,39 +23,43 @@ from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rclpy.qos import QoSProfile
 from rclpy.utilities import remove_ros_args
-from rosbags.interfaces import (Qos, QosDurability, QosHistory, QosLiveliness, QosReliability,
-                                QosTime)
-from rosbags.rosbag2 import StoragePlugin, Writer
 from rosbags.typesys import Stores, get_typestore
+
+from .writer import BagWriter
 
 DEFAULT_TOPICS = ("particles/poses", "particles/markers", "/clock", "/diagnostics")
 TYPESTORE = get_typestore(Stores.ROS2_JAZZY)
 
 
-def _time(d) -> QosTime:
-    return QosTime(sec=d.nanoseconds // 1_000_000_000, nsec=d.nanoseconds % 1_000_000_000)
+def _time(d) -> dict:
+    return {"sec": d.nanoseconds // 1_000_000_000, "nsec": d.nanoseconds % 1_000_000_000}
 
 
-def to_bag_qos(q: QoSProfile) -> Qos:
-    """rclpy QoS -> rosbags Qos (both use the rmw enum values)."""
-    return Qos(history=QosHistory(int(q.history)), depth=q.depth,
-               reliability=QosReliability(int(q.reliability)),
-               durability=QosDurability(int(q.durability)), deadline=_time(q.deadline),
-               lifespan=_time(q.lifespan), liveliness=QosLiveliness(int(q.liveliness)),
-               liveliness_lease_duration=_time(q.liveliness_lease_duration),
-               avoid_ros_namespace_conventions=q.avoid_ros_namespace_conventions)
+def offered_qos(q: QoSProfile) -> dict:
+    """An rclpy QoS profile as rosbag2 v9 metadata writes it (policies by lower-case name)."""
+    return {"history": q.history.name.lower(), "depth": q.depth,
+            "reliability": q.reliability.name.lower(), "durability": q.durability.name.lower(),
+            "deadline": _time(q.deadline), "lifespan": _time(q.lifespan),
+            "liveliness": q.liveliness.name.lower(),
+            "liveliness_lease_duration": _time(q.liveliness_lease_duration),
+            "avoid_ros_namespace_conventions": q.avoid_ros_namespace_conventions}
 
 
 class Recorder(Node):
+    """Record `topics` into the new bag directory `out` (OSError if it cannot be created).
+
+    A failed write stops the recording: `error` holds it, and the bag is closed as far as it
+    reached the disk (see BagWriter).
+    """
+
     def __init__(self, out: Path, topics, **kwargs):
+        self.bag = BagWriter(out)
         super().__init__("impetus_recorder", **kwargs)
-        self.writer = Writer(out, version=9, storage_plugin=StoragePlugin.MCAP)
-        self.writer.open()
         self.wanted = [self.resolve_topic_name(t) for t in topics]
         self.connections = {}
         self.counts = {}
+        self.error: OSError | None = None
         self._subs = []
-        self._chunks_flushed = 0
         self.create_timer(0.1, self.discover)
         self.discover()
 
@@ -69,31 +75,45 @@ class Recorder(Node):
             pkg, _, name = ros_type.split("/")
             module = __import__(f"{pkg}.msg", fromlist=[name])
             msg_type = getattr(module, name)
-            offered = [to_bag_qos(i.qos_profile) for i in infos]
             qos = QoSProfile(depth=100, reliability=infos[0].qos_profile.reliability,
                              durability=infos[0].qos_profile.durability)
             msgdef, _ = TYPESTORE.generate_msgdef(ros_type, ros_version=2)
             h = infos[0].topic_type_hash  # the hash on the graph, as rosbag2 records it
             rihs01 = (f"RIHS{h.version:02d}_{h.value.hex()}" if h.version == 1
                       else TYPESTORE.hash_rihs01(ros_type))
-            conn = self.writer.add_connection(topic, ros_type, msgdef=msgdef, rihs01=rihs01,
-                                              offered_qos_profiles=offered)
-            self.connections[topic] = conn
+            cid = self.bag.add_topic(topic, ros_type, msgdef, type_description_hash=rihs01,
+                                     offered_qos_profiles=[offered_qos(i.qos_profile)
+                                                           for i in infos])
+            self.connections[topic] = cid
             self.counts[topic] = 0
             self._subs.append(self.create_subscription(
-                msg_type, topic, lambda data, c=conn, t=topic: self.write(c, t, data), qos, raw=True))
+                msg_type, topic, lambda data, c=cid, t=topic: self.write(c, t, data), qos, raw=True))
             self.get_logger().info(f"recording {topic} [{ros_type}]")
 
-    def write(self, conn, topic, data: bytes):
-        self.writer.write(conn, time.time_ns(), data)
+    def write(self, cid, topic, data: bytes):
+        if self.error:
+            return
+        try:
+            self.bag.write(cid, time.time_ns(), data)
+        except OSError as exc:
+            self.error = exc
+            return
         self.counts[topic] += 1
-        storage = self.writer.storage
-        if len(storage.chunks) != self._chunks_flushed:  # a chunk just closed: put it on disk
-            storage.bio.flush()
-            self._chunks_flushed = len(storage.chunks)
 
     def close(self):
-        self.writer.close()
+        try:
+            self.bag.close()
+        except OSError as exc:
+            self.error = exc
+
+
+def failure(out: Path, bag: BagWriter, exc: OSError) -> str:
+    """One line: what stopped the recording and what state the bag is in."""
+    where = f"impetus-record: cannot write {out}: {exc.strerror or exc}"
+    if bag.closed:
+        return (f"{where}; stopped and closed the bag at its last complete chunk, readable "
+                f"({bag.kept.messages} messages)")
+    return f"{where}; the bag is not closed: run impetus-bag reindex {out} on a disk with room"
 
 
 def main(argv=None) -> int:
@@ -109,19 +129,28 @@ def main(argv=None) -> int:
         print(f"impetus-record: {out} exists; choose a new bag directory", file=sys.stderr)
         return 2
     rclpy.init(args=argv)
-    rec = Recorder(out, args.topics)
+    try:
+        rec = Recorder(out, args.topics)
+    except OSError as exc:
+        print(f"impetus-record: cannot create bag {out}: {exc.strerror or exc}", file=sys.stderr)
+        rclpy.try_shutdown()
+        return 2
     end = time.monotonic() + args.duration if args.duration else None
     try:
-        while rclpy.ok() and (end is None or time.monotonic() < end):
+        while rclpy.ok() and rec.error is None and (end is None or time.monotonic() < end):
             rclpy.spin_once(rec, timeout_sec=0.1)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     finally:
         rec.close()
-        summary = ", ".join(f"{t}: {n}" for t, n in rec.counts.items()) or "no topics found"
-        print(f"impetus-record: wrote {out} ({summary})")
+        kept = rec.bag.kept.counts
+        summary = ", ".join(f"{t}: {kept.get(c, 0)}" for t, c in rec.connections.items())
+        print(f"impetus-record: wrote {out} ({summary or 'no topics found'})")
         rec.destroy_node()
         rclpy.try_shutdown()
+    if rec.error:
+        print(failure(out, rec.bag, rec.error), file=sys.stderr)
+        return 2
     return 0
 
 
