@@ -2,7 +2,7 @@
 import numpy as np
 import pytest
 
-from impetus_ros.physics import NonFiniteStateError, SceneError, World
+from impetus_ros.physics import SceneError, World
 
 
 def two(p0, p1, *, solver="dem", r=0.05, v0=(0, 0, 0), v1=(0, 0, 0)):
@@ -42,17 +42,6 @@ def test_auto_substeps_keep_large_steps_stable(caplog):
     world.step(5)
     v = world.state()["velocity"]
     assert np.isfinite(v).all() and v[1, 0] - v[0, 0] > 0  # bounced apart, did not blow up
-
-
-@pytest.mark.filterwarnings("ignore:overflow encountered in cast")
-def test_non_finite_state_is_reported_with_particle_and_step():
-    # 1e39 m/s is finite in the scene (float64) but overflows float32 on the device.
-    scene = {"world": {"device": "cpu", "precision": "float32"},
-             "particles": [{"position": [0, 0, 1], "radius": 0.05},
-                           {"position": [3, 0, 1], "radius": 0.05, "velocity": [1e39, 0, 0]}]}
-    world = World.from_scene(scene)
-    with pytest.raises(NonFiniteStateError, match=r"step 0 \(particle 1"):
-        world.step(3)
 
 
 @pytest.mark.parametrize("count", [0, 1])

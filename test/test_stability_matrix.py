@@ -46,10 +46,22 @@ def test_passive_cases_do_not_gain_energy(rows):
         assert r.energy_growth <= 1e-3 * r.e0, r
 
 
-def test_overlaps_are_released_at_the_speed_cap(rows):
+def test_overlaps_are_released_no_faster_than_the_cap(rows):
+    # Deep initial overlaps hold far more spring energy than the cap allows out: the release
+    # must keep every particle near the cap and add no more than the cap's kinetic energy.
     for name in ("coincident centres (10 at one point)", "deep initial overlaps (spacing 0.5 r)",
                  "dense packing (100 centres in one 2r cell), sorted"):
-        assert "separation speed clamped at 10 m/s" in rows[name].action
+        r = rows[name]
+        assert 0.5 * 10.0 < r.max_speed <= 1.2 * 10.0, r
+        assert r.energy_growth <= r.release_bound, r
+
+
+def test_real_impacts_keep_their_restitution_above_the_cap(rows):
+    # 100 and 1000 m/s are 10x and 100x the release cap: a cap on every contact shows here.
+    for name in ("impact 100 m/s on the floor plane", "impact 1000 m/s on the floor plane",
+                 "impact 100 m/s particle on particle", "impact 1000 m/s particle on particle"):
+        r = rows[name]
+        assert r.rebound == pytest.approx(r.restitution, rel=0.15), r
 
 
 def test_slots_grid_reports_drops_in_dense_packing(rows):
@@ -59,4 +71,5 @@ def test_slots_grid_reports_drops_in_dense_packing(rows):
 
 def test_heavy_bodies_are_warned_about_and_held_by_the_hard_core(rows):
     r = rows["mass ratio 1:1e5 (heavy sphere on the pile)"]
-    assert "warned: heaviest particle" in r.action and r.max_penetration < 0.6
+    assert "warned: " in r.action and "heaviest particle" in r.action and "mass ratio 1e+05" in r.action
+    assert r.max_penetration < 0.6

@@ -36,6 +36,10 @@ class Row:
     action: str
     wall: float
     e0: float = 0.0  # initial KE + PE, J
+    max_speed: float = 0.0  # fastest particle seen, m/s
+    release_bound: float = 0.0  # J: every particle leaving an overlap at max_separation_speed
+    rebound: float | None = None  # impact cases: measured restitution (rebound / impact speed)
+    restitution: float | None = None  # the material's
 
 
 def pile(n_side, *, solver="dem", grid="sorted", stiffness=2e3, dt=2e-4, substeps=None,
@@ -92,7 +96,7 @@ def _run_case(name, scene, steps, device, drive=None, check=None) -> Row:
     except SceneError as exc:
         return Row(name, True, 0.0, 0.0, 0, f"refused: {exc}", time.perf_counter() - t0)
     substeps = {w.substeps}
-    e0, growth, pen, dropped, action = energy(w), 0.0, 0.0, 0, ""
+    e0, growth, pen, dropped, action, top = energy(w), 0.0, 0.0, 0, "", 0.0
     r_min = float(w.radius.min()) if w.count else 1.0
     try:
         chunk = max(1, steps // 20)
@@ -105,16 +109,20 @@ def _run_case(name, scene, steps, device, drive=None, check=None) -> Row:
             growth = max(growth, st["kinetic_energy"] + st["potential_energy"] - e0)
             pen = max(pen, st["max_penetration"] / r_min)
             dropped = max(dropped, st["dropped_particles"])
-            if st["max_speed"] > 0.999 * w.v_cap and "clamped" not in action:
-                action += f"; separation speed clamped at {w.v_cap:g} m/s"
+            top = max(top, st["max_speed"])
     except NonFiniteStateError as exc:
         return Row(name, False, growth, pen, dropped, f"stopped: {exc}", time.perf_counter() - t0)
     action = (f"substepped x{min(substeps)}" + (f"..{max(substeps)}" if len(substeps) > 1 else "")
               if max(substeps) > 1 else "ran") + action
     finite = all(np.isfinite(a).all() for a in w.state().values())
+    row = Row(name, finite, growth, pen, dropped, action, time.perf_counter() - t0, e0,
+              max_speed=top, release_bound=0.5 * float(w.mass.sum()) * w.v_cap ** 2,
+              restitution=w.restitution)
+    row.action += f"; fastest {top:.3g} m/s (release cap {w.v_cap:g})"
     if check:
-        action += "; " + check(w)
-    return Row(name, finite, growth, pen, dropped, action, time.perf_counter() - t0, e0)
+        label, row.rebound = check(w)
+        row.action += "; " + label
+    return row
 
 
 def cases(scale: int):
@@ -131,12 +139,12 @@ def cases(scale: int):
     ]
     for v in (100.0, 1000.0):
         plane_hit = pile(n, extra=[{"position": [0.3, 0.3, 0.1], "radius": R, "velocity": [0, 0, -v]}])
-        out.append((f"impact {v:g} m/s on the floor plane", plane_hit, 500, None, above_floor))
+        out.append((f"impact {v:g} m/s on the floor plane", plane_hit, 500, None, above_floor(v)))
         pair = {"world": {"dt": 1e-4, "gravity": [0, 0, 0]},
                 "material": {"restitution": 0.5, "friction": 0.3, "stiffness": 2e3},
                 "particles": [{"position": [0, 0, 0], "radius": R, "velocity": [v, 0, 0]},
                               {"position": [0.1, 0, 0], "radius": R}]}
-        out.append((f"impact {v:g} m/s particle on particle", pair, 500, None, passed_through))
+        out.append((f"impact {v:g} m/s particle on particle", pair, 500, None, passed_through(v)))
     dense = {"world": {"dt": 1e-4, "grid": "sorted"}, "material": {"stiffness": 2e3},
              "particles": [{"random": {"count": 100 * scale, "lower": [0, 0, 0.1],
                                        "upper": [2 * R, 2 * R, 0.1 + 2 * R], "radius": R}}],
@@ -168,15 +176,25 @@ def sweep_ball(world, k):
     world.set_control_sphere([x if x < 0.45 else 0.45, 0.0, 0.05], [100.0 if x < 0.45 else 0.0, 0, 0])
 
 
-def above_floor(world):
-    z = world.state()["position"][:, 2]
-    return "no tunnelling (all above the floor)" if z.min() > 0 else f"TUNNELLED: z min {z.min():.3g}"
+def above_floor(v):
+    def check(world):
+        st = world.state()
+        z = st["position"][:, 2]
+        e = float(st["velocity"][-1, 2]) / v  # the impactor, rising since its bounce (g t << e v)
+        tunnel = "no tunnelling (all above the floor)" if z.min() > 0 else f"TUNNELLED: z min {z.min():.3g}"
+        return f"{tunnel}; rebound at {e:.3g} of the impact speed", e
+    return check
 
 
-def passed_through(world):
-    x = world.state()["position"][:, 0]
-    return ("no tunnelling (order kept)" if x[0] < x[1]
-            else "TUNNELLED: the pair passed through each other (travel per step > diameter)")
+def passed_through(v):
+    def check(world):
+        st = world.state()
+        x = st["position"][:, 0]
+        e = float(st["velocity"][1, 0] - st["velocity"][0, 0]) / v
+        tunnel = ("no tunnelling (order kept)" if x[0] < x[1]
+                  else "TUNNELLED: the pair passed through each other (travel per step > diameter)")
+        return f"{tunnel}; separating at {e:.3g} of the impact speed", e
+    return check
 
 
 def run_matrix(scale: int = 1, device: str | None = "cpu") -> list[Row]:

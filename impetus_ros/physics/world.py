@@ -277,12 +277,12 @@ class World:
         self.configure(dt=dt)
 
     def variant(self, record_pairs: bool = False) -> Variant:
+        planes = len(self.scene.planes) > 0
+        ball = self.scene.control_sphere is not None
         return Variant(
             solver=self.scene.solver, precision=self.precision,
-            planes=len(self.scene.planes) > 0,
-            control_sphere=self.scene.control_sphere is not None,
-            particles=self._has_pairs,
-            friction=self.friction > 0.0,
+            planes=planes, control_sphere=ball, particles=self._has_pairs,
+            friction=self.friction > 0.0 and (planes or ball or self._has_pairs),  # needs a contact
             grid=self.scene.grid if self._has_pairs else "none",
             record_pairs=record_pairs)
 
