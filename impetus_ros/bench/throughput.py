@@ -198,16 +198,21 @@ def shipped_points() -> np.ndarray:
     return p.reshape((-1, 3))
 
 
-def timed_frames(frame, sync, frames: int) -> float:
-    """Wall seconds of ``frames`` calls of ``frame`` (a frame = SUBSTEPS steps); one frame before,
-    untimed, loads the kernels and makes the first grid."""
+def timed_frames(frame, sync, frames: int) -> tuple[float, float]:
+    """Total wall seconds of ``frames`` calls of ``frame`` (a frame = SUBSTEPS steps) and the
+    median frame's. One frame before, untimed, loads the kernels and makes the first grid. Each
+    frame is synchronised (ours does so anyway; the example loses a launch's worth of overlap per
+    64 steps), so a frame that another process interrupted can be left out by the median: the
+    CPU here is shared."""
     frame()
     sync()
-    t0 = time.perf_counter()
+    walls = []
     for _ in range(frames):
+        t0 = time.perf_counter()
         frame()
-    sync()
-    return time.perf_counter() - t0
+        sync()
+        walls.append(time.perf_counter() - t0)
+    return float(sum(walls)), float(np.median(walls))
 
 
 # ---- the example ----------------------------------------------------------------------------------
@@ -278,10 +283,12 @@ def run_example(points_zup, device, steps, c, shipped=False, velocity=(0.0, 0.0,
     # its y-up frame, its ground under the centres: one radius lower (see the docstring)
     pts = points_zup[:, [0, 2, 1]] - np.array([0.0, r, 0.0])
     run = ExampleRun(pts, velocity, c, device, shipped_kernel=shipped)
-    wall = timed_frames(run.frame, lambda: wp.synchronize_device(device), steps // SUBSTEPS)
+    wall, frame = timed_frames(run.frame, lambda: wp.synchronize_device(device), steps // SUBSTEPS)
     end = run.x.numpy().astype(np.float64)
     return {"stages": f"grid_build every {SUBSTEPS} -> graph[{SUBSTEPS} x (apply_forces -> integrate)]",
-            "steps": steps // SUBSTEPS * SUBSTEPS, "wall": wall, "dropped": 0, "substeps": 1,
+            "steps": steps // SUBSTEPS * SUBSTEPS, "wall": wall, "median_frame": frame,
+            "pps": len(pts) * SUBSTEPS / frame, "pps_total": len(pts) * steps / wall,
+            "dropped": 0, "substeps": 1,
             **sanity(pts, end, r, lambda p: p[:, 1] + r, device)}
 
 
@@ -307,11 +314,13 @@ def scene(points, solver, grid, planes=True, ball=True, friction=True, device="c
 
 
 def run_world(w: World, points, device, steps, has_floor=True):
-    wall = timed_frames(lambda: w.step(SUBSTEPS), lambda: wp.synchronize_device(device),
-                        steps // SUBSTEPS)
+    wall, frame = timed_frames(lambda: w.step(SUBSTEPS), lambda: wp.synchronize_device(device),
+                               steps // SUBSTEPS)
     r = float(w.radius.min())
     return {"stages": " -> ".join(w.stages), "steps": steps // SUBSTEPS * SUBSTEPS, "wall": wall,
-            "dropped": w.stats()["dropped_particles"], "substeps": w.substeps,
+            "median_frame": frame, "pps": w.count * SUBSTEPS / frame,
+            "pps_total": w.count * steps / wall, "dropped": w.stats()["dropped_particles"],
+            "substeps": w.substeps,
             **sanity(points, w.positions().astype(np.float64), r, lambda p: p[:, 2], device,
                      has_floor)}
 
@@ -378,7 +387,7 @@ def main(argv=None):
     device = args.device or ("cuda:0" if wp.get_cuda_device_count() else "cpu")
     cuda = device.startswith("cuda")
     sizes = args.sizes or ([10_000, 100_000, 1_000_000, 4_000_000] if cuda else [1000, 4000, 16000])
-    steps = args.steps or (2048 if cuda else 512)
+    steps = args.steps or (2048 if cuda else 1024)
     shipped_steps = args.shipped_steps if args.shipped_steps is not None else (2048 if cuda else 256)
     if steps % SUBSTEPS or shipped_steps % SUBSTEPS:
         raise SystemExit(f"--steps and --shipped-steps must be multiples of {SUBSTEPS}")
@@ -395,12 +404,11 @@ def main(argv=None):
         points = lattice(n, RADIUS)
         n = len(points)
         r = run_example(points, device, steps, c)
-        base = r["pps"] = n * r["steps"] / r["wall"]
+        base = r["pps"]
         rows.append({"n": n, "config": BASELINE, **r})
         print(_line(n, BASELINE, r))
         for label, cfg in CONFIGS:
             r = run_ours(points, device, cfg, steps)
-            r["pps"] = n * r["steps"] / r["wall"]
             r["vs_example"] = r["pps"] / base
             rows.append({"n": n, "config": label, **r})
             print(_line(n, label, r, r["vs_example"]))
@@ -409,12 +417,11 @@ def main(argv=None):
         n = len(pts)
         zup = pts[:, [0, 2, 1]] + np.array([0.0, 0.0, SHIPPED["radius"]])  # run_example undoes this
         r = run_example(zup, device, shipped_steps, SHIPPED, shipped=True, velocity=SHIPPED["velocity"])
-        base = r["pps"] = n * r["steps"] / r["wall"]
+        base = r["pps"]
         label = "warp example_dem exactly as shipped (its scene)"
         rows.append({"n": n, "config": label, **r})
         print(_line(n, label, r))
         r = run_ours_shipped(device, shipped_steps)
-        r["pps"] = n * r["steps"] / r["wall"]
         r["vs_example"] = r["pps"] / base
         label = "dem sorted on the shipped scene's points"
         rows.append({"n": n, "config": label, **r})
@@ -435,7 +442,8 @@ def write(meta, rows, out: Path):
     lines = [f"Throughput on **{card}** ({device}), warp {meta['warp']}, {meta['date']}. "
              f"particle-steps/s (higher is better), {meta['steps']} timed steps of "
              f"{meta['dt']:g} s per run after one untimed 64-step frame (as-shipped rows: "
-             f"{meta['shipped_steps']} steps of its own dt). Ratio = ours / the example row of the "
+             f"{meta['shipped_steps']} steps of its own dt); rate from the median 64-step frame "
+             "(the mean over all frames is `pps_total` in the json). Ratio = ours / the example row of the "
              "same N (same particles, steps, device, process). The example is run as its authors "
              "run it (64 substeps graph-captured, grid rebuilt per frame, 5 r query) with its "
              "constants scaled to r by the rules in `throughput.py`: contact time / dt "
