@@ -159,7 +159,7 @@ def test_killed_recording_is_recovered_by_reindex(tmp_path):
         node.wait(30)
         rec.kill()
     assert not (bag / "metadata.yaml").exists()
-    out = inspect.reindex(bag)
+    out = inspect.reindex(bag).out
     with inspect.Reader(out) as r:
         counts = {c.topic: c.msgcount for c in r.connections}
         assert counts["/particles/poses"] >= 10  # 2 MiB of 143 kB PoseArrays

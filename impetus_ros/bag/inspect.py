@@ -3,31 +3,62 @@
     impetus-bag info BAG                 per-topic counts, rates and time span
     impetus-bag plot BAG [--times ...]   preview.png (top + side views, coloured by speed)
                                          and energy.png (kinetic energy, particle count vs time)
-    impetus-bag reindex BAG              rebuild a killed recording (no metadata.yaml) from its
-                                         complete MCAP chunks into BAG_reindexed
+    impetus-bag reindex BAG              rebuild a killed recording (no metadata.yaml, MCAP cut
+                                         off) from its complete MCAP chunks into BAG_reindexed
+
+A bag that cannot be read ends in one line on stderr that names it, says why and what to do
+(exit status 2).
 """
 from __future__ import annotations
 
 import argparse
 import sys
+from contextlib import contextmanager
 from pathlib import Path
 
 import numpy as np
-from rosbags.rosbag2 import Reader, StoragePlugin, Writer
+from rosbags.rosbag2 import Reader, ReaderError
 
 from impetus_ros.ros.cdr import decode_pose_array
 
+from . import BagError
 from .recorder import TYPESTORE
+from .reindex import reindex
 
 POSES = "/particles/poses"
 DIAGNOSTICS = "/diagnostics"
 
 
+@contextmanager
+def opened(bag: Path):
+    """An open rosbags Reader on `bag`; a BagError where it cannot be read."""
+    bag = Path(bag)
+    fix = f"run impetus-bag reindex {bag}"
+    if not bag.is_dir():
+        raise BagError(f"{bag}: " + ("not a bag directory" if bag.exists()
+                                     else "no such bag directory"))
+    if not (bag / "metadata.yaml").is_file():
+        if any(bag.glob("*.mcap")):
+            raise BagError(f"{bag}: no metadata.yaml (was the recording killed?): {fix}")
+        raise BagError(f"{bag}: not a bag (no metadata.yaml, no .mcap file)")
+    r = Reader(bag)
+    try:
+        r.open()
+    except (ReaderError, OSError, ValueError, KeyError) as exc:  # also a file cut short
+        raise BagError(f"{bag}: cannot be read ({exc}): {fix}") from None
+    try:
+        yield r
+    except ReaderError as exc:  # damage further in
+        raise BagError(f"{bag}: cannot be read ({exc}): {fix}") from None
+    finally:
+        r.close()
+
+
 def info(bag: Path) -> str:
     import yaml
-    meta = yaml.safe_load((bag / "metadata.yaml").read_text())["rosbag2_bagfile_information"]
-    lines = []
-    with Reader(bag) as r:
+    bag, lines = Path(bag), []
+    with opened(bag) as r:
+        meta = yaml.safe_load((bag / "metadata.yaml").read_text())["rosbag2_bagfile_information"]
         span = (r.end_time - r.start_time) * 1e-9 if r.message_count else 0.0
         lines.append(f"bag {bag}: {r.message_count} messages over {span:.3f} s "
                      f"(storage {meta['storage_identifier']}, version {meta['version']})")
@@ -43,7 +74,7 @@ def info(bag: Path) -> str:
 def read_poses(bag: Path):
     """[(sim time s, positions (N,3))] from the PoseArray topic, in stamp order."""
     out = []
-    with Reader(bag) as r:
+    with opened(bag) as r:
         conns = [c for c in r.connections if c.topic == POSES]
         for _, _, raw in r.messages(connections=conns):
             (sec, nsec), _, x, _ = decode_pose_array(raw)
@@ -55,7 +86,7 @@ def read_poses(bag: Path):
 def read_diagnostics(bag: Path):
     """{key: (times, values)} of numeric diagnostics values over sim time."""
     series: dict[str, list] = {}
-    with Reader(bag) as r:
+    with opened(bag) as r:
         conns = [c for c in r.connections if c.topic == DIAGNOSTICS]
         for c, _, raw in r.messages(connections=conns):
             msg = TYPESTORE.deserialize_cdr(raw, c.msgtype)
@@ -74,11 +105,11 @@ def plot(bag: Path, times=None, out_dir: Path | None = None) -> list[Path]:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    out_dir = Path(out_dir or bag)
-    out_dir.mkdir(parents=True, exist_ok=True)
     poses = read_poses(bag)
     if not poses:
-        raise SystemExit(f"impetus-bag: {bag} has no {POSES} messages to plot")
+        raise BagError(f"{bag}: no {POSES} messages to plot")
+    out_dir = Path(out_dir or bag)
+    out_dir.mkdir(parents=True, exist_ok=True)
     t_all = np.array([p[0] for p in poses])
     if not times:
         times = np.linspace(t_all[0], t_all[-1], 4)
@@ -126,38 +157,6 @@ def plot(bag: Path, times=None, out_dir: Path | None = None) -> list[Path]:
     return [preview, energy]
 
 
-def reindex(bag: Path) -> Path:
-    """Copy every message of the complete MCAP chunks into a fresh, properly closed bag."""
-    from mcap.exceptions import McapError
-    from mcap.records import Channel, Message, Schema
-    from mcap.stream_reader import StreamReader
-
-    files = sorted(bag.glob("*.mcap"))
-    if not files:
-        raise SystemExit(f"impetus-bag: no .mcap file in {bag}")
-    out = bag.with_name(bag.name + "_reindexed")
-    schemas, conns, n = {}, {}, 0
-    with Writer(out, version=9, storage_plugin=StoragePlugin.MCAP) as w, files[0].open("rb") as f:
-        try:
-            for rec in StreamReader(f).records:
-                if isinstance(rec, Schema):
-                    schemas[rec.id] = rec
-                elif isinstance(rec, Channel):
-                    qos = rec.metadata.get("offered_qos_profiles", "")
-                    from rosbags.rosbag2.metadata import parse_qos
-                    conns[rec.id] = w.add_connection(
-                        rec.topic, schemas[rec.schema_id].name, typestore=TYPESTORE,
-                        serialization_format=rec.message_encoding,
-                        offered_qos_profiles=parse_qos(qos) if qos else ())
-                elif isinstance(rec, Message) and rec.channel_id in conns:
-                    w.write(conns[rec.channel_id], rec.log_time, rec.data)
-                    n += 1
-        except (McapError, EOFError, ValueError) as exc:  # the cut-off end of a killed recording
-            print(f"impetus-bag: stopped at the cut-off end ({type(exc).__name__}); "
-                  f"kept {n} messages")
-    return out
-
-
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(prog="impetus-bag", description=__doc__,
                                  formatter_class=argparse.RawDescriptionHelpFormatter)
@@ -169,15 +168,28 @@ def main(argv=None) -> int:
     p.add_argument("--out", type=Path, default=None, help="directory for the PNGs (default: BAG)")
     sub.add_parser("reindex").add_argument("bag", type=Path)
     args = ap.parse_args(argv)
-    if args.cmd == "info":
-        print(info(args.bag))
-    elif args.cmd == "plot":
-        for f in plot(args.bag, args.times, args.out):
-            print(f"wrote {f}")
-    else:
-        out = reindex(args.bag)
-        print(f"wrote {out}")
-        print(info(out))
+    try:
+        if args.cmd == "info":
+            print(info(args.bag))
+        elif args.cmd == "plot":
+            for f in plot(args.bag, args.times, args.out):
+                print(f"wrote {f}")
+        else:
+            done = reindex(args.bag)
+            if done.out is None:
+                print(f"impetus-bag: {args.bag} is complete ({done.messages} messages; "
+                      "metadata.yaml and MCAP read fine): nothing to reindex")
+            else:
+                cut = (f"; dropped the cut-off end ({done.dropped_bytes} bytes)"
+                       if done.dropped_bytes else "")
+                print(f"impetus-bag: wrote {done.out}: {done.messages} messages{cut}")
+                print(info(done.out))
+    except BagError as exc:
+        print(f"impetus-bag: {exc}", file=sys.stderr)
+        return 2
+    except OSError as exc:  # e.g. the PNGs cannot be written
+        print(f"impetus-bag: {exc.filename or args.bag}: {exc.strerror or exc}", file=sys.stderr)
+        return 2
     return 0
 
 
