@@ -10,6 +10,7 @@ metadata.yaml for exactly what was kept. The chunk that did not fit is lost.
 """
 from __future__ import annotations
 
+import errno
 import os
 import tempfile
 from contextlib import suppress
@@ -67,7 +68,13 @@ class BagWriter:
         try:
             # unlinked from the start: a killed process gives it back to the filesystem
             self._reserve = tempfile.TemporaryFile(dir=self.path)
-            os.posix_fallocate(self._reserve.fileno(), 0, RESERVE)
+            try:
+                os.posix_fallocate(self._reserve.fileno(), 0, RESERVE)
+            except OSError as exc:
+                if exc.errno in (errno.ENOSPC, errno.EDQUOT, errno.EFBIG):
+                    raise
+                # a filesystem that cannot reserve: record anyway, a full disk may then end
+                # in a bag only reindex can read
             self._file = open(self.mcap_path, "xb")
             self._mcap = Writer(self._file, chunk_size=CHUNK_SIZE, compression=CompressionType.NONE)
             self._mcap.start(profile="ros2", library=library)
