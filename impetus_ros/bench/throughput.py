@@ -47,7 +47,9 @@ import argparse
 import inspect
 import json
 import math
+import os
 import platform
+import subprocess
 import time
 from pathlib import Path
 
@@ -368,6 +370,15 @@ def _line(n, label, r, ratio=None):
             + (f"  dropped {r['dropped']}" if r["dropped"] else ""))
 
 
+def source_commit() -> str | None:
+    """The commit measured: git's, or IMPETUS_COMMIT where the tree travelled without .git."""
+    try:
+        return subprocess.run(["git", "rev-parse", "--short", "HEAD"], cwd=Path(__file__).parent,
+                              capture_output=True, text=True, check=True).stdout.strip()
+    except (OSError, subprocess.CalledProcessError):
+        return os.environ.get("IMPETUS_COMMIT")
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--device", default=None, help="cpu | cuda | cuda:N (default: cuda if present)")
@@ -427,6 +438,7 @@ def main(argv=None):
         rows.append({"n": n, "config": label, **r})
         print(_line(n, label, r, r["vs_example"]))
     meta = {"device": device, "card": card, "warp": wp.__version__, "host": platform.node(),
+            "commit": source_commit(), "timing": "median 64-step frame, each frame synchronised",
             "date": time.strftime("%Y-%m-%d %H:%M"), "radius": RADIUS, "dt": DT, "steps": steps,
             "shipped_steps": shipped_steps, "example_scaled": c,
             "groups_shipped": groups(SHIPPED), "groups_scaled": groups(c)}
@@ -439,7 +451,8 @@ def write(meta, rows, out: Path):
     out.mkdir(parents=True, exist_ok=True)
     (out / f"throughput_{tag}.json").write_text(json.dumps({"meta": meta, "rows": rows}, indent=1))
     gs, gc = meta["groups_shipped"], meta["groups_scaled"]
-    lines = [f"Throughput on **{card}** ({device}), warp {meta['warp']}, {meta['date']}. "
+    lines = [f"Throughput on **{card}** ({device}), warp {meta['warp']}, commit "
+             f"{meta.get('commit')}, {meta['date']}. "
              f"particle-steps/s (higher is better), {meta['steps']} timed steps of "
              f"{meta['dt']:g} s per run after one untimed 64-step frame (as-shipped rows: "
              f"{meta['shipped_steps']} steps of its own dt); rate from the median 64-step frame "
