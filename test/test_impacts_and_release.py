@@ -7,7 +7,8 @@ import pytest
 
 from impetus_ros.physics import NonFiniteStateError, RunawayStateError, SimulationFault, World, load_scene
 
-SPEEDS = [2.0, 20.0, 50.0, 200.0, 1000.0]  # the cap is 10 m/s; the hard core engages above ~25
+# The release cap is 10 m/s; the hard core engages from ~30 m/s (e = 0.9) to ~80 m/s (e = 0.1).
+SPEEDS = [10.0, 30.0, 50.0, 70.0, 100.0, 200.0, 1000.0]
 
 
 def rebound(world, separated):
@@ -47,18 +48,29 @@ def pair_impact(v, e, solver):
 
 
 @pytest.mark.parametrize("v", SPEEDS)
-@pytest.mark.parametrize("e", [0.3, 0.6, 0.9])
+@pytest.mark.parametrize("e", [0.1, 0.3, 0.6, 0.9])
 def test_plane_impact_keeps_its_restitution_at_any_speed(v, e):
-    # dem at dt 1e-4 resolves a 3 ms contact in ~30 steps (first-order error ~3%); where the
-    # hard core engages the bounce is exact in both limits and within ~15% between them.
-    assert plane_impact(v, e, "dem") == pytest.approx(e, rel=0.15)
-    assert plane_impact(v, e, "impulse") == pytest.approx(e, rel=1e-9)
+    # dem at dt 1e-4 resolves a contact in tens of (sub)steps: a few % of first-order error,
+    # at every speed (the hard core's bounce is exact for the continuous law).
+    assert plane_impact(v, e, "dem") == pytest.approx(e, rel=0.06)
+    if e >= 0.2:  # below, impulse's overlap bias (0.2 overlap / dt) outruns e v: see README
+        assert plane_impact(v, e, "impulse") == pytest.approx(e, rel=1e-9)
 
 
 @pytest.mark.parametrize("v", SPEEDS)
 def test_pair_impact_keeps_its_restitution_at_any_speed(v):
-    assert pair_impact(v, 0.6, "dem") == pytest.approx(0.6, rel=0.15)
+    assert pair_impact(v, 0.6, "dem") == pytest.approx(0.6, rel=0.06)
     assert pair_impact(v, 0.6, "impulse") == pytest.approx(0.6, rel=1e-9)
+
+
+@pytest.mark.parametrize("e", [0.0, 0.1, 0.3, 0.6, 0.9, 1.0])
+def test_bounce_table_limits(e):
+    from impetus_ros.physics.contact_law import bounce_table
+    b = bounce_table(e)
+    assert b[-1] == e  # a rigid impact (a >> omega d): bounce at e a
+    assert b[0] == pytest.approx(0.0, abs=1e-3)  # at rest at the hard core: the spring does it all
+    if e == 1.0:  # no damping: the bounce is the mirror image, u = a, i.e. t
+        np.testing.assert_allclose(b, np.linspace(0, 1, len(b)), atol=2e-3)
 
 
 @pytest.mark.parametrize("solver", ["dem", "impulse"])
@@ -112,7 +124,7 @@ def free_fall(velocities, gravity):
     """A scene the loader would refuse (gravity past its limit), built from code: the runaway
     guard must catch what input checks cannot foresee."""
     base = load_scene({"world": {"device": "cpu", "dt": 0.1},
-                       "particles": [{"position": [10.0 * i, 0, 0], "radius": 100.0}
+                       "particles": [{"position": [1000.0 * i, 0, 0], "radius": 100.0, "mass": 1.0}
                                      for i in range(len(velocities))],
                        "collisions": {"particles": False}})
     vel = np.array([[0.0, 0.0, v] for v in velocities])

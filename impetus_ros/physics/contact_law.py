@@ -9,6 +9,8 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
+
 
 def restitution_of_damping(zeta: float) -> float:
     """Coefficient of restitution of the clamped linear spring-dashpot with damping ratio ``zeta``."""
@@ -59,3 +61,60 @@ def critical_dt(stiffness: float, m_eff: float, zeta: float) -> float:
     """Largest stable step of explicit (symplectic Euler) spring-dashpot integration."""
     w0 = math.sqrt(stiffness / m_eff)
     return 2.0 / w0 * (math.sqrt(1.0 + zeta * zeta) - zeta)
+
+BOUNCE_TABLE_SIZE = 65
+
+
+def _flow(zeta: float, h: float) -> np.ndarray:
+    """Exact step of the unit-frequency spring-dashpot x'' = -x - 2 zeta x' over time h."""
+    a = np.array([[0.0, 1.0], [-1.0, -2.0 * zeta]]) * h
+    p, term = np.eye(2), np.eye(2)
+    for k in range(1, 24):  # |a| << 1: the series is exact to round-off
+        term = term @ a / k
+        p = p + term
+    return p
+
+
+def _until(x, v, zeta, h, gap):
+    """Advance each (overlap x, rate v) until gap(x, v) crosses zero; the rate there."""
+    p = _flow(zeta, h)
+    x, v = np.array(x, float), np.array(v, float)
+    done = gap(x, v) <= 0.0  # already there (a dashpot that would pull at once: no contact left)
+    out = np.where(done, v, 0.0)
+    for _ in range(int(200.0 / abs(h))):
+        xn, vn = p[0, 0] * x + p[0, 1] * v, p[1, 0] * x + p[1, 1] * v
+        g0, g1 = gap(x, v), gap(xn, vn)
+        hit = ~done & (g1 <= 0.0)
+        frac = np.where(hit, g0 / np.where(hit, g0 - g1, 1.0), 0.0)
+        out = np.where(hit, v + frac * (vn - v), out)
+        done |= hit
+        x, v = xn, vn
+        if done.all():
+            break
+    return out
+
+
+def bounce_table(restitution: float) -> np.ndarray:
+    """The hard core's bounce speed, tabulated for the clamped spring-dashpot of this restitution.
+
+    An impact too fast for the spring is stopped at the hard core with approach speed a at
+    overlap d. Which speed u must it bounce back with so that it leaves the contact at e times
+    the speed it came in with? Time-reversing the inbound leg from (d, a) gives the entry speed,
+    running the outbound leg from (d, u) gives the exit speed; the law is linear and homogeneous,
+    so u / (omega d) depends only on rho = a / (omega d). Entry k of the table is
+    u / (a + omega d) at t = a / (a + omega d) = k / (n - 1) (t = 1: u = e a, the rigid limit).
+    """
+    e = float(restitution)
+    zeta = damping_for_restitution(e)
+    h = 1.0e-3 / max(1.0, zeta)  # overdamped contacts evolve on the fast time scale 1/(2 zeta)
+    t = np.linspace(0.0, 1.0, BOUNCE_TABLE_SIZE)[:-1]
+    rho = t / (1.0 - t)
+    # inbound, backwards in time from overlap 1 growing at rho, to the touch (x = 0)
+    entry = _until(np.ones_like(rho), rho, zeta, -h, lambda x, v: x)
+    # outbound from overlap 1 opening at sigma, until the contact ends (x = 0, or no push left)
+    s = np.linspace(0.0, 0.9995, 4000)
+    sigma = s / (1.0 - s)
+    exit_ = -_until(np.ones_like(sigma), -sigma, zeta, h,
+                    lambda x, v: np.minimum(x, x + 2.0 * zeta * v))
+    u = np.interp(e * entry, exit_, sigma)  # exit speed grows with sigma: invert it
+    return np.append(u / (1.0 + rho), e)

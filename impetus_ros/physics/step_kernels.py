@@ -85,7 +85,7 @@ def make_step_kernel(var: Variant):
     def contact_response(n: vec3, delta: scalar, delta_max: scalar, vrel: vec3, vcp: vec3,
                          m_eff: scalar, mt_eff: scalar, share: scalar, releasing: int, k: scalar,
                          zeta: scalar, e: scalar, mu: scalar, dt: scalar, v_cap: scalar,
-                         v_rest: scalar):
+                         v_rest: scalar, bounce: wp.array(dtype=scalar)):
         """Force (dem) or velocity impulse per unit mass-share (impulse) on i, normal and tangential.
 
         Returns (normal part, tangential part, flags) with the parts as vectors acting on i, in
@@ -110,14 +110,19 @@ def make_step_kernel(var: Variant):
                 fn = wp.max(fn, (target - vn) * m_eff / (dt * share))
             else:
                 # A hard core for impacts too fast for the spring: if this step would carry the
-                # overlap past delta_max, bounce off it now at e times the approach speed. For
-                # the clamped linear law the spring then gives back what it holds at the same
-                # ratio (an impact that just reaches overlap d came in at omega d / sqrt(e), and
-                # a release from rest at d leaves at omega d sqrt(e)), so the contact still
-                # leaves at e times its approach speed, at any impact speed.
+                # overlap past delta_max, bounce off it now, at the speed after which the spring
+                # and dashpot let the contact go at e times the speed it came in with
+                # (contact_law.bounce_table: exact for the clamped linear law, tabulated in
+                # t = a / (a + omega d)), so restitution holds at any impact speed.
                 vn_next = vn + fn * dt / (m_eff * share)
-                if delta - vn_next * dt > delta_max:
-                    fn = wp.max(fn, (-e * vn - vn) * m_eff / (dt * share))
+                if delta - vn_next * dt > delta_max and vn < zero:
+                    a = -vn
+                    wd = wp.sqrt(stored)
+                    pos = a / (a + wd) * scalar(bounce.shape[0] - 1)
+                    kb = wp.min(int(pos), bounce.shape[0] - 2)
+                    fr = pos - scalar(kb)
+                    u = (bounce[kb] * (one - fr) + bounce[kb + 1] * fr) * (a + wd)
+                    fn = wp.max(fn, (u - vn) * m_eff / (dt * share))
             fn = wp.max(fn, zero)  # never pull
             if stored > scalar(RELEASE_END * RELEASE_END) * v_cap * v_cap:
                 flags = flags | HELD
@@ -158,7 +163,8 @@ def make_step_kernel(var: Variant):
                      inv_mass: wp.array(dtype=scalar), inv_inertia: wp.array(dtype=scalar),
                      ncontact: wp.array(dtype=wp.int32), release: wp.array(dtype=wp.int32),
                      k: scalar, zeta: scalar, e: scalar,
-                     mu: scalar, gravity: vec3, dt: scalar, v_cap: scalar, v_rest: scalar):
+                     mu: scalar, gravity: vec3, dt: scalar, v_cap: scalar, v_rest: scalar,
+                     bounce: wp.array(dtype=scalar)):
         """Contact of particle i with particle j: (force or impulse, torque, overlap, flags)."""
         d = xi - x[j]
         dist = wp.length(d)
@@ -182,19 +188,20 @@ def make_step_kernel(var: Variant):
         releasing = release[i] | release[j]  # both sides see the same: momentum is conserved
         fn, ft, flags = contact_response(n, delta, HARD_CORE * wp.min(ri, rj), vrel, vcp, m_eff,
                                          mt_eff, share, releasing, k, zeta, e, mu, dt, v_cap,
-                                         v_rest)
+                                         v_rest, bounce)
         return fn + ft, wp.cross(n * (-ri), ft), delta, flags
 
     @wp.func
     def fixed_body_contact(n: vec3, delta: scalar, vrel: vec3, wi: vec3, ri: scalar, im: scalar,
                            ii: scalar, share: scalar, releasing: int, k: scalar, zeta: scalar,
-                           e: scalar, mu: scalar, dt: scalar, v_cap: scalar, v_rest: scalar):
+                           e: scalar, mu: scalar, dt: scalar, v_cap: scalar, v_rest: scalar,
+                           bounce: wp.array(dtype=scalar)):
         """Contact with a body that does not move in response (a plane, the kinematic ball):
         (force or impulse, torque, flags) on the particle."""
         vcp = vrel + wp.cross(wi, n * (-ri))
         fn, ft, flags = contact_response(n, delta, HARD_CORE * ri, vrel, vcp, one / im,
                                          one / (im + ri * ri * ii), share, releasing, k, zeta, e,
-                                         mu, dt, v_cap, v_rest)
+                                         mu, dt, v_cap, v_rest, bounce)
         return fn + ft, wp.cross(n * (-ri), ft), flags
 
     @wp.func
@@ -213,12 +220,12 @@ def make_step_kernel(var: Variant):
                       ncontact: wp.array(dtype=wp.int32), release: wp.array(dtype=wp.int32),
                       k: scalar, zeta: scalar, e: scalar,
                       mu: scalar, gravity: vec3, dt: scalar, v_cap: scalar, v_rest: scalar,
-                      pairs: wp.array(dtype=wp.vec2i), pair_count: wp.array(dtype=wp.int32),
+                      bounce: wp.array(dtype=scalar), pairs: wp.array(dtype=wp.vec2i), pair_count: wp.array(dtype=wp.int32),
                       f: vec3, tau: vec3, pen: scalar, count: int, flags: int):
         """Add candidate neighbour j's contact (if touching) to particle i's running sums."""
         fp, tp, delta, fl = pair_contact(i, j, xi, vi, wi, ri, im, ii, x, v, w, radius, inv_mass,
                                          inv_inertia, ncontact, release, k, zeta, e, mu, gravity,
-                                         dt, v_cap, v_rest)
+                                         dt, v_cap, v_rest, bounce)
         if delta > zero:
             if wp.static(RECORD):
                 record_pair(i, j, pairs, pair_count)
@@ -237,7 +244,7 @@ def make_step_kernel(var: Variant):
         slot_count: wp.array(dtype=wp.int32), slot_items: wp.array(dtype=wp.int32),
         slot_lower: vec3, slot_inv_cell: scalar, slot_dims: wp.vec3i, slots_per_cell: int,
         k: scalar, zeta: scalar, e: scalar, mu: scalar, gravity: vec3, dt: scalar,
-        v_cap: scalar, v_rest: scalar, step_index: int,
+        v_cap: scalar, v_rest: scalar, bounce: wp.array(dtype=scalar), step_index: int,
         x_out: wp.array(dtype=vec3), v_out: wp.array(dtype=vec3), w_out: wp.array(dtype=vec3),
         q_out: wp.array(dtype=quat), ncontact_out: wp.array(dtype=wp.int32),
         release_out: wp.array(dtype=wp.int32), penetration: wp.array(dtype=scalar), bad: wp.array(dtype=wp.int32),
@@ -271,7 +278,8 @@ def make_step_kernel(var: Variant):
                 delta = ri - (wp.dot(n, xi) + pl[3])
                 if delta > zero:
                     fb, tb, fl = fixed_body_contact(n, delta, vi, wi, ri, im, ii, share_i,
-                                                    release_i, k, zeta, e, mu, dt, v_cap, v_rest)
+                                                    release_i, k, zeta, e, mu, dt, v_cap, v_rest,
+                                                    bounce)
                     flags = flags | fl
                     f = f + fb
                     tau = tau + tb
@@ -287,7 +295,8 @@ def make_step_kernel(var: Variant):
                 if dist > scalar(1.0e-9) * (ri + ball_radius):
                     n = d / dist
                 fb, tb, fl = fixed_body_contact(n, delta, vi - ball_vel, wi, ri, im, ii, share_i,
-                                                release_i, k, zeta, e, mu, dt, v_cap, v_rest)
+                                                release_i, k, zeta, e, mu, dt, v_cap, v_rest,
+                                                bounce)
                 flags = flags | fl
                 f = f + fb
                 tau = tau + tb
@@ -302,7 +311,8 @@ def make_step_kernel(var: Variant):
                     if j != i:
                         f, tau, pen, count, flags = add_neighbour(
                             i, j, xi, vi, wi, ri, im, ii, x, v, w, radius, inv_mass, inv_inertia,
-                            ncontact, release, k, zeta, e, mu, gravity, dt, v_cap, v_rest, pairs,
+                            ncontact, release, k, zeta, e, mu, gravity, dt, v_cap, v_rest, bounce,
+                            pairs,
                             pair_count, f, tau, pen, count, flags)
             else:
                 rel = (xi - slot_lower) * slot_inv_cell
@@ -325,7 +335,8 @@ def make_step_kernel(var: Variant):
                                 f, tau, pen, count, flags = add_neighbour(
                                     i, j, xi, vi, wi, ri, im, ii, x, v, w, radius, inv_mass,
                                     inv_inertia, ncontact, release, k, zeta, e, mu, gravity, dt,
-                                    v_cap, v_rest, pairs, pair_count, f, tau, pen, count, flags)
+                                    v_cap, v_rest, bounce, pairs, pair_count, f, tau, pen, count,
+                                    flags)
 
         # Released while a released contact of i (its own release, or its neighbour's) holds
         # more than RELEASE_END of v_cap; newly released when an overlap is deeper than an

@@ -14,7 +14,7 @@ import numpy as np
 import warp as wp
 
 from . import limits
-from .contact_law import critical_dt, damping_for_restitution
+from .contact_law import bounce_table, critical_dt, damping_for_restitution
 from .grids import SlotsGrid, SortedGrid
 from .scene import Scene, SceneError, load_scene
 from .step_kernels import (FAULT_NON_FINITE, INT_MAX, Variant, make_step_kernel,
@@ -26,7 +26,9 @@ log = logging.getLogger("impetus_ros.physics")
 # a particle in a pile feels several springs at once, which lowers the limit below the one-spring value.
 STABILITY_SAFETY = 0.5
 PAIR_CAPACITY = 1 << 16
-MAX_TRAVEL = 0.5  # radii of the smallest particle a pair may close in by per substep
+# Radii of the smallest particle a pair may close in by per substep: a quarter of the hard core,
+# so nothing tunnels and a fast impact's bounce off the hard core is resolved in several substeps.
+MAX_TRAVEL = 0.125
 MAX_SUBSTEPS = limits.MAX_SUBSTEPS
 # Load-time warnings for scenes that run but hopelessly (see _warn_hopeless)
 CPU_PARTICLES_WARN = 1_000_000
@@ -113,6 +115,8 @@ class World:
         self._b = _State(n, self.precision, dev)
         self._penetration = wp.zeros(max(n, 1), dtype=self.scalar, device=dev)
         self._v_ref = wp.zeros(n, dtype=self.vec3, device=dev)  # velocity when a release began
+        self._bounce = wp.array(bounce_table(self.restitution).astype(np_dtype), dtype=self.scalar,
+                                device=dev)  # the hard core's bounce for this restitution
         self._bad = wp.array([INT_MAX, INT_MAX, 0], dtype=wp.int32, device=dev)  # step, particle, kind
         self._travel = wp.zeros(1, dtype=self.scalar, device=dev)
         self._pairs = wp.zeros(1, dtype=wp.vec2i, device=dev)
@@ -268,6 +272,8 @@ class World:
             raise ValueError(why) from None
         if dry_run:
             return
+        if e != self.restitution:
+            self._bounce.assign(bounce_table(e).astype(self._np))
         self._dt, self.base_substeps = float(new_dt), substeps
         self.restitution, self.friction, self.gravity = float(e), float(mu), g.copy()
         self._speed_substeps()
@@ -358,7 +364,8 @@ class World:
 
     def _speed_substeps(self):
         """Substeps so that no two bodies close in by more than MAX_TRAVEL radii per substep:
-        beyond that a fast pair can pass through each other between two contact checks."""
+        beyond that a fast pair can pass through each other between two contact checks, or
+        bounce off the hard core too coarsely to keep its restitution."""
         ball = float(np.linalg.norm(self.ball_velocity)) if self.ball_velocity is not None else 0.0
         v_rel = self._max_speed + max(self._max_speed, ball)
         # In floats until capped: an absurd speed must not overflow the integer conversion (a
@@ -368,7 +375,7 @@ class World:
         n = max(self.base_substeps, min(max(need, 1), MAX_SUBSTEPS))
         if n != self.substeps:
             log.info("fastest closing speed %.3g m/s: %d substeps of dt (%s)", v_rel, n,
-                     "no pair moves more than half a radius per substep" if need <= MAX_SUBSTEPS
+                     f"no pair closes in by more than {MAX_TRAVEL:g} radii per substep" if need <= MAX_SUBSTEPS
                      else f"capped at {MAX_SUBSTEPS}: contacts may be missed")
         self.substeps = n
 
@@ -449,6 +456,7 @@ class World:
         return {
             "x": src.x, "v": src.v, "w": src.w, "q": src.q, "ncontact": src.ncontact,
             "release": src.release, "release_out": dst.release, "v_ref": self._v_ref,
+            "bounce": self._bounce,
             "radius": self._radius, "inv_mass": self._inv_mass, "inv_inertia": self._inv_inertia,
             "planes": self._planes, "num_planes": len(self.scene.planes),
             "ball_radius": S(ball["radius"] if ball else 0.0),
