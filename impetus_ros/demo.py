@@ -46,7 +46,7 @@ def main(argv=None) -> int:
     from rosgraph_msgs.msg import Clock
     from std_srvs.srv import SetBool
 
-    from impetus_ros.bag import inspect
+    from impetus_ros.bag import BagError, inspect
 
     out = args.out
     bag = out / "bag"
@@ -115,9 +115,13 @@ def main(argv=None) -> int:
     if not (bag / "metadata.yaml").exists():
         print("no bag was written", file=sys.stderr)
         return 1
-    print(inspect.info(bag))
-    for f in inspect.plot(bag, out_dir=out):
-        print(f"==> wrote {f}")
+    try:
+        print(inspect.info(bag))
+        for f in inspect.plot(bag, out_dir=out):
+            print(f"==> wrote {f}")
+    except BagError as exc:  # a damaged bag says what to do (e.g. run impetus-bag reindex)
+        print(f"impetus demo: {exc}", file=sys.stderr)
+        return 1
     print(f"==> bag: {bag}  (read it with rosbags, mcap, or `ros2 bag info {bag}` on a ROS system)")
     return 0 if ok and not any(codes.values()) else 1
 
