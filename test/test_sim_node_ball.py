@@ -9,6 +9,7 @@ from rcl_interfaces.msg import Log
 from rclpy.parameter import Parameter
 from std_srvs.srv import SetBool, Trigger
 
+from impetus_ros.physics import limits
 from impetus_ros.ros.ball_input import HOLD_AFTER
 from test_sim_node import call, collect, ros_node  # noqa: F401 (fixture)
 
@@ -97,3 +98,19 @@ def test_each_kind_of_rejection_is_logged_under_its_own_throttle(driven):
     assert sum("frame_id 'map'" in m for m in got) == 1, got
     assert sum("must be finite" in m for m in got) == 1, got  # the second NaN: throttled
     assert node.reject.counts["position"] == 2  # but counted (on /diagnostics)
+
+
+def test_a_ball_coasting_out_of_range_is_stopped_at_the_edge_not_a_fault(driven):
+    """Dead reckoning may carry the ball past limits.COORDINATE, where World.set_control_sphere
+    refuses it: the hold stops it at the edge, and stepping goes on."""
+    node, publish, spin_until, _ = driven(steps_per_tick=50)
+    w, edge = node.world, limits.COORDINATE.hi
+    assert spin_until(lambda: node.sim_time > 1.1)  # a 10 km move is possible by now
+    s = node.sim_time + 0.5
+    publish(pose(edge - 5.2, stamp=s), lambda: w.ball_position[0] > 1.0)
+    publish(pose(edge - 5.0, stamp=s + 0.01), lambda: w.ball_velocity[0] > 0)  # 20 m/s: 10 m to go
+    t = node.sim_time
+    assert spin_until(lambda: node.sim_time > t + HOLD_AFTER + 0.1, timeout=20)
+    assert node.fault is None
+    np.testing.assert_array_equal(w.ball_velocity, [0.0, 0.0, 0.0])
+    assert w.ball_position[0] == edge

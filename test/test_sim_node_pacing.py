@@ -81,5 +81,6 @@ def test_a_tiny_dt_in_real_time_as_a_process_answers_and_exits_on_sigint():
         assert proc.returncode == 0, err
     finally:
         proc.kill()
+        proc.wait()
         peer.destroy_node()
         rclpy.try_shutdown()

@@ -101,15 +101,17 @@ def test_startup_refusals_as_a_process_are_one_line_and_exit_2(fixed_substeps_sc
         "dt unstable": ("stable limit", sim_node_process(f"dt:={2.0 * limit!r}",
                                                          scene=fixed_substeps_scene)),
     }
-    for name, (expect, proc) in cases.items():
-        try:
+    try:
+        for name, (expect, proc) in cases.items():
             _, err = proc.communicate(timeout=60)
-        finally:
+            ours = [line for line in err.splitlines() if line.startswith("sim_node:")]
+            assert proc.returncode == 2, (name, err)
+            assert "Traceback" not in err, (name, err)
+            assert len(ours) == 1 and expect in ours[0], (name, err)
+    finally:
+        for _, proc in cases.values():
             proc.kill()
-        ours = [line for line in err.splitlines() if line.startswith("sim_node:")]
-        assert proc.returncode == 2, (name, err)
-        assert "Traceback" not in err, (name, err)
-        assert len(ours) == 1 and expect in ours[0], (name, err)
+            proc.wait()
 
 
 def test_startup_values_as_a_process_reach_the_physics():
