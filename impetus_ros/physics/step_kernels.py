@@ -236,7 +236,7 @@ def make_step_kernel(var: Variant):
     def step(
         x: wp.array(dtype=vec3), v: wp.array(dtype=vec3), w: wp.array(dtype=vec3),
         q: wp.array(dtype=quat), ncontact: wp.array(dtype=wp.int32),
-        release: wp.array(dtype=wp.int32), v_ref: wp.array(dtype=vec3), radius: wp.array(dtype=scalar), inv_mass: wp.array(dtype=scalar),
+        release: wp.array(dtype=wp.int32), radius: wp.array(dtype=scalar), inv_mass: wp.array(dtype=scalar),
         inv_inertia: wp.array(dtype=scalar),
         planes: wp.array(dtype=vec4), num_planes: int,
         ball_pos: vec3, ball_vel: vec3, ball_radius: scalar,
@@ -268,6 +268,7 @@ def make_step_kernel(var: Variant):
         pen = zero
         count = int(0)
         flags = int(0)  # DEEP / HELD over all of i's contacts
+        driven = int(0)  # 1: the kinematic ball touches i this step
         share_i = scalar(wp.max(ncontact[i], 1))
         release_i = release[i]
 
@@ -294,10 +295,12 @@ def make_step_kernel(var: Variant):
                 n = vec3(zero, zero, one)
                 if dist > scalar(1.0e-9) * (ri + ball_radius):
                     n = d / dist
+                # The kinematic ball cannot be resisted, so its push is always an impact (hard
+                # core and restitution relative to the ball), never a release at v_cap: a
+                # particle held to v_cap would be overrun by a faster ball and crushed through.
                 fb, tb, fl = fixed_body_contact(n, delta, vi - ball_vel, wi, ri, im, ii, share_i,
-                                                release_i, k, zeta, e, mu, dt, v_cap, v_rest,
-                                                bounce)
-                flags = flags | fl
+                                                0, k, zeta, e, mu, dt, v_cap, v_rest, bounce)
+                driven = int(1)
                 f = f + fb
                 tau = tau + tb
                 pen = wp.max(pen, delta)
@@ -344,12 +347,6 @@ def make_step_kernel(var: Variant):
         released = int(0)
         if flags != 0:
             released = int(1)
-        if released != 0 and release_i == 0 and (flags & DEEP) != 0:
-            # A new deep overlap: released relative to the velocity it has now. A release that
-            # spreads from a neighbour keeps the reference of the particle's last release (or of
-            # its initial velocity): taking its present velocity would let a cluster ratchet up
-            # by v_cap every time a particle leaves and rejoins it.
-            v_ref[i] = v[i]  # only i's own thread reads or writes v_ref[i]: no double buffer
         release_out[i] = released
 
         # Symplectic Euler: velocities first, then positions with the new velocities.
@@ -359,14 +356,14 @@ def make_step_kernel(var: Variant):
         else:
             v_new = vi + f * im
             w_new = wi + tau * ii
-        if released != 0:
-            # Being released from an overlap no approach explains: no faster than v_cap relative
-            # to the velocity the particle had when its release began. The pair limits alone
-            # bound only relative speeds, which add up across the layers of a crushed cluster.
-            dv = v_new - v_ref[i]
-            dv_len = wp.length(dv)
-            if dv_len > v_cap:
-                v_new = v_ref[i] + dv * (v_cap / dv_len)
+        if released != 0 and driven == 0:
+            # Being released from an overlap no approach explains: it may slow down (a wall, a
+            # neighbour), but not speed up past v_cap or what it already had. The pair limits
+            # alone bound only relative speeds, which add up across the layers of a cluster.
+            top = wp.max(wp.length(v[i]), v_cap)
+            speed_new = wp.length(v_new)
+            if speed_new > top:
+                v_new = v_new * (top / speed_new)
         x_new = xi + v_new * dt
         q_new = q[i]
         speed = wp.length(w_new)

@@ -114,7 +114,6 @@ class World:
         self._a = _State(n, self.precision, dev)
         self._b = _State(n, self.precision, dev)
         self._penetration = wp.zeros(max(n, 1), dtype=self.scalar, device=dev)
-        self._v_ref = wp.zeros(n, dtype=self.vec3, device=dev)  # velocity when a release began
         self._bounce = wp.array(bounce_table(self.restitution).astype(np_dtype), dtype=self.scalar,
                                 device=dev)  # the hard core's bounce for this restitution
         self._bad = wp.array([INT_MAX, INT_MAX, 0], dtype=wp.int32, device=dev)  # step, particle, kind
@@ -308,7 +307,6 @@ class World:
         self._a.w.assign(s.angular_velocity.astype(np_dtype))
         self._a.q.assign(s.orientation.astype(np_dtype))
         self._a.ncontact.zero_()
-        self._v_ref.assign(s.velocity.astype(np_dtype))
         self._a.release.fill_(1)  # the dry run below keeps it where an initial overlap is deep
         self._bad.assign(np.array([INT_MAX, INT_MAX, 0], dtype=np.int32))
         self._penetration.zero_()
@@ -455,7 +453,7 @@ class World:
         ball = self.scene.control_sphere
         return {
             "x": src.x, "v": src.v, "w": src.w, "q": src.q, "ncontact": src.ncontact,
-            "release": src.release, "release_out": dst.release, "v_ref": self._v_ref,
+            "release": src.release, "release_out": dst.release,
             "bounce": self._bounce,
             "radius": self._radius, "inv_mass": self._inv_mass, "inv_inertia": self._inv_inertia,
             "planes": self._planes, "num_planes": len(self.scene.planes),
