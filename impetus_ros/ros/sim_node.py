@@ -41,8 +41,11 @@ from .pacing import Pacer
 from .parameters import StartupRefused
 from .throttle import KindThrottle
 
-# Stepping may use this fraction of the timer period; the rest is for publishing and answering.
-WALL_BUDGET = 0.8
+# Stepping may use up to one timer period per tick. A node that cannot keep up then ticks back to
+# back, and the executor still runs every other ready callback (publishing, services, parameters)
+# between two ticks; a smaller share would leave the rest of each period idle and cost a
+# compute-bound scene that share of its real-time factor.
+WALL_BUDGET = 1.0
 
 
 class SimNode(Node):
