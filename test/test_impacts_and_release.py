@@ -183,3 +183,22 @@ def test_millions_of_particles_on_the_cpu_are_warned_about(caplog):
     with caplog.at_level("WARNING", logger="impetus_ros.physics"):
         World(s.with_particles(x, 0.001))
     assert "1200000 particles on the CPU" in caplog.text
+
+
+def test_a_coasting_control_sphere_stops_at_the_edge_of_the_accepted_space():
+    w = World.from_scene({"world": {"device": "cpu", "dt": 0.01}, "particles": [],
+                          "control_sphere": {"position": [9990.0, 0, 1], "radius": 0.1}})
+    w.set_control_sphere([9990.0, 0, 1], [1000.0, 0, 0])
+    w.step(5)
+    assert w.ball_position[0] == 1e4 and not w.ball_velocity.any()
+    w.set_control_sphere(w.ball_position, [0, 0, 0])  # still a position the API accepts
+
+
+@pytest.mark.parametrize("device,match", [("tpu", "must be auto, cpu, cuda or cuda:N"),
+                                          (3, "must be auto, cpu, cuda or cuda:N"),
+                                          ("cuda:99", "cuda")])
+def test_device_names_are_checked(device, match):
+    from impetus_ros.physics import SceneError
+    from impetus_ros.physics.world import resolve_device
+    with pytest.raises(SceneError, match=r"^world\.device: .*" + match):
+        resolve_device(device)

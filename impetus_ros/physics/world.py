@@ -49,11 +49,21 @@ class RunawayStateError(SimulationFault):
     """A finite but absurd speed (past limits.RUNAWAY_SPEED): an instability, not physics."""
 
 
-def resolve_device(name: str) -> str:
+def resolve_device(name) -> str:
+    """auto, cpu, cuda or cuda:N as a Warp device name; SceneError (key world.device) otherwise."""
+    count = wp.get_cuda_device_count()
     if name == "auto":
-        return "cuda:0" if wp.get_cuda_device_count() > 0 else "cpu"
-    if name.startswith("cuda") and wp.get_cuda_device_count() == 0:
+        return "cuda:0" if count > 0 else "cpu"
+    if name == "cpu":
+        return name
+    ok = isinstance(name, str) and (name == "cuda" or (name.startswith("cuda:") and name[5:].isdigit()))
+    if not ok:
+        raise SceneError(f"world.device: must be auto, cpu, cuda or cuda:N, got {str(name)[:40]!r}")
+    if count == 0:
         raise SceneError(f"world.device: {name!r} requested but no CUDA device is available")
+    if name != "cuda" and int(name[5:]) >= count:
+        raise SceneError(f"world.device: {name!r} requested but only {count} CUDA device(s) exist "
+                         f"(cuda:0 .. cuda:{count - 1})")
     return name
 
 
@@ -409,7 +419,11 @@ class World:
         self._a, self._b = self._b, self._a
         self.time += dt
         if self.ball_position is not None:
-            self.ball_position = self.ball_position + self.ball_velocity * dt
+            p = self.ball_position + self.ball_velocity * dt
+            if np.abs(p).max() > limits.COORDINATE.hi:  # coasting out of the accepted space: stop
+                p = np.clip(p, limits.COORDINATE.lo, limits.COORDINATE.hi)
+                self.ball_velocity = np.zeros(3)
+            self.ball_position = p
 
     # Step-kernel arguments that can change between launches; the rest are fixed per buffer pair.
     _VARYING = ("ball_pos", "ball_vel", "k", "zeta", "e", "mu", "gravity", "dt", "v_cap", "v_rest",
