@@ -1,7 +1,19 @@
 """Particle generators used by scene files: a jittered lattice block and a uniform random cloud."""
 from __future__ import annotations
 
+import math
+
 import numpy as np
+
+
+def block_shape(lower, upper, radius, spacing) -> tuple[int, int, int]:
+    """Lattice points per axis of ``block_positions``, computed without allocating anything
+    (callers check the product against their limits first)."""
+    shape = []
+    for lo, hi in zip(lower, upper):
+        lo, hi = float(lo) + radius, float(hi) - radius
+        shape.append(math.floor((hi - lo) / spacing + 1e-9) + 1 if hi >= lo else 0)
+    return tuple(shape)
 
 
 def block_positions(lower, upper, radius, spacing, jitter, rng) -> np.ndarray:
@@ -10,11 +22,9 @@ def block_positions(lower, upper, radius, spacing, jitter, rng) -> np.ndarray:
     The jitter breaks the lattice's symmetry (a perfect lattice stacks like a crystal) while
     keeping neighbours from overlapping as long as jitter < (spacing - 2r)/r + 1.
     """
-    lower, upper = np.asarray(lower, float), np.asarray(upper, float)
-    axes = []
-    for lo, hi in zip(lower + radius, upper - radius):
-        n = int(np.floor((hi - lo) / spacing + 1e-9)) + 1 if hi >= lo else 0
-        axes.append(lo + spacing * np.arange(n))
+    lower = np.asarray(lower, float)
+    axes = [lo + radius + spacing * np.arange(n)
+            for lo, n in zip(lower, block_shape(lower, upper, radius, spacing))]
     grid = np.stack(np.meshgrid(*axes, indexing="ij"), axis=-1).reshape(-1, 3)
     if jitter > 0 and len(grid):
         grid = grid + rng.uniform(-0.5, 0.5, grid.shape) * jitter * radius
