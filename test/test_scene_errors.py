@@ -1,9 +1,10 @@
 """A bad scene gets one clear error naming the key path and the reason."""
 import math
+import re
 
 import pytest
 
-from impetus_ros.physics import SceneError, World, load_scene
+from impetus_ros.physics import SceneError, World, limits, load_scene
 
 GOOD = {"particles": [{"position": [0, 0, 1], "radius": 0.05}]}
 
@@ -27,7 +28,7 @@ def with_(**changes):
     (with_(world__gravity=[0, 0]), r"^world\.gravity: "),
     (with_(material__restitution=1.5), r"^material\.restitution: must be <= 1"),
     (with_(material__friction=math.nan), r"^material\.friction: must be finite"),
-    ({"particles": [{"position": [0, 0, 1], "radius": -1}]}, r"^particles\[0\]\.radius: must be > 0"),
+    ({"particles": [{"position": [0, 0, 1], "radius": -1}]}, r"^particles\[0\]\.radius: must be >= 1e-05 m, got -1"),
     ({"particles": [{"position": [0, math.inf, 1], "radius": 1}]}, r"^particles\[0\]\.position"),
     ({"particles": [{"block": {"lower": [0, 0, 0], "upper": [1, 1, -1], "radius": 0.1}}]},
      r"^particles\[0\]\.block\.upper\[2\]: must be >= lower"),
@@ -55,10 +56,71 @@ def test_file_errors_name_the_file(tmp_path):
         load_scene(tmp_path / "missing.yaml")
 
 
-def test_yaml_exponent_without_sign_is_a_number(tmp_path):
-    f = tmp_path / "s.yaml"  # PyYAML (YAML 1.1) reads 1e5 as the string '1e5'
-    f.write_text("material: {stiffness: 1e5}\nparticles: []\n")
-    assert load_scene(f).stiffness == 1e5
+@pytest.mark.parametrize("text,value", [("1e5", 1e5), ("1E-3", 1e-3), (".5e2", 50.0), ("2.0e3", 2e3),
+                                        ("1.e2", 100.0), ("+1e+5", 1e5), ("1_000.5", 1000.5)])
+def test_yaml_floats_are_numbers_however_spelled(tmp_path, text, value):
+    f = tmp_path / "s.yaml"  # PyYAML (YAML 1.1) alone reads 1e5, 2.0e3 and .5e2 as strings
+    f.write_text(f"world: {{gravity: [0, 0, -.5e1]}}\nmaterial: {{stiffness: {text}}}\nparticles: []\n")
+    scene = load_scene(f)
+    assert scene.stiffness == value and scene.gravity[2] == -5.0
+
+
+@pytest.mark.parametrize("text", ["'0.05'", "'1e5'", '"1e5"', "1e5x", "0.05 m"])
+def test_a_string_is_never_a_number(tmp_path, text):
+    f = tmp_path / "s.yaml"
+    f.write_text(f"material: {{friction: {text}}}\nparticles: []\n")
+    with pytest.raises(SceneError, match=r"s\.yaml: material\.friction: must be a number, got str"):
+        load_scene(f)
+
+
+def test_top_level_must_be_a_mapping(tmp_path):
+    f = tmp_path / "s.yaml"
+    f.write_text("- particles: []\n")
+    with pytest.raises(SceneError, match=r"^\S*s\.yaml: the top level must be a mapping, got list$"):
+        load_scene(f)
+
+
+# The scene accepts exactly what limits (and so World's setters and the node) accept: the bound
+# itself, not the next float past it.
+@pytest.mark.parametrize("path,rule", [
+    ("world__dt", limits.DT), ("material__restitution", limits.RESTITUTION),
+    ("material__friction", limits.FRICTION), ("material__stiffness", limits.STIFFNESS),
+    ("material__density", limits.DENSITY), ("world__max_separation_speed", limits.MAX_SEPARATION_SPEED),
+    ("particles__0__radius", limits.RADIUS), ("particles__0__mass", limits.MASS),
+])
+def test_scene_rules_are_the_limits_table(path, rule):
+    key = path.replace("__0__", "[0].").replace("__", ".")
+    massive = {"particles__0__mass": 1.0}  # a density-derived mass has a rule of its own
+    for bad, words in [(math.nextafter(rule.hi, math.inf), f"must be <= {rule.hi:g}"),
+                       (rule.lo if rule.lo_open else math.nextafter(rule.lo, -math.inf),
+                        f"must be {'>' if rule.lo_open else '>='} {rule.lo:g}")]:
+        with pytest.raises(SceneError, match="^" + re.escape(f"{key}: {words}")):
+            load_scene(with_(**{**massive, path: bad}))
+    good = [rule.hi] + ([] if rule.lo_open else [rule.lo])
+    for value in good:
+        assert load_scene(with_(**{**massive, path: value}))
+
+
+def test_a_bad_value_is_quoted_briefly():
+    big = [[[list(range(1000))] * 1000] * 1000]  # shared references, like YAML aliases: ~1e9 items
+    with pytest.raises(SceneError) as exc:
+        load_scene(with_(world__dt=big))
+    assert str(exc.value).startswith("world.dt: must be a number, got list [[[[") and len(str(exc.value)) < 120
+
+
+def test_with_particles_applies_the_scene_rules():
+    base = load_scene({"particles": []})
+    assert base.with_particles([[0, 0, 1], [0, 0, 2]], 0.05).count == 2
+    with pytest.raises(SceneError, match=r"^particles\[1\]\.radius: must be >= 1e-05 m, got 0"):
+        base.with_particles([[0, 0, 1], [0, 0, 2]], [0.05, 0.0])
+    with pytest.raises(SceneError, match=r"^particles\[0\]\.position\[2\]: must be <= 10000 m"):
+        base.with_particles([[0, 0, 1e39]], 0.05)
+    with pytest.raises(SceneError, match=r"^particles\[0\]\.velocity: speed must be <= 10000 m/s"):
+        base.with_particles([[0, 0, 1]], 0.05, velocity=[[6e3, 6e3, 6e3]])
+    with pytest.raises(SceneError, match=r"^particles\[0\]\.mass: must be >= 1e-09 kg"):
+        base.with_particles([[0, 0, 1]], 0.05, mass=1e-300)
+    with pytest.raises(SceneError, match=r"^particles\[0\]: mass \(from material\.density"):
+        base.with_particles([[0, 0, 1]], 1e-5)
 
 
 def test_shipped_scenes_load():

@@ -64,3 +64,17 @@ MAX_PARTICLES = 1 << 24  # 16.7 M: ~3.5 GB of device state and model
 MAX_SLOTS = 1 << 26  # slots-grid cells x slots per cell (256 MB of int32)
 MAX_SUBSTEPS = 10000  # per step, automatic or explicit: beyond it a step never ends in practice
 BYTES_PER_PARTICLE = 240  # device arrays a particle needs (both state buffers, model, grid)
+
+# ---- scene files (read by the scene loader only) ----------------------------------------------
+SPACING = Range(RADIUS.lo, 2.0 * COORDINATE.hi, "m")  # of a block lattice (below r: deep overlaps, allowed)
+CELL_SIZE = Range(0.0, 2.0 * COORDINATE.hi, "m", lo_open=True)  # of a slots-grid cell
+MAX_SEED = 2 ** 32 - 1  # 32 bits: what np.random.seed (and most RNGs' seeding) takes
+# Host memory per particle beyond BYTES_PER_PARTICLE, measured on a CPU run of 1M particles: the
+# scene's float64 columns (~130 B), World's host copies (~90 B) and a stats() call (~190 B).
+HOST_BYTES_PER_PARTICLE = 450
+RUNTIME_ADDRESS_SPACE = 512 << 20  # what Warp maps when it initialises (LLVM for CPU kernels: ~360 MB)
+MAX_SCENE_BYTES = 16 << 20  # a scene file is read whole: no larger than this
+# YAML nodes a scene file may hold, an alias counting as every node it repeats: bounds the time
+# and memory of reading it (~1 s and ~100 MB); enough for ~20k spheres listed one by one.
+MAX_SCENE_NODES = 250_000
+MAX_SCENE_DEPTH = 32  # nesting levels of a scene file (a valid scene needs 6)
