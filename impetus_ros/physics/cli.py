@@ -1,49 +1,109 @@
-"""impetus-sim: run a scene headless (no ROS) and print throughput and stats."""
+"""impetus-sim: run a scene headless (no ROS) and print throughput and stats.
+
+Exit codes: 0 ran; 2 the scene was refused (one line on stderr naming the key); 3 the simulation
+faulted (one line naming the step and the particle).
+"""
 from __future__ import annotations
 
 import argparse
 import json
 import logging
+import os
 import sys
+import tempfile
 import time
 
 import numpy as np
 
-from .scene import SceneError
-from .world import NonFiniteStateError, World
+from .scene import SceneError, load_scene
 
 
 def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(prog="impetus-sim", description=__doc__)
+    ap = argparse.ArgumentParser(prog="impetus-sim", description=__doc__,
+                                 formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--scene", required=True, help="scene YAML file")
     ap.add_argument("--steps", type=int, default=1000, help="physics steps of world.dt")
     ap.add_argument("--device", default=None, help="override world.device (cpu, cuda, cuda:N)")
     ap.add_argument("--out", default=None, help="write the final state to this .npz file")
     args = ap.parse_args(argv)
-    logging.basicConfig(level=logging.INFO, format="%(message)s")
+    if args.steps < 0:
+        ap.error(f"--steps must be >= 0, got {args.steps}")
+    _log_to_stdout()
+
+    def refuse(exc: BaseException, code: int) -> int:
+        text = " ".join(str(exc).split())  # one line, whatever the message holds
+        if code == 2 and not text.startswith(args.scene):
+            text = f"{args.scene}: {text}"  # World's own refusals name the key, not the file
+        print(f"impetus-sim: {text}", file=sys.stderr)
+        return code
+
     try:
-        world = World.from_scene(args.scene, device=args.device)
+        scene = load_scene(args.scene, device=args.device)
     except SceneError as exc:
-        print(f"impetus-sim: {exc}", file=sys.stderr)
-        return 2
+        return refuse(exc, 2)
+    except MemoryError:
+        return refuse("out of memory while building the scene", 2)
+
+    # Warp only now: a refused scene never pays for importing and initialising it.
+    from .world import SimulationFault, World
+    _init_warp()
+    try:
+        world = World(scene)
+    except SceneError as exc:
+        return refuse(exc, 2)
+    except MemoryError:
+        return refuse(f"out of memory allocating {scene.count:,} particles", 2)
     print(f"scene {args.scene}: {world.count} particles on {world.device}; stages: "
           f"{' -> '.join(world.stages)}")
-    world.step(1)  # compiles (or loads) the kernels outside the timed run
-    t0 = time.perf_counter()
     try:
+        world.step(1)  # compiles (or loads) the kernels outside the timed run
+        t0 = time.perf_counter()
         world.step(args.steps)
-    except NonFiniteStateError as exc:
-        print(f"impetus-sim: {exc}", file=sys.stderr)
-        return 3
+    except SimulationFault as exc:
+        return refuse(exc, 3)
     wall = time.perf_counter() - t0
     rate = args.steps / wall if wall > 0 else float("inf")
     print(f"{args.steps} steps in {wall:.3f} s: {rate:.1f} steps/s, "
           f"{rate * world.count:.3g} particle-steps/s, real-time factor {rate * world.dt:.3f}")
     print(json.dumps(world.stats(), indent=2))
     if args.out:
-        np.savez(args.out, time=world.time, **world.state())
+        try:
+            np.savez(args.out, time=world.time, **world.state())
+        except OSError as exc:
+            print(f"impetus-sim: cannot write {args.out}: {exc.strerror or exc}", file=sys.stderr)
+            return 1
         print(f"state written to {args.out}")
     return 0
+
+
+def _log_to_stdout():
+    """Progress (INFO) goes to stdout with the report; stderr carries warnings and the error."""
+    out = logging.StreamHandler(sys.stdout)
+    out.addFilter(lambda record: record.levelno < logging.WARNING)
+    err = logging.StreamHandler(sys.stderr)
+    err.setLevel(logging.WARNING)
+    logging.basicConfig(level=logging.INFO, format="%(message)s", handlers=[out, err])
+
+
+def _init_warp():
+    """wp.init(), with what its native code prints on stderr (the no-CUDA-driver notice) moved to
+    stdout, next to the banner that already reports the devices: stderr stays for our errors."""
+    import warp as wp
+
+    sys.stdout.flush()
+    sys.stderr.flush()
+    with tempfile.TemporaryFile() as captured:
+        saved = os.dup(2)
+        os.dup2(captured.fileno(), 2)
+        try:
+            wp.init()
+        finally:
+            os.dup2(saved, 2)
+            os.close(saved)
+        captured.seek(0)
+        text = captured.read().decode("utf-8", "replace")
+    if text:
+        print(text, end="" if text.endswith("\n") else "\n")
 
 
 if __name__ == "__main__":
