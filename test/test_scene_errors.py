@@ -126,3 +126,29 @@ def test_with_particles_applies_the_scene_rules():
 def test_shipped_scenes_load():
     for name, n in [("default", 2560), ("seed_like", 10240), ("bounce", 1), ("dense_pile", 10648)]:
         assert load_scene(f"config/{name}.yaml").count == n
+
+
+# Both loaders (libyaml's parser, and PyYAML's own where it was built without libyaml) read the
+# same numbers and stop a hostile document the same way.
+@pytest.mark.parametrize("loader", ["_PyLoader", "_CLoader"])
+@pytest.mark.parametrize("text,outcome", [
+    ("a: [1e5, .5e2, 2.0e3, '1e5', 3]", {"a": [1e5, 50.0, 2e3, "1e5", 3]}),
+    ("a: " + "[" * 40 + "]" * 40, r"^nested deeper than 32 levels at line 1$"),
+    ("\n".join(["l0: &l0 [a, a, a, a, a, a, a, a, a]"]
+               + [f"l{i}: &l{i} [{', '.join([f'*l{i - 1}'] * 9)}]" for i in range(1, 9)]),
+     r"^more than 250,000 YAML nodes by line 6 \(an alias counts every node it repeats\)$"),
+    ("a: &a [0, *a]", r"^alias \*a at line 1 is used inside its own anchor"),
+    ("a: \x07", r"^not valid YAML.*character"),
+    ("a: 1\n---\nb: 2", r"^not valid YAML \(line 2, column 1\): expected a single document"),
+    ("a: 2001-13-45", r"^not valid YAML: cannot read a value \(month must be in 1\.\.12\)$"),
+])
+def test_both_yaml_loaders_agree(loader, text, outcome):
+    from impetus_ros.physics import scene as scene_module
+    cls = getattr(scene_module, loader, None)
+    if cls is None:
+        pytest.skip("PyYAML without libyaml")
+    if isinstance(outcome, dict):
+        assert scene_module._load_yaml(text, cls) == outcome
+    else:
+        with pytest.raises(SceneError, match=outcome):
+            scene_module._load_yaml(text, cls)

@@ -25,7 +25,10 @@ import yaml
 from yaml.composer import Composer
 from yaml.constructor import SafeConstructor
 from yaml.events import AliasEvent
+from yaml.parser import Parser
+from yaml.reader import Reader
 from yaml.resolver import Resolver
+from yaml.scanner import Scanner
 
 from . import limits
 from .generators import block_positions, block_shape, random_positions
@@ -219,41 +222,42 @@ class _BudgetComposer(Composer):
                              "(an alias counts every node it repeats)")
 
 
-try:  # libyaml's scanner and parser (C) under the composer above: several times faster
-    from yaml.cyaml import CParser as _Parser
+class _PyLoader(_BudgetComposer, Reader, Scanner, Parser, SafeConstructor, _Resolver):
+    def __init__(self, text: str):
+        Reader.__init__(self, text)
+        Scanner.__init__(self)
+        Parser.__init__(self)
+        _BudgetComposer.__init__(self)
+        SafeConstructor.__init__(self)
+        _Resolver.__init__(self)
 
-    class _Loader(_BudgetComposer, _Parser, SafeConstructor, _Resolver):
+
+try:  # libyaml's scanner and parser (C) under the same composer: several times faster
+    from yaml.cyaml import CParser
+
+    class _CLoader(_BudgetComposer, CParser, SafeConstructor, _Resolver):
         def __init__(self, text: str):
-            _Parser.__init__(self, text)
+            CParser.__init__(self, text)
             _BudgetComposer.__init__(self)
             SafeConstructor.__init__(self)
             _Resolver.__init__(self)
+    _Loader = _CLoader
 except ImportError:  # PyYAML built without libyaml
-    from yaml.parser import Parser
-    from yaml.reader import Reader
-    from yaml.scanner import Scanner
-
-    class _Loader(_BudgetComposer, Reader, Scanner, Parser, SafeConstructor, _Resolver):
-        def __init__(self, text: str):
-            Reader.__init__(self, text)
-            Scanner.__init__(self)
-            Parser.__init__(self)
-            _BudgetComposer.__init__(self)
-            SafeConstructor.__init__(self)
-            _Resolver.__init__(self)
+    _Loader = _PyLoader
 
 
-def _load_yaml(text: str) -> Any:
-    loader = _Loader(text)
+def _load_yaml(text: str, loader_class=None) -> Any:
     try:
-        node = loader.get_single_node()
-        raw = loader.construct_document(node) if node is not None else None
+        loader = (loader_class or _Loader)(text)  # the pure-Python reader already checks the characters here
+        try:
+            node = loader.get_single_node()
+            raw = loader.construct_document(node) if node is not None else None
+        finally:
+            loader.dispose()
     except yaml.MarkedYAMLError as exc:
         mark = exc.problem_mark or exc.context_mark
         where = f" (line {mark.line + 1}, column {mark.column + 1})" if mark else ""
-        what = exc.problem or exc.context or "unreadable"
-        if exc.problem and exc.context:
-            what = f"{exc.problem}, {exc.context}"
+        what = ", ".join(x for x in (exc.context, exc.problem) if x) or "unreadable"  # PyYAML's order
         raise SceneError(f"not valid YAML{where}: {_clip(what, 160)}") from None
     except yaml.YAMLError as exc:
         raise SceneError(f"not valid YAML: {_clip(exc, 160)}") from None
@@ -263,8 +267,6 @@ def _load_yaml(text: str) -> Any:
         raise
     except (ValueError, TypeError, OverflowError) as exc:  # a tagged or implicit value Python refuses
         raise SceneError(f"not valid YAML: cannot read a value ({_clip(exc, 120)})") from None
-    finally:
-        loader.dispose()
     return {} if raw is None else raw
 
 
