@@ -61,7 +61,7 @@ JITTER = Range(0.0, 1.0)  # fraction of the radius
 RUNAWAY_SPEED = 10.0 * SPEED.hi
 
 MAX_PARTICLES = 1 << 24  # 16.7 M: ~3.5 GB of device state and model
-MAX_SLOTS = 1 << 26  # slots-grid cells x slots per cell (256 MB of int32)
+MAX_SLOTS = 1 << 28  # slots-grid cells x slots per cell (1 GiB of int32; the memory check applies too)
 MAX_SUBSTEPS = 10000  # per step, automatic or explicit: beyond it a step never ends in practice
 BYTES_PER_PARTICLE = 240  # device arrays a particle needs (both state buffers, model, grid)
 
