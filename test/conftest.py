@@ -1,4 +1,5 @@
 import os
+import time
 
 import pytest
 import warp as wp
@@ -27,6 +28,54 @@ def sphere_on_plane():
             "collisions": {"particles": False},
         }
     return make
+
+
+# sim_node in-process over real DDS (rclpy is imported only by the tests that use these)
+@pytest.fixture
+def ros_node():
+    """start(**overrides) -> (node, peer, spin_until): sim_node on the small scene (100 Hz, 4 steps a
+    tick unless overridden) and a peer node, spun by one executor; torn down after the test."""
+    import rclpy
+    from rclpy.executors import SingleThreadedExecutor
+    from rclpy.parameter import Parameter
+
+    from impetus_ros.ros.sim_node import SimNode
+    from node_helpers import SCENE
+
+    made = []
+
+    def start(scene=None, **overrides):
+        rclpy.init()
+        params = {"scene": scene or SCENE, "rate_hz": 100.0, "steps_per_tick": 4}
+        params.update(overrides)
+        node = SimNode(parameter_overrides=[Parameter(k, value=v) for k, v in params.items()])
+        peer = rclpy.create_node("test_peer")
+        ex = SingleThreadedExecutor()
+        ex.add_node(node)
+        ex.add_node(peer)
+        made.append((ex, node, peer))
+
+        def spin_until(cond, timeout=10.0):
+            end = time.monotonic() + timeout
+            while time.monotonic() < end:
+                ex.spin_once(timeout_sec=0.02)
+                if cond():
+                    return True
+            return False
+
+        return node, peer, spin_until
+
+    yield start
+    for ex, node, peer in made:
+        ex.shutdown()
+        node.destroy_node()
+        peer.destroy_node()
+    rclpy.try_shutdown()
+
+
+@pytest.fixture
+def ros(ros_node):
+    return ros_node()
 
 
 # IMPETUS_TEST_DEVICE=cuda:0 runs the physics tests on a GPU: every World whose caller does not

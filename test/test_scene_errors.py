@@ -130,7 +130,7 @@ def test_shipped_scenes_load():
 
 # Both loaders (libyaml's parser, and PyYAML's own where it was built without libyaml) read the
 # same numbers and stop a hostile document the same way.
-@pytest.mark.parametrize("loader", ["_PyLoader", "_CLoader"])
+@pytest.mark.parametrize("loader", ["PyLoader", "CLoader"])
 @pytest.mark.parametrize("text,outcome", [
     ("a: [1e5, .5e2, 2.0e3, '1e5', 3]", {"a": [1e5, 50.0, 2e3, "1e5", 3]}),
     ("a: " + "[" * 40 + "]" * 40, r"^nested deeper than 32 levels at line 1$"),
@@ -143,12 +143,12 @@ def test_shipped_scenes_load():
     ("a: 2001-13-45", r"^not valid YAML: cannot read a value \(month must be in 1\.\.12\)$"),
 ])
 def test_both_yaml_loaders_agree(loader, text, outcome):
-    from impetus_ros.physics import scene as scene_module
-    cls = getattr(scene_module, loader, None)
+    from impetus_ros.physics import scene_file
+    cls = getattr(scene_file, loader, None)
     if cls is None:
         pytest.skip("PyYAML without libyaml")
     if isinstance(outcome, dict):
-        assert scene_module._load_yaml(text, cls) == outcome
+        assert scene_file.load_yaml(text, cls) == outcome
     else:
         with pytest.raises(SceneError, match=outcome):
-            scene_module._load_yaml(text, cls)
+            scene_file.load_yaml(text, cls)

@@ -1,78 +1,17 @@
 """sim_node in-process, over real DDS on localhost: topics, control ball, parameters, services."""
 import math
-import time
-from pathlib import Path
 
 import numpy as np
 import pytest
-import rclpy
 from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import PoseArray, PoseStamped
-from rclpy.executors import SingleThreadedExecutor
 from rclpy.parameter import Parameter
 from rclpy.parameter_client import AsyncParameterClient
 from rosgraph_msgs.msg import Clock
 from std_srvs.srv import SetBool, Trigger
 from visualization_msgs.msg import Marker, MarkerArray
 
-from impetus_ros.ros.sim_node import SimNode
-
-SCENE = str(Path(__file__).parent / "scenes" / "small_box.yaml")
-
-
-@pytest.fixture
-def ros_node():
-    """start(**overrides) -> (node, peer, spin_until): sim_node on the small scene (100 Hz, 4 steps a
-    tick unless overridden) and a peer node, spun by one executor; torn down after the test."""
-    made = []
-
-    def start(scene=SCENE, **overrides):
-        rclpy.init()
-        params = {"scene": scene, "rate_hz": 100.0, "steps_per_tick": 4}
-        params.update(overrides)
-        node = SimNode(parameter_overrides=[Parameter(k, value=v) for k, v in params.items()])
-        peer = rclpy.create_node("test_peer")
-        ex = SingleThreadedExecutor()
-        ex.add_node(node)
-        ex.add_node(peer)
-        made.append((ex, node, peer))
-
-        def spin_until(cond, timeout=10.0):
-            end = time.monotonic() + timeout
-            while time.monotonic() < end:
-                ex.spin_once(timeout_sec=0.02)
-                if cond():
-                    return True
-            return False
-
-        return node, peer, spin_until
-
-    yield start
-    for ex, node, peer in made:
-        ex.shutdown()
-        node.destroy_node()
-        peer.destroy_node()
-    rclpy.try_shutdown()
-
-
-@pytest.fixture
-def ros(ros_node):
-    return ros_node()
-
-
-def collect(peer, msg_type, topic):
-    got = []
-    peer.create_subscription(msg_type, topic, got.append, 10)
-    return got
-
-
-def call(peer, spin_until, srv_type, name, request):
-    client = peer.create_client(srv_type, name)
-    assert spin_until(client.service_is_ready), f"{name} not available"
-    fut = client.call_async(request)
-    assert spin_until(fut.done)
-    return fut.result()
-
+from node_helpers import call, collect
 
 def test_topics_arrive_with_types_counts_and_frame(ros):
     node, peer, spin_until = ros

@@ -11,7 +11,7 @@ from std_srvs.srv import SetBool, Trigger
 
 from impetus_ros.physics import limits
 from impetus_ros.ros.ball_input import HOLD_AFTER
-from test_sim_node import call, collect, ros_node  # noqa: F401 (fixture)
+from node_helpers import call, collect
 
 
 def pose(x, y=0.0, z=0.5, stamp=0.0, frame="world"):

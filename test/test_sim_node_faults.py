@@ -6,7 +6,7 @@ from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from std_srvs.srv import SetBool, Trigger
 
 from impetus_ros.physics import limits
-from test_sim_node import call, collect, ros_node  # noqa: F401 (fixture)
+from node_helpers import call, collect
 
 
 @pytest.fixture(scope="module")

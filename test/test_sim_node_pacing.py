@@ -12,7 +12,7 @@ from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from rclpy.parameter_client import AsyncParameterClient
 from std_srvs.srv import SetBool
 
-from test_sim_node import SCENE, collect, ros_node  # noqa: F401 (fixture)
+from node_helpers import SCENE, collect
 
 ANSWER_WITHIN = 2.0  # s
 

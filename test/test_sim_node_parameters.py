@@ -18,7 +18,7 @@ from rclpy.parameter_client import AsyncParameterClient
 
 from impetus_ros.physics import World, limits
 from impetus_ros.ros import parameters
-from test_sim_node import SCENE, collect, ros, ros_node  # noqa: F401 (fixtures)
+from node_helpers import SCENE, collect
 
 REPO = Path(__file__).resolve().parents[1]
 
