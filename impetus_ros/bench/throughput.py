@@ -438,7 +438,8 @@ def main(argv=None):
         rows.append({"n": n, "config": label, **r})
         print(_line(n, label, r, r["vs_example"]))
     meta = {"device": device, "card": card, "warp": wp.__version__, "host": platform.node(),
-            "commit": source_commit(), "timing": "median 64-step frame, each frame synchronised",
+            "commit": source_commit(),
+            "timing": "median 64-step frame, each frame synchronised (mean of all: pps_total)",
             "date": time.strftime("%Y-%m-%d %H:%M"), "radius": RADIUS, "dt": DT, "steps": steps,
             "shipped_steps": shipped_steps, "example_scaled": c,
             "groups_shipped": groups(SHIPPED), "groups_scaled": groups(c)}
@@ -455,8 +456,8 @@ def write(meta, rows, out: Path):
              f"{meta.get('commit')}, {meta['date']}. "
              f"particle-steps/s (higher is better), {meta['steps']} timed steps of "
              f"{meta['dt']:g} s per run after one untimed 64-step frame (as-shipped rows: "
-             f"{meta['shipped_steps']} steps of its own dt); rate from the median 64-step frame "
-             "(the mean over all frames is `pps_total` in the json). Ratio = ours / the example row of the "
+             f"{meta['shipped_steps']} steps of its own dt); rate from the {meta['timing']}. "
+             "Ratio = ours / the example row of the "
              "same N (same particles, steps, device, process). The example is run as its authors "
              "run it (64 substeps graph-captured, grid rebuilt per frame, 5 r query) with its "
              "constants scaled to r by the rules in `throughput.py`: contact time / dt "
