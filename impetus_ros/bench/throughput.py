@@ -371,12 +371,15 @@ def _line(n, label, r, ratio=None):
 
 
 def source_commit() -> str | None:
-    """The commit measured: git's, or IMPETUS_COMMIT where the tree travelled without .git."""
+    """The commit measured: IMPETUS_COMMIT when set (a tree that travelled as an archive may sit
+    inside another checkout, whose HEAD git would report), else git's."""
+    if os.environ.get("IMPETUS_COMMIT"):
+        return os.environ["IMPETUS_COMMIT"]
     try:
         return subprocess.run(["git", "rev-parse", "--short", "HEAD"], cwd=Path(__file__).parent,
                               capture_output=True, text=True, check=True).stdout.strip()
     except (OSError, subprocess.CalledProcessError):
-        return os.environ.get("IMPETUS_COMMIT")
+        return None
 
 
 def main(argv=None):
