@@ -39,7 +39,8 @@ def generated_source(world) -> str:
     """The C++ Warp generated for this world's step kernel (on the CPU, from the kernel cache)."""
     module = make_step_kernel(world.variant()).module
     # the cache folder is wp_<module name>_<content hash>; the name is unique per variant
-    found = sorted(Path(wp.config.kernel_cache_dir).glob(f"wp_{module.name}_*/*.cpp"),
+    found = sorted([*Path(wp.config.kernel_cache_dir).glob(f"wp_{module.name}_*/*.cpp"),
+                    *Path(wp.config.kernel_cache_dir).glob(f"wp_{module.name}_*/*.cu")],
                    key=lambda f: f.stat().st_mtime)
     assert found, f"no generated source for {module.name}"
     return found[-1].read_text()
