@@ -181,7 +181,7 @@ def test_millions_of_particles_on_the_cpu_are_warned_about(caplog):
     s = load_scene({"world": {"device": "cpu"}, "particles": [], "collisions": {"particles": False}})
     x = np.random.default_rng(0).random((1_200_000, 3))
     with caplog.at_level("WARNING", logger="impetus_ros.physics"):
-        World(s.with_particles(x, 0.001))
+        World(s.with_particles(x, 0.001), device="cpu")  # a CPU warning: on the CPU whatever the test device
     assert "1200000 particles on the CPU" in caplog.text
 
 
