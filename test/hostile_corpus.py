@@ -193,8 +193,9 @@ CASES = [
 
     # ---- world numbers -------------------------------------------------------------------------
     ("dt-1e300", scene(world="dt: 1e300"), r"world\.dt: must be <= 0\.1 s, got 1e\+300", 2),
-    ("dt-negative", scene(world="dt: -1"), r"world\.dt: must be > 0", 2),
-    ("dt-zero", scene(world="dt: 0"), r"world\.dt: must be > 0", 2),
+    ("dt-negative", scene(world="dt: -1"), r"world\.dt: must be >= 1e-07 s", 2),
+    ("dt-zero", scene(world="dt: 0"), r"world\.dt: must be >= 1e-07 s", 2),
+    ("dt-denormal", scene(world="dt: 1e-310"), r"world\.dt: must be >= 1e-07 s", 2),
     ("dt-nan", scene(world="dt: .nan"), r"world\.dt: must be finite", 2),
     ("dt-inf", scene(world="dt: .inf"), r"world\.dt: must be finite", 2),
     ("dt-quoted-exponent", scene(world="dt: '1e-4'"), r"world\.dt: must be a number, got str", 2),

@@ -23,7 +23,7 @@ def with_(**changes):
 @pytest.mark.parametrize("scene,match", [
     (with_(world__colour="red"), r"^world\.colour: unknown key \(allowed: device, dt"),
     (with_(world__dt="fast"), r"^world\.dt: must be a number"),
-    (with_(world__dt=-1e-3), r"^world\.dt: must be > 0"),
+    (with_(world__dt=-1e-3), r"^world\.dt: must be >= 1e-07 s"),
     (with_(world__solver="pbd"), r"^world\.solver: must be one of"),
     (with_(world__gravity=[0, 0]), r"^world\.gravity: "),
     (with_(material__restitution=1.5), r"^material\.restitution: must be <= 1"),

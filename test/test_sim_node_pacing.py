@@ -7,6 +7,7 @@ import subprocess
 import sys
 import time
 
+import pytest
 import rclpy
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from rclpy.parameter_client import AsyncParameterClient
@@ -84,3 +85,23 @@ def test_a_tiny_dt_in_real_time_as_a_process_answers_and_exits_on_sigint():
         proc.wait()
         peer.destroy_node()
         rclpy.try_shutdown()
+
+
+@pytest.mark.parametrize("dt, rate, ticks, steps", [(0.05, 50.0, 10, 4), (0.0075, 10.0, 30, 400),
+                                                    (1e-4, 50.0, 3, 600)])
+def test_real_time_steps_what_is_due_carrying_the_fraction(ros_node, dt, rate, ticks, steps):
+    # a dt longer than the timer period must not be stepped once a tick (2.5x real time at
+    # dt 0.05 and 50 Hz), and 13.3 steps a tick must not become 13
+    node, _, _ = ros_node(dt=dt, rate_hz=rate, steps_per_tick=0, paused=True)
+    assert sum(node._steps_due() for _ in range(ticks)) == steps
+
+
+def test_empty_or_blank_startup_values_are_refused_in_one_line():
+    for bad in ("gravity:=[]", "scene:=[]", "device:=[]", "dt:=[]", "frame_id:= "):
+        scene = [] if bad.startswith("scene") else ["-p", f"scene:={SCENE}"]
+        r = subprocess.run([sys.executable, "-m", "impetus_ros.ros.sim_node", "--ros-args",
+                            *scene, "-p", bad], capture_output=True, text=True,
+                           timeout=60, env={**os.environ, "ROS_DOMAIN_ID": os.environ["ROS_DOMAIN_ID"]})
+        assert r.returncode == 2, (bad, r.stderr[-500:])
+        assert "Traceback" not in r.stderr
+        assert [ln for ln in r.stderr.splitlines() if ln.startswith("sim_node:")], (bad, r.stderr)

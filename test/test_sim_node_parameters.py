@@ -65,7 +65,7 @@ def test_the_node_declares_the_parameters_it_documents(ros):
     ({"gravity": [0.0, 0.0]}, "gravity must be 3 values"),
     ({"gravity": [0.0, 0.0, -2000.0]}, "gravity[2] must be >= -1000"),
     ({"frame_id": ""}, "frame_id must not be empty"),
-    ({"dt": 0.0}, "dt must be > 0"),
+    ({"dt": 0.0}, "dt out of range Min: 1e-07"),
     ({"restitution": 1.5}, "out of range"),
     ({"rate_hz": 0.0}, "rate_hz"),
 ])

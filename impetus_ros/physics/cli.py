@@ -1,7 +1,8 @@
 """impetus-sim: run a scene headless (no ROS) and print throughput and stats.
 
-Exit codes: 0 ran; 2 the scene was refused (one line on stderr naming the key); 3 the simulation
-faulted (one line naming the step and the particle).
+Exit codes: 0 ran; 2 the scene or --out was refused (one line on stderr naming the key or path);
+3 the simulation faulted (one line naming the step and the particle); 130 Ctrl-C (what ran so far
+is reported, and written to --out).
 """
 from __future__ import annotations
 
@@ -37,6 +38,29 @@ def main(argv=None) -> int:
         print(f"impetus-sim: {text}", file=sys.stderr)
         return code
 
+    out = None
+    if args.out:  # open it now: a path that cannot be written fails before the run, not after
+        try:
+            out = _open_output(args.out)
+        except OSError as exc:
+            print(f"impetus-sim: cannot write {args.out}: {exc.strerror or exc}", file=sys.stderr)
+            return 2
+    try:
+        return _run(args, refuse, out)
+    finally:
+        if out is not None:
+            out.close()
+
+
+def _open_output(path: str):
+    """The --out file, opened for writing; refuses directories and devices (np.savez would write
+    name.npz beside a directory, and a device swallows or refuses the state)."""
+    if os.path.exists(path) and not os.path.isfile(path):
+        raise OSError(0, "not a regular file (a directory or a device)")
+    return open(path, "wb")
+
+
+def _run(args, refuse, out) -> int:
     try:
         scene = load_scene(args.scene, device=args.device)
     except SceneError as exc:
@@ -55,25 +79,40 @@ def main(argv=None) -> int:
         return refuse(f"out of memory allocating {scene.count:,} particles", 2)
     print(f"scene {args.scene}: {world.count} particles on {world.device}; stages: "
           f"{' -> '.join(world.stages)}")
+    done, interrupted, t0 = 0, False, time.perf_counter()
     try:
         world.step(1)  # compiles (or loads) the kernels outside the timed run
-        t0 = time.perf_counter()
-        world.step(args.steps)
+        t0 = last = time.perf_counter()
+        chunk = 1
+        while done < args.steps:  # in chunks of ~1 s: Ctrl-C and progress between them
+            k = min(chunk, args.steps - done)
+            c0 = time.perf_counter()
+            world.step(k)
+            done += k
+            now = time.perf_counter()
+            chunk = max(1, int(k / max(now - c0, 1e-6)))
+            if now - last > 5.0:
+                print(f"  step {done} / {args.steps}, simulated {world.time:.4g} s", flush=True)
+                last = now
     except SimulationFault as exc:
         return refuse(exc, 3)
+    except KeyboardInterrupt:
+        interrupted = True
+        print(f"impetus-sim: interrupted after {done} of {args.steps} steps", file=sys.stderr)
     wall = time.perf_counter() - t0
-    rate = args.steps / wall if wall > 0 else float("inf")
-    print(f"{args.steps} steps in {wall:.3f} s: {rate:.1f} steps/s, "
+    rate = done / wall if wall > 0 else float("inf")
+    print(f"{done} steps in {wall:.3f} s: {rate:.1f} steps/s, "
           f"{rate * world.count:.3g} particle-steps/s, real-time factor {rate * world.dt:.3f}")
     print(json.dumps(world.stats(), indent=2))
-    if args.out:
+    if out is not None:
         try:
-            np.savez(args.out, time=world.time, **world.state())
+            np.savez(out, time=world.time, **world.state())
+            out.flush()
         except OSError as exc:
             print(f"impetus-sim: cannot write {args.out}: {exc.strerror or exc}", file=sys.stderr)
-            return 1
+            return 2
         print(f"state written to {args.out}")
-    return 0
+    return 130 if interrupted else 0
 
 
 def _log_to_stdout():

@@ -8,6 +8,7 @@ state cannot overflow and the automatic substep count stays finite (see MAX_SUBS
 from __future__ import annotations
 
 import math
+import numbers
 from dataclasses import dataclass
 
 
@@ -20,7 +21,7 @@ class Range:
 
     def check(self, value: float, name: str) -> float:
         """``value`` as a float, or ValueError saying why not (the name, the rule, a short quote)."""
-        if isinstance(value, bool) or not isinstance(value, (int, float)):
+        if isinstance(value, bool) or not isinstance(value, numbers.Real):  # numpy scalars too
             raise ValueError(f"{name} must be a number, got {type(value).__name__}")
         v = float(value)
         if not math.isfinite(v):
@@ -42,7 +43,9 @@ class Range:
         return f"{lo} and <= {self.hi:g}{self._u}"
 
 
-DT = Range(0.0, 0.1, "s", lo_open=True)
+# 1e-7 s: a thousand times finer than any contact we resolve; below it real time asks for
+# more steps a tick than an integer counts usefully, and sim time stops advancing in float64
+DT = Range(1.0e-7, 0.1, "s")
 RESTITUTION = Range(0.0, 1.0)
 FRICTION = Range(0.0, 10.0)
 STIFFNESS = Range(0.0, 1.0e10, "N/m", lo_open=True)

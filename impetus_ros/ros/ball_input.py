@@ -46,7 +46,7 @@ class BallInput:
     def check(self, position, stamp: float, frame_id: str, expected_frame: str,
               ball_now: np.ndarray, sim_time: float) -> np.ndarray:
         """The ball's velocity for this pose, or PoseRefused saying why not."""
-        if frame_id and frame_id != expected_frame:
+        if frame_id and frame_id.lstrip("/") != expected_frame.lstrip("/"):  # tf2 drops a leading /
             raise PoseRefused("frame", f"frame_id {frame_id!r}, expected {expected_frame!r}")
         p = np.asarray(position, dtype=np.float64)
         try:

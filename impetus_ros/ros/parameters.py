@@ -45,7 +45,7 @@ def _double(lo: float, hi: float, text: str) -> ParameterDescriptor:
 
 
 def _limit(rule: limits.Range, text: str) -> ParameterDescriptor:
-    # rclpy's range is closed: an open lower end (dt > 0) is left to rule.check in refusal().
+    # rclpy's range is closed: a rule with an open lower end is left to World.configure in refusal().
     return _double(rule.lo, rule.hi, f"{text}: {rule.text()}")
 
 
@@ -80,7 +80,7 @@ NAMES = ("scene", "device", "rate_hz", "dt", "steps_per_tick", "publish_rate_hz"
 def _declare(node, name: str, default, descriptor: ParameterDescriptor):
     """Declare with the startup override; rclpy's own refusal (type, range) as a StartupRefused."""
     try:
-        return node.declare_parameter(name, default, descriptor).value
+        value = node.declare_parameter(name, default, descriptor).value
     except InvalidParameterTypeException:
         expected = Parameter.Type(descriptor.type).name.lower()
         raise StartupRefused(f"sim_node: parameter {name}: expected a {expected} "
@@ -88,6 +88,9 @@ def _declare(node, name: str, default, descriptor: ParameterDescriptor):
     except ParameterException as exc:
         why = str(exc).split("Reason: ", 1)[-1].removesuffix(f": {name}")
         raise StartupRefused(f"sim_node: parameter {name}: {why}") from None
+    if value is None:  # `-p name:=[]` or a blank value: rclpy leaves the parameter unset
+        raise StartupRefused(f"sim_node: parameter {name}: no value given (like {default!r})")
+    return value
 
 
 def declare_setup(node) -> tuple[str, str | None]:

@@ -70,6 +70,7 @@ class SimNode(Node):
             raise StartupRefused(f"sim_node: {exc}") from None
         w = self.world
         self.time_offset = 0.0  # sim time before the last reset: /clock never goes back
+        self._owed = 0.0  # real time: simulated seconds due but not yet a whole step
         self.fault: str | None = None
         self.ball = BallInput(self.sim_time)
         self.pacer = Pacer()
@@ -145,9 +146,21 @@ class SimNode(Node):
         return self.time_offset + self.world.time
 
     def steps_per_tick(self) -> int:
-        """Steps a tick asks for (the wall budget may allow fewer)."""
+        """Steps a tick asks for, on average (the wall budget may allow fewer)."""
         n = self._p("steps_per_tick")
         return n if n > 0 else max(1, round(1.0 / (self._p("rate_hz") * self.world.dt)))
+
+    def _steps_due(self) -> int:
+        """Steps this tick: steps_per_tick, or in real time the steps whose time has come. The
+        fraction carries over, so 13.3 steps a tick average 13.3 and a dt longer than the timer
+        period is stepped every few ticks instead of once a tick (faster than real time)."""
+        n = self._p("steps_per_tick")
+        if n > 0:
+            return n
+        self._owed += 1.0 / self._p("rate_hz")
+        k = int(self._owed / self.world.dt + 1e-9)
+        self._owed -= k * self.world.dt
+        return k
 
     def wall_budget(self) -> float:
         return WALL_BUDGET / self._p("rate_hz")
@@ -157,12 +170,14 @@ class SimNode(Node):
             return
         self.advance()
 
-    def advance(self) -> int:
-        """One tick: up to steps_per_tick() steps within the wall budget, then /clock."""
+    def advance(self, target: int | None = None) -> int:
+        """One tick: up to ``target`` steps (default: those due) within the wall budget, then /clock.
+        Steps that do not fit are dropped, not owed: the simulation falls behind real time."""
         t0 = time.perf_counter()
         done = 0
         try:
-            done = self.pacer.run(self.steps_per_tick(), self.wall_budget(), self._step_chunk)
+            target = self._steps_due() if target is None else target
+            done = self.pacer.run(target, self.wall_budget(), self._step_chunk)
         except Exception as exc:  # SimulationFault: the state can't be trusted; else a bug: same remedy
             why = str(exc) if isinstance(exc, SimulationFault) else f"{type(exc).__name__}: {exc}"
             self.fault = why
@@ -299,7 +314,7 @@ class SimNode(Node):
             response.success, response.message = False, self.fault
         else:
             asked = self.steps_per_tick()
-            done = self.advance()
+            done = self.advance(asked)
             response.success = self.fault is None
             response.message = self.fault or (
                 f"stepped to {self.sim_time:.4f} s" + ("" if done == asked else
