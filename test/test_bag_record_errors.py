@@ -76,3 +76,11 @@ def test_a_disk_that_fills_up_while_recording_leaves_a_readable_bag(tmp_path):
             assert [c.topic for c in r.connections] == ["/blob"]
         with open(bag / "bag.mcap", "rb") as f:
             assert sum(1 for _ in make_reader(f).iter_messages()) == kept
+
+
+def test_a_bag_name_too_long_is_one_line(tmp_path):
+    out = tmp_path / ("x" * 300)
+    rc, _, err = run_module(RECORDER, "-o", out, "--duration", "1")
+    assert rc == 2 and "Traceback" not in err
+    assert [ln for ln in err.splitlines() if ln.startswith("impetus-record:")] == [
+        f"impetus-record: cannot create bag {out}: File name too long"]

@@ -125,7 +125,12 @@ def main(argv=None) -> int:
     ap.add_argument("--duration", type=float, default=0.0, help="stop after this many wall s")
     args = ap.parse_args(remove_ros_args(argv)[1:])
     out = Path(args.output or time.strftime("impetus_%Y_%m_%d-%H_%M_%S"))
-    if out.exists():
+    try:
+        taken = out.is_symlink() or out.exists()  # its errors (a name too long, a loop) say why
+    except OSError as exc:
+        print(f"impetus-record: cannot create bag {out}: {exc.strerror or exc}", file=sys.stderr)
+        return 2
+    if taken:
         print(f"impetus-record: {out} exists; choose a new bag directory", file=sys.stderr)
         return 2
     rclpy.init(args=argv)
