@@ -123,3 +123,15 @@ def test_reindex_on_a_full_disk_fails_clearly_and_leaves_no_partial_output(sampl
         rc, _, err = run_cli(main, ["reindex", killed], capsys)
         one_error_line(rc, err, disk / "killed_reindexed", "No space left on device")
         assert [p.name for p in disk.iterdir()] == ["killed"]
+
+
+def test_metadata_without_data_or_with_broken_yaml_is_one_line(tmp_path, capsys):
+    bag = tmp_path / "bag"
+    bag.mkdir()
+    (bag / "metadata.yaml").write_text("rosbag2_bagfile_information:\n  version: 9\n")
+    rc, _, err = run_cli(main, ["info", bag], capsys)
+    one_error_line(rc, err, bag, "no .mcap file")  # not "run reindex": it has nothing to recover
+    (bag / "x.mcap").write_bytes(b"")
+    (bag / "metadata.yaml").write_text("a: [\n b")
+    rc, _, err = run_cli(main, ["info", bag], capsys)
+    one_error_line(rc, err, bag, "cannot be read")

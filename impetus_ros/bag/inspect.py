@@ -41,11 +41,14 @@ def opened(bag: Path):
         if any(bag.glob("*.mcap")):
             raise BagError(f"{bag}: no metadata.yaml (was the recording killed?): {fix}")
         raise BagError(f"{bag}: not a bag (no metadata.yaml, no .mcap file)")
+    if not any(bag.glob("*.mcap")):  # nothing a reindex could recover either
+        raise BagError(f"{bag}: metadata.yaml but no .mcap file: the recording's data is missing")
     r = Reader(bag)
     try:
         r.open()
     except (ReaderError, OSError, ValueError, KeyError) as exc:  # also a file cut short
-        raise BagError(f"{bag}: cannot be read ({exc}): {fix}") from None
+        why = " ".join(str(exc).split())[:200]  # one line: a YAML error spans several
+        raise BagError(f"{bag}: cannot be read ({why}): {fix}") from None
     try:
         yield r
     except ReaderError as exc:  # damage further in
