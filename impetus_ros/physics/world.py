@@ -276,8 +276,8 @@ class World:
             substeps = self._choose_substeps(self.scene.substeps, new_dt, e, quiet=dry_run)
         except SceneError as exc:
             why = str(exc).removeprefix("world.dt: ")
-            if restitution is not None and dt is None:
-                why = f"restitution {e:g} changes the damping: {why}"
+            if restitution is not None and e != self.restitution:
+                why = f"with restitution {e:g} (it sets the damping): {why}"
             raise ValueError(why) from None
         if dry_run:
             return

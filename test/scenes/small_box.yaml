@@ -1,4 +1,4 @@
-# Small scene for node tests: 64 spheres resting on the floor, a control ball above them.
+# Small scene for node tests: 49 spheres resting on the floor, a control ball above them.
 world: {dt: 5.0e-4, device: cpu}
 material: {restitution: 0.3, friction: 0.4, stiffness: 2.0e3}
 particles:
