@@ -25,6 +25,10 @@ BAUMGARTE = 0.2
 # those at delta_max): the particle is released at the speed cap (see contact_response).
 DEEP_FRACTION = 1.25
 RELEASE_END = 0.03
+# ncontact holds a particle's contact count from the last step and, in RELEASE_BIT, whether it is
+# being released: one gather per neighbour instead of two
+RELEASE_BIT = wp.constant(1 << 30)
+COUNT_MASK = wp.constant((1 << 30) - 1)
 DEEP = wp.constant(1)  # contact flags returned by contact_response
 HELD = wp.constant(2)
 # bad[2] says what went wrong first: a runaway speed, or non-finite state
@@ -161,8 +165,7 @@ def make_step_kernel(var: Variant):
                      ii: scalar, x: wp.array(dtype=vec3), v: wp.array(dtype=vec3),
                      w: wp.array(dtype=vec3), radius: wp.array(dtype=scalar),
                      inv_mass: wp.array(dtype=scalar), inv_inertia: wp.array(dtype=scalar),
-                     ncontact: wp.array(dtype=wp.int32), release: wp.array(dtype=wp.int32),
-                     k: scalar, zeta: scalar, e: scalar,
+                     ncontact: wp.array(dtype=wp.int32), k: scalar, zeta: scalar, e: scalar,
                      mu: scalar, gravity: vec3, dt: scalar, v_cap: scalar, v_rest: scalar,
                      bounce: wp.array(dtype=scalar)):
         """Contact of particle i with particle j: (force or impulse, torque, overlap, flags)."""
@@ -184,8 +187,12 @@ def make_step_kernel(var: Variant):
         vcp = vrel + wp.cross(wi, n * (-ri)) - wp.cross(w[j], n * rj)
         m_eff = one / (im + jm)
         mt_eff = one / (im + ri * ri * ii + jm + rj * rj * inv_inertia[j])
-        share = scalar(wp.max(wp.max(ncontact[i], ncontact[j]), 1))
-        releasing = release[i] | release[j]  # both sides see the same: momentum is conserved
+        nci = ncontact[i]
+        ncj = ncontact[j]
+        share = scalar(wp.max(wp.max(nci & COUNT_MASK, ncj & COUNT_MASK), 1))
+        releasing = int(0)  # both sides see the same: momentum is conserved
+        if ((nci | ncj) & RELEASE_BIT) != 0:
+            releasing = int(1)
         fn, ft, flags = contact_response(n, delta, HARD_CORE * wp.min(ri, rj), vrel, vcp, m_eff,
                                          mt_eff, share, releasing, k, zeta, e, mu, dt, v_cap,
                                          v_rest, bounce)
@@ -217,14 +224,13 @@ def make_step_kernel(var: Variant):
                       ii: scalar, x: wp.array(dtype=vec3), v: wp.array(dtype=vec3),
                       w: wp.array(dtype=vec3), radius: wp.array(dtype=scalar),
                       inv_mass: wp.array(dtype=scalar), inv_inertia: wp.array(dtype=scalar),
-                      ncontact: wp.array(dtype=wp.int32), release: wp.array(dtype=wp.int32),
-                      k: scalar, zeta: scalar, e: scalar,
+                      ncontact: wp.array(dtype=wp.int32), k: scalar, zeta: scalar, e: scalar,
                       mu: scalar, gravity: vec3, dt: scalar, v_cap: scalar, v_rest: scalar,
                       bounce: wp.array(dtype=scalar), pairs: wp.array(dtype=wp.vec2i), pair_count: wp.array(dtype=wp.int32),
                       f: vec3, tau: vec3, pen: scalar, count: int, flags: int):
         """Add candidate neighbour j's contact (if touching) to particle i's running sums."""
         fp, tp, delta, fl = pair_contact(i, j, xi, vi, wi, ri, im, ii, x, v, w, radius, inv_mass,
-                                         inv_inertia, ncontact, release, k, zeta, e, mu, gravity,
+                                         inv_inertia, ncontact, k, zeta, e, mu, gravity,
                                          dt, v_cap, v_rest, bounce)
         if delta > zero:
             if wp.static(RECORD):
@@ -236,7 +242,7 @@ def make_step_kernel(var: Variant):
     def step(
         x: wp.array(dtype=vec3), v: wp.array(dtype=vec3), w: wp.array(dtype=vec3),
         q: wp.array(dtype=quat), ncontact: wp.array(dtype=wp.int32),
-        release: wp.array(dtype=wp.int32), radius: wp.array(dtype=scalar), inv_mass: wp.array(dtype=scalar),
+        radius: wp.array(dtype=scalar), inv_mass: wp.array(dtype=scalar),
         inv_inertia: wp.array(dtype=scalar),
         planes: wp.array(dtype=vec4), num_planes: int,
         ball_pos: vec3, ball_vel: vec3, ball_radius: scalar,
@@ -247,7 +253,7 @@ def make_step_kernel(var: Variant):
         v_cap: scalar, v_rest: scalar, bounce: wp.array(dtype=scalar), step_index: int,
         x_out: wp.array(dtype=vec3), v_out: wp.array(dtype=vec3), w_out: wp.array(dtype=vec3),
         q_out: wp.array(dtype=quat), ncontact_out: wp.array(dtype=wp.int32),
-        release_out: wp.array(dtype=wp.int32), penetration: wp.array(dtype=scalar), bad: wp.array(dtype=wp.int32),
+        penetration: wp.array(dtype=scalar), bad: wp.array(dtype=wp.int32),
         travel: wp.array(dtype=scalar),
         pairs: wp.array(dtype=wp.vec2i), pair_count: wp.array(dtype=wp.int32),
     ):
@@ -269,8 +275,11 @@ def make_step_kernel(var: Variant):
         count = int(0)
         flags = int(0)  # DEEP / HELD over all of i's contacts
         driven = int(0)  # 1: the kinematic ball touches i this step
-        share_i = scalar(wp.max(ncontact[i], 1))
-        release_i = release[i]
+        nc_i = ncontact[i]
+        share_i = scalar(wp.max(nc_i & COUNT_MASK, 1))
+        release_i = int(0)
+        if (nc_i & RELEASE_BIT) != 0:
+            release_i = int(1)
 
         if wp.static(PLANES):
             for p in range(num_planes):
@@ -314,7 +323,7 @@ def make_step_kernel(var: Variant):
                     if j != i:
                         f, tau, pen, count, flags = add_neighbour(
                             i, j, xi, vi, wi, ri, im, ii, x, v, w, radius, inv_mass, inv_inertia,
-                            ncontact, release, k, zeta, e, mu, gravity, dt, v_cap, v_rest, bounce,
+                            ncontact, k, zeta, e, mu, gravity, dt, v_cap, v_rest, bounce,
                             pairs,
                             pair_count, f, tau, pen, count, flags)
             else:
@@ -337,7 +346,7 @@ def make_step_kernel(var: Variant):
                             if j != i:
                                 f, tau, pen, count, flags = add_neighbour(
                                     i, j, xi, vi, wi, ri, im, ii, x, v, w, radius, inv_mass,
-                                    inv_inertia, ncontact, release, k, zeta, e, mu, gravity, dt,
+                                    inv_inertia, ncontact, k, zeta, e, mu, gravity, dt,
                                     v_cap, v_rest, bounce, pairs, pair_count, f, tau, pen, count,
                                     flags)
 
@@ -347,7 +356,6 @@ def make_step_kernel(var: Variant):
         released = int(0)
         if flags != 0:
             released = int(1)
-        release_out[i] = released
 
         # Symplectic Euler: velocities first, then positions with the new velocities.
         if wp.static(DEM):
@@ -387,7 +395,7 @@ def make_step_kernel(var: Variant):
         v_out[i] = v_new
         w_out[i] = w_new
         q_out[i] = q_new
-        ncontact_out[i] = count
+        ncontact_out[i] = count | (released * RELEASE_BIT)  # one int: a neighbour reads both
         penetration[i] = pen
         wp.atomic_max(travel, 0, wp.length(v_new) * dt)  # fastest particle's step length
 

@@ -17,8 +17,8 @@ from . import limits
 from .contact_law import bounce_table, critical_dt, damping_for_restitution
 from .grids import SlotsGrid, SortedGrid
 from .scene import Scene, SceneError, load_scene
-from .step_kernels import (FAULT_NON_FINITE, INT_MAX, Variant, make_step_kernel,
-                           scalar_type)
+from .step_kernels import (COUNT_MASK, FAULT_NON_FINITE, INT_MAX, RELEASE_BIT, Variant,
+                           make_step_kernel, scalar_type)
 
 log = logging.getLogger("impetus_ros.physics")
 
@@ -78,7 +78,6 @@ class _State:
         self.w = wp.zeros(n, dtype=vec3, device=device)
         self.q = wp.zeros(n, dtype=wp.types.quaternion(scalar), device=device)
         self.ncontact = wp.zeros(n, dtype=wp.int32, device=device)
-        self.release = wp.zeros(n, dtype=wp.int32, device=device)  # 1: being released at v_cap
 
 
 class World:
@@ -316,8 +315,8 @@ class World:
         self._a.v.assign(s.velocity.astype(np_dtype))
         self._a.w.assign(s.angular_velocity.astype(np_dtype))
         self._a.q.assign(s.orientation.astype(np_dtype))
-        self._a.ncontact.zero_()
-        self._a.release.fill_(1)  # the dry run below keeps it where an initial overlap is deep
+        # every particle starts released; the dry run below keeps it where an initial overlap is deep
+        self._a.ncontact.fill_(int(RELEASE_BIT))
         self._bad.assign(np.array([INT_MAX, INT_MAX, 0], dtype=np.int32))
         self._penetration.zero_()
         self.steps = 0
@@ -335,10 +334,9 @@ class World:
             # splits its limits over them like every later step does.
             self._launch(self.variant(), self._a, self._b, self.dt_sub)
             wp.copy(self._a.ncontact, self._b.ncontact)
-            wp.copy(self._a.release, self._b.release)
             self._penetration.zero_()
         else:
-            self._a.release.zero_()
+            self._a.ncontact.zero_()
 
     def set_control_sphere(self, position, velocity=None):
         """Move the kinematic control sphere. ``velocity`` None: from the last position and time.
@@ -467,7 +465,6 @@ class World:
         ball = self.scene.control_sphere
         return {
             "x": src.x, "v": src.v, "w": src.w, "q": src.q, "ncontact": src.ncontact,
-            "release": src.release, "release_out": dst.release,
             "bounce": self._bounce,
             "radius": self._radius, "inv_mass": self._inv_mass, "inv_inertia": self._inv_inertia,
             "planes": self._planes, "num_planes": len(self.scene.planes),
@@ -545,7 +542,7 @@ class World:
             "device": self.device,
             "dropped_particles": self._dropped,
             "max_penetration": float(self._penetration.numpy()[: self.count].max()) if self.count else 0.0,
-            "contacts": int(self._a.ncontact.numpy().sum()) if self.count else 0,
+            "contacts": int((self._a.ncontact.numpy() & int(COUNT_MASK)).sum()) if self.count else 0,
             "kinetic_energy": float(0.5 * np.sum(self.mass * np.sum(v * v, axis=1))
                                     + 0.5 * np.sum(inertia * np.sum(w * w, axis=1))),
             "potential_energy": float(-np.sum(self.mass * (x @ self.gravity))),
