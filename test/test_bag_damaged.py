@@ -2,6 +2,7 @@
 import os
 from pathlib import Path
 
+import numpy as np
 import pytest
 from rosbags.rosbag2 import Reader
 from test_bag_samples import killed_copy, run_cli, small_filesystem, write_bag
@@ -135,3 +136,31 @@ def test_metadata_without_data_or_with_broken_yaml_is_one_line(tmp_path, capsys)
     (bag / "metadata.yaml").write_text("a: [\n b")
     rc, _, err = run_cli(main, ["info", bag], capsys)
     one_error_line(rc, err, bag, "cannot be read")
+
+
+def test_plot_of_a_bag_without_poses_says_so(sample, tmp_path, capsys):
+    bag, _ = sample  # /blob and /clock only: no message may be decoded as a PoseArray
+    rc, _, err = run_cli(main, ["plot", bag, "--out", str(tmp_path)], capsys)
+    one_error_line(rc, err, "no /particles/poses messages to plot")
+
+
+def test_plot_refuses_times_no_pose_is_near_and_an_out_that_is_a_file(tmp_path, capsys):
+    from rosbags.rosbag2 import StoragePlugin, Writer
+    from rosbags.typesys import Stores, get_typestore
+
+    from impetus_ros.ros import cdr
+    bag = tmp_path / "poses"
+    store = get_typestore(Stores.ROS2_JAZZY)
+    with Writer(bag, version=9, storage_plugin=StoragePlugin.MCAP) as w:
+        c = w.add_connection("/particles/poses", "geometry_msgs/msg/PoseArray", typestore=store)
+        for i in range(3):
+            x = np.zeros((4, 3)) + i
+            q = np.tile([0.0, 0.0, 0.0, 1.0], (4, 1))
+            w.write(c, i * 10**8, bytes(cdr.pose_array((0, i * 10**8), "world", x, q)))
+    rc, _, err = run_cli(main, ["plot", bag, "--out", str(tmp_path), "--times", "nan", "1e300"], capsys)
+    one_error_line(rc, err, "--times nan 1e+300 outside the recording")
+    (tmp_path / "file").write_text("")
+    rc, _, err = run_cli(main, ["plot", bag, "--out", str(tmp_path / "file")], capsys)
+    one_error_line(rc, err, "not a directory")
+    rc, _, err = run_cli(main, ["plot", bag, "--out", str(tmp_path / "png"), "--times", "0.1"], capsys)
+    assert rc == 0 and (tmp_path / "png" / "preview.png").is_file(), err

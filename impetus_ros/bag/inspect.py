@@ -79,7 +79,8 @@ def read_poses(bag: Path):
     out = []
     with opened(bag) as r:
         conns = [c for c in r.connections if c.topic == POSES]
-        for _, _, raw in r.messages(connections=conns):
+        # an empty list means every connection to rosbags: no topic, no messages
+        for _, _, raw in (r.messages(connections=conns) if conns else ()):
             (sec, nsec), _, x, _ = decode_pose_array(raw)
             out.append((sec + 1e-9 * nsec, x.copy()))
     out.sort(key=lambda p: p[0])
@@ -91,7 +92,7 @@ def read_diagnostics(bag: Path):
     series: dict[str, list] = {}
     with opened(bag) as r:
         conns = [c for c in r.connections if c.topic == DIAGNOSTICS]
-        for c, _, raw in r.messages(connections=conns):
+        for c, _, raw in (r.messages(connections=conns) if conns else ()):  # [] would mean all
             msg = TYPESTORE.deserialize_cdr(raw, c.msgtype)
             t = msg.header.stamp.sec + 1e-9 * msg.header.stamp.nanosec
             for status in msg.status:
@@ -112,8 +113,15 @@ def plot(bag: Path, times=None, out_dir: Path | None = None) -> list[Path]:
     if not poses:
         raise BagError(f"{bag}: no {POSES} messages to plot")
     out_dir = Path(out_dir or bag)
+    if out_dir.exists() and not out_dir.is_dir():
+        raise BagError(f"{out_dir}: not a directory (--out names the directory for the PNGs)")
     out_dir.mkdir(parents=True, exist_ok=True)
     t_all = np.array([p[0] for p in poses])
+    # the nearest pose is shown: refuse only what no pose is near (a typo, nan, another recording)
+    bad = [t for t in times or () if not (np.isfinite(t) and t_all[0] - 1.0 <= t <= t_all[-1] + 1.0)]
+    if bad:
+        raise BagError(f"{bag}: --times {' '.join(f'{t:g}' for t in bad)} outside the recording "
+                       f"({t_all[0]:.3f} .. {t_all[-1]:.3f} s of simulation time)")
     if not times:
         times = np.linspace(t_all[0], t_all[-1], 4)
     idx = [int(np.argmin(np.abs(t_all - t))) for t in times]
