@@ -90,7 +90,7 @@ def node_rtf(scene: str, device: str | None, seconds: float):
            "substeps": w.substeps, "rtf": rtf, "wall": wall,
            "poses_hz": (counts["poses"] - c0["poses"]) / wall,
            "markers_hz": (counts["markers"] - c0["markers"]) / wall,
-           "step_ms": 1e3 * node._step_wall / node.steps_per_tick()}
+           "step_ms": 1e3 * node.pacer.step_seconds}  # wall per step actually taken
     print(f"{scene}: {w.count} particles on {w.device}: real-time factor {rtf:.3f} "
           f"({out['step_ms']:.3f} ms per physics step of {w.dt:g} s), poses {out['poses_hz']:.1f} Hz, "
           f"markers {out['markers_hz']:.1f} Hz received")
