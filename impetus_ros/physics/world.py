@@ -315,7 +315,8 @@ class World:
         self._a.v.assign(s.velocity.astype(np_dtype))
         self._a.w.assign(s.angular_velocity.astype(np_dtype))
         self._a.q.assign(s.orientation.astype(np_dtype))
-        # every particle starts released; the dry run below keeps it where an initial overlap is deep
+        # every particle starts released; the dry run below keeps that where an initial overlap holds
+        # more spring energy than RELEASE_END of the cap (an overlap no approach made)
         self._a.ncontact.fill_(int(RELEASE_BIT))
         self._bad.assign(np.array([INT_MAX, INT_MAX, 0], dtype=np.int32))
         self._penetration.zero_()
