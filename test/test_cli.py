@@ -8,6 +8,7 @@ import time
 from pathlib import Path
 
 import numpy as np
+import pytest
 
 SCENE = str(Path(__file__).parent / "scenes" / "small_box.yaml")
 CLI = [sys.executable, "-m", "impetus_ros.physics.cli", "--scene", SCENE]
@@ -23,6 +24,9 @@ def test_out_is_written_at_exactly_the_path_given(tmp_path):
     assert r.returncode == 0, r.stderr
     assert out.is_file() and not (tmp_path / "final.npz").exists()
     assert np.load(out)["position"].shape == (49, 3)
+    assert float(np.load(out)["time"]) == pytest.approx(5 * 5e-4)  # --steps 5 is 5 steps in all
+    r = subprocess.run(CLI + ["--steps", "5", "--out", ""], capture_output=True, text=True, timeout=60)
+    assert r.returncode == 2 and errors(r.stderr) == ["impetus-sim: --out needs a file name"]
 
 
 def test_out_to_a_directory_or_a_device_is_refused_before_the_run(tmp_path):

@@ -105,3 +105,9 @@ def test_empty_or_blank_startup_values_are_refused_in_one_line():
         assert r.returncode == 2, (bad, r.stderr[-500:])
         assert "Traceback" not in r.stderr
         assert [ln for ln in r.stderr.splitlines() if ln.startswith("sim_node:")], (bad, r.stderr)
+
+
+def test_a_slow_timer_still_leaves_room_for_diagnostics_and_services(ros_node):
+    # rate_hz 1 with a tiny dt: a whole 1 s period of stepping would hold the 1 Hz /diagnostics
+    node, _, _ = ros_node(rate_hz=1.0, dt=1e-7, steps_per_tick=0)
+    assert node.wall_budget() <= 0.25

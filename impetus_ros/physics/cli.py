@@ -10,6 +10,7 @@ import argparse
 import json
 import logging
 import os
+import signal
 import sys
 import tempfile
 import time
@@ -39,7 +40,10 @@ def main(argv=None) -> int:
         return code
 
     out = None
-    if args.out:  # open it now: a path that cannot be written fails before the run, not after
+    if args.out is not None:  # open it now: a path that cannot be written fails before the run
+        if not args.out:
+            print("impetus-sim: --out needs a file name", file=sys.stderr)
+            return 2
         try:
             out = _open_output(args.out)
         except OSError as exc:
@@ -47,6 +51,9 @@ def main(argv=None) -> int:
             return 2
     try:
         return _run(args, refuse, out)
+    except KeyboardInterrupt:  # Ctrl-C while Warp loads, before a step has run
+        print("impetus-sim: interrupted before the run", file=sys.stderr)
+        return 130
     finally:
         if out is not None:
             out.close()
@@ -81,7 +88,9 @@ def _run(args, refuse, out) -> int:
           f"{' -> '.join(world.stages)}")
     done, interrupted, t0 = 0, False, time.perf_counter()
     try:
-        world.step(1)  # compiles (or loads) the kernels outside the timed run
+        if args.steps:
+            world.step(1)  # the first of the steps, untimed: it compiles (or loads) the kernels
+            done = 1
         t0 = last = time.perf_counter()
         chunk = 1
         while done < args.steps:  # in chunks of ~1 s: Ctrl-C and progress between them
@@ -97,12 +106,15 @@ def _run(args, refuse, out) -> int:
     except SimulationFault as exc:
         return refuse(exc, 3)
     except KeyboardInterrupt:
+        signal.signal(signal.SIGINT, signal.SIG_IGN)  # a second Ctrl-C must not cut the summary
         interrupted = True
         print(f"impetus-sim: interrupted after {done} of {args.steps} steps", file=sys.stderr)
     wall = time.perf_counter() - t0
-    rate = done / wall if wall > 0 else float("inf")
-    print(f"{done} steps in {wall:.3f} s: {rate:.1f} steps/s, "
-          f"{rate * world.count:.3g} particle-steps/s, real-time factor {rate * world.dt:.3f}")
+    timed = max(done - 1, 0)
+    rate = timed / wall if wall > 0 else float("inf")
+    print(f"{timed} steps in {wall:.3f} s (after 1 untimed step that loads the kernels; {done} in "
+          f"all): {rate:.1f} steps/s, {rate * world.count:.3g} particle-steps/s, real-time factor "
+          f"{rate * world.dt:.3f}")
     print(json.dumps(world.stats(), indent=2))
     if out is not None:
         try:

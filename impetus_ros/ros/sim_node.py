@@ -44,8 +44,10 @@ from .throttle import KindThrottle
 # Stepping may use up to one timer period per tick. A node that cannot keep up then ticks back to
 # back, and the executor still runs every other ready callback (publishing, services, parameters)
 # between two ticks; a smaller share would leave the rest of each period idle and cost a
-# compute-bound scene that share of its real-time factor.
+# compute-bound scene that share of its real-time factor. But never more than MAX_TICK_WALL: at a
+# slow timer (rate_hz 1) a whole period of stepping would hold /diagnostics (1 Hz) and services.
 WALL_BUDGET = 1.0
+MAX_TICK_WALL = 0.25  # s
 
 
 class SimNode(Node):
@@ -163,7 +165,7 @@ class SimNode(Node):
         return k
 
     def wall_budget(self) -> float:
-        return WALL_BUDGET / self._p("rate_hz")
+        return min(WALL_BUDGET / self._p("rate_hz"), MAX_TICK_WALL)
 
     def _on_tick(self):
         if self._p("paused") or self.fault:
