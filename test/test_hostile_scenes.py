@@ -108,7 +108,7 @@ def test_hostile_scene_ends_in_one_line(results, name, expected, rc):
 def test_good_scene_runs(results, name):
     r = results[name]
     assert r.rc == 0, f"exit code {r.rc}; stderr: {r.stderr[-2000:]!r}"
-    assert "1 steps in" in r.stdout and "Traceback" not in r.stderr
+    assert "; 1 in all)" in r.stdout and "Traceback" not in r.stderr
 
 
 @pytest.mark.parametrize("fault", ["NonFiniteStateError", "RunawayStateError"])
