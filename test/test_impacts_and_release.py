@@ -202,3 +202,12 @@ def test_device_names_are_checked(device, match):
     from impetus_ros.physics.world import resolve_device
     with pytest.raises(SceneError, match=r"^world\.device: .*" + match):
         resolve_device(device)
+
+
+def test_numpy_scalars_are_numbers_to_the_api():
+    w = World.from_scene({"world": {"device": "cpu"}, "particles": [{"position": [0, 0, 1], "radius": 0.05}]})
+    w.configure(dt=np.float32(2e-4), friction=np.float32(0.1), restitution=np.float64(0.4))
+    assert w.dt == pytest.approx(2e-4) and w.friction == pytest.approx(0.1)
+    with pytest.raises(ValueError, match="must be a number"):
+        w.configure(dt=np.bool_(True))
+    w.step(np.int64(2))
