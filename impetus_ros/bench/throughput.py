@@ -468,7 +468,7 @@ def write(meta, rows, out: Path):
              f"damping ratio {gs['damping_ratio']:.3f}, {gc['damping_ratio']:.3f}; cohesion reach "
              f"/ r {gs['cohesion_over_r']:.3f}, {gc['cohesion_over_r']:.3f}; own-weight overlap / r "
              f"{gs['weight_overlap_over_r']:.1e}, {gc['weight_overlap_over_r']:.1e}.", "",
-             f"Sanity: `nb` = mean neighbours within 2.05 r at the start -> after the run; `low` = "
+             "Sanity: `nb` = mean neighbours within 2.05 r at the start -> after the run; `low` = "
              "lowest centre above the floor surface / r after the run (about 1 at rest; "
              "'particles only' has no floor and falls). `physical`: nb <= 12 and low >= 0.5. "
              "`dropped`: particles the slots grid lost at the end (its speed then covers fewer "

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import math
 import numbers
+import re
 from dataclasses import dataclass
 
 
@@ -62,6 +63,9 @@ JITTER = Range(0.0, 1.0)  # fraction of the radius
 # A state speed past this is a runaway (an instability the limits above could not foresee), not
 # physics: an order of magnitude above any speed accepted as input.
 RUNAWAY_SPEED = 10.0 * SPEED.hi
+
+# Device names: the scene's world.device, World(device=...) and sim_node's device parameter
+DEVICE_NAME = re.compile(r"auto|cpu|cuda(:[0-9]{1,3})?")
 
 MAX_PARTICLES = 1 << 24  # 16.7 M: ~3.5 GB of device state and model
 MAX_SLOTS = 1 << 28  # slots-grid cells x slots per cell (1 GiB of int32; the memory check applies too)

@@ -12,7 +12,6 @@ from __future__ import annotations
 import math
 import numbers
 import os
-import re
 import reprlib
 import sys
 from dataclasses import dataclass, field, replace
@@ -228,11 +227,10 @@ def _bool(v: Any, path: str) -> bool:
     return v
 
 
-_DEVICE = re.compile(r"auto|cpu|cuda(:[0-9]{1,3})?")
 
 
 def _device(v: Any, path: str) -> str:
-    if not isinstance(v, str) or not _DEVICE.fullmatch(v):
+    if not isinstance(v, str) or not limits.DEVICE_NAME.fullmatch(v):
         _fail(path, f"must be auto, cpu, cuda or cuda:N, got {_quote(v)}")
     return v
 

@@ -56,8 +56,7 @@ def resolve_device(name) -> str:
         return "cuda:0" if count > 0 else "cpu"
     if name == "cpu":
         return name
-    ok = isinstance(name, str) and (name == "cuda" or (name.startswith("cuda:") and name[5:].isdigit()))
-    if not ok:
+    if not isinstance(name, str) or not limits.DEVICE_NAME.fullmatch(name):
         raise SceneError(f"world.device: must be auto, cpu, cuda or cuda:N, got {str(name)[:40]!r}")
     if count == 0:
         raise SceneError(f"world.device: {name!r} requested but no CUDA device is available")

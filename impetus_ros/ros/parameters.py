@@ -7,7 +7,6 @@ values (``--ros-args -p``, launch files, parameter_overrides) as on every later 
 """
 from __future__ import annotations
 
-import re
 from pathlib import Path
 
 from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
@@ -16,7 +15,6 @@ from rclpy.parameter import Parameter
 
 from impetus_ros.physics import limits
 
-DEVICES = re.compile(r"auto|cpu|cuda(:\d+)?")
 PHYSICS = ("dt", "restitution", "friction", "gravity")  # World.configure checks these together
 MAX_STEPS_PER_TICK = 100000
 USE_SIM_TIME_REFUSED = ("sim_node publishes /clock, so it runs on wall time: use_sim_time would "
@@ -100,7 +98,7 @@ def declare_setup(node) -> tuple[str, str | None]:
         description="scene YAML file (read-only: restart to change)", **ro))
     device = _declare(node, "device", "auto", ParameterDescriptor(
         description="auto | cpu | cuda | cuda:N (read-only)", **ro))
-    if not DEVICES.fullmatch(device):
+    if not limits.DEVICE_NAME.fullmatch(device):
         raise StartupRefused(f"sim_node: parameter device: {device!r} is not one of auto, cpu, "
                              f"cuda, cuda:N")
     return scene, None if device == "auto" else device
@@ -109,9 +107,10 @@ def declare_setup(node) -> tuple[str, str | None]:
 def declare_runtime(node, world) -> list[Parameter]:
     """Declare the parameters that may change while running (defaults from the World's scene);
     returns their startup values, which the caller checks and applies like any later change."""
-    for name, (default, descriptor) in _descriptors(world).items():
+    descriptors = _descriptors(world)
+    for name, (default, descriptor) in descriptors.items():
         _declare(node, name, default, descriptor)
-    return [node.get_parameter(name) for name in _descriptors(world)]
+    return [node.get_parameter(name) for name in descriptors]
 
 
 def world_settings(params: list[Parameter]) -> dict:
