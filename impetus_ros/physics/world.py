@@ -517,6 +517,15 @@ class World:
             "mass": self.mass.copy(),
         }
 
+    def device_arrays(self) -> dict[str, wp.array]:
+        """The current state of the loose particles as device arrays (views, no copy), for
+        encoders that run on the device: ``position``, ``velocity``, ``orientation`` (xyzw) in the
+        world's precision, ``radius``. Valid until the next ``step`` or ``reset`` (which swap the
+        buffers): read them before stepping again."""
+        n = self.count
+        return {"position": self._a.x[:n], "velocity": self._a.v[:n],
+                "orientation": self._a.q[:n], "radius": self._radius[:n]}
+
     def positions(self) -> np.ndarray:
         return self._a.x.numpy()
 
