@@ -85,3 +85,10 @@ MAX_SCENE_BYTES = 16 << 20  # a scene file is read whole: no larger than this
 # and memory of reading it (~1 s and ~100 MB); enough for ~20k spheres listed one by one.
 MAX_SCENE_NODES = 250_000
 MAX_SCENE_DEPTH = 32  # nesting levels of a scene file (a valid scene needs 6)
+
+# ---- rigid bodies in scene files (read by the scene loader only) -------------------------------
+BODY_SIZE = Range(0.0, 2.0 * COORDINATE.hi, "m", lo_open=True)  # a box edge, a cylinder's radius or length
+SPHERE_RADIUS = RADIUS  # of the spheres a body is built from: the particles' rule
+MESH_SCALE = Range(0.0, 1.0e6, lo_open=True)
+INERTIA = Range(0.0, 1.0e15, "kg m^2", lo_open=True)  # a principal moment given in a scene
+MAX_MESH_BYTES = 64 << 20  # a body's mesh file is read whole: no larger than this

@@ -16,13 +16,16 @@ import reprlib
 import sys
 from dataclasses import dataclass, field, replace
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from . import limits
 from .generators import block_positions, block_shape, random_positions
 from .scene_file import SceneError, clip as _clip, load_yaml, read_text
+
+if TYPE_CHECKING:
+    from .scene_bodies import Bodies
 
 SOLVERS = ("dem", "impulse")
 GRIDS = ("sorted", "slots")
@@ -64,6 +67,7 @@ class Scene:
     particle_collisions: bool
     source: str = "<dict>"
     raw: dict = field(default_factory=dict, repr=False)
+    bodies: Bodies | None = None  # rigid bodies (scene_bodies); None: the scene has none
 
     @property
     def count(self) -> int:
@@ -96,15 +100,15 @@ class Scene:
 def load_scene(source: str | Path | dict, **world_overrides) -> Scene:
     """Read a scene from a YAML path or a dict; ``world_overrides`` replace ``world.*`` keys."""
     if isinstance(source, dict):
-        raw, name = source, "<dict>"
+        raw, name, base_dir = source, "<dict>", Path.cwd()
     else:
-        name = str(source)
+        name, base_dir = str(source), Path(source).absolute().parent  # mesh files are found here
         try:
             raw = load_yaml(read_text(Path(source)))
         except SceneError as exc:
             raise SceneError(f"{name}: {exc}") from None
     try:
-        return _parse(raw, name, world_overrides)
+        return _parse(raw, name, world_overrides, base_dir)
     except SceneError as exc:
         if name != "<dict>":
             raise SceneError(f"{name}: {exc}") from None
@@ -297,7 +301,7 @@ def _check_particle_budget(count: int, path: str) -> None:
 
 # ---- the schema ---------------------------------------------------------------------------------
 
-_TOP = {"world", "material", "particles", "planes", "control_sphere", "collisions"}
+_TOP = {"world", "material", "particles", "bodies", "planes", "control_sphere", "collisions"}
 _WORLD = {"gravity", "dt", "solver", "grid", "precision", "device", "seed", "substeps",
           "max_separation_speed", "slots_grid"}
 _MATERIAL = {"restitution", "friction", "stiffness", "density"}
@@ -306,10 +310,10 @@ _BLOCK = {"lower", "upper", "radius", "jitter", "spacing", "velocity", "mass"}
 _RANDOM = {"count", "lower", "upper", "radius", "velocity", "mass"}
 
 
-def _parse(raw: Any, name: str, overrides: dict) -> Scene:
+def _parse(raw: Any, name: str, overrides: dict, base_dir: Path) -> Scene:
     if not isinstance(raw, dict):
         raise SceneError(f"the top level must be a mapping, got {type(raw).__name__}")
-    raw = _mapping(raw, "", _TOP, {"particles"})
+    raw = _mapping(raw, "", _TOP, set() if "bodies" in raw else {"particles"})
     world = dict(_mapping(raw.get("world", {}), "world", _WORLD))
     world.update({k: v for k, v in overrides.items() if v is not None})
     _mapping(world, "world", _WORLD)
@@ -340,7 +344,7 @@ def _parse(raw: Any, name: str, overrides: dict) -> Scene:
                                   .get("particles", True), "collisions.particles"),
     )
 
-    particles = raw["particles"]
+    particles = raw.get("particles", [])
     if not isinstance(particles, list):
         _fail("particles", f"must be a list, got {type(particles).__name__}")
     # Validate every item and count its particles first: nothing is generated unless all of them
@@ -359,7 +363,11 @@ def _parse(raw: Any, name: str, overrides: dict) -> Scene:
               "orientation": (0, 4), "radius": (0,), "mass": (0,)}
     arrays = {c: (parts[0][c] if len(parts) == 1 else np.concatenate([p[c] for p in parts]))
               if parts else np.zeros(shapes[c]) for c in cols}
-    return Scene(**settings, **arrays, source=name, raw=raw)
+    from .scene_bodies import parse_bodies  # it reads this module's readers: imported once they exist
+    # A generator of its own, so adding bodies leaves a seed's particles as they were
+    bodies = parse_bodies(raw.get("bodies"), "bodies", settings["density"], base_dir,
+                          np.random.default_rng([settings["seed"], 1]), total)
+    return Scene(**settings, **arrays, source=name, raw=raw, bodies=bodies)
 
 
 def _planes(planes: Any) -> np.ndarray:
