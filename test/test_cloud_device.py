@@ -1,0 +1,107 @@
+"""The device encoder (Warp kernels writing PointCloud2 / PoseArray rows into host buffers) gives
+the numpy encoders' bytes for the world's state, and rclpy reads them. Run on the CPU device here;
+the same kernels run on CUDA (IMPETUS_TEST_DEVICE=cuda:0)."""
+import os
+
+import numpy as np
+import pytest
+from geometry_msgs.msg import PoseArray
+from rclpy.serialization import deserialize_message
+from sensor_msgs.msg import PointCloud2
+
+from impetus_ros.physics import World
+from impetus_ros.ros import cdr
+from impetus_ros.wire import cloud
+from impetus_ros.wire.device_encoder import DeviceEncoder, cloud_layout, marker_points, pose_layout
+
+DEVICE = os.environ.get("IMPETUS_TEST_DEVICE", "cpu")
+
+
+def moving_world(precision="float32", count=300):
+    rng = np.random.default_rng(1)
+    return World.from_scene({
+        "world": {"dt": 1e-4, "device": DEVICE, "precision": precision, "gravity": [0, 0, -9.81]},
+        "particles": [{"random": {"count": count, "lower": [-0.3, -0.3, 0.0], "upper": [0.3, 0.3, 0.5],
+                                  "radius": float(rng.uniform(0.005, 0.01))}}],
+        "planes": [{"normal": [0, 0, 1], "offset": 0.0}],
+    })
+
+
+def wait(slot):
+    while not slot.ready:
+        pass
+    return bytes(slot.view)
+
+
+@pytest.mark.parametrize("precision", ["float32", "float64"])
+def test_device_cloud_equals_numpy_cloud(precision):
+    w = moving_world(precision)
+    w.step(20)
+    enc = DeviceEncoder(cloud_layout(), w.device)
+    slot = enc.encode((7, 5), "world", w.device_arrays(), w.count)
+    ours = wait(slot)
+    x, v = w.positions(), w.velocities()
+    ref = cloud.point_cloud2((7, 5), "world", x, np.linalg.norm(v.astype(np.float64), axis=1))
+    assert len(ours) == len(ref)
+    head = cloud.prefix((7, 5), "world", w.count, False).length
+    assert ours[:head] == ref[:head] and ours[-1:] == ref[-1:]
+    a = np.frombuffer(ours[head:-1], "<f4").reshape(-1, 4)
+    b = np.frombuffer(ref[head:-1], "<f4").reshape(-1, 4)
+    np.testing.assert_array_equal(a[:, :3], b[:, :3])  # positions: the same float32 rounding
+    np.testing.assert_allclose(a[:, 3], b[:, 3], rtol=2e-7, atol=1e-12)  # speed: sqrt in float32
+    assert np.all(b[:, 3] > 0)  # the particles fall: the speeds are worth comparing
+    msg = deserialize_message(ours, PointCloud2)
+    assert msg.width == w.count and msg.is_dense and msg.header.frame_id == "world"
+
+
+@pytest.mark.parametrize("precision", ["float32", "float64"])
+@pytest.mark.parametrize("frame_id", ["", "w", "world", "map_frame"])
+def test_device_poses_equal_numpy_poses(precision, frame_id):
+    w = moving_world(precision, count=50)
+    w.step(5)
+    enc = DeviceEncoder(pose_layout(), w.device)
+    ours = wait(enc.encode((3, 999), frame_id, w.device_arrays(), w.count))
+    ref = cdr.pose_array((3, 999), frame_id, w.positions(), w.orientations())
+    assert ours == ref  # exact: float -> double is exact, padding is zero in both
+    back = deserialize_message(ours, PoseArray)
+    assert len(back.poses) == w.count and back.header.frame_id == frame_id
+
+
+def test_two_slots_then_skip_until_released():
+    w = moving_world(count=10)
+    enc = DeviceEncoder(cloud_layout(with_radius=True), w.device)
+    a = enc.encode((0, 0), "world", w.device_arrays(), w.count)
+    b = enc.encode((0, 1), "world", w.device_arrays(), w.count)
+    assert a is not b and enc.encode((0, 2), "world", w.device_arrays(), w.count) is None
+    assert enc.skipped == 1
+    first = wait(a)
+    a.release()
+    w.step(30)
+    c = enc.encode((0, 3), "world", w.device_arrays(), w.count)
+    assert c is a and wait(b) != wait(c)  # a reused slot holds the new state
+    _, _, cols = cloud.decode(wait(c))
+    np.testing.assert_array_equal(cols["radius"], w.radius.astype(np.float32))
+    np.testing.assert_array_equal(cols["z"], w.positions()[:, 2].astype(np.float32))
+    assert cloud.decode(first)[2]["z"].tolist() != cols["z"].tolist()
+
+
+def test_empty_world_and_growing_frame_id():
+    enc = DeviceEncoder(pose_layout(), DEVICE)
+    ours = wait(enc.encode((1, 2), "world", {}, 0))  # no rows: the arrays are not read
+    assert ours == cdr.pose_array((1, 2), "world", np.zeros((0, 3)), np.zeros((0, 4)))
+    w2 = moving_world(count=5)
+    enc = DeviceEncoder(pose_layout(), w2.device)
+    for frame in ("a", "a" * 100):  # a longer prefix moves the rows within the same slot
+        slot = enc.encode((1, 2), frame, w2.device_arrays(), w2.count)
+        assert wait(slot) == cdr.pose_array((1, 2), frame, w2.positions(), w2.orientations())
+        slot.release()
+
+
+def test_marker_points_strided_with_speed_colours():
+    w = moving_world(count=101)
+    w.step(40)
+    points, colors = marker_points(w.device_arrays(), w.count, 10, 1.0, w.device)
+    assert points.shape == (11, 3) and colors.shape == (11, 4)
+    np.testing.assert_array_equal(points, w.positions()[::10].astype(np.float64))
+    ref = cdr.speed_colors(np.linalg.norm(w.velocities()[::10], axis=1))
+    np.testing.assert_allclose(colors, ref, atol=1e-6)
