@@ -143,7 +143,7 @@ def sphere_union_mass_properties(centers, radii, max_voxels: int = MAX_UNION_VOX
     in any sphere. The voxel edge h is the smallest radius / 32, coarsened only as far as the
     ``max_voxels`` cap needs (a cluster wider than ~4 smallest radii each way). The error comes
     from the voxels the sphere surfaces cut, and falls with r/h; measured on a single sphere
-    (volume, inertia): r/h = 32: +0.09%, +0.18%; r/h = 16: +0.6%, +1.1%; r/h = 8: +1.5%, +3%.
+    (volume, inertia): r/h = 32: -0.09%, -0.17%; r/h = 16: +0.6%, +1.1%; r/h = 8: +1.5%, +3%.
     The centre of mass of a symmetric cluster is exact. Cost: the voxels of each sphere's
     bounding box summed over the spheres, and one byte a voxel.
     """
@@ -157,6 +157,7 @@ def sphere_union_mass_properties(centers, radii, max_voxels: int = MAX_UNION_VOX
     while int(np.prod(dims)) > max_voxels:  # ceil may round past the cap: coarsen a little
         h *= 1.01
         dims = np.maximum(1, np.ceil(extent / h).astype(np.int64))
+    lo = 0.5 * (lo + hi) - 0.5 * h * dims  # centred on the bounds: a symmetric cluster stays symmetric
     axes = [lo[k] + h * (np.arange(dims[k]) + 0.5) for k in range(3)]
     occupied = np.zeros(tuple(dims), dtype=bool)
     for ck, rk in zip(c, rad):  # rasterise each sphere inside its own bounding box of voxels
