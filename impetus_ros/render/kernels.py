@@ -1,0 +1,216 @@
+"""Ray casting in Warp, one thread per pixel (valid on the CPU and on CUDA).
+
+A primary ray finds the nearest sphere by marching through the particles' box in steps of one grid
+cell: at each step a HashGrid query around the step's midpoint, with the largest radius plus half
+a step as reach, returns every sphere that can touch that piece of the ray; the march stops at the
+first step whose nearest hit lies inside it (a sphere hit later could not have been missed by an
+earlier step). Spheres, the control ball and the floor are lit by one directional light (Lambert +
+ambient + a small highlight) and a shadow ray through the same march; walls are translucent and
+composited over what lies behind them.
+"""
+from __future__ import annotations
+
+import warp as wp
+
+INF = wp.constant(1.0e30)
+AMBIENT = wp.constant(0.28)
+DIFFUSE = wp.constant(0.72)
+SPECULAR = wp.constant(0.30)
+SHININESS = wp.constant(48.0)
+WALL_ALPHA = wp.constant(0.10)
+WALL_EDGE_ALPHA = wp.constant(0.55)
+WALL_COLOR = wp.constant(wp.vec3(0.82, 0.86, 0.92))
+SKY_ZENITH = wp.constant(wp.vec3(0.33, 0.45, 0.64))
+SKY_HORIZON = wp.constant(wp.vec3(0.80, 0.83, 0.88))
+
+BACKGROUND = wp.constant(0)
+PARTICLE = wp.constant(1)
+BALL = wp.constant(2)
+FLOOR = wp.constant(3)
+
+
+@wp.struct
+class Hit:
+    t: float
+    index: int
+
+
+@wp.func
+def intersect_sphere(o: wp.vec3, d: wp.vec3, c: wp.vec3, r: float, t_min: float) -> float:
+    """Distance along the unit ray to where it enters the sphere, INF when it does not (or enters
+    before t_min)."""
+    oc = o - c
+    b = wp.dot(oc, d)
+    disc = b * b - (wp.dot(oc, oc) - r * r)
+    if disc < 0.0:
+        return INF
+    t = -b - wp.sqrt(disc)
+    if t > t_min:
+        return t
+    return INF
+
+
+@wp.func
+def clip_to_box(o: wp.vec3, d: wp.vec3, lo: wp.vec3, hi: wp.vec3) -> wp.vec2:
+    """(t_enter, t_exit) of the ray in the box; t_enter > t_exit when it misses."""
+    t0 = float(-INF)
+    t1 = float(INF)
+    for k in range(3):
+        if wp.abs(d[k]) < 1.0e-12:
+            if o[k] < lo[k] or o[k] > hi[k]:
+                return wp.vec2(1.0, 0.0)
+        else:
+            a = (lo[k] - o[k]) / d[k]
+            b = (hi[k] - o[k]) / d[k]
+            t0 = wp.max(t0, wp.min(a, b))
+            t1 = wp.min(t1, wp.max(a, b))
+    return wp.vec2(t0, t1)
+
+
+@wp.func
+def march_spheres(grid: wp.uint64, centres: wp.array(dtype=wp.vec3), radii: wp.array(dtype=float),
+                  reach: float, step: float, lo: wp.vec3, hi: wp.vec3, o: wp.vec3, d: wp.vec3,
+                  t_min: float, t_max: float, any_hit: int) -> Hit:
+    hit = Hit()
+    hit.t = t_max
+    hit.index = -1
+    span = clip_to_box(o, d, lo, hi)
+    t = wp.max(span[0], t_min)
+    t_end = wp.min(span[1], t_max)
+    while t < t_end:
+        seg_end = wp.min(t + step, t_end)
+        mid = o + d * (0.5 * (t + seg_end))
+        query = wp.hash_grid_query(grid, mid, reach + 0.5 * (seg_end - t))
+        j = int(0)
+        while wp.hash_grid_query_next(query, j):
+            tj = intersect_sphere(o, d, centres[j], radii[j], t_min)
+            if tj < hit.t:
+                hit.t = tj
+                hit.index = j
+                if any_hit != 0:
+                    return hit
+        if hit.index >= 0 and hit.t <= seg_end:
+            return hit
+        t = seg_end
+    return hit
+
+
+@wp.func
+def sky(d: wp.vec3) -> wp.vec3:
+    s = wp.clamp(d[2], 0.0, 1.0)
+    return SKY_HORIZON * (1.0 - s) + SKY_ZENITH * s
+
+
+@wp.func
+def height_over(plane: wp.vec4, p: wp.vec3) -> float:
+    return plane[0] * p[0] + plane[1] * p[1] + plane[2] * p[2] + plane[3]
+
+
+@wp.kernel
+def trace_pixels(grid: wp.uint64, centres: wp.array(dtype=wp.vec3), radii: wp.array(dtype=float),
+                 colors: wp.array(dtype=wp.vec3), count: int, reach: float, step: float,
+                 lo: wp.vec3, hi: wp.vec3,
+                 ball_centre: wp.vec3, ball_radius: float, ball_color: wp.vec3,
+                 floor: wp.vec4, has_floor: int, floor_u: wp.vec3, floor_v: wp.vec3,
+                 checker: float, fade_centre: wp.vec3, fade_radius: float,
+                 planes: wp.array(dtype=wp.vec4), plane_centres: wp.array(dtype=wp.vec3),
+                 plane_u: wp.array(dtype=wp.vec3), plane_v: wp.array(dtype=wp.vec3),
+                 plane_half: wp.array(dtype=wp.vec2), floor_index: int, wall_top: float,
+                 edge: float, eps: float,
+                 eye: wp.vec3, forward: wp.vec3, right: wp.vec3, up: wp.vec3,
+                 tan_half: float, aspect: float, light: wp.vec3,
+                 image: wp.array3d(dtype=wp.uint8), hit_index: wp.array2d(dtype=int)):
+    y, x = wp.tid()
+    h = image.shape[0]
+    w = image.shape[1]
+    sx = (2.0 * (float(x) + 0.5) / float(w) - 1.0) * tan_half * aspect
+    sy = (1.0 - 2.0 * (float(y) + 0.5) / float(h)) * tan_half
+    d = wp.normalize(forward + sx * right + sy * up)
+
+    # nearest opaque surface
+    kind = int(BACKGROUND)
+    t_hit = float(INF)
+    index = int(-1)
+    if count > 0:
+        first = march_spheres(grid, centres, radii, reach, step, lo, hi, eye, d, 0.0, INF, 0)
+        if first.index >= 0:
+            kind = PARTICLE
+            t_hit = first.t
+            index = first.index
+    if ball_radius > 0.0:
+        tb = intersect_sphere(eye, d, ball_centre, ball_radius, 0.0)
+        if tb < t_hit:
+            kind = BALL
+            t_hit = tb
+    fn = wp.vec3(floor[0], floor[1], floor[2])
+    if has_floor != 0:
+        denom = wp.dot(fn, d)
+        if denom < 0.0:
+            tf = -height_over(floor, eye) / denom
+            if tf > 0.0 and tf < t_hit:
+                kind = FLOOR
+                t_hit = tf
+
+    color = sky(d)
+    if kind != BACKGROUND:
+        p = eye + d * t_hit
+        normal = fn
+        base = wp.vec3(0.0)
+        shine = float(SPECULAR)
+        if kind == PARTICLE:
+            normal = wp.normalize(p - centres[index])
+            base = colors[index]
+        elif kind == BALL:
+            normal = wp.normalize(p - ball_centre)
+            base = ball_color
+        else:
+            cu = wp.floor(wp.dot(p, floor_u) / checker)
+            cv = wp.floor(wp.dot(p, floor_v) / checker)
+            odd = float(int(cu + cv) & 1)
+            base = wp.vec3(0.62, 0.62, 0.60) * (1.0 - odd) + wp.vec3(0.50, 0.51, 0.52) * odd
+            shine = 0.0
+        lit = wp.max(wp.dot(normal, light), 0.0)
+        if lit > 0.0:  # shadow ray towards the light
+            o = p + normal * eps
+            if count > 0:
+                if march_spheres(grid, centres, radii, reach, step, lo, hi, o, light, 0.0, INF,
+                                 1).index >= 0:
+                    lit = 0.0
+            if ball_radius > 0.0 and kind != BALL:
+                if intersect_sphere(o, light, ball_centre, ball_radius, 0.0) < INF:
+                    lit = 0.0
+        half = wp.normalize(light - d)
+        spec = shine * wp.pow(wp.max(wp.dot(normal, half), 0.0), SHININESS) * wp.step(-lit)
+        color = base * (AMBIENT + DIFFUSE * lit) + wp.vec3(spec)
+        if kind == FLOOR:  # fade into the sky far from the scene
+            far = wp.clamp(wp.length(p - fade_centre) / fade_radius, 0.0, 1.0)
+            color = color * (1.0 - far * far) + sky(d) * (far * far)
+
+    # translucent walls in front of it, drawn inside the other planes and below wall_top
+    for i in range(planes.shape[0]):
+        if i != floor_index:
+            pl = planes[i]
+            denom = pl[0] * d[0] + pl[1] * d[1] + pl[2] * d[2]
+            if wp.abs(denom) > 1.0e-9:
+                tw = -height_over(pl, eye) / denom
+                if tw > 0.0 and tw < t_hit:
+                    pw = eye + d * tw
+                    rel = pw - plane_centres[i]
+                    hs = plane_half[i]
+                    margin = wp.min(hs[0] - wp.abs(wp.dot(rel, plane_u[i])),
+                                    hs[1] - wp.abs(wp.dot(rel, plane_v[i])))
+                    if floor_index >= 0:
+                        margin = wp.min(margin, wall_top - height_over(planes[floor_index], pw))
+                    for j in range(planes.shape[0]):
+                        if j != i:
+                            margin = wp.min(margin, height_over(planes[j], pw))
+                    if margin >= -eps:
+                        alpha = WALL_ALPHA
+                        if margin < edge:
+                            alpha = WALL_EDGE_ALPHA
+                        color = color * (1.0 - alpha) + WALL_COLOR * alpha
+
+    hit_index[y, x] = wp.where(kind == PARTICLE, index, -1)
+    for c in range(3):
+        v = wp.pow(wp.clamp(color[c], 0.0, 1.0), 1.0 / 2.2)  # display gamma
+        image[y, x, c] = wp.uint8(int(v * 255.0 + 0.5))

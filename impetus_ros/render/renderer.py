@@ -1,0 +1,113 @@
+"""Renderer: SceneFrame + Camera -> an RGB picture (H, W, 3) uint8, on the CPU or a CUDA device."""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import warp as wp
+
+from impetus_ros.physics.grids import hash_dim_for
+
+from .camera import Camera
+from .kernels import trace_pixels
+from .scene import SceneFrame
+
+LIGHT = np.array([0.45, -0.35, 0.82])  # towards the light: high, from the camera's left
+
+
+def floor_of(planes) -> int:
+    """Index of the plane drawn as the floor (its normal within ~25 degrees of +z), -1 if none."""
+    ups = [i for i, p in enumerate(planes) if p.normal[2] > 0.9]
+    return max(ups, key=lambda i: planes[i].normal[2]) if ups else -1
+
+
+def nice_step(x: float) -> float:
+    """1, 2 or 5 times a power of ten, near x (the floor's checker size)."""
+    e = 10.0 ** math.floor(math.log10(x))
+    return min((1.0, 2.0, 5.0, 10.0), key=lambda m: abs(m * e - x)) * e
+
+
+class Renderer:
+    """Reuses its grid and image between frames of one size; `render` returns a new numpy array.
+
+    `extent` (lower, upper) is the region the movie shows: it sizes the floor's checker and fade
+    and caps the walls' height; by default each frame's own bounds."""
+
+    def __init__(self, width: int, height: int, device: str = "cpu", extent=None):
+        wp.init()
+        self.device = wp.get_device(device)
+        self.width, self.height = int(width), int(height)
+        self.extent = None if extent is None else (np.asarray(extent[0], float),
+                                                    np.asarray(extent[1], float))
+        self.image = wp.zeros((self.height, self.width, 3), dtype=wp.uint8, device=self.device)
+        self.hits = wp.zeros((self.height, self.width), dtype=int, device=self.device)
+        self._grid = None
+        self._grid_dim = 0
+
+    def _grid_for(self, count: int) -> wp.HashGrid:
+        dim = hash_dim_for(count)
+        if self._grid is None or dim != self._grid_dim:
+            self._grid = wp.HashGrid(dim, dim, dim, device=self.device)
+            self._grid_dim = dim
+        return self._grid
+
+    def render(self, frame: SceneFrame, camera: Camera) -> np.ndarray:
+        if (camera.width, camera.height) != (self.width, self.height):
+            raise ValueError(f"camera size {camera.width}x{camera.height} differs from the "
+                             f"renderer's {self.width}x{self.height}")
+        dev = self.device
+        n = len(frame.positions)
+        ok = np.all(np.isfinite(frame.positions), axis=1) if n else np.zeros(0, bool)
+        positions, radii, colors = frame.positions[ok], frame.radii[ok], frame.colors[ok]
+        n = len(positions)
+        reach = float(radii.max()) if n else 0.0
+        step = 2.0 * reach if n else 1.0
+        grid = self._grid_for(n)
+        centres = wp.array(positions if n else np.zeros((1, 3), np.float32), dtype=wp.vec3,
+                           device=dev)
+        if n:
+            grid.build(centres, step)
+            lo = positions.min(axis=0) - reach
+            hi = positions.max(axis=0) + reach
+        else:
+            lo = hi = np.zeros(3)
+        bounds = frame.bounds()
+        lower, upper = self.extent or bounds or (np.zeros(3) - 1.0, np.zeros(3) + 1.0)
+        size = float(np.linalg.norm(upper - lower)) or 1.0
+
+        planes = frame.planes
+        fi = floor_of(planes)
+        floor = planes[fi] if fi >= 0 else None
+        plane_rows = np.array([[*p.normal, p.offset] for p in planes] or [[0, 0, 1, 0]], np.float32)
+        forward, right, up = camera.basis()
+        ball = frame.ball
+        light = LIGHT / np.linalg.norm(LIGHT)
+        wall_top = (float(upper @ floor.normal + floor.offset) + 0.1 * size) if floor else 0.0
+
+        def arr(rows, dtype):
+            return wp.array(np.asarray(rows, np.float32), dtype=dtype, device=dev)
+
+        wp.launch(trace_pixels, dim=(self.height, self.width), device=dev, inputs=[
+            grid.id, centres, arr(radii if n else [1.0], float), arr(colors if n else [[0, 0, 0]], wp.vec3),
+            n, reach, step, wp.vec3(*lo), wp.vec3(*hi),
+            wp.vec3(*(ball.centre if ball else (0, 0, 0))), float(ball.radius if ball else 0.0),
+            wp.vec3(*(ball.color if ball else (0, 0, 0))),
+            wp.vec4(*plane_rows[fi]) if floor else wp.vec4(0, 0, 1, 0), int(floor is not None),
+            wp.vec3(*(floor.axes[0] if floor else (1, 0, 0))),
+            wp.vec3(*(floor.axes[1] if floor else (0, 1, 0))),
+            nice_step(size / 12.0), wp.vec3(*((lower + upper) / 2)), 2.0 * size,
+            arr(plane_rows[:len(planes)] if planes else np.zeros((0, 4)), wp.vec4),
+            arr([p.centre for p in planes] or np.zeros((0, 3)), wp.vec3),
+            arr([p.axes[0] for p in planes] or np.zeros((0, 3)), wp.vec3),
+            arr([p.axes[1] for p in planes] or np.zeros((0, 3)), wp.vec3),
+            arr([p.half_size for p in planes] or np.zeros((0, 2)), wp.vec2),
+            fi, wall_top, 0.0025 * size, 1e-5 * size,
+            wp.vec3(*camera.eye), wp.vec3(*forward), wp.vec3(*right), wp.vec3(*up),
+            camera.tan_half_fov, camera.aspect, wp.vec3(*light), self.image, self.hits])
+        self._shown = np.flatnonzero(ok)
+        return self.image.numpy().copy()  # on the CPU numpy() is a view the next frame overwrites
+
+    def sphere_at_pixels(self) -> np.ndarray:
+        """(H, W) index into the last frame's spheres of the one each pixel shows, -1 for none."""
+        hits = self.hits.numpy()
+        return np.where(hits >= 0, self._shown[np.maximum(hits, 0)], -1)

@@ -1,0 +1,63 @@
+"""What one picture shows: spheres (particles, and later the spheres of rigid bodies), the control
+ball, and the collider planes. Plain arrays, so any reader (a bag, a live world) can fill it."""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+
+@dataclass
+class Ball:
+    centre: np.ndarray   # (3,)
+    radius: float
+    color: tuple[float, float, float] = (1.0, 0.45, 0.12)
+
+
+@dataclass
+class Plane:
+    """n·x + offset = 0, solid below; drawn as the rectangle `centre ± half_size` along `axes`
+    (the RViz CUBE the node publishes for it)."""
+    normal: np.ndarray   # (3,) unit
+    offset: float
+    centre: np.ndarray   # (3,)
+    axes: np.ndarray     # (2,3) unit vectors in the plane
+    half_size: tuple[float, float]
+
+    @classmethod
+    def from_normal(cls, normal, offset: float, half_size=(1.0, 1.0)) -> "Plane":
+        n = np.asarray(normal, float)
+        n = n / np.linalg.norm(n)
+        helper = np.array([1.0, 0.0, 0.0]) if abs(n[0]) < 0.9 else np.array([0.0, 1.0, 0.0])
+        u = np.cross(n, helper)
+        u /= np.linalg.norm(u)
+        return cls(n, float(offset), -offset * n, np.stack([u, np.cross(n, u)]), tuple(half_size))
+
+
+@dataclass
+class SceneFrame:
+    time: float
+    positions: np.ndarray                    # (N,3)
+    radii: np.ndarray                        # (N,)
+    colors: np.ndarray                       # (N,3) linear RGB in [0, 1]
+    ball: Ball | None = None
+    planes: list[Plane] = field(default_factory=list)
+
+    def __post_init__(self):
+        n = len(self.positions)
+        self.positions = np.asarray(self.positions, np.float32).reshape(n, 3)
+        self.radii = np.broadcast_to(np.asarray(self.radii, np.float32), (n,)).copy()
+        self.colors = np.asarray(self.colors, np.float32).reshape(n, 3)
+
+    def bounds(self) -> tuple[np.ndarray, np.ndarray] | None:
+        """The box around every sphere and the ball; None when there is nothing to show."""
+        lows, highs = [], []
+        if len(self.positions):
+            lows.append((self.positions - self.radii[:, None]).min(axis=0))
+            highs.append((self.positions + self.radii[:, None]).max(axis=0))
+        if self.ball is not None:
+            lows.append(self.ball.centre - self.ball.radius)
+            highs.append(self.ball.centre + self.ball.radius)
+        if not lows:
+            return None
+        return np.min(lows, axis=0), np.max(highs, axis=0)
