@@ -15,6 +15,8 @@ from rclpy.parameter import Parameter
 
 from impetus_ros.physics import limits
 
+from .outputs import MARKERS_DEFAULT_MAX_PARTICLES, RELIABILITY
+
 PHYSICS = ("dt", "restitution", "friction", "gravity")  # World.configure checks these together
 MAX_STEPS_PER_TICK = 100000
 USE_SIM_TIME_REFUSED = ("sim_node publishes /clock, so it runs on wall time: use_sim_time would "
@@ -68,11 +70,24 @@ def _descriptors(world) -> dict[str, tuple[object, ParameterDescriptor]]:
         "gravity": ([float(c) for c in world.gravity], ParameterDescriptor(
             description=f"gravity vector: 3 values, each {g.text()}")),
         "paused": (False, ParameterDescriptor(description="stop stepping")),
+        "publish_poses": (True, ParameterDescriptor(
+            description="publish particles/poses (geometry_msgs/PoseArray, every particle)")),
+        "publish_cloud": (True, ParameterDescriptor(
+            description="publish particles/cloud (sensor_msgs/PointCloud2: x y z speed, every particle)")),
+        "publish_markers": (world.count <= MARKERS_DEFAULT_MAX_PARTICLES, ParameterDescriptor(
+            description=f"publish particles/markers (SPHERE_LIST); default off above "
+                        f"{MARKERS_DEFAULT_MAX_PARTICLES} particles (RViz draws that many spheres "
+                        f"slowly; particles/cloud has them all)")),
+        "max_markers": (MARKERS_DEFAULT_MAX_PARTICLES, ParameterDescriptor(
+            description="at most this many spheres in the SPHERE_LIST: every k-th particle "
+                        "(never decimates poses or cloud)",
+            integer_range=[IntegerRange(from_value=1, to_value=limits.MAX_PARTICLES, step=1)])),
     }
 
 
-NAMES = ("scene", "device", "rate_hz", "dt", "steps_per_tick", "publish_rate_hz", "frame_id",
-         "publish_clock", "restitution", "friction", "gravity", "paused")
+NAMES = ("scene", "device", "qos_reliability", "cloud_radius", "rate_hz", "dt", "steps_per_tick",
+         "publish_rate_hz", "frame_id", "publish_clock", "restitution", "friction", "gravity",
+         "paused", "publish_poses", "publish_cloud", "publish_markers", "max_markers")
 
 
 def _declare(node, name: str, default, descriptor: ParameterDescriptor):
@@ -102,6 +117,21 @@ def declare_setup(node) -> tuple[str, str | None]:
         raise StartupRefused(f"sim_node: parameter device: {device!r} is not one of auto, cpu, "
                              f"cuda, cuda:N")
     return scene, None if device == "auto" else device
+
+
+def declare_outputs(node) -> tuple[str, bool]:
+    """qos_reliability and cloud_radius: read-only (a publisher's QoS and a cloud's fields are
+    fixed when it is made)."""
+    ro = dict(read_only=True)
+    reliability = _declare(node, "qos_reliability", "reliable", ParameterDescriptor(
+        description="QoS reliability of particles/poses, particles/cloud, particles/markers: "
+                    "reliable | best_effort (the sensor-data convention) (read-only)", **ro))
+    if reliability not in RELIABILITY:
+        raise StartupRefused(f"sim_node: parameter qos_reliability: {reliability!r} is not one of "
+                             f"{', '.join(RELIABILITY)}")
+    radius = _declare(node, "cloud_radius", False, ParameterDescriptor(
+        description="add a radius field to particles/cloud (read-only)", **ro))
+    return reliability, radius
 
 
 def declare_runtime(node, world) -> list[Parameter]:

@@ -1,8 +1,9 @@
 """sim_node: steps the particle world on a timer and publishes it to ROS.
 
 A thin adapter: the physics lives in impetus_ros.physics (no ROS there); this file maps
-parameters (parameters.py), topics and services onto the World API, and writes the two big
-messages as numpy-built CDR bytes (cdr.py), only when someone subscribes. Stepping is bounded
+parameters (parameters.py), topics and services onto the World API; the publishing side
+(poses, cloud, markers: encoded on the simulation's device, handed to Fast DDS from a thread of
+their own, only when someone subscribes) is outputs.py. Stepping is bounded
 by a wall budget per tick (pacing.py); control poses are checked in ball_input.py; no callback
 lets an exception reach the executor (guards.py).
 
@@ -18,7 +19,7 @@ import numpy as np
 import rclpy
 from builtin_interfaces.msg import Time
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
-from geometry_msgs.msg import PoseArray, PoseStamped
+from geometry_msgs.msg import PoseStamped
 from rcl_interfaces.msg import SetParametersResult
 from rclpy._rclpy_pybind11 import RCLError
 from rclpy.clock import Clock as RclClock
@@ -27,16 +28,15 @@ from rclpy.exceptions import ParameterException
 from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rclpy.parameter import Parameter
-from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rosgraph_msgs.msg import Clock
 from std_srvs.srv import SetBool, Trigger
-from visualization_msgs.msg import MarkerArray
 
 from impetus_ros.physics import SimulationFault, World, limits
 
 from . import cdr, parameters
 from .ball_input import BallInput, PoseRefused
 from .guards import guarded, guarded_service, guarded_validator
+from .outputs import MARKERS_DEFAULT_MAX_PARTICLES, Outputs
 from .pacing import Pacer
 from .parameters import StartupRefused
 from .throttle import KindThrottle
@@ -57,6 +57,7 @@ class SimNode(Node):
         except ParameterException as exc:  # use_sim_time of a wrong type (rclpy declares it)
             raise StartupRefused(f"sim_node: {exc}") from None
         try:
+            self.outputs = None
             self._setup()
         except BaseException:
             self.destroy_node()
@@ -66,6 +67,7 @@ class SimNode(Node):
         self._wall_clock = RclClock(clock_type=ClockType.STEADY_TIME)
         self._run_on_wall_time()
         scene, device = parameters.declare_setup(self)
+        reliability, cloud_radius = parameters.declare_outputs(self)
         try:
             self.world = World.from_scene(scene, device=device)
         except (ValueError, RuntimeError) as exc:  # SceneError, or a device warp cannot open
@@ -80,15 +82,9 @@ class SimNode(Node):
         self._step_wall = 0.0  # EMA of wall seconds per tick's stepping
         self._rtf_window = [time.monotonic(), self.sim_time]
         self.rtf = 0.0
-        self.published = {"poses": 0, "markers": 0, "clock": 0, "diagnostics": 0}
-        # Fixed per scene: SPHERE_LIST has one scale for all (the median diameter), and the planes.
-        self.marker_diameter = 2.0 * float(np.median(w.radius)) if w.count else 0.0
-        self.planes = w.planes
-
-        reliable = QoSProfile(depth=2, reliability=ReliabilityPolicy.RELIABLE,
-                              history=HistoryPolicy.KEEP_LAST)
-        self.pub_poses = self.create_publisher(PoseArray, "particles/poses", reliable)
-        self.pub_markers = self.create_publisher(MarkerArray, "particles/markers", reliable)
+        self.outputs = Outputs(self, w, reliability, cloud_radius)
+        self.published = self.outputs.published  # poses, cloud, markers; clock, diagnostics here
+        self.published.update(clock=0, diagnostics=0)
         self.pub_clock = self.create_publisher(Clock, "/clock", 10)
         self.pub_diag = self.create_publisher(DiagnosticArray, "/diagnostics", 10)
 
@@ -112,6 +108,28 @@ class SimNode(Node):
         self.get_logger().info(
             f"{w.count} particles on {w.device}, dt {w.dt:g} s x {w.substeps} substep(s); "
             f"stages: {' -> '.join(w.stages) or 'none'}")
+        if w.count > MARKERS_DEFAULT_MAX_PARTICLES and not self._p("publish_markers"):
+            self.get_logger().info(
+                f"particles/markers off: {w.count} particles exceed {MARKERS_DEFAULT_MAX_PARTICLES}, "
+                f"a SPHERE_LIST RViz draws slowly; particles/cloud (PointCloud2) carries every "
+                f"particle (publish_markers:=true with max_markers decimates the spheres)")
+
+    @property
+    def pub_poses(self):
+        return self.outputs.publishers["poses"]
+
+    @property
+    def pub_cloud(self):
+        return self.outputs.publishers["cloud"]
+
+    @property
+    def pub_markers(self):
+        return self.outputs.publishers["markers"]
+
+    def destroy_node(self):
+        if getattr(self, "outputs", None) is not None:
+            self.outputs.close()  # the hand-off thread ends before its publishers go
+        return super().destroy_node()
 
     def _run_on_wall_time(self):
         if self.get_parameter("use_sim_time").value:
@@ -188,6 +206,7 @@ class SimNode(Node):
         if self._p("publish_clock"):
             self.pub_clock.publish(Clock(clock=self._stamp_msg()))
             self.published["clock"] += 1
+        self.outputs.poll()  # messages whose copy finished during these steps go out now
         return done
 
     def _step_chunk(self, k: int) -> int:
@@ -213,21 +232,8 @@ class SimNode(Node):
 
     # ---- publishing ---------------------------------------------------------------------------
     def publish_state(self):
-        want_poses = self.pub_poses.get_subscription_count() > 0
-        want_markers = self.pub_markers.get_subscription_count() > 0
-        if not (want_poses or want_markers):
-            return  # nobody listens: encode nothing
-        w, stamp, frame = self.world, self._stamp(), self._p("frame_id")
-        x = w.positions()
-        if want_poses:
-            self.pub_poses.publish(cdr.pose_array(stamp, frame, x, w.orientations()))
-            self.published["poses"] += 1
-        if want_markers:
-            speed = np.linalg.norm(w.velocities(), axis=1)
-            ball = (w.ball_position, w.control_sphere_radius) if w.has_control_sphere else None
-            self.pub_markers.publish(cdr.marker_array(stamp, frame, x, self.marker_diameter,
-                                                      cdr.speed_colors(speed), ball, self.planes))
-            self.published["markers"] += 1
+        enabled = {k: self._p(f"publish_{k}") for k in ("poses", "cloud", "markers")}
+        self.outputs.publish(self._stamp(), self._p("frame_id"), enabled, self._p("max_markers"))
 
     def publish_diagnostics(self):
         now = time.monotonic()
@@ -267,6 +273,7 @@ class SimNode(Node):
             "kinetic_energy": f"{st['kinetic_energy']:.6g}",
             "stages": " -> ".join(w.stages),
             "rejected_poses": ", ".join(f"{k}: {n}" for k, n in sorted(self.reject.counts.items())),
+            **self.outputs.diagnostics(),
         }
         status.values = [KeyValue(key=k, value=str(v)) for k, v in values.items()]
         msg = DiagnosticArray(status=[status])
