@@ -178,10 +178,14 @@ def main(argv=None) -> int:
     p.add_argument("--times", type=float, nargs="+", help="simulation times to show (s)")
     p.add_argument("--out", type=Path, default=None, help="directory for the PNGs (default: BAG)")
     sub.add_parser("reindex").add_argument("bag", type=Path)
+    from .render import add_render_parser, run_render
+    add_render_parser(sub)
     args = ap.parse_args(argv)
     try:
         if args.cmd == "info":
             print(info(args.bag))
+        elif args.cmd == "render":
+            run_render(args)
         elif args.cmd == "plot":
             for f in plot(args.bag, args.times, args.out):
                 print(f"wrote {f}")

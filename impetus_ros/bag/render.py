@@ -1,0 +1,325 @@
+"""impetus-bag render: a movie of a recorded run.
+
+Two passes over the bag. The first reads every particle message's stamp and extent (so the camera
+can frame the whole run and the progress bar knows the frame count); the second streams the
+messages again and, for each movie frame at t0 + k / fps of simulation time, renders the latest
+particle message stamped at or before it, with the control ball and planes of the latest markers.
+
+Particles come from `particles/cloud` (PointCloud2: x y z speed [radius]) when the bag has it,
+else from `particles/poses` (PoseArray; speed from the difference of successive messages). Radii:
+the cloud's radius field, else --radius, else the SPHERE_LIST scale of `particles/markers`.
+"""
+from __future__ import annotations
+
+import math
+import struct
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from impetus_ros.render import colors
+from impetus_ros.render.camera import Camera, framing
+from impetus_ros.render.scene import Ball, Plane, SceneFrame
+from impetus_ros.ros.cdr import CUBE, DELETEALL, SPHERE, SPHERE_LIST, decode_pose_array
+from impetus_ros.wire import cloud as wire_cloud
+
+from . import BagError
+from .inspect import opened
+from .markers import decode_marker_array
+
+POSES = "/particles/poses"
+CLOUD = "/particles/cloud"
+MARKERS = "/particles/markers"
+
+
+@dataclass
+class Particles:
+    stamp: float
+    positions: np.ndarray
+    speed: np.ndarray | None = None   # None: from the previous message
+    radii: np.ndarray | None = None   # None: --radius or the markers'
+
+
+def stamp_of(sec: int, nanosec: int) -> float:
+    return sec + 1e-9 * nanosec
+
+
+def decode_particles(topic: str, raw: bytes) -> Particles:
+    if topic == CLOUD:
+        (sec, nsec), _, cols = wire_cloud.decode(raw)
+        missing = [k for k in ("x", "y", "z") if k not in cols]
+        if missing:
+            raise ValueError(f"{CLOUD} has no field {', '.join(missing)}")
+        x = np.stack([cols["x"], cols["y"], cols["z"]], axis=1)
+        return Particles(stamp_of(sec, nsec), x, cols.get("speed"), cols.get("radius"))
+    (sec, nsec), _, x, _ = decode_pose_array(raw)
+    return Particles(stamp_of(sec, nsec), x.copy())
+
+
+@dataclass
+class Colliders:
+    """What the markers say besides the particles: sphere size, the control ball, the planes."""
+    radius: float | None = None
+    ball: Ball | None = None
+    planes: tuple = ()
+
+
+def colliders_of(raw: bytes) -> Colliders:
+    out, planes = Colliders(), []
+    for m in decode_marker_array(raw):
+        if m.action == DELETEALL:
+            continue
+        if m.type == SPHERE_LIST and m.ns == "particles":
+            out.radius = float(m.scale[0]) / 2.0
+        elif m.type == SPHERE and m.ns == "control_sphere":
+            out.ball = Ball(m.pose[:3].copy(), float(m.scale[0]) / 2.0, (0.86, 0.86, 0.88))
+        elif m.type == CUBE and m.ns == "planes":
+            rot = rotation(m.pose[3:])
+            normal = rot[:, 2]
+            centre = m.pose[:3].copy()
+            planes.append(Plane(normal, float(-normal @ centre), centre,
+                                np.stack([rot[:, 0], rot[:, 1]]),
+                                (float(m.scale[0]) / 2.0, float(m.scale[1]) / 2.0)))
+    out.planes = tuple(planes)
+    return out
+
+
+def rotation(q) -> np.ndarray:
+    """3x3 rotation matrix of a quaternion (x y z w), normalised first."""
+    x, y, z, w = np.asarray(q, float) / (np.linalg.norm(q) or 1.0)
+    return np.array([[1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
+                     [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
+                     [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)]])
+
+
+@dataclass
+class Survey:
+    """The first pass: where particles come from, the run's time span and extent."""
+    topic: str
+    first: float
+    last: float
+    messages: int
+    lower: np.ndarray
+    upper: np.ndarray
+    radius: float | None  # from the first markers
+    has_radii: bool       # the particle messages carry a radius each (a cloud's radius field)
+
+
+def connections(reader, topic: str):
+    return [c for c in reader.connections if c.topic == topic]
+
+
+def survey(bag: Path) -> Survey:
+    with opened(bag) as r:
+        topic = CLOUD if connections(r, CLOUD) else POSES
+        conns = connections(r, topic)
+        if not conns:
+            raise BagError(f"{bag}: no {CLOUD} or {POSES} messages to render")
+        stamps, lows, highs, has_radii = [], [], [], True
+        for c, _, raw in r.messages(connections=conns):
+            p = decode_particles(topic, raw)
+            stamps.append(p.stamp)
+            has_radii = has_radii and p.radii is not None
+            x = p.positions[np.all(np.isfinite(p.positions), axis=1)]
+            if len(x):  # grains flung far away do not move the camera back
+                lo, hi = np.percentile(x, [0.5, 99.5], axis=0) if len(x) > 200 else (x.min(0), x.max(0))
+                lows.append(lo)
+                highs.append(hi)
+        if not lows:
+            raise BagError(f"{bag}: {topic} holds no particle positions to render")
+        radius = None
+        mconns = connections(r, MARKERS)
+        for _, _, raw in (r.messages(connections=mconns) if mconns else ()):
+            radius = colliders_of(raw).radius
+            break
+    return Survey(topic, min(stamps), max(stamps), len(stamps), np.min(lows, axis=0),
+                  np.max(highs, axis=0), radius, has_radii)
+
+
+def frame_times(first: float, last: float, fps: float) -> np.ndarray:
+    count = int(math.floor((last - first) * fps + 1e-6)) + 1
+    return first + np.arange(count) / fps
+
+
+def scene_frames(bag: Path, s: Survey, times: np.ndarray, radius: float, color: str, vmax: float):
+    """SceneFrame for each time in `times` (ascending): the latest particles stamped at or before
+    it, with the latest markers' ball and planes."""
+    with opened(bag) as r:
+        conns = connections(r, s.topic) + connections(r, MARKERS)
+        k, cur, prev, raw_markers = 0, None, None, None
+        current_markers = None
+
+        def frame(t):
+            nonlocal current_markers
+            if current_markers is None or current_markers[0] is not raw_markers:
+                current_markers = (raw_markers, colliders_of(raw_markers) if raw_markers else Colliders())
+            col = current_markers[1]
+            p = cur
+            radii = p.radii if p.radii is not None else radius
+            if color == "body":  # no body ids in a bag yet: every particle is a free one
+                rgb = colors.by_body(np.full(len(p.positions), -1))
+            else:
+                speed = p.speed
+                if speed is None:
+                    ok = (prev is not None and len(prev.positions) == len(p.positions)
+                          and p.stamp > prev.stamp)
+                    speed = (np.linalg.norm(p.positions - prev.positions, axis=1)
+                             / (p.stamp - prev.stamp)) if ok else np.zeros(len(p.positions))
+                rgb = colors.by_speed(speed, vmax)
+            return SceneFrame(t, p.positions, radii, rgb, col.ball, list(col.planes))
+
+        for c, _, raw in r.messages(connections=conns):
+            if c.topic == MARKERS:
+                raw_markers = raw
+                continue
+            p = decode_particles(s.topic, raw)
+            if cur is not None and p.stamp < cur.stamp:
+                continue  # an older stamp after a newer one: not part of this run's timeline
+            # every frame before this message shows the one before it (its markers have arrived)
+            while cur is not None and k < len(times) and times[k] < p.stamp - 1e-9:
+                yield frame(times[k])
+                k += 1
+            prev, cur = cur, p
+        while cur is not None and k < len(times):
+            yield frame(times[k])
+            k += 1
+
+
+def parse_size(text: str) -> tuple[int, int]:
+    try:
+        w, h = (int(v) for v in text.lower().split("x"))
+    except ValueError:
+        raise ValueError(f"--size {text!r}: expected WIDTHxHEIGHT, e.g. 1280x720") from None
+    if not (16 <= w <= 8192 and 16 <= h <= 8192):
+        raise ValueError(f"--size {text}: width and height must be within 16 .. 8192 pixels")
+    return w, h
+
+
+CAMERA_KEYS = {"az": 1, "el": 1, "fov": 1, "dist": 1, "target": 3, "eye": 3}
+
+
+def parse_camera(items) -> dict:
+    """['az=-60', 'el=30', 'target=0,0,0.1', ...] -> {'az': -60.0, 'target': (0, 0, 0.1), ...}"""
+    out = {}
+    for item in items or ():
+        key, sep, value = item.partition("=")
+        if not sep or key not in CAMERA_KEYS:
+            raise ValueError(f"--camera {item!r}: expected KEY=VALUE with KEY one of "
+                             f"{', '.join(CAMERA_KEYS)}")
+        try:
+            vals = tuple(float(v) for v in value.split(","))
+        except ValueError:
+            vals = ()
+        if len(vals) != CAMERA_KEYS[key] or not all(math.isfinite(v) for v in vals):
+            raise ValueError(f"--camera {item!r}: {key} takes {CAMERA_KEYS[key]} finite "
+                             f"number{'s' if CAMERA_KEYS[key] > 1 else ''}")
+        out[key] = vals if len(vals) > 1 else vals[0]
+    if "dist" in out and not out["dist"] > 0:
+        raise ValueError(f"--camera dist={out['dist']:g}: must be > 0 m")
+    return out
+
+
+def camera_for(s: Survey, width: int, height: int, spec: dict) -> Camera:
+    fov = spec.get("fov", 40.0)
+    if "eye" in spec:
+        target = spec.get("target", tuple((s.lower + s.upper) / 2))
+        return Camera(tuple(spec["eye"]), tuple(target), width, height, fov)
+    return framing(s.lower, s.upper, width, height, azimuth_deg=spec.get("az", -60.0),
+                   elevation_deg=spec.get("el", 28.0), fov_deg=fov, distance=spec.get("dist"),
+                   target=spec.get("target"))
+
+
+def render_bag(bag: Path, out: Path | None = None, fps: float = 30.0, size=(1280, 720),
+               camera: dict | None = None, color: str = "speed", vmax: float = 1.0,
+               radius: float | None = None, device: str = "auto", progress: bool = True):
+    """Render the bag to `out` (default BAG/render.mp4). Returns (path written, frames, camera)."""
+    bag = Path(bag)
+    if not (0.1 <= fps <= 240):
+        raise BagError(f"--fps {fps:g}: must be within 0.1 .. 240 frames per second")
+    if not vmax > 0:
+        raise BagError(f"--vmax {vmax:g}: must be > 0 m/s")
+    if radius is not None and not (1e-5 <= radius <= 1e3):
+        raise BagError(f"--radius {radius:g}: must be within 1e-05 .. 1e3 m")
+    if color not in ("speed", "body"):
+        raise BagError(f"--color {color!r}: must be speed or body")
+    from impetus_ros.render.movie import MovieWriter, check_size  # imageio and Warp: only here
+    from impetus_ros.render.renderer import Renderer
+
+    out = Path(out) if out is not None else bag / "render.mp4"
+    width, height = size
+    try:
+        check_size(out, width, height)
+    except ValueError as exc:
+        raise BagError(str(exc)) from None
+    try:
+        s = survey(bag)
+    except (ValueError, struct.error) as exc:
+        raise BagError(f"{bag}: a message cannot be decoded ({exc})") from None
+    try:
+        cam = camera_for(s, width, height, camera or {})
+    except ValueError as exc:
+        raise BagError(f"--camera: {exc}") from None
+    radius = radius or s.radius
+    if radius is None and not s.has_radii:
+        raise BagError(f"{bag}: no {MARKERS} (nor a radius field) to take the particle radius "
+                       "from: pass --radius")
+    times = frame_times(s.first, s.last, fps)
+
+    import warp as wp
+    wp.config.quiet = True
+    wp.init()
+    dev = ("cuda" if wp.is_cuda_available() else "cpu") if device == "auto" else device
+    try:
+        renderer = Renderer(width, height, dev, extent=(s.lower, s.upper))
+    except (RuntimeError, ValueError) as exc:
+        raise BagError(f"--device {device}: {exc}") from None
+    from tqdm import tqdm
+    try:
+        movie = MovieWriter(out, fps)
+    except ValueError as exc:
+        raise BagError(str(exc)) from None
+    with movie, tqdm(total=len(times), unit="frame", desc=f"render {movie.path.name}",
+                     disable=not progress, leave=False) as bar:
+        try:
+            for f in scene_frames(bag, s, times, radius, color, vmax):
+                movie.append(renderer.render(f, cam))
+                bar.update()
+        except (ValueError, struct.error) as exc:  # a message that is not what its topic says
+            raise BagError(f"{bag}: a message cannot be decoded ({exc})") from None
+    return movie.path, movie.frames, cam
+
+
+def add_render_parser(sub) -> None:
+    p = sub.add_parser("render", help="a movie of the recorded particles, ball and planes",
+                       description="Render BAG to a movie (MP4 through ffmpeg, or GIF): shaded "
+                       "spheres coloured by speed, the control ball, the floor and translucent "
+                       "walls, one frame per 1/fps of simulation time.")
+    p.add_argument("bag", type=Path)
+    p.add_argument("-o", "--out", type=Path, default=None,
+                   help="movie file, .mp4 or .gif (default: BAG/render.mp4)")
+    p.add_argument("--fps", type=float, default=30.0, help="frames per simulated second")
+    p.add_argument("--size", default="1280x720", help="WIDTHxHEIGHT in pixels")
+    p.add_argument("--camera", nargs="+", metavar="KEY=VALUE",
+                   help="az=DEG el=DEG dist=M fov=DEG target=X,Y,Z eye=X,Y,Z "
+                        "(default: framing the whole run from az=-60 el=28)")
+    p.add_argument("--color", choices=("speed", "body"), default="speed")
+    p.add_argument("--vmax", type=float, default=1.0, help="speed at the top of the colour ramp, m/s")
+    p.add_argument("--radius", type=float, default=None,
+                   help="particle radius, m (default: from the bag's markers)")
+    p.add_argument("--device", default="auto", help="auto, cpu, cuda or cuda:N")
+    p.add_argument("--quiet", action="store_true", help="no progress bar")
+
+
+def run_render(args) -> None:
+    import time
+    try:
+        size = parse_size(args.size)
+        camera = parse_camera(args.camera)
+    except ValueError as exc:
+        raise BagError(str(exc)) from None
+    start = time.perf_counter()
+    path, frames, _ = render_bag(args.bag, args.out, args.fps, size, camera, args.color,
+                                 args.vmax, args.radius, args.device, progress=not args.quiet)
+    print(f"impetus-bag: wrote {path}: {frames} frames {size[0]}x{size[1]} at {args.fps:g} fps "
+          f"in {time.perf_counter() - start:.1f} s")
