@@ -1,7 +1,8 @@
 """impetus-bag: look inside a rosbag2 bag of the node's topics.
 
     impetus-bag info BAG                 per-topic counts, rates and time span
-    impetus-bag plot BAG [--times ...]   preview.png (top + side views, coloured by speed)
+    impetus-bag plot BAG [--times ...]   preview.png (top + side views, coloured by speed; from
+                                         the poses, or the cloud when the bag has no poses)
                                          and energy.png (kinetic energy, particle count vs time)
     impetus-bag reindex BAG              rebuild a killed recording (no metadata.yaml, MCAP cut
                                          off) from its complete MCAP chunks into BAG_reindexed
@@ -20,12 +21,14 @@ import numpy as np
 from rosbags.rosbag2 import Reader, ReaderError
 
 from impetus_ros.ros.cdr import decode_pose_array
+from impetus_ros.wire import cloud
 
 from . import BagError
 from .recorder import TYPESTORE
 from .reindex import reindex
 
 POSES = "/particles/poses"
+CLOUD = "/particles/cloud"
 DIAGNOSTICS = "/diagnostics"
 
 
@@ -87,6 +90,20 @@ def read_poses(bag: Path):
     return out
 
 
+def read_cloud(bag: Path):
+    """[(sim time s, positions (N,3) float32, speed (N,) float32)] from the PointCloud2 topic,
+    in stamp order."""
+    out = []
+    with opened(bag) as r:
+        conns = [c for c in r.connections if c.topic == CLOUD]
+        for _, _, raw in (r.messages(connections=conns) if conns else ()):  # [] would mean all
+            (sec, nsec), _, cols = cloud.decode(raw)
+            x = np.stack([cols["x"], cols["y"], cols["z"]], axis=1)
+            out.append((sec + 1e-9 * nsec, x, cols["speed"]))
+    out.sort(key=lambda p: p[0])
+    return out
+
+
 def read_diagnostics(bag: Path):
     """{key: (times, values)} of numeric diagnostics values over sim time."""
     series: dict[str, list] = {}
@@ -110,8 +127,12 @@ def plot(bag: Path, times=None, out_dir: Path | None = None) -> list[Path]:
     import matplotlib.pyplot as plt
 
     poses = read_poses(bag)
+    clouds = [] if poses else read_cloud(bag)  # the cloud also carries each particle's speed
+    source = POSES if poses else CLOUD
+    if clouds:
+        poses = [(t, x) for t, x, _ in clouds]
     if not poses:
-        raise BagError(f"{bag}: no {POSES} messages to plot")
+        raise BagError(f"{bag}: no {POSES} or {CLOUD} messages to plot")
     out_dir = Path(out_dir or bag)
     if out_dir.exists() and not out_dir.is_dir():
         raise BagError(f"{out_dir}: not a directory (--out names the directory for the PNGs)")
@@ -131,7 +152,9 @@ def plot(bag: Path, times=None, out_dir: Path | None = None) -> list[Path]:
     hi = np.max([p[1].max(axis=0) for p in poses], axis=0)
     for col, i in enumerate(idx):
         t, x = poses[i]
-        if i > 0 and len(poses[i - 1][1]) == len(x) and t > poses[i - 1][0]:
+        if clouds:
+            speed = clouds[i][2]
+        elif i > 0 and len(poses[i - 1][1]) == len(x) and t > poses[i - 1][0]:
             speed = np.linalg.norm(x - poses[i - 1][1], axis=1) / (t - poses[i - 1][0])
         else:
             speed = np.zeros(len(x))
@@ -155,8 +178,8 @@ def plot(bag: Path, times=None, out_dir: Path | None = None) -> list[Path]:
     if "kinetic_energy" in diag:
         ax1.plot(*diag["kinetic_energy"], ".-")
     ax1.set_ylabel("kinetic energy [J]")
-    ax1.set_title(f"{bag.name}: from {DIAGNOSTICS} and {POSES}")
-    ax2.plot(t_all, [len(p[1]) for p in poses], ".-", label="poses per message")
+    ax1.set_title(f"{bag.name}: from {DIAGNOSTICS} and {source}")
+    ax2.plot(t_all, [len(p[1]) for p in poses], ".-", label=f"particles per {source} message")
     if "particles" in diag:
         ax2.plot(*diag["particles"], "x", label="diagnostics: particles")
     ax2.set_ylabel("particles")
