@@ -85,13 +85,15 @@ def test_many_overlapping_radii_hit_the_nearest_sphere(renderer):
     """Spheres of two radii crowded on one line of sight: the nearest one along the ray is drawn,
     as brute force over all of them says (the grid's reach covers the largest radius)."""
     rng = np.random.default_rng(3)
-    centres = rng.uniform([-0.2, -0.2, 0.02], [0.2, 0.2, 0.2], (300, 3))
-    radii = np.where(rng.random(300) < 0.2, 0.04, 0.01)
-    rgb = rng.uniform(0.05, 0.95, (300, 3))
+    centres = np.concatenate([rng.uniform([-0.2, -0.2, 0.02], [0.2, 0.2, 0.2], (300, 3)),
+                              rng.uniform([-3, -1, -1], [3, 5, 2], (60, 3))])  # far-flung grains:
+    radii = np.where(rng.random(360) < 0.2, 0.04, 0.01)  # empty space the march must skip
+    rgb = rng.uniform(0.05, 0.95, (360, 3))
     renderer.render(SceneFrame(0.0, centres, radii, rgb, None, []), CAM)
     shown = renderer.sphere_at_pixels()
     forward, right, up = CAM.basis()
-    px = np.round(CAM.project(centres)[0][:120]).astype(int)  # each on some sphere's disc
+    xy, depth = CAM.project(centres)
+    px = np.round(xy[180:][depth[180:] > 0]).astype(int)  # each on some sphere's disc
     crossed = 0
     for x, y in px:
         if not (0 <= x < W and 0 <= y < H):
@@ -105,9 +107,8 @@ def test_many_overlapping_radii_hit_the_nearest_sphere(renderer):
         disc = b * b - ((oc * oc).sum(1) - radii ** 2)
         t = np.where(disc >= 0, -b - np.sqrt(np.maximum(disc, 0)), np.inf)
         t[t <= 0] = np.inf
-        assert np.isfinite(t.min())
         crossed += np.isfinite(t).sum() > 1
-        assert shown[y, x] == int(np.argmin(t)), (x, y)
+        assert shown[y, x] == (int(np.argmin(t)) if np.isfinite(t.min()) else -1), (x, y)
     assert crossed > 15  # rays that pass through several spheres: the nearest one is drawn
 
 

@@ -1,10 +1,10 @@
 """Ray casting in Warp, one thread per pixel (valid on the CPU and on CUDA).
 
-A primary ray finds the nearest sphere by marching through the particles' box in steps of one grid
-cell: at each step a HashGrid query around the step's midpoint, with the largest radius plus half
-a step as reach, returns every sphere that can touch that piece of the ray; the march stops at the
-first step whose nearest hit lies inside it (a sphere hit later could not have been missed by an
-earlier step). Spheres, the control ball and the floor are lit by one directional light (Lambert +
+A primary ray finds the nearest sphere by walking a coarse occupancy grid over the spheres' box
+and, through each occupied cell, marching in steps of one HashGrid cell: at each step a HashGrid
+query around the step's midpoint, with the largest radius plus half a step as reach, returns every
+sphere that can touch that piece of the ray; the march stops at the first step whose nearest hit
+lies inside it (a sphere hit later could not have been missed by an earlier step). Spheres, the control ball and the floor are lit by one directional light (Lambert +
 ambient + a small highlight) and a shadow ray through the same march; walls are translucent and
 composited over what lies behind them.
 """
@@ -41,7 +41,8 @@ def intersect_sphere(o: wp.vec3, d: wp.vec3, c: wp.vec3, r: float, t_min: float)
     before t_min)."""
     oc = o - c
     b = wp.dot(oc, d)
-    disc = b * b - (wp.dot(oc, oc) - r * r)
+    q = oc - b * d  # centre to the ray's closest point: r^2 - |q|^2 keeps float32 precision far
+    disc = r * r - wp.dot(q, q)  # away, where b^2 - (|oc|^2 - r^2) cancels
     if disc < 0.0:
         return INF
     t = -b - wp.sqrt(disc)
@@ -67,31 +68,99 @@ def clip_to_box(o: wp.vec3, d: wp.vec3, lo: wp.vec3, hi: wp.vec3) -> wp.vec2:
     return wp.vec2(t0, t1)
 
 
+@wp.struct
+class Occupancy:
+    """A coarse dense grid over the spheres' box: 1 where a cell touches a sphere's bounding box.
+    Rays skip its empty cells without a HashGrid query (a few far-flung grains make the box big)."""
+    cells: wp.array3d(dtype=wp.uint8)
+    lower: wp.vec3
+    size: float
+
+
+@wp.func
+def cell_of(occ: Occupancy, p: wp.vec3, k: int) -> int:
+    return wp.clamp(int(wp.floor((p[k] - occ.lower[k]) / occ.size)), 0, occ.cells.shape[k] - 1)
+
+
+@wp.kernel
+def mark_occupied_cells(centres: wp.array(dtype=wp.vec3), radii: wp.array(dtype=float),
+                        occ: Occupancy):
+    i = wp.tid()
+    r = wp.vec3(radii[i])
+    lo = centres[i] - r
+    hi = centres[i] + r
+    for x in range(cell_of(occ, lo, 0), cell_of(occ, hi, 0) + 1):
+        for y in range(cell_of(occ, lo, 1), cell_of(occ, hi, 1) + 1):
+            for z in range(cell_of(occ, lo, 2), cell_of(occ, hi, 2) + 1):
+                occ.cells[x, y, z] = wp.uint8(1)  # every writer writes the same value
+
+
 @wp.func
 def march_spheres(grid: wp.uint64, centres: wp.array(dtype=wp.vec3), radii: wp.array(dtype=float),
-                  reach: float, step: float, lo: wp.vec3, hi: wp.vec3, o: wp.vec3, d: wp.vec3,
+                  reach: float, step: float, occ: Occupancy, o: wp.vec3, d: wp.vec3,
                   t_min: float, t_max: float, any_hit: int) -> Hit:
+    """Nearest sphere the ray enters within (t_min, t_max); any one when any_hit != 0.
+
+    A 3-D DDA walks the occupancy cells along the ray; inside an occupied one the ray is queried
+    piece by piece. A sphere's hit point lies in a cell its bounding box touches, so no hit is
+    skipped, and the walk ends at the first cell whose end is past the nearest hit found."""
     hit = Hit()
     hit.t = t_max
     hit.index = -1
-    span = clip_to_box(o, d, lo, hi)
+    dims = wp.vec3(float(occ.cells.shape[0]), float(occ.cells.shape[1]), float(occ.cells.shape[2]))
+    span = clip_to_box(o, d, occ.lower, occ.lower + dims * occ.size)
     t = wp.max(span[0], t_min)
     t_end = wp.min(span[1], t_max)
+    if t >= t_end:
+        return hit
+    p = o + d * t
+    ix = cell_of(occ, p, 0)
+    iy = cell_of(occ, p, 1)
+    iz = cell_of(occ, p, 2)
+    cell = wp.vec3i(ix, iy, iz)
+    t_next = wp.vec3(INF)
+    t_delta = wp.vec3(INF)
+    inc = wp.vec3i(0)
+    for k in range(3):
+        if d[k] > 1.0e-12:
+            inc[k] = 1
+            t_delta[k] = occ.size / d[k]
+            t_next[k] = (occ.lower[k] + float(cell[k] + 1) * occ.size - o[k]) / d[k]
+        elif d[k] < -1.0e-12:
+            inc[k] = -1
+            t_delta[k] = -occ.size / d[k]
+            t_next[k] = (occ.lower[k] + float(cell[k]) * occ.size - o[k]) / d[k]
     while t < t_end:
-        seg_end = wp.min(t + step, t_end)
-        mid = o + d * (0.5 * (t + seg_end))
-        query = wp.hash_grid_query(grid, mid, reach + 0.5 * (seg_end - t))
-        j = int(0)
-        while wp.hash_grid_query_next(query, j):
-            tj = intersect_sphere(o, d, centres[j], radii[j], t_min)
-            if tj < hit.t:
-                hit.t = tj
-                hit.index = j
-                if any_hit != 0:
+        axis = int(0)
+        if t_next[1] < t_next[axis]:
+            axis = 1
+        if t_next[2] < t_next[axis]:
+            axis = 2
+        t_exit = wp.min(t_next[axis], t_end)
+        if occ.cells[cell[0], cell[1], cell[2]] != wp.uint8(0):
+            ts = t
+            while ts < t_exit:
+                seg_end = wp.min(ts + step, t_exit)
+                mid = o + d * (0.5 * (ts + seg_end))
+                query = wp.hash_grid_query(grid, mid, reach + 0.5 * (seg_end - ts))
+                j = int(0)
+                while wp.hash_grid_query_next(query, j):
+                    tj = intersect_sphere(o, d, centres[j], radii[j], t_min)
+                    if tj < hit.t:
+                        hit.t = tj
+                        hit.index = j
+                        if any_hit != 0:
+                            return hit
+                if hit.index >= 0 and hit.t <= seg_end:
                     return hit
-        if hit.index >= 0 and hit.t <= seg_end:
+                ts = seg_end
+        if hit.index >= 0 and hit.t <= t_exit:
             return hit
-        t = seg_end
+        t = t_exit
+        cell[axis] = cell[axis] + inc[axis]
+        if cell[axis] < 0 or cell[axis] >= occ.cells.shape[axis]:
+            return hit
+        t_next[axis] = t_next[axis] + t_delta[axis]
     return hit
 
 
@@ -109,7 +178,7 @@ def height_over(plane: wp.vec4, p: wp.vec3) -> float:
 @wp.kernel
 def trace_pixels(grid: wp.uint64, centres: wp.array(dtype=wp.vec3), radii: wp.array(dtype=float),
                  colors: wp.array(dtype=wp.vec3), count: int, reach: float, step: float,
-                 lo: wp.vec3, hi: wp.vec3,
+                 occ: Occupancy,
                  ball_centre: wp.vec3, ball_radius: float, ball_color: wp.vec3,
                  floor: wp.vec4, has_floor: int, floor_u: wp.vec3, floor_v: wp.vec3,
                  checker: float, fade_centre: wp.vec3, fade_radius: float,
@@ -132,7 +201,7 @@ def trace_pixels(grid: wp.uint64, centres: wp.array(dtype=wp.vec3), radii: wp.ar
     t_hit = float(INF)
     index = int(-1)
     if count > 0:
-        first = march_spheres(grid, centres, radii, reach, step, lo, hi, eye, d, 0.0, INF, 0)
+        first = march_spheres(grid, centres, radii, reach, step, occ, eye, d, 0.0, INF, 0)
         if first.index >= 0:
             kind = PARTICLE
             t_hit = first.t
@@ -173,7 +242,7 @@ def trace_pixels(grid: wp.uint64, centres: wp.array(dtype=wp.vec3), radii: wp.ar
         if lit > 0.0:  # shadow ray towards the light
             o = p + normal * eps
             if count > 0:
-                if march_spheres(grid, centres, radii, reach, step, lo, hi, o, light, 0.0, INF,
+                if march_spheres(grid, centres, radii, reach, step, occ, o, light, 0.0, INF,
                                  1).index >= 0:
                     lit = 0.0
             if ball_radius > 0.0 and kind != BALL:

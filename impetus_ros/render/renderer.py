@@ -9,9 +9,10 @@ import warp as wp
 from impetus_ros.physics.grids import hash_dim_for
 
 from .camera import Camera
-from .kernels import trace_pixels
+from .kernels import Occupancy, mark_occupied_cells, trace_pixels
 from .scene import SceneFrame
 
+OCCUPANCY_CELLS = 64  # per axis at most: rays skip empty space in steps of 1/64 of the box
 LIGHT = np.array([0.45, -0.35, 0.82])  # towards the light: high, from the camera's left
 
 
@@ -65,12 +66,21 @@ class Renderer:
         grid = self._grid_for(n)
         centres = wp.array(positions if n else np.zeros((1, 3), np.float32), dtype=wp.vec3,
                            device=dev)
+        radii_wp = wp.array(radii if n else np.ones(1, np.float32), dtype=float, device=dev)
+        occ = Occupancy()
         if n:
             grid.build(centres, step)
             lo = positions.min(axis=0) - reach
-            hi = positions.max(axis=0) + reach
+            extent = positions.max(axis=0) + reach - lo
+            occ.size = max(step, float(extent.max()) / OCCUPANCY_CELLS)
+            dims = np.clip(np.ceil(extent / occ.size).astype(int), 1, OCCUPANCY_CELLS)
+            occ.lower = wp.vec3(*lo)
+            occ.cells = wp.zeros(tuple(int(v) for v in dims), dtype=wp.uint8, device=dev)
+            wp.launch(mark_occupied_cells, dim=n, inputs=[centres, radii_wp, occ], device=dev)
         else:
-            lo = hi = np.zeros(3)
+            occ.size = 1.0
+            occ.lower = wp.vec3(0.0)
+            occ.cells = wp.zeros((1, 1, 1), dtype=wp.uint8, device=dev)
         bounds = frame.bounds()
         lower, upper = self.extent or bounds or (np.zeros(3) - 1.0, np.zeros(3) + 1.0)
         size = float(np.linalg.norm(upper - lower)) or 1.0
@@ -88,8 +98,8 @@ class Renderer:
             return wp.array(np.asarray(rows, np.float32), dtype=dtype, device=dev)
 
         wp.launch(trace_pixels, dim=(self.height, self.width), device=dev, inputs=[
-            grid.id, centres, arr(radii if n else [1.0], float), arr(colors if n else [[0, 0, 0]], wp.vec3),
-            n, reach, step, wp.vec3(*lo), wp.vec3(*hi),
+            grid.id, centres, radii_wp, arr(colors if n else [[0, 0, 0]], wp.vec3),
+            n, reach, step, occ,
             wp.vec3(*(ball.centre if ball else (0, 0, 0))), float(ball.radius if ball else 0.0),
             wp.vec3(*(ball.color if ball else (0, 0, 0))),
             wp.vec4(*plane_rows[fi]) if floor else wp.vec4(0, 0, 1, 0), int(floor is not None),
