@@ -1,5 +1,6 @@
 """`make demo`: run sim_node on the default scene, sweep the ball through the pile, record a bag,
-then print the bag's info and write preview PNGs (default: output/demo/)."""
+then print the bag's info, write preview PNGs and render the run: demo.mp4, a short demo.gif and a
+still demo.png (default: output/demo/)."""
 from __future__ import annotations
 
 import argparse
@@ -28,6 +29,23 @@ def stop(proc: subprocess.Popen, name: str, timeout: float = 30.0) -> int:
             proc.kill()
             print(f"  {name} did not stop on SIGINT; killed")
     return proc.returncode
+
+
+def render_movies(bag: Path, out: Path) -> None:
+    """The run as a movie (640x360 at 30 fps renders in seconds on a CPU), a small GIF, a still."""
+    import imageio.v3 as iio
+
+    from impetus_ros.bag import render
+
+    for name, fps, size in (("demo.mp4", 30.0, (640, 360)), ("demo.gif", 10.0, (320, 180))):
+        start = time.perf_counter()
+        path, frames, _ = render.render_bag(bag, out / name, fps=fps, size=size)
+        print(f"==> wrote {path}: {frames} frames {size[0]}x{size[1]} in "
+              f"{time.perf_counter() - start:.1f} s")
+    s = render.survey(bag)
+    still = out / "demo.png"
+    iio.imwrite(still, render.render_still(bag, s.first + 0.75 * (s.last - s.first), (960, 540)))
+    print(f"==> wrote {still}")
 
 
 def main(argv=None) -> int:
@@ -119,6 +137,7 @@ def main(argv=None) -> int:
         print(inspect.info(bag))
         for f in inspect.plot(bag, out_dir=out):
             print(f"==> wrote {f}")
+        render_movies(bag, out)
     except BagError as exc:  # a damaged bag says what to do (e.g. run impetus-bag reindex)
         print(f"impetus demo: {exc}", file=sys.stderr)
         return 1

@@ -243,6 +243,8 @@ def render_bag(bag: Path, out: Path | None = None, fps: float = 30.0, size=(1280
         raise BagError(f"--radius {radius:g}: must be within 1e-05 .. 1e3 m")
     if color not in ("speed", "body"):
         raise BagError(f"--color {color!r}: must be speed or body")
+    import warp as wp
+    wp.config.quiet = True  # no banner before the progress bar
     from impetus_ros.render.movie import MovieWriter, check_size  # imageio and Warp: only here
     from impetus_ros.render.renderer import Renderer
 
@@ -266,8 +268,6 @@ def render_bag(bag: Path, out: Path | None = None, fps: float = 30.0, size=(1280
                        "from: pass --radius")
     times = frame_times(s.first, s.last, fps)
 
-    import warp as wp
-    wp.config.quiet = True
     wp.init()
     dev = ("cuda" if wp.is_cuda_available() else "cpu") if device == "auto" else device
     try:
@@ -288,6 +288,18 @@ def render_bag(bag: Path, out: Path | None = None, fps: float = 30.0, size=(1280
         except (ValueError, struct.error) as exc:  # a message that is not what its topic says
             raise BagError(f"{bag}: a message cannot be decoded ({exc})") from None
     return movie.path, movie.frames, cam
+
+
+def render_still(bag: Path, t: float, size=(1280, 720), camera: dict | None = None,
+                 vmax: float = 1.0, device: str = "cpu") -> np.ndarray:
+    """One picture of the bag at simulation time t (the latest particles at or before it), with
+    the camera the movie would use."""
+    from impetus_ros.render.renderer import Renderer
+    s = survey(bag)
+    cam = camera_for(s, *size, camera or {})
+    t = min(max(t, s.first), s.last)
+    frame = next(scene_frames(bag, s, np.array([t]), s.radius, "speed", vmax))
+    return Renderer(*size, device, extent=(s.lower, s.upper)).render(frame, cam)
 
 
 def add_render_parser(sub) -> None:
