@@ -1,6 +1,7 @@
 """Generated step kernels: one fused contact + integrate kernel per scene variant.
 
-A variant is (solver, precision, planes?, control sphere?, particle contacts?, friction?, grid).
+A variant is (solver, precision, planes?, control sphere?, particle contacts?, friction?, grid,
+rigid bodies?).
 Passes a scene does not need are removed at code generation with ``wp.static``, so a scene
 without planes runs no plane code, without friction no tangential/torque code, and so on.
 
@@ -46,11 +47,13 @@ class Variant:
     friction: bool
     grid: str  # "sorted" | "slots" (ignored without particle contacts)
     record_pairs: bool = False  # test hook: also list every contact pair found
+    bodies: bool = False  # particles from first_sphere on are rigid bodies' spheres
 
     @property
     def name(self) -> str:
         parts = [p for p, on in (("planes", self.planes), ("control_sphere", self.control_sphere),
-                                 ("particles", self.particles), ("friction", self.friction)) if on]
+                                 ("particles", self.particles), ("friction", self.friction),
+                                 ("bodies", self.bodies)) if on]
         return f"{self.solver}_step[{'+'.join(parts) or 'free'}]"
 
 
@@ -68,6 +71,7 @@ def make_step_kernel(var: Variant):
     PLANES, BALL, PAIRS, FRICTION = var.planes, var.control_sphere, var.particles, var.friction
     SORTED = var.grid == "sorted"
     RECORD = var.record_pairs
+    BODIES = var.bodies
     zero = scalar(0.0)
     one = scalar(1.0)
     HARD_CORE = scalar(HARD_CORE_FRACTION)
@@ -162,9 +166,9 @@ def make_step_kernel(var: Variant):
 
     @wp.func
     def pair_contact(i: int, j: int, xi: vec3, vi: vec3, wi: vec3, ri: scalar, im: scalar,
-                     ii: scalar, x: wp.array(dtype=vec3), v: wp.array(dtype=vec3),
+                     imt_i: scalar, x: wp.array(dtype=vec3), v: wp.array(dtype=vec3),
                      w: wp.array(dtype=vec3), radius: wp.array(dtype=scalar),
-                     inv_mass: wp.array(dtype=scalar), inv_inertia: wp.array(dtype=scalar),
+                     inv_mass: wp.array(dtype=scalar), inv_mass_t: wp.array(dtype=scalar),
                      ncontact: wp.array(dtype=wp.int32), k: scalar, zeta: scalar, e: scalar,
                      mu: scalar, gravity: vec3, dt: scalar, v_cap: scalar, v_rest: scalar,
                      bounce: wp.array(dtype=scalar)):
@@ -184,9 +188,12 @@ def make_step_kernel(var: Variant):
         if wp.static(not DEM):
             vj = vj + gravity * dt
         vrel = vi - vj
-        vcp = vrel + wp.cross(wi, n * (-ri)) - wp.cross(w[j], n * rj)
+        # Friction acts at the middle of the overlap: the same point seen from both sides, so
+        # the torques on i and j are about one point and angular momentum is kept.
+        ai = ri - scalar(0.5) * delta
+        vcp = vrel + wp.cross(wi, n * (-ai)) - wp.cross(w[j], n * (rj - scalar(0.5) * delta))
         m_eff = one / (im + jm)
-        mt_eff = one / (im + ri * ri * ii + jm + rj * rj * inv_inertia[j])
+        mt_eff = one / (imt_i + inv_mass_t[j])
         nci = ncontact[i]
         ncj = ncontact[j]
         share = scalar(wp.max(wp.max(nci & COUNT_MASK, ncj & COUNT_MASK), 1))
@@ -196,20 +203,33 @@ def make_step_kernel(var: Variant):
         fn, ft, flags = contact_response(n, delta, HARD_CORE * wp.min(ri, rj), vrel, vcp, m_eff,
                                          mt_eff, share, releasing, k, zeta, e, mu, dt, v_cap,
                                          v_rest, bounce)
-        return fn + ft, wp.cross(n * (-ri), ft), delta, flags
+        return fn + ft, wp.cross(n * (-ai), ft), delta, flags
 
     @wp.func
     def fixed_body_contact(n: vec3, delta: scalar, vrel: vec3, wi: vec3, ri: scalar, im: scalar,
-                           ii: scalar, share: scalar, releasing: int, k: scalar, zeta: scalar,
-                           e: scalar, mu: scalar, dt: scalar, v_cap: scalar, v_rest: scalar,
-                           bounce: wp.array(dtype=scalar)):
+                           imt_i: scalar, share: scalar, releasing: int, k: scalar, zeta: scalar,
+                           e: scalar, mu: scalar, gravity: vec3, dt: scalar, v_cap: scalar,
+                           v_rest: scalar, bounce: wp.array(dtype=scalar)):
         """Contact with a body that does not move in response (a plane, the kinematic ball):
         (force or impulse, torque, flags) on the particle."""
         vcp = vrel + wp.cross(wi, n * (-ri))
+        if wp.static(DEM):
+            # Stick means no slip at the end of the step, after this step's gravity (on an
+            # incline its tangential part would otherwise creep in every step).
+            vcp = vcp + gravity * dt
         fn, ft, flags = contact_response(n, delta, HARD_CORE * ri, vrel, vcp, one / im,
-                                         one / (im + ri * ri * ii), share, releasing, k, zeta, e,
+                                         one / imt_i, share, releasing, k, zeta, e,
                                          mu, dt, v_cap, v_rest, bounce)
         return fn + ft, wp.cross(n * (-ri), ft), flags
+
+    @wp.func
+    def same_body(j: int, bi: int, first_sphere: int, sphere_body: wp.array(dtype=wp.int32)):
+        """True when j is a sphere of i's own body (bi; -1 for a loose particle): a body's
+        spheres never touch each other. Always False (compiled away) without bodies."""
+        if wp.static(BODIES):
+            if bi >= 0 and j >= first_sphere:
+                return sphere_body[j - first_sphere] == bi
+        return False
 
     @wp.func
     def record_pair(i: int, j: int, pairs: wp.array(dtype=wp.vec2i),
@@ -221,16 +241,16 @@ def make_step_kernel(var: Variant):
 
     @wp.func
     def add_neighbour(i: int, j: int, xi: vec3, vi: vec3, wi: vec3, ri: scalar, im: scalar,
-                      ii: scalar, x: wp.array(dtype=vec3), v: wp.array(dtype=vec3),
+                      imt_i: scalar, x: wp.array(dtype=vec3), v: wp.array(dtype=vec3),
                       w: wp.array(dtype=vec3), radius: wp.array(dtype=scalar),
-                      inv_mass: wp.array(dtype=scalar), inv_inertia: wp.array(dtype=scalar),
+                      inv_mass: wp.array(dtype=scalar), inv_mass_t: wp.array(dtype=scalar),
                       ncontact: wp.array(dtype=wp.int32), k: scalar, zeta: scalar, e: scalar,
                       mu: scalar, gravity: vec3, dt: scalar, v_cap: scalar, v_rest: scalar,
                       bounce: wp.array(dtype=scalar), pairs: wp.array(dtype=wp.vec2i), pair_count: wp.array(dtype=wp.int32),
                       f: vec3, tau: vec3, pen: scalar, count: int, flags: int):
         """Add candidate neighbour j's contact (if touching) to particle i's running sums."""
-        fp, tp, delta, fl = pair_contact(i, j, xi, vi, wi, ri, im, ii, x, v, w, radius, inv_mass,
-                                         inv_inertia, ncontact, k, zeta, e, mu, gravity,
+        fp, tp, delta, fl = pair_contact(i, j, xi, vi, wi, ri, im, imt_i, x, v, w, radius, inv_mass,
+                                         inv_mass_t, ncontact, k, zeta, e, mu, gravity,
                                          dt, v_cap, v_rest, bounce)
         if delta > zero:
             if wp.static(RECORD):
@@ -243,7 +263,7 @@ def make_step_kernel(var: Variant):
         x: wp.array(dtype=vec3), v: wp.array(dtype=vec3), w: wp.array(dtype=vec3),
         q: wp.array(dtype=quat), ncontact: wp.array(dtype=wp.int32),
         radius: wp.array(dtype=scalar), inv_mass: wp.array(dtype=scalar),
-        inv_inertia: wp.array(dtype=scalar),
+        inv_inertia: wp.array(dtype=scalar), inv_mass_t: wp.array(dtype=scalar),
         planes: wp.array(dtype=vec4), num_planes: int,
         ball_pos: vec3, ball_vel: vec3, ball_radius: scalar,
         grid: wp.uint64, r_max: scalar,
@@ -251,6 +271,9 @@ def make_step_kernel(var: Variant):
         slot_lower: vec3, slot_inv_cell: scalar, slot_dims: wp.vec3i, slots_per_cell: int,
         k: scalar, zeta: scalar, e: scalar, mu: scalar, gravity: vec3, dt: scalar,
         v_cap: scalar, v_rest: scalar, bounce: wp.array(dtype=scalar), step_index: int,
+        first_sphere: int, sphere_body: wp.array(dtype=wp.int32), body_x: wp.array(dtype=vec3),
+        body_f: wp.array(dtype=vec3), body_t: wp.array(dtype=vec3),
+        body_touching: wp.array(dtype=wp.int32),
         x_out: wp.array(dtype=vec3), v_out: wp.array(dtype=vec3), w_out: wp.array(dtype=vec3),
         q_out: wp.array(dtype=quat), ncontact_out: wp.array(dtype=wp.int32),
         penetration: wp.array(dtype=scalar), bad: wp.array(dtype=wp.int32),
@@ -267,6 +290,7 @@ def make_step_kernel(var: Variant):
         ri = radius[i]
         im = inv_mass[i]
         ii = inv_inertia[i]
+        imt = inv_mass_t[i]  # the contact point's tangential inverse mass
         if wp.static(not DEM):
             vi = vi + gravity * dt  # impulses act on the velocity after this step's gravity
         f = vec3(zero, zero, zero)  # dem: force; impulse: momentum change
@@ -280,6 +304,10 @@ def make_step_kernel(var: Variant):
         release_i = int(0)
         if (nc_i & RELEASE_BIT) != 0:
             release_i = int(1)
+        bi = int(-1)  # i's body, if i is a body's sphere
+        if wp.static(BODIES):
+            if i >= first_sphere:
+                bi = sphere_body[i - first_sphere]
 
         if wp.static(PLANES):
             for p in range(num_planes):
@@ -287,9 +315,9 @@ def make_step_kernel(var: Variant):
                 n = vec3(pl[0], pl[1], pl[2])
                 delta = ri - (wp.dot(n, xi) + pl[3])
                 if delta > zero:
-                    fb, tb, fl = fixed_body_contact(n, delta, vi, wi, ri, im, ii, share_i,
-                                                    release_i, k, zeta, e, mu, dt, v_cap, v_rest,
-                                                    bounce)
+                    fb, tb, fl = fixed_body_contact(n, delta, vi, wi, ri, im, imt, share_i,
+                                                    release_i, k, zeta, e, mu, gravity, dt, v_cap,
+                                                    v_rest, bounce)
                     flags = flags | fl
                     f = f + fb
                     tau = tau + tb
@@ -307,8 +335,9 @@ def make_step_kernel(var: Variant):
                 # The kinematic ball cannot be resisted, so its push is always an impact (hard
                 # core and restitution relative to the ball), never a release at v_cap: a
                 # particle held to v_cap would be overrun by a faster ball and crushed through.
-                fb, tb, fl = fixed_body_contact(n, delta, vi - ball_vel, wi, ri, im, ii, share_i,
-                                                0, k, zeta, e, mu, dt, v_cap, v_rest, bounce)
+                fb, tb, fl = fixed_body_contact(n, delta, vi - ball_vel, wi, ri, im, imt, share_i,
+                                                0, k, zeta, e, mu, gravity, dt, v_cap, v_rest,
+                                                bounce)
                 driven = int(1)
                 f = f + fb
                 tau = tau + tb
@@ -320,9 +349,9 @@ def make_step_kernel(var: Variant):
                 qp = wp.vec3(float(xi[0]), float(xi[1]), float(xi[2]))
                 query = wp.hash_grid_query(grid, qp, float(ri + r_max) * 1.0001)
                 for j in query:
-                    if j != i:
+                    if j != i and not same_body(j, bi, first_sphere, sphere_body):
                         f, tau, pen, count, flags = add_neighbour(
-                            i, j, xi, vi, wi, ri, im, ii, x, v, w, radius, inv_mass, inv_inertia,
+                            i, j, xi, vi, wi, ri, im, imt, x, v, w, radius, inv_mass, inv_mass_t,
                             ncontact, k, zeta, e, mu, gravity, dt, v_cap, v_rest, bounce,
                             pairs,
                             pair_count, f, tau, pen, count, flags)
@@ -343,10 +372,10 @@ def make_step_kernel(var: Variant):
                         filled = wp.min(slot_count[cell], slots_per_cell)
                         for s in range(filled):
                             j = slot_items[cell * slots_per_cell + s]
-                            if j != i:
+                            if j != i and not same_body(j, bi, first_sphere, sphere_body):
                                 f, tau, pen, count, flags = add_neighbour(
-                                    i, j, xi, vi, wi, ri, im, ii, x, v, w, radius, inv_mass,
-                                    inv_inertia, ncontact, k, zeta, e, mu, gravity, dt,
+                                    i, j, xi, vi, wi, ri, im, imt, x, v, w, radius, inv_mass,
+                                    inv_mass_t, ncontact, k, zeta, e, mu, gravity, dt,
                                     v_cap, v_rest, bounce, pairs, pair_count, f, tau, pen, count,
                                     flags)
 
@@ -356,6 +385,17 @@ def make_step_kernel(var: Variant):
         released = int(0)
         if flags != 0:
             released = int(1)
+
+        if wp.static(BODIES):
+            if bi >= 0:
+                # A body's sphere: its force and its torque about the body's centre of mass go
+                # to the body (integrate_bodies moves it, place_body_spheres writes the sphere).
+                wp.atomic_add(body_f, bi, f)
+                wp.atomic_add(body_t, bi, wp.cross(xi - body_x[bi], f) + tau)
+                if count > 0:
+                    wp.atomic_add(body_touching, bi, 1)  # spheres in contact: their friction share                ncontact_out[i] = count | (released * RELEASE_BIT)
+                penetration[i] = pen
+                return
 
         # Symplectic Euler: velocities first, then positions with the new velocities.
         if wp.static(DEM):

@@ -16,6 +16,7 @@ import warp as wp
 from . import limits
 from .contact_law import bounce_table, critical_dt, damping_for_restitution
 from .grids import SlotsGrid, SortedGrid
+from .rigid_bodies import RigidBodies
 from .scene import Scene, SceneError, load_scene
 from .step_kernels import (COUNT_MASK, FAULT_NON_FINITE, INT_MAX, RELEASE_BIT, Variant,
                            make_step_kernel, scalar_type)
@@ -93,16 +94,32 @@ class World:
         self._np = np_dtype
 
         # ---- model: fixed per scene -----------------------------------------------------------
+        dev = self.device
         self.mass = scene.mass.astype(np.float64)
         self.radius = scene.radius.astype(np.float64)
-        inertia = 0.4 * self.mass * self.radius ** 2  # solid sphere, 2/5 m r^2
-        dev = self.device
-        self._radius = wp.array(self.radius.astype(np_dtype), dtype=self.scalar, device=dev)
-        self._inv_mass = wp.array((1.0 / self.mass).astype(np_dtype), dtype=self.scalar, device=dev)
+        # Rigid bodies' spheres are particles after the loose ones, each with its share of the
+        # body's mass (rigid_bodies.py); the contact passes see them all alike.
+        self.bodies = None
+        if scene.bodies is not None and scene.bodies.count:
+            if scene.solver != "dem":
+                raise SceneError("bodies: rigid bodies need world.solver: dem (the impulse "
+                                 "solver's one Jacobi pass would apply every sphere's impulse "
+                                 "to the whole body at once and overshoot)")
+            self.bodies = RigidBodies(scene.bodies, n, self.precision, dev)
+        spheres = self.bodies.sphere_count if self.bodies else 0
+        self._n_all = n + spheres
+        self._mass_all = np.concatenate([self.mass, self.bodies.sphere_mass]) if spheres else self.mass
+        self._radius_all = np.concatenate([self.radius, self.bodies.sphere_radius]) if spheres else self.radius
+        inertia = 0.4 * self._mass_all * self._radius_all ** 2  # solid sphere, 2/5 m r^2
+        self._radius = wp.array(self._radius_all.astype(np_dtype), dtype=self.scalar, device=dev)
+        self._inv_mass = wp.array((1.0 / self._mass_all).astype(np_dtype), dtype=self.scalar, device=dev)
         self._inv_inertia = wp.array((1.0 / inertia).astype(np_dtype), dtype=self.scalar, device=dev)
+        # tangential inverse mass at a contact point (friction's stick limit): 1/m + r^2/I for a
+        # loose sphere; body spheres' are written by the body pass every substep
+        self._inv_mass_t = wp.array((3.5 / self._mass_all).astype(np_dtype), dtype=self.scalar, device=dev)
         self._planes = wp.array(scene.planes.astype(np_dtype).reshape(-1, 4), dtype=self.vec4,
                                 device=dev) if len(scene.planes) else wp.zeros(1, dtype=self.vec4, device=dev)
-        self.r_max = float(self.radius.max()) if n else 0.0
+        self.r_max = float(self._radius_all.max()) if self._n_all else 0.0
         self.gravity = np.array(scene.gravity, dtype=np.float64)
         self.restitution = scene.restitution
         self._zeta_for = None
@@ -110,18 +127,18 @@ class World:
         self.stiffness = scene.stiffness
         self.v_cap = scene.max_separation_speed
 
-        self._has_pairs = scene.particle_collisions and n > 1
+        self._has_pairs = scene.particle_collisions and self._n_all > 1
         self._grid = None
         if self._has_pairs:
             if scene.grid == "sorted":
-                self._grid = SortedGrid(n, 2.0 * self.r_max, self.precision, dev)
+                self._grid = SortedGrid(self._n_all, 2.0 * self.r_max, self.precision, dev)
             else:
                 self._grid = self._make_slots_grid(scene)
 
         # ---- state: double-buffered -----------------------------------------------------------
-        self._a = _State(n, self.precision, dev)
-        self._b = _State(n, self.precision, dev)
-        self._penetration = wp.zeros(max(n, 1), dtype=self.scalar, device=dev)
+        self._a = _State(self._n_all, self.precision, dev)
+        self._b = _State(self._n_all, self.precision, dev)
+        self._penetration = wp.zeros(max(self._n_all, 1), dtype=self.scalar, device=dev)
         self._bounce = wp.array(bounce_table(self.restitution).astype(np_dtype), dtype=self.scalar,
                                 device=dev)  # the hard core's bounce for this restitution
         self._bad = wp.array([INT_MAX, INT_MAX, 0], dtype=wp.int32, device=dev)  # step, particle, kind
@@ -129,11 +146,12 @@ class World:
         self._pairs = wp.zeros(1, dtype=wp.vec2i, device=dev)
         self._pair_count = wp.zeros(1, dtype=wp.int32, device=dev)
         self._dummy_i32 = wp.zeros(1, dtype=wp.int32, device=dev)
+        self._dummy_vec3 = wp.zeros(1, dtype=self.vec3, device=dev)
         self._launches = {}  # recorded step launches, per (variant, source, destination buffer)
         self._dt = scene.dt
         self.base_substeps = self._choose_substeps(scene.substeps, scene.dt)
         self.substeps = self.base_substeps
-        self.r_min = float(self.radius.min()) if n else 1.0
+        self.r_min = float(self._radius_all.min()) if self._n_all else 1.0
         self._warn_hopeless()
         self.reset()
 
@@ -153,25 +171,28 @@ class World:
         dims = np.array(cfg.dims)
         if cfg.lower is not None:
             lower = np.array(cfg.lower)
-        else:  # centred on the initial particles
-            centre = 0.5 * (scene.position.min(axis=0) + scene.position.max(axis=0))
+        else:  # centred on the initial particles (and bodies)
+            x = scene.position
+            if scene.bodies is not None:
+                x = np.concatenate([x, scene.bodies.position])
+            centre = 0.5 * (x.min(axis=0) + x.max(axis=0))
             lower = centre - 0.5 * dims * cell
         return SlotsGrid(cfg.dims, cfg.slots_per_cell, lower, cell, self.precision, self.device)
 
     def _warn_hopeless(self):
         """Say at load when a scene will run, but hopelessly slowly or wrongly."""
-        if not self.count:
+        if not self._n_all:
             return
-        if self.device == "cpu" and self.count > CPU_PARTICLES_WARN:
+        if self.device == "cpu" and self._n_all > CPU_PARTICLES_WARN:
             log.warning("%d particles on the CPU: expect seconds per step (one core runs ~2e6 "
-                        "particle-steps/s); use device cuda for scenes this big", self.count)
+                        "particle-steps/s); use device cuda for scenes this big", self._n_all)
         ratio = self.r_max / self.r_min
         if self._has_pairs and ratio > RADIUS_RATIO_WARN:
             log.warning("radius ratio %.3g (%.3g m to %.3g m): the grid cell follows the largest "
                         "radius and the substeps the smallest, so each step walks ~%.3g small "
                         "spheres per query and runs many substeps; expect a very slow run",
                         ratio, self.r_max, self.r_min, min(ratio ** 3, 1e12))
-        m_ratio = float(self.mass.max() / self.mass.min())
+        m_ratio = float(self._mass_all.max() / self._mass_all.min())
         if m_ratio > MASS_RATIO_WARN:
             log.warning("mass ratio %.3g: a contact between the heaviest and the lightest particle "
                         "is as stiff as the light one allows, so a heavy body pressing on a light "
@@ -182,20 +203,20 @@ class World:
         """A particle whose weight alone presses one contact past the hard core will sink in."""
         if self.scene.solver != "dem":
             return
-        weight = float(self.mass.max()) * float(np.linalg.norm(self.gravity))
+        weight = float(self._mass_all.max()) * float(np.linalg.norm(self.gravity))
         overlap = weight / self.stiffness
         if overlap > 0.5 * self.r_min:
             log.warning("heaviest particle (%.3g kg) needs %.3g m of overlap to carry its own weight "
                         "at stiffness %g: more than half the smallest radius (%.3g m); it will sink "
                         "into what it rests on. Raise material.stiffness above %.3g N/m",
-                        self.mass.max(), overlap, self.stiffness, self.r_min, weight / (0.1 * self.r_min))
+                        self._mass_all.max(), overlap, self.stiffness, self.r_min, weight / (0.1 * self.r_min))
 
     def stable_dt(self, restitution: float | None = None) -> float:
         """Stable step of the stiffest contact (dem), at the world's restitution or the one given
         (the damping it implies lowers the limit); infinite for the impulse solver."""
-        if self.scene.solver != "dem" or self.count == 0:
+        if self.scene.solver != "dem" or self._n_all == 0:
             return math.inf
-        m = float(self.mass.min())
+        m = float(self._mass_all.min())
         m_eff = 0.5 * m if self._has_pairs else m  # two of the lightest particles
         return critical_dt(self.stiffness, m_eff, self._zeta(restitution))
 
@@ -210,13 +231,13 @@ class World:
                 raise SceneError(
                     f"world.dt: dt/substeps = {dt / requested:.3g} s exceeds the stable limit "
                     f"{limit:.3g} s of the stiffest contact (stiffness {self.stiffness:g}, lightest "
-                    f"mass {self.mass.min():.3g} kg); use substeps >= {math.ceil(need)} or 'auto'")
+                    f"mass {self._mass_all.min():.3g} kg); use substeps >= {math.ceil(need)} or 'auto'")
             return requested
         n = max(1, math.ceil(need / STABILITY_SAFETY)) if need < 1e12 else math.inf
         if n > MAX_SUBSTEPS:
             raise SceneError(
                 f"world.dt: dt {dt:.3g} s needs {n:.3g} substeps of the stable limit {limit:.3g} s "
-                f"(stiffness {self.stiffness:g}, lightest mass {self.mass.min():.3g} kg), more than "
+                f"(stiffness {self.stiffness:g}, lightest mass {self._mass_all.min():.3g} kg), more than "
                 f"{MAX_SUBSTEPS}: lower dt or the stiffness, or raise the lightest mass")
         if n > 1 and not quiet:
             log.info("dt %.3g s is above %.0f%% of the stable limit %.3g s: running %d substeps of %.3g s",
@@ -297,23 +318,29 @@ class World:
             planes=planes, control_sphere=ball, particles=self._has_pairs,
             friction=self.friction > 0.0 and (planes or ball or self._has_pairs),  # needs a contact
             grid=self.scene.grid if self._has_pairs else "none",
-            record_pairs=record_pairs)
+            record_pairs=record_pairs, bodies=self.bodies is not None)
 
     @property
     def stages(self) -> list[str]:
         """Names of the passes one step runs, in order."""
-        if self.count == 0:
+        if self._n_all == 0:
             return []
         stages = [self._grid.name] if self._grid is not None else []
-        return stages + [self.variant().name]
+        stages.append(self.variant().name)
+        if self.bodies is not None:
+            stages += ["integrate_bodies", "place_body_spheres"]
+        return stages
 
     def reset(self):
         """Back to the scene's initial state; ``time`` restarts at 0."""
-        s, np_dtype = self.scene, self._np
-        self._a.x.assign(s.position.astype(np_dtype))
-        self._a.v.assign(s.velocity.astype(np_dtype))
-        self._a.w.assign(s.angular_velocity.astype(np_dtype))
-        self._a.q.assign(s.orientation.astype(np_dtype))
+        s, np_dtype, loose = self.scene, self._np, self._loose
+        loose(self._a.x).assign(s.position.astype(np_dtype))
+        loose(self._a.v).assign(s.velocity.astype(np_dtype))
+        loose(self._a.w).assign(s.angular_velocity.astype(np_dtype))
+        loose(self._a.q).assign(s.orientation.astype(np_dtype))
+        if self.bodies is not None:
+            self.bodies.reset()
+            self.bodies.place(self._a, self._inv_mass_t)
         # every particle starts released; the dry run below keeps that where an initial overlap holds
         # more spring energy than RELEASE_END of the cap (an overlap no approach made)
         self._a.ncontact.fill_(int(RELEASE_BIT))
@@ -323,18 +350,20 @@ class World:
         self._step_index = 0
         self.time = 0.0
         speeds = np.linalg.norm(s.velocity, axis=1) if self.count else np.zeros(1)
-        self._max_speed = float(speeds.max())
+        self._max_speed = max(float(speeds.max()), self.bodies.max_speed() if self.bodies else 0.0)
         self._dropped = 0
         ball = s.control_sphere
         self.ball_position = None if ball is None else np.array(ball["position"], dtype=np.float64)
         self.ball_velocity = None if ball is None else np.array(ball["velocity"], dtype=np.float64)
         self._ball_set_time = None
-        if self.count and (self._has_pairs or len(s.planes) or s.control_sphere):
+        if self._n_all and (self._has_pairs or len(s.planes) or s.control_sphere):
             # Count the initial contacts (a dry run into the spare buffer): the first step then
             # splits its limits over them like every later step does.
             self._launch(self.variant(), self._a, self._b, self.dt_sub)
             wp.copy(self._a.ncontact, self._b.ncontact)
             self._penetration.zero_()
+            if self.bodies is not None:
+                self.bodies.clear_loads()
         else:
             self._a.ncontact.zero_()
 
@@ -410,10 +439,13 @@ class World:
 
     def _substep(self, var: Variant, advance: bool = True):
         dt = self.dt_sub
-        if self.count:
+        if self._n_all:
             self._launch(var, self._a, self._b, dt)
         if not advance:
             return
+        if self.bodies is not None:
+            self.bodies.integrate(self.gravity, dt, self._step_index, self._bad, self._travel)
+            self.bodies.place(self._b, self._inv_mass_t)
         self._a, self._b = self._b, self._a
         self.time += dt
         if self.ball_position is not None:
@@ -438,7 +470,7 @@ class World:
             args.update(varying)
             kernel = make_step_kernel(var)
             names = [a.label for a in kernel.adj.args]
-            cmd = wp.launch(kernel, dim=self.count, device=self.device,
+            cmd = wp.launch(kernel, dim=self._n_all, device=self.device,
                             inputs=[args[n] for n in names], record_cmd=True)
             cmd.index = {n: names.index(n) for n in self._VARYING}
             if cache:
@@ -467,6 +499,7 @@ class World:
             "x": src.x, "v": src.v, "w": src.w, "q": src.q, "ncontact": src.ncontact,
             "bounce": self._bounce,
             "radius": self._radius, "inv_mass": self._inv_mass, "inv_inertia": self._inv_inertia,
+            "inv_mass_t": self._inv_mass_t,
             "planes": self._planes, "num_planes": len(self.scene.planes),
             "ball_radius": S(ball["radius"] if ball else 0.0),
             "grid": wp.uint64(self._grid.id if isinstance(self._grid, SortedGrid) else 0),
@@ -480,39 +513,55 @@ class World:
             "x_out": dst.x, "v_out": dst.v, "w_out": dst.w, "q_out": dst.q,
             "ncontact_out": dst.ncontact, "penetration": self._penetration, "bad": self._bad,
             "travel": self._travel, "pairs": self._pairs, "pair_count": self._pair_count,
+            "first_sphere": self.count,
+            **(self.bodies.step_kernel_args() if self.bodies else {
+                "sphere_body": self._dummy_i32, "body_x": self._dummy_vec3,
+                "body_f": self._dummy_vec3, "body_t": self._dummy_vec3,
+                "body_touching": self._dummy_i32}),
         }
 
     def _check_finite(self):
         step, i, kind = (int(x) for x in self._bad.numpy())
         if step == INT_MAX:
             return
-        where = (f"at step {step} (particle {i}, radius {self.radius[i]:g} m, mass "
-                 f"{self.mass[i]:g} kg); dt_sub={self.dt_sub:.3g} s, stiffness={self.stiffness:g}")
+        what = "particle"
+        if i < self.count:
+            who = f"particle {i}, radius {self.radius[i]:g} m, mass {self.mass[i]:g} kg"
+        else:  # a body names its first sphere
+            what = "body"
+            b = int(self.bodies.sphere_body[i - self.count])
+            who = f"body {b}, {self.bodies.shapes[b].kind}, mass {self.bodies.mass[b]:g} kg"
+        where = f"at step {step} ({who}); dt_sub={self.dt_sub:.3g} s, stiffness={self.stiffness:g}"
         if kind == FAULT_NON_FINITE:
-            raise NonFiniteStateError(f"non-finite particle state {where}")
-        raise RunawayStateError(f"runaway particle speed (> {limits.RUNAWAY_SPEED:g} m/s) {where}")
+            raise NonFiniteStateError(f"non-finite {what} state {where}")
+        raise RunawayStateError(f"runaway {what} speed (> {limits.RUNAWAY_SPEED:g} m/s) {where}")
 
     def contact_pairs(self) -> set[tuple[int, int]]:
-        """Every particle pair (i < j) the neighbour pass finds in contact now (test hook)."""
+        """Every particle pair (i < j) the neighbour pass finds in contact now (test hook).
+        Indices count the loose particles first, then the bodies' spheres (``body_spheres``)."""
         if not self._has_pairs:
             return set()
         if self._pairs.shape[0] < PAIR_CAPACITY:
             self._pairs = wp.zeros(PAIR_CAPACITY, dtype=wp.vec2i, device=self.device)
         self._pair_count.zero_()
-        scratch = _State(self.count, self.precision, self.device)
+        scratch = _State(self._n_all, self.precision, self.device)
         self._launch(self.variant(record_pairs=True), self._a, scratch, self.dt_sub, cache=False)
+        if self.bodies is not None:
+            self.bodies.clear_loads()
         k = int(self._pair_count.numpy()[0])
         if k > PAIR_CAPACITY:
             raise RuntimeError(f"{k} pairs exceed the test hook's capacity {PAIR_CAPACITY}")
         return {tuple(map(int, p)) for p in self._pairs.numpy()[:k]}
 
     def state(self) -> dict[str, np.ndarray]:
-        """Copies of the current state as numpy arrays (world precision; mass and radius float64)."""
+        """Copies of the loose particles' state as numpy arrays (world precision; mass and radius
+        float64). Rigid bodies: ``body_state``."""
+        n = self.count
         return {
-            "position": self._a.x.numpy().copy(),
-            "velocity": self._a.v.numpy().copy(),
-            "angular_velocity": self._a.w.numpy().copy(),
-            "orientation": self._a.q.numpy().copy(),
+            "position": self._a.x.numpy()[:n].copy(),
+            "velocity": self._a.v.numpy()[:n].copy(),
+            "angular_velocity": self._a.w.numpy()[:n].copy(),
+            "orientation": self._a.q.numpy()[:n].copy(),
             "radius": self.radius.copy(),
             "mass": self.mass.copy(),
         }
@@ -522,26 +571,113 @@ class World:
         encoders that run on the device: ``position``, ``velocity``, ``orientation`` (xyzw) in the
         world's precision, ``radius``. Valid until the next ``step`` or ``reset`` (which swap the
         buffers): read them before stepping again."""
+        loose = self._loose
+        return {"position": loose(self._a.x), "velocity": loose(self._a.v),
+                "orientation": loose(self._a.q), "radius": loose(self._radius)}
+
+    def _loose(self, a: wp.array) -> wp.array:
+        """The loose particles' part of a per-particle array (the bodies' spheres follow them)."""
         n = self.count
-        return {"position": self._a.x[:n], "velocity": self._a.v[:n],
-                "orientation": self._a.q[:n], "radius": self._radius[:n]}
+        if n == a.shape[0]:
+            return a
+        if n == 0:  # Warp refuses an empty slice
+            return wp.empty(0, dtype=a.dtype, device=self.device)
+        return a[:n]
 
     def positions(self) -> np.ndarray:
-        return self._a.x.numpy()
+        return self._a.x.numpy()[: self.count]
 
     def velocities(self) -> np.ndarray:
-        return self._a.v.numpy()
+        return self._a.v.numpy()[: self.count]
 
     def orientations(self) -> np.ndarray:
-        return self._a.q.numpy()
+        return self._a.q.numpy()[: self.count]
+
+    # ---- rigid bodies -------------------------------------------------------------------------
+    @property
+    def body_count(self) -> int:
+        return self.bodies.count if self.bodies is not None else 0
+
+    def body_state(self) -> dict[str, np.ndarray]:
+        """Copies of the bodies' state: ``position`` (B, 3) centre of mass, ``orientation``
+        (B, 4) x y z w, ``velocity`` (B, 3), ``angular_velocity`` (B, 3) world frame (world
+        precision), ``mass`` (B,) and ``inertia`` (B, 3, 3) about the centre of mass in the body
+        frame (float64). Empty arrays when the scene has no bodies."""
+        if self.bodies is None:
+            z = lambda *shape: np.zeros(shape, dtype=self._np)  # noqa: E731
+            return {"position": z(0, 3), "orientation": z(0, 4), "velocity": z(0, 3),
+                    "angular_velocity": z(0, 3), "mass": np.zeros(0), "inertia": np.zeros((0, 3, 3))}
+        return self.bodies.state()
+
+    def body_spheres(self) -> dict[str, np.ndarray]:
+        """Where the bodies' spheres are now: ``position`` (S, 3), ``radius`` (S,), ``body``
+        (S,) index of the body each belongs to. In the order ``contact_pairs`` numbers them
+        (after the loose particles)."""
+        if self.bodies is None:
+            return {"position": np.zeros((0, 3), dtype=self._np), "radius": np.zeros(0),
+                    "body": np.zeros(0, dtype=np.int32)}
+        return {"position": self._a.x.numpy()[self.count:].copy(),
+                "radius": self.bodies.sphere_radius.copy(), "body": self.bodies.sphere_body.copy()}
+
+    def _body_index(self, index) -> int:
+        if isinstance(index, bool) or not isinstance(index, (int, np.integer)) \
+                or not 0 <= index < self.body_count:
+            raise IndexError(f"body index must be 0 .. {self.body_count - 1}, got {index!r}")
+        return int(index)
+
+    def set_body_pose(self, index: int, position, orientation=None):
+        """Teleport body ``index`` (centre of mass, world frame; orientation x y z w, None:
+        keep). Its velocities are kept. For tests and tools: a jump into other bodies or
+        particles is pushed apart like any overlap."""
+        b = self._body_index(index)
+        p = np.asarray(position, dtype=np.float64).reshape(3)
+        for i, c in enumerate(p):
+            limits.COORDINATE.check(float(c), f"body position[{i}]")
+        q = None
+        if orientation is not None:
+            q = np.asarray(orientation, dtype=np.float64).reshape(4)
+            norm = float(np.linalg.norm(q))
+            if not np.isfinite(norm) or norm < 1e-12:
+                raise ValueError(f"body orientation must be a finite non-zero quaternion, got {q.tolist()}")
+            q = q / norm
+        self.bodies.set_state(b, position=p, orientation=q)
+        self.bodies.place(self._a, self._inv_mass_t)
+
+    def set_body_velocity(self, index: int, velocity, angular_velocity=None):
+        """Set body ``index``'s linear (and angular, world frame; None: keep) velocity."""
+        b = self._body_index(index)
+        v = np.asarray(velocity, dtype=np.float64).reshape(3)
+        if not np.all(np.isfinite(v)):
+            raise ValueError(f"body velocity must be finite, got {v.tolist()}")
+        limits.SPEED.check(float(np.linalg.norm(v)), "body speed")
+        w = None
+        if angular_velocity is not None:
+            w = np.asarray(angular_velocity, dtype=np.float64).reshape(3)
+            if not np.all(np.isfinite(w)):
+                raise ValueError(f"body angular velocity must be finite, got {w.tolist()}")
+            limits.ANGULAR_SPEED.check(float(np.linalg.norm(w)), "body angular speed")
+        self.bodies.set_state(b, velocity=v, angular_velocity=w)
+        self.bodies.place(self._a, self._inv_mass_t)
+        self._max_speed = max(self._max_speed, self.bodies.max_speed())
+
+    def body_angular_momentum(self) -> np.ndarray:
+        """(B, 3) each body's angular momentum about its centre of mass, world frame (float64)."""
+        return self.bodies.angular_momentum() if self.bodies is not None else np.zeros((0, 3))
 
     def stats(self) -> dict:
+        """Counts and energies; ``kinetic_energy`` and ``potential_energy`` cover particles and
+        bodies (rotation included), ``body_kinetic_energy`` the bodies alone."""
         s = self.state()
         v = s["velocity"].astype(np.float64)
         w = s["angular_velocity"].astype(np.float64)
         x = s["position"].astype(np.float64)
         inertia = 0.4 * self.mass * self.radius ** 2
         speed = np.linalg.norm(v, axis=1) if self.count else np.zeros(0)
+        body_ke = body_pe = 0.0
+        if self.bodies is not None:
+            body_ke = sum(self.bodies.kinetic_energy())
+            b = self.bodies.state()
+            body_pe = float(-np.sum(b["mass"] * (b["position"].astype(np.float64) @ self.gravity)))
         return {
             "particles": self.count,
             "time": self.time,
@@ -550,10 +686,12 @@ class World:
             "dt_sub": self.dt_sub,
             "device": self.device,
             "dropped_particles": self._dropped,
-            "max_penetration": float(self._penetration.numpy()[: self.count].max()) if self.count else 0.0,
-            "contacts": int((self._a.ncontact.numpy() & int(COUNT_MASK)).sum()) if self.count else 0,
+            "max_penetration": float(self._penetration.numpy()[: self._n_all].max()) if self._n_all else 0.0,
+            "contacts": int((self._a.ncontact.numpy() & int(COUNT_MASK)).sum()) if self._n_all else 0,
             "kinetic_energy": float(0.5 * np.sum(self.mass * np.sum(v * v, axis=1))
-                                    + 0.5 * np.sum(inertia * np.sum(w * w, axis=1))),
-            "potential_energy": float(-np.sum(self.mass * (x @ self.gravity))),
+                                    + 0.5 * np.sum(inertia * np.sum(w * w, axis=1))) + body_ke,
+            "potential_energy": float(-np.sum(self.mass * (x @ self.gravity))) + body_pe,
             "max_speed": float(speed.max()) if self.count else 0.0,
+            "bodies": self.body_count,
+            "body_kinetic_energy": body_ke,
         }
