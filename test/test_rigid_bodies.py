@@ -64,14 +64,15 @@ def test_the_tumbling_body_rotates_its_spheres_with_it():
 
 
 # ---- friction on an incline ----------------------------------------------------------------------
-def incline(theta_deg: float, mu: float = 0.3):
+def incline(theta_deg: float, mu: float = 0.3, own_mu: float | None = None):
     th = math.radians(theta_deg)
     n = np.array([math.sin(th), 0.0, math.cos(th)])  # the plane's normal
     down = np.array([math.cos(th), 0.0, -math.sin(th)])  # downhill, along the plane
     w = world(world={"dt": 5e-4}, material={"stiffness": 1e4, "friction": mu, "restitution": 0.3},
               collisions={"particles": False}, planes=[{"normal": n.tolist()}],
               bodies=[{"box": BOX, "position": (n * 0.0199).tolist(), "density": 500,
-                       "orientation": [0.0, math.sin(th / 2), 0.0, math.cos(th / 2)]}])
+                       "orientation": [0.0, math.sin(th / 2), 0.0, math.cos(th / 2)],
+                       **({"material": {"friction": own_mu}} if own_mu is not None else {})}])
     w.step(400)  # settle onto the plane (0.2 s)
     t0, s0 = w.time, w.body_state()["position"][0] @ down
     ts, ss = [], []
@@ -93,6 +94,14 @@ def test_a_box_slides_down_an_incline_at_g_sin_minus_mu_cos():
 def test_a_box_below_the_friction_angle_stays_put():
     _, s = incline(10.0)  # tan 10 deg = 0.18 < 0.3
     assert np.abs(s).max() < 1e-3
+
+
+def test_a_body_s_own_friction_holds_it_where_the_scene_s_would_let_it_slide():
+    th = math.radians(20.0)  # tan 20 deg = 0.36: between the two coefficients
+    _, held = incline(20.0, mu=0.3, own_mu=0.6)
+    assert np.abs(held).max() < 1e-3
+    t, s = incline(20.0, mu=0.6, own_mu=0.3)
+    assert 2.0 * np.polyfit(t, s, 2)[0] == pytest.approx(9.81 * (math.sin(th) - 0.3 * math.cos(th)), rel=0.02)
 
 
 # ---- a body of one sphere is a particle ----------------------------------------------------------

@@ -48,6 +48,7 @@ class Variant:
     grid: str  # "sorted" | "slots" (ignored without particle contacts)
     record_pairs: bool = False  # test hook: also list every contact pair found
     bodies: bool = False  # particles from first_sphere on are rigid bodies' spheres
+    materials: bool = False  # some particles have their own friction coefficient
 
     @property
     def name(self) -> str:
@@ -72,6 +73,7 @@ def make_step_kernel(var: Variant):
     SORTED = var.grid == "sorted"
     RECORD = var.record_pairs
     BODIES = var.bodies
+    MATERIALS = var.materials and var.friction
     zero = scalar(0.0)
     one = scalar(1.0)
     HARD_CORE = scalar(HARD_CORE_FRACTION)
@@ -171,8 +173,10 @@ def make_step_kernel(var: Variant):
                      inv_mass: wp.array(dtype=scalar), inv_mass_t: wp.array(dtype=scalar),
                      ncontact: wp.array(dtype=wp.int32), k: scalar, zeta: scalar, e: scalar,
                      mu: scalar, gravity: vec3, dt: scalar, v_cap: scalar, v_rest: scalar,
-                     bounce: wp.array(dtype=scalar)):
-        """Contact of particle i with particle j: (force or impulse, torque, overlap, flags)."""
+                     bounce: wp.array(dtype=scalar), friction: wp.array(dtype=scalar), mu_i: scalar):
+        """Contact of particle i with particle j: (force or impulse, torque, overlap, flags).
+        With per-body materials the pair's friction is the mean of i's (mu_i) and j's
+        (``friction[j]``, or the scene's ``mu`` where it is -1)."""
         d = xi - x[j]
         dist = wp.length(d)
         rj = radius[j]
@@ -200,8 +204,14 @@ def make_step_kernel(var: Variant):
         releasing = int(0)  # both sides see the same: momentum is conserved
         if ((nci | ncj) & RELEASE_BIT) != 0:
             releasing = int(1)
+        mu_c = mu
+        if wp.static(MATERIALS):
+            mu_j = friction[j]
+            if mu_j < zero:
+                mu_j = mu
+            mu_c = scalar(0.5) * (mu_i + mu_j)
         fn, ft, flags = contact_response(n, delta, HARD_CORE * wp.min(ri, rj), vrel, vcp, m_eff,
-                                         mt_eff, share, releasing, k, zeta, e, mu, dt, v_cap,
+                                         mt_eff, share, releasing, k, zeta, e, mu_c, dt, v_cap,
                                          v_rest, bounce)
         return fn + ft, wp.cross(n * (-ai), ft), delta, flags
 
@@ -246,12 +256,13 @@ def make_step_kernel(var: Variant):
                       inv_mass: wp.array(dtype=scalar), inv_mass_t: wp.array(dtype=scalar),
                       ncontact: wp.array(dtype=wp.int32), k: scalar, zeta: scalar, e: scalar,
                       mu: scalar, gravity: vec3, dt: scalar, v_cap: scalar, v_rest: scalar,
-                      bounce: wp.array(dtype=scalar), pairs: wp.array(dtype=wp.vec2i), pair_count: wp.array(dtype=wp.int32),
+                      bounce: wp.array(dtype=scalar), friction: wp.array(dtype=scalar), mu_i: scalar,
+                      pairs: wp.array(dtype=wp.vec2i), pair_count: wp.array(dtype=wp.int32),
                       f: vec3, tau: vec3, pen: scalar, count: int, flags: int):
         """Add candidate neighbour j's contact (if touching) to particle i's running sums."""
         fp, tp, delta, fl = pair_contact(i, j, xi, vi, wi, ri, im, imt_i, x, v, w, radius, inv_mass,
                                          inv_mass_t, ncontact, k, zeta, e, mu, gravity,
-                                         dt, v_cap, v_rest, bounce)
+                                         dt, v_cap, v_rest, bounce, friction, mu_i)
         if delta > zero:
             if wp.static(RECORD):
                 record_pair(i, j, pairs, pair_count)
@@ -273,7 +284,7 @@ def make_step_kernel(var: Variant):
         v_cap: scalar, v_rest: scalar, bounce: wp.array(dtype=scalar), step_index: int,
         first_sphere: int, sphere_body: wp.array(dtype=wp.int32), body_x: wp.array(dtype=vec3),
         body_f: wp.array(dtype=vec3), body_t: wp.array(dtype=vec3),
-        body_touching: wp.array(dtype=wp.int32),
+        body_touching: wp.array(dtype=wp.int32), friction: wp.array(dtype=scalar),
         x_out: wp.array(dtype=vec3), v_out: wp.array(dtype=vec3), w_out: wp.array(dtype=vec3),
         q_out: wp.array(dtype=quat), ncontact_out: wp.array(dtype=wp.int32),
         penetration: wp.array(dtype=scalar), bad: wp.array(dtype=wp.int32),
@@ -291,6 +302,10 @@ def make_step_kernel(var: Variant):
         im = inv_mass[i]
         ii = inv_inertia[i]
         imt = inv_mass_t[i]  # the contact point's tangential inverse mass
+        mu_i = mu  # i's friction coefficient: the scene's, or its body's own
+        if wp.static(MATERIALS):
+            if friction[i] >= zero:
+                mu_i = friction[i]
         if wp.static(not DEM):
             vi = vi + gravity * dt  # impulses act on the velocity after this step's gravity
         f = vec3(zero, zero, zero)  # dem: force; impulse: momentum change
@@ -316,7 +331,7 @@ def make_step_kernel(var: Variant):
                 delta = ri - (wp.dot(n, xi) + pl[3])
                 if delta > zero:
                     fb, tb, fl = fixed_body_contact(n, delta, vi, wi, ri, im, imt, share_i,
-                                                    release_i, k, zeta, e, mu, gravity, dt, v_cap,
+                                                    release_i, k, zeta, e, mu_i, gravity, dt, v_cap,
                                                     v_rest, bounce)
                     flags = flags | fl
                     f = f + fb
@@ -336,7 +351,7 @@ def make_step_kernel(var: Variant):
                 # core and restitution relative to the ball), never a release at v_cap: a
                 # particle held to v_cap would be overrun by a faster ball and crushed through.
                 fb, tb, fl = fixed_body_contact(n, delta, vi - ball_vel, wi, ri, im, imt, share_i,
-                                                0, k, zeta, e, mu, gravity, dt, v_cap, v_rest,
+                                                0, k, zeta, e, mu_i, gravity, dt, v_cap, v_rest,
                                                 bounce)
                 driven = int(1)
                 f = f + fb
@@ -353,7 +368,7 @@ def make_step_kernel(var: Variant):
                         f, tau, pen, count, flags = add_neighbour(
                             i, j, xi, vi, wi, ri, im, imt, x, v, w, radius, inv_mass, inv_mass_t,
                             ncontact, k, zeta, e, mu, gravity, dt, v_cap, v_rest, bounce,
-                            pairs,
+                            friction, mu_i, pairs,
                             pair_count, f, tau, pen, count, flags)
             else:
                 rel = (xi - slot_lower) * slot_inv_cell
@@ -376,8 +391,8 @@ def make_step_kernel(var: Variant):
                                 f, tau, pen, count, flags = add_neighbour(
                                     i, j, xi, vi, wi, ri, im, imt, x, v, w, radius, inv_mass,
                                     inv_mass_t, ncontact, k, zeta, e, mu, gravity, dt,
-                                    v_cap, v_rest, bounce, pairs, pair_count, f, tau, pen, count,
-                                    flags)
+                                    v_cap, v_rest, bounce, friction, mu_i, pairs, pair_count, f,
+                                    tau, pen, count, flags)
 
         # Released while a released contact of i (its own release, or its neighbour's) holds
         # more than RELEASE_END of v_cap; newly released when an overlap is deeper than an

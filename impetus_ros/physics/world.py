@@ -117,6 +117,13 @@ class World:
         # tangential inverse mass at a contact point (friction's stick limit): 1/m + r^2/I for a
         # loose sphere; body spheres' are written by the body pass every substep
         self._inv_mass_t = wp.array((3.5 / self._mass_all).astype(np_dtype), dtype=self.scalar, device=dev)
+        # own friction coefficients (bodies' material overrides), -1 where material.friction applies
+        own = np.full(self._n_all, -1.0)
+        if self.bodies is not None:
+            body_mu = scene.bodies.friction[self.bodies.sphere_body]
+            own[n:] = np.where(np.isnan(body_mu), -1.0, body_mu)
+        self._max_own_friction = float(own.max()) if len(own) else -1.0
+        self._friction_of = wp.array(own.astype(np_dtype), dtype=self.scalar, device=dev)
         self._planes = wp.array(scene.planes.astype(np_dtype).reshape(-1, 4), dtype=self.vec4,
                                 device=dev) if len(scene.planes) else wp.zeros(1, dtype=self.vec4, device=dev)
         self.r_max = float(self._radius_all.max()) if self._n_all else 0.0
@@ -316,9 +323,11 @@ class World:
         return Variant(
             solver=self.scene.solver, precision=self.precision,
             planes=planes, control_sphere=ball, particles=self._has_pairs,
-            friction=self.friction > 0.0 and (planes or ball or self._has_pairs),  # needs a contact
+            friction=(self.friction > 0.0 or self._max_own_friction > 0.0)
+            and (planes or ball or self._has_pairs),  # needs a contact
             grid=self.scene.grid if self._has_pairs else "none",
-            record_pairs=record_pairs, bodies=self.bodies is not None)
+            record_pairs=record_pairs, bodies=self.bodies is not None,
+            materials=self._max_own_friction >= 0.0)
 
     @property
     def stages(self) -> list[str]:
@@ -518,6 +527,7 @@ class World:
                 "sphere_body": self._dummy_i32, "body_x": self._dummy_vec3,
                 "body_f": self._dummy_vec3, "body_t": self._dummy_vec3,
                 "body_touching": self._dummy_i32}),
+            "friction": self._friction_of,
         }
 
     def _check_finite(self):
