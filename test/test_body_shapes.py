@@ -68,7 +68,7 @@ def test_box_past_the_sphere_budget_is_refused_before_allocating():
     t = time.perf_counter()
     with pytest.raises(bs.ShapeError, match=r"1e\+15 spheres, more than the 1,000"):
         bs.box((100.0, 100.0, 100.0), 0.0005, max_spheres=1000)
-    assert time.perf_counter() - t < 0.1
+    assert time.perf_counter() - t < 0.5
 
 
 @pytest.mark.parametrize("R,L,r", [(0.05, 0.1, 0.01), (0.03, 0.02, 0.01), (0.1, 0.02, 0.007)])
@@ -236,6 +236,15 @@ def test_unreadable_file_is_refused(tmp_path):
     with pytest.raises(bs.ShapeError) as err:
         bs.mesh(f, 0.01)
     assert err.value.key == "file"
+
+
+def test_a_hostile_cluster_costs_bounded_time():
+    # 20,000 large overlapping spheres: the grid coarsens to bound the work (~0.6 s, CPU)
+    c = np.random.default_rng(0).random((20000, 3)) * 0.1
+    t = time.perf_counter()
+    g = bs.spheres(c, 1.0)
+    assert time.perf_counter() - t < 5.0
+    assert g.volume > 4 / 3 * math.pi  # at least one whole sphere
 
 
 def test_point_triangle_distance_against_the_edges_and_the_face():

@@ -24,6 +24,7 @@ _FIT_TOLERANCE = 1e-9
 _MESH_TOLERANCE = 1e-6
 # Voxels for the union of a sphere cluster, and for the candidate lattice inside a mesh.
 MAX_UNION_VOXELS = 2_000_000
+MAX_UNION_WORK = 100_000_000  # voxel visits summed over the spheres (~0.3 s): bounds a hostile cluster
 MAX_MESH_CANDIDATES = 4_000_000
 
 
@@ -34,6 +35,10 @@ class ShapeError(ValueError):
     def __init__(self, key: str, reason: str):
         super().__init__(f"{key}: {reason}")
         self.key, self.reason = key, reason
+
+
+class SphereBudgetError(ShapeError):
+    """More spheres than the caller's ``max_spheres``: refused before they are allocated."""
 
 
 @dataclass(frozen=True)
@@ -66,8 +71,8 @@ def _axis_centres(extent: float, n: int, r: float) -> np.ndarray:
 
 def _check_count(count: int, max_spheres: int | None, what: str) -> None:
     if max_spheres is not None and count > max_spheres:
-        raise ShapeError("sphere_radius", f"{what}: {count:.3g} spheres, more than the "
-                                          f"{max_spheres:,} the sphere budget leaves")
+        raise SphereBudgetError("sphere_radius", f"{what}: {count:.3g} spheres, more than the "
+                                                 f"{max_spheres:,} the sphere budget leaves")
 
 
 def box_sphere_counts(size, r: float) -> tuple[int, int, int]:
@@ -145,7 +150,8 @@ def sphere_union_mass_properties(centers, radii, max_voxels: int = MAX_UNION_VOX
     from the voxels the sphere surfaces cut, and falls with r/h; measured on a single sphere
     (volume, inertia): r/h = 32: -0.09%, -0.17%; r/h = 16: +0.6%, +1.1%; r/h = 8: +1.5%, +3%.
     The centre of mass of a symmetric cluster is exact. Cost: the voxels of each sphere's
-    bounding box summed over the spheres, and one byte a voxel.
+    bounding box summed over the spheres (capped by MAX_UNION_WORK, coarsening the grid: only a
+    cluster of thousands of large overlapping spheres reaches it), and one byte a voxel.
     """
     c = np.asarray(centers, dtype=np.float64).reshape(-1, 3)
     rad = np.asarray(radii, dtype=np.float64).reshape(-1)
@@ -154,8 +160,8 @@ def sphere_union_mass_properties(centers, radii, max_voxels: int = MAX_UNION_VOX
     extent = hi - lo
     h = max(rad.min() / 32.0, (float(np.prod(extent)) / max_voxels) ** (1.0 / 3.0))
     dims = np.maximum(1, np.ceil(extent / h).astype(np.int64))
-    while int(np.prod(dims)) > max_voxels:  # ceil may round past the cap: coarsen a little
-        h *= 1.01
+    while int(np.prod(dims)) > max_voxels or _union_work(rad, h, dims) > MAX_UNION_WORK:
+        h *= 1.01  # ceil may round past the cap, and many big overlapping spheres cost more: coarsen
         dims = np.maximum(1, np.ceil(extent / h).astype(np.int64))
     lo = 0.5 * (lo + hi) - 0.5 * h * dims  # centred on the bounds: a symmetric cluster stays symmetric
     axes = [lo[k] + h * (np.arange(dims[k]) + 0.5) for k in range(3)]
@@ -185,6 +191,12 @@ def sphere_union_mass_properties(centers, radii, max_voxels: int = MAX_UNION_VOX
     covariance = second / n - np.outer(com, com) + np.eye(3) * h * h / 12.0
     inertia = volume * (np.trace(covariance) * np.eye(3) - covariance)
     return volume, com, inertia
+
+
+def _union_work(radii: np.ndarray, h: float, dims: np.ndarray) -> float:
+    """Voxels visited rasterising every sphere in its own bounding box."""
+    side = np.minimum(np.ceil(2.0 * radii[:, None] / h) + 2.0, dims[None, :])
+    return float(np.prod(side, axis=1).sum())
 
 
 def spheres(centers, radii) -> ShapeGeometry:
@@ -250,7 +262,7 @@ def mesh(file: Path, sphere_radius: float, scale: float = 1.0, max_spheres: int 
     middle = 0.5 * (lo + hi)
     axes = [middle[k] + 2.0 * r * (np.arange(n[k]) - 0.5 * (n[k] - 1)) for k in range(3)]
     points = np.stack(np.meshgrid(*axes, indexing="ij"), axis=-1).reshape(-1, 3)
-    inside = points[m.contains(points)]
+    inside = points[_lattice_inside(m, axes).reshape(-1)]
     if len(inside) == 0:
         raise ShapeError("sphere_radius", f"no centre of a lattice of spacing 2 x {r:g} m falls inside the "
                                           f"mesh: the sphere radius is too large for it")
@@ -260,6 +272,30 @@ def mesh(file: Path, sphere_radius: float, scale: float = 1.0, max_spheres: int 
     return ShapeGeometry(centers, np.full(len(centers), r), float(props.volume),
                          np.asarray(props.center_mass, dtype=np.float64),
                          np.asarray(props.inertia, dtype=np.float64))
+
+
+def _lattice_inside(m, axes) -> np.ndarray:
+    """(nx, ny, nz) bool: which points of the lattice ``axes`` lie inside the closed mesh ``m``.
+
+    One ray per (x, y) column along +z instead of one per point (trimesh's ``contains``, ~0.1 ms a
+    point): a point is inside where an odd number of the column's surface crossings lie below
+    it. The column is shifted by 1e-7 of the mesh's size in a generic direction, so that it
+    misses the mesh's edges and vertices (a lattice line often runs through a face diagonal,
+    which would count twice); that moves the classification only for points that close to the
+    surface, which no sphere centre at least r deep is.
+    """
+    xs, ys, zs = axes
+    size = float((m.bounds[1] - m.bounds[0]).max())
+    cx, cy = np.meshgrid(xs, ys, indexing="ij")
+    origins = np.column_stack([cx.ravel() + 0.7548776662e-7 * size, cy.ravel() + 0.5698402910e-7 * size,
+                               np.full(cx.size, m.bounds[0, 2] - size)])
+    up = np.tile([0.0, 0.0, 1.0], (len(origins), 1))
+    hits, ray, _ = m.ray.intersects_location(origins, up, multiple_hits=True)
+    # crossings below each lattice z: a crossing at z_h lies below z_k exactly when k >= the
+    # number of lattice z not above z_h
+    below = np.zeros((len(origins), len(zs) + 1), dtype=np.int64)
+    np.add.at(below, (ray, np.searchsorted(zs, hits[:, 2], side="right")), 1)
+    return (np.cumsum(below, axis=1)[:, :len(zs)] % 2 == 1).reshape(len(xs), len(ys), len(zs))
 
 
 def _surface_distance_at_least(m, points: np.ndarray, distance: float) -> np.ndarray:

@@ -148,17 +148,18 @@ def _item(item: Any, path: str, density: float, base_dir: Path, left: int) -> _I
     inertia = _inertia(item["inertia"], f"{path}.inertia") if "inertia" in item else None
     friction = _friction(item.get("material"), f"{path}.material")
 
+    if count > left:  # every body has a sphere at least
+        _over_budget(path, count, 1)
     gpath = f"{path}.{kind}"
-    max_spheres = max(left, 0) // count
+    max_spheres = left // count
     try:
         params, geometry = _shape(kind, item[kind], gpath, base_dir, max_spheres)
     except body_shapes.ShapeError as exc:
-        _fail(f"{gpath}.{exc.key}", exc.reason)
+        copies = isinstance(exc, body_shapes.SphereBudgetError) and count > 1
+        _fail(f"{gpath}.{exc.key}", exc.reason + (f" for each of {count:,} copies" if copies else ""))
     k = len(geometry.radii)
     if count * k > left:
-        _fail(f"{path}.count" if count > 1 else path,
-              f"{count:,} {'copies' if count > 1 else 'body'} of {k:,} spheres: more spheres (with the "
-              f"particles and the bodies before) than the {limits.MAX_PARTICLES:,} allowed")
+        _over_budget(path, count, k)
     if mass is None:
         mass = _in_range(rho * geometry.volume, path, limits.MASS, "mass (from the density and the volume) ")
     if inertia is None:
@@ -167,6 +168,13 @@ def _item(item: Any, path: str, density: float, base_dir: Path, left: int) -> _I
     shape = BodyShape(kind, params, _frozen(geometry.centers - com), _frozen(geometry.radii), float(mass),
                       _frozen(inertia), _frozen(-com))
     return _Item(shape, count, place, orientation, velocity, angular_velocity, friction)
+
+
+def _over_budget(path: str, count: int, spheres: int):
+    _fail(f"{path}.count" if count > 1 else path,
+          f"{count:,} {'copies' if count > 1 else 'body'} of {'at least ' if spheres == 1 else ''}{spheres:,} "
+          f"sphere{'s' if spheres > 1 else ''}: more spheres (with the particles and the bodies before) "
+          f"than the {limits.MAX_PARTICLES:,} allowed")
 
 
 def _frozen(a: np.ndarray) -> np.ndarray:
@@ -182,8 +190,8 @@ def _shape(kind: str, g: Any, path: str, base_dir: Path, max_spheres: int):
     if kind == "spheres":
         centers, radii = _cluster(g, path)
         if len(radii) > max_spheres:
-            _fail(f"{path}.centers", f"{len(radii):,} spheres, more than the {max_spheres:,} the "
-                                     f"sphere budget leaves")
+            raise body_shapes.SphereBudgetError("centers", f"{len(radii):,} spheres, more than the "
+                                                           f"{max_spheres:,} the sphere budget leaves")
         return ({"centers": centers, "radii": radii}, body_shapes.spheres(centers, radii))
     r = _ranged(g["sphere_radius"], f"{path}.sphere_radius", limits.SPHERE_RADIUS)
     if kind == "box":
