@@ -2,6 +2,7 @@
 an incline, a one-sphere body against a loose particle, resting and stacking, momentum, and the
 contact set against brute force."""
 import math
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -10,6 +11,7 @@ from impetus_ros.physics import quaternions as Q
 from impetus_ros.physics.scene import SceneError
 from impetus_ros.physics.world import World
 
+REPO = Path(__file__).resolve().parents[1]
 DEVICE = "cpu"
 BOX = {"size": [0.10, 0.06, 0.04], "sphere_radius": 0.01}  # three distinct principal moments
 
@@ -264,3 +266,25 @@ def test_teleporting_and_setting_velocities():
         w.set_body_pose(0, [0, 0, 0.1], [0, 0, 0, 0])
     ke = w.stats()
     assert ke["bodies"] == 2 and ke["body_kinetic_energy"] > 0
+
+
+def test_the_control_ball_pushes_a_body():
+    w = world(world={"dt": 5e-4}, material={"stiffness": 1e4, "friction": 0.3, "restitution": 0.3},
+              planes=[{"normal": [0, 0, 1]}], particles=[],
+              bodies=[{"box": BOX, "position": [0.0, 0.0, 0.02], "density": 500}],
+              control_sphere={"position": [-0.15, 0.0, 0.03], "radius": 0.03})
+    w.set_control_sphere([-0.15, 0.0, 0.03], [0.5, 0.0, 0.0])
+    w.step(600)  # 0.3 s: the ball reaches the box at ~0.14 s and pushes it along
+    b = w.body_state()
+    assert b["position"][0][0] > 0.01
+    assert b["velocity"][0][0] > 0.1
+
+
+def test_the_shipped_bodies_scene_drops_its_bodies_into_the_bed():
+    w = World.from_scene(REPO / "config" / "bodies.yaml", device=DEVICE)
+    assert (w.count, w.body_count) == (2560, 28)
+    w.step(600)  # 0.3 s
+    b = w.body_state()
+    assert np.all(np.isfinite(b["position"]))
+    assert np.abs(b["position"][:, :2]).max() < 0.3  # inside the walls
+    assert b["position"][:, 2].min() > 0.0
