@@ -52,7 +52,7 @@ def _msg_type(kind: str):
     return PoseArray
 
 
-def run_subscriber(topic: str, kind: str, seconds: float, expect: int):
+def run_subscriber(topic: str, kind: str, seconds: float, expect: int, also=()):
     import rclpy
     from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
     rclpy.init()
@@ -63,13 +63,19 @@ def run_subscriber(topic: str, kind: str, seconds: float, expect: int):
         now = time.time()
         got["t"].append(now)
         got["n"] += 1
-        if len(data) != expect:
+        if expect and len(data) != expect:
             got["bad"] += 1
         sec, nsec = np.frombuffer(data, "<i4", count=2, offset=4)
         got["lat"].append(now - (int(sec) + 1e-9 * int(np.uint32(nsec))))
 
     qos = QoSProfile(depth=2, reliability=ReliabilityPolicy.RELIABLE, history=HistoryPolicy.KEEP_LAST)
     node.create_subscription(_msg_type(kind), topic, on, qos, raw=True)
+    counts = {}
+    for other in also:  # "topic:kind": subscribed and counted, not timed
+        t, k = other.rsplit(":", 1)
+        counts[t] = 0
+        node.create_subscription(_msg_type(k), t, lambda d, t=t: counts.__setitem__(t, counts[t] + 1),
+                                 qos, raw=True)
     print("READY", flush=True)
     end = None
     while end is None or time.monotonic() < end:
@@ -77,10 +83,12 @@ def run_subscriber(topic: str, kind: str, seconds: float, expect: int):
         if end is None and got["n"]:
             end = time.monotonic() + seconds  # count from the first message on
             got.update(n=0, lat=[], t=[])
+            counts.update({t: 0 for t in counts})
     t = got["t"]
     rate = (len(t) - 1) / (t[-1] - t[0]) if len(t) > 1 else 0.0
     print(json.dumps({"received_hz": rate, "messages": got["n"], "bad_size": got["bad"],
-                      "latency_ms_median": 1e3 * float(np.median(got["lat"])) if got["lat"] else None}),
+                      "latency_ms_median": 1e3 * float(np.median(got["lat"])) if got["lat"] else None,
+                      "also_hz": {t: c / seconds for t, c in counts.items()}}),
           flush=True)
     node.destroy_node()
     rclpy.try_shutdown()
@@ -129,13 +137,18 @@ def run_publisher(topic: str, kind: str, n: int, seconds: float, offered_hz: flo
     rclpy.try_shutdown()
 
 
-def measure(setting_env: dict, kind: str, n: int, seconds: float, offered_hz: float) -> dict:
-    """One publisher and one subscriber process under ``setting_env``."""
+def child_env(setting_env: dict) -> dict:
     env = {k: v for k, v in os.environ.items() if k not in FASTDDS_KEYS}
     env.update(setting_env)
     env.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
     env.setdefault("ROS_DOMAIN_ID", str(150 + os.getpid() % 50))
     env["PYTHONPATH"] = str(REPO) + os.pathsep + env.get("PYTHONPATH", "")
+    return env
+
+
+def measure(setting_env: dict, kind: str, n: int, seconds: float, offered_hz: float) -> dict:
+    """One publisher and one subscriber process under ``setting_env``."""
+    env = child_env(setting_env)
     topic = f"bench/{kind}"
     expect = len(_message(kind, n))
     me = [sys.executable, "-m", "impetus_ros.bench.delivery"]
@@ -163,9 +176,10 @@ def main(argv=None):
     ap.add_argument("--seconds", type=float, default=5.0)
     ap.add_argument("--offered-hz", type=float, default=60.0)
     ap.add_argument("--expect", type=int, default=0)
+    ap.add_argument("--also", nargs="*", default=[], help="more topic:kind to subscribe to")
     args = ap.parse_args(argv)
     if args.role == "subscriber":
-        return run_subscriber(args.topic, args.kind, args.seconds, args.expect)
+        return run_subscriber(args.topic, args.kind, args.seconds, args.expect, args.also)
     if args.role == "publisher":
         return run_publisher(args.topic, args.kind, args.points, args.seconds, args.offered_hz)
     for name, env in SETTINGS.items():

@@ -1,22 +1,34 @@
-"""ROS side: encode+publish cost of a PoseArray (the usual rclpy way vs numpy-built CDR bytes),
-and sim_node's real-time factor on a scene.
+"""ROS output side: what encoding and handing off the big messages costs, how fast they reach a
+subscriber in another process, and sim_node's real-time factor against the bare physics.
 
-    python -m impetus_ros.bench.ros_publish [--sizes 1000 10000 100000 1000000]
-    python -m impetus_ros.bench.ros_publish --rtf config/default.yaml [--device cuda] [--seconds 10]
+    python -m impetus_ros.bench.ros_publish [--device cuda] [--transport profile]
+        [--sizes 1000 10000 100000 1000000]      # rclpy Pose objects vs numpy CDR (in-process)
+        [--encode 100000 1000000]                 # device encode + hand-off vs a memcpy
+        [--delivery 1000000]                      # cloud to another process, per Fast DDS setting
+        [--rtf config/pile_100k.yaml ...]         # node RTF (cloud + poses subscribed at 30 Hz)
+        [--seconds 10] [--no-publish]
 
-A subscriber is attached in the same process, so both ways really serialize and hand the bytes
-to Fast DDS. Results: impetus_ros/bench/results/ros_publish_<device>.md
+--transport sets Fast DDS for this process and its subscriber (default: Fast DDS's defaults;
+profile: config/fastdds_large_data.xml; large_data: FASTDDS_BUILTIN_TRANSPORTS=LARGE_DATA).
+Results: impetus_ros/bench/results/ros_publish_<card>.md, the card named in the file.
 """
 from __future__ import annotations
 
 import argparse
 import os
+import subprocess
+import sys
 import time
 from pathlib import Path
 
 import numpy as np
 
+from . import delivery
+
 RESULTS = Path(__file__).parent / "results"
+TRANSPORTS = {"default": {},
+              "profile": delivery.SETTINGS["config/fastdds_large_data.xml"],
+              "large_data": delivery.SETTINGS["FASTDDS_BUILTIN_TRANSPORTS=LARGE_DATA"]}
 
 
 def publish_cost(sizes, repeats=3):
@@ -55,47 +67,133 @@ def publish_cost(sizes, repeats=3):
     return rows
 
 
-def node_rtf(scene: str, device: str | None, seconds: float):
-    """Real-time factor of sim_node with a subscriber on poses and markers (both encoded)."""
+def _subscriber(topic: str, kind: str, seconds: float, also=()) -> subprocess.Popen:
+    """A subscriber process on the same Fast DDS setting as this one."""
+    env = delivery.child_env({k: os.environ[k] for k in delivery.FASTDDS_KEYS if k in os.environ})
+    env["ROS_DOMAIN_ID"] = os.environ["ROS_DOMAIN_ID"]
+    cmd = [sys.executable, "-m", "impetus_ros.bench.delivery", "--role", "subscriber", "--topic",
+           topic, "--kind", kind, "--seconds", str(seconds)] + (["--also", *also] if also else [])
+    p = subprocess.Popen(cmd, env=env, stdout=subprocess.PIPE, text=True)
+    assert p.stdout.readline().strip() == "READY"
+    return p
+
+
+def _result(p: subprocess.Popen) -> dict:
+    import json
+    out, _ = p.communicate(timeout=120)
+    return json.loads(out.strip().splitlines()[-1])
+
+
+def encode_handoff(sizes, device: str, repeats: int = 20):
+    """Per size and message kind: device encode (main thread), until the bytes are in host memory,
+    the hand-off to Fast DDS (subscriber in another process), and a memcpy of the same bytes."""
     import rclpy
+    import warp as wp
     from geometry_msgs.msg import PoseArray
+    from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
+    from sensor_msgs.msg import PointCloud2
+
+    from impetus_ros.ros.handoff import HandOff
+    from impetus_ros.wire.device_encoder import DeviceEncoder, cloud_layout, pose_layout
+
+    rclpy.init()
+    node = rclpy.create_node("bench_encoder")
+    qos = QoSProfile(depth=2, reliability=ReliabilityPolicy.RELIABLE, history=HistoryPolicy.KEEP_LAST)
+    handoff = HandOff(print)
+    rows = []
+    for kind, msg_type, layout in (("cloud", PointCloud2, cloud_layout()), ("poses", PoseArray, pose_layout())):
+        pub = node.create_publisher(msg_type, f"bench/{kind}", qos)
+        sub = _subscriber(f"bench/{kind}", kind, 3.0)
+        end = time.monotonic() + 20
+        while pub.get_subscription_count() == 0 and time.monotonic() < end:
+            time.sleep(0.05)
+        for n in sizes:
+            rng = np.random.default_rng(0)
+            arrays = {"position": wp.array(rng.normal(size=(n, 3)), dtype=wp.vec3f, device=device),
+                      "velocity": wp.array(rng.normal(size=(n, 3)), dtype=wp.vec3f, device=device),
+                      "orientation": wp.array(np.tile([0, 0, 0, 1.0], (n, 1)), dtype=wp.quatf, device=device),
+                      "radius": wp.full(n, 0.01, dtype=wp.float32, device=device)}
+            enc = DeviceEncoder(layout, device)
+            t_enc, t_ready, t_hand = [], [], []
+            for _ in range(repeats + 2):  # the first two fill both slots' allocations
+                wp.synchronize_device(device)
+                t0 = time.perf_counter()
+                slot = enc.encode((1, 2), "world", arrays, n)
+                t1 = time.perf_counter()
+                while not slot.ready:
+                    pass
+                t2 = time.perf_counter()
+                handoff.submit(kind, pub, slot.view, slot.release)
+                handoff.wait()
+                t_enc.append(t1 - t0)
+                t_ready.append(t2 - t0)
+                t_hand.append(handoff.seconds[kind])
+            nbytes = slot.view.nbytes
+            src = np.frombuffer(bytes(slot.view), np.uint8)
+            dst = np.empty_like(src)
+            t_copy = []
+            for _ in range(repeats):
+                t0 = time.perf_counter()
+                np.copyto(dst, src)
+                t_copy.append(time.perf_counter() - t0)
+            med = lambda v: float(np.median(v[2:] if len(v) > 2 else v))  # noqa: E731
+            row = (kind, n, nbytes, med(t_enc), med(t_ready), med(t_hand), float(np.median(t_copy)))
+            rows.append(row)
+            print(f"{kind} N={n}: {nbytes / 1e6:.1f} MB, encode {row[3] * 1e3:.2f} ms, bytes in host "
+                  f"memory {row[4] * 1e3:.2f} ms, hand-off {row[5] * 1e3:.2f} ms (zero-copy: "
+                  f"{handoff.zero_copy}); memcpy {row[6] * 1e3:.2f} ms", flush=True)
+        _result(sub)
+        node.destroy_publisher(pub)
+    handoff.close()
+    node.destroy_node()
+    rclpy.try_shutdown()
+    return rows
+
+
+def bare_physics_rtf(scene: str, device: str, seconds: float) -> dict:
+    """Simulated seconds per wall second of World.step alone (chunks of 0.1 simulated s)."""
+    from impetus_ros.physics import World
+    w = World.from_scene(scene, device=device)
+    k = max(1, round(0.02 / w.dt))
+    w.step(k)  # compile, warm up
+    t0, s0 = time.perf_counter(), w.time
+    while time.perf_counter() - t0 < seconds:
+        w.step(k)
+    return {"rtf": (w.time - s0) / (time.perf_counter() - t0), "particles": w.count, "dt": w.dt}
+
+
+def node_rtf(scene: str, device: str | None, seconds: float):
+    """sim_node's real-time factor with particles/cloud and particles/poses subscribed (30 Hz) by
+    a subscriber in another process."""
+    import rclpy
     from rclpy.executors import SingleThreadedExecutor
     from rclpy.parameter import Parameter
-    from visualization_msgs.msg import MarkerArray
 
     from impetus_ros.ros.sim_node import SimNode
 
     rclpy.init()
     params = [Parameter("scene", value=scene)] + ([Parameter("device", value=device)] if device else [])
     node = SimNode(parameter_overrides=params)
-    peer = rclpy.create_node("bench_listener")
-    counts = {"poses": 0, "markers": 0}
-    peer.create_subscription(PoseArray, "particles/poses",
-                             lambda m: counts.__setitem__("poses", counts["poses"] + 1), 2, raw=True)
-    peer.create_subscription(MarkerArray, "particles/markers",
-                             lambda m: counts.__setitem__("markers", counts["markers"] + 1), 2, raw=True)
+    sub = _subscriber("particles/cloud", "cloud", seconds, also=["particles/poses:poses"])
     ex = SingleThreadedExecutor()
     ex.add_node(node)
-    ex.add_node(peer)
     end = time.monotonic() + 3.0  # warm-up: kernels compiled, discovery done
     while time.monotonic() < end:
         ex.spin_once(timeout_sec=0.01)
-    t_sim0, t0, c0 = node.sim_time, time.perf_counter(), dict(counts)
-    while time.perf_counter() - t0 < seconds:
+    t_sim0, t0 = node.sim_time, time.perf_counter()
+    while time.perf_counter() - t0 < seconds + 1.0:
         ex.spin_once(timeout_sec=0.01)
     wall = time.perf_counter() - t0
     rtf = (node.sim_time - t_sim0) / wall
+    got = _result(sub)
     w = node.world
-    out = {"scene": scene, "particles": w.count, "device": w.device, "dt": w.dt,
-           "substeps": w.substeps, "rtf": rtf, "wall": wall,
-           "poses_hz": (counts["poses"] - c0["poses"]) / wall,
-           "markers_hz": (counts["markers"] - c0["markers"]) / wall,
-           "step_ms": 1e3 * node.pacer.step_seconds}  # wall per step actually taken
-    print(f"{scene}: {w.count} particles on {w.device}: real-time factor {rtf:.3f} "
-          f"({out['step_ms']:.3f} ms per physics step of {w.dt:g} s), poses {out['poses_hz']:.1f} Hz, "
-          f"markers {out['markers_hz']:.1f} Hz received")
+    out = {"scene": scene, "particles": w.count, "device": w.device, "dt": w.dt, "rtf": rtf,
+           "cloud_hz": got["received_hz"], "poses_hz": got["also_hz"].get("particles/poses", 0.0),
+           "step_ms": 1e3 * node.pacer.step_seconds, "diag": node.outputs.diagnostics()}
+    print(f"{scene}: {w.count} particles on {w.device}: node real-time factor {rtf:.3f}, cloud "
+          f"{out['cloud_hz']:.1f} Hz, poses {out['poses_hz']:.1f} Hz received in another process; "
+          f"{out['diag']}", flush=True)
     ex.shutdown()
-    peer.destroy_node()
     node.destroy_node()
     rclpy.try_shutdown()
     return out
@@ -104,32 +202,68 @@ def node_rtf(scene: str, device: str | None, seconds: float):
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--sizes", type=int, nargs="+", default=[1000, 10_000, 100_000, 1_000_000])
-    ap.add_argument("--rtf", nargs="*", default=None, help="scene files for the real-time factor")
+    ap.add_argument("--no-publish", action="store_true", help="skip the Pose objects vs numpy table")
+    ap.add_argument("--encode", type=int, nargs="*", default=[100_000, 1_000_000])
+    ap.add_argument("--delivery", type=int, nargs="*", default=[1_000_000])
+    ap.add_argument("--rtf", nargs="*", default=[], help="scene files for the node real-time factor")
     ap.add_argument("--device", default=None)
+    ap.add_argument("--transport", choices=list(TRANSPORTS), default="profile",
+                    help="Fast DDS setting for --encode and --rtf (default: the shipped profile)")
     ap.add_argument("--seconds", type=float, default=10.0)
-    ap.add_argument("--no-publish", action="store_true", help="skip the encode+publish table")
     ap.add_argument("--out", type=Path, default=RESULTS)
     args = ap.parse_args(argv)
     os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
+    os.environ.setdefault("ROS_DOMAIN_ID", str(100 + os.getpid() % 50))
+    for k in delivery.FASTDDS_KEYS:
+        os.environ.pop(k, None)
+    os.environ.update(TRANSPORTS[args.transport])  # before rclpy starts Fast DDS
     import warp as wp
     wp.config.quiet = True
     wp.init()
     device = args.device or ("cuda:0" if wp.get_cuda_device_count() else "cpu")
     card = wp.get_device(device).name
-    lines = [f"# ROS publishing and node real-time factor\n\nMeasured {time.strftime('%Y-%m-%d %H:%M')}, "
-             f"physics on **{card}** ({device}); encoding always on the host CPU.\n"]
+    commit = os.environ.get("IMPETUS_COMMIT") or subprocess.run(
+        ["git", "rev-parse", "--short", "HEAD"], capture_output=True, text=True,
+        cwd=Path(__file__).parent).stdout.strip() or "unknown"
+    print(f"device {device}: {card}", flush=True)
+    lines = [f"# ROS output side\n\nMeasured {time.strftime('%Y-%m-%d %H:%M')} at {commit}, "
+             f"**{card}** ({device}); Fast DDS setting for encode/RTF: {args.transport}.\n"]
     if not args.no_publish:
         rows = publish_cost(args.sizes)
         lines += ["| poses | rclpy Pose objects + publish | numpy CDR bytes + publish | ratio |",
                   "|---:|---:|---:|---:|"]
         lines += [f"| {n} | {a * 1e3:.2f} ms | {b * 1e3:.2f} ms | {a / b:.0f}x |" for n, a, b in rows]
+    if args.encode:
+        rows = encode_handoff(args.encode, device)
+        lines += ["", f"Encode on {card} + hand-off to Fast DDS (subscriber in another process), "
+                      "median; memcpy: numpy copy of the same bytes in host memory.", "",
+                  "| message | N | MB | encode (main thread) | bytes in host memory | hand-off | "
+                  "encode + hand-off | memcpy | ratio to memcpy |", "|---|---:|---:|---:|---:|---:|---:|---:|---:|"]
+        for kind, n, nb, enc, ready, hand, cp in rows:
+            lines.append(f"| {kind} | {n} | {nb / 1e6:.1f} | {enc * 1e3:.2f} ms | {ready * 1e3:.2f} ms | "
+                         f"{hand * 1e3:.2f} ms | {(ready + hand) * 1e3:.2f} ms | {cp * 1e3:.2f} ms | "
+                         f"{(ready + hand) / cp:.2f} |")
+    for n in args.delivery:
+        lines += ["", f"PointCloud2 of {n} points to a subscriber in another process (offered at "
+                      "60 Hz, reliable, keep last 2; Python subscriber, raw bytes):", "",
+                  "| Fast DDS setting | received Hz | median latency | hand-off (median) | wrong sizes |",
+                  "|---|---:|---:|---:|---:|"]
+        for name, env in delivery.SETTINGS.items():
+            r = delivery.measure(env, "cloud", n, min(args.seconds, 5.0), 60.0)
+            print(f"{name}: {r}", flush=True)
+            lines.append(f"| {name} | {r['received_hz']:.1f} | {r['latency_ms_median']:.0f} ms | "
+                         f"{r['handoff_ms_median']:.1f} ms | {r['bad_size']} |")
     if args.rtf:
-        lines += ["", "| scene | particles | device | dt | real-time factor | ms per physics step | "
-                      "poses Hz | markers Hz |", "|---|---:|---|---:|---:|---:|---:|---:|"]
+        lines += ["", "Node real-time factor, particles/cloud + particles/poses subscribed at 30 Hz "
+                      "by another process, against World.step alone on the same scene:", "",
+                  "| scene | particles | dt | bare physics RTF | node RTF | node / min(bare, 1) | "
+                  "cloud Hz | poses Hz |", "|---|---:|---:|---:|---:|---:|---:|---:|"]
         for scene in args.rtf:
+            bare = bare_physics_rtf(scene, device, args.seconds)
             r = node_rtf(scene, device, args.seconds)
-            lines.append(f"| {Path(scene).name} | {r['particles']} | {card} | {r['dt']:g} | "
-                         f"{r['rtf']:.3f} | {r['step_ms']:.3f} | {r['poses_hz']:.1f} | {r['markers_hz']:.1f} |")
+            lines.append(f"| {Path(scene).name} | {r['particles']} | {r['dt']:g} | {bare['rtf']:.3f} | "
+                         f"{r['rtf']:.3f} | {r['rtf'] / min(bare['rtf'], 1.0):.2f} | "
+                         f"{r['cloud_hz']:.1f} | {r['poses_hz']:.1f} |")
     tag = "cpu" if device == "cpu" else card.replace(" ", "_")
     args.out.mkdir(parents=True, exist_ok=True)
     path = args.out / f"ros_publish_{tag}.md"
