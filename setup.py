@@ -17,6 +17,7 @@ setup(
         ("share/" + package_name + "/launch", glob("launch/*.launch.py")),
     ],
     install_requires=["setuptools"],
+    extras_require={"foxglove": ["foxglove-sdk==0.30.3"]},
     zip_safe=False,
     maintainer="impetus_ros developers",
     maintainer_email="dev@impetus-ros.invalid",
@@ -29,6 +30,7 @@ setup(
             "impetus-record = impetus_ros.bag.recorder:main",
             "impetus-bag = impetus_ros.bag.inspect:main",
             "impetus-sim = impetus_ros.physics.cli:main",
+            "impetus-foxglove = impetus_ros.foxglove.cli:main",
         ],
     },
 )
