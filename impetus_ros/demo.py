@@ -32,12 +32,12 @@ def stop(proc: subprocess.Popen, name: str, timeout: float = 30.0) -> int:
 
 
 def render_movies(bag: Path, out: Path) -> None:
-    """The run as a movie (640x360 at 30 fps renders in seconds on a CPU), a small GIF, a still."""
+    """The run as a movie (640x360 at 30 fps: seconds on a CPU), a 480x270 GIF and a still."""
     import imageio.v3 as iio
 
     from impetus_ros.bag import render
 
-    for name, fps, size in (("demo.mp4", 30.0, (640, 360)), ("demo.gif", 10.0, (320, 180))):
+    for name, fps, size in (("demo.mp4", 30.0, (640, 360)), ("demo.gif", 10.0, (480, 270))):
         start = time.perf_counter()
         path, frames, _ = render.render_bag(bag, out / name, fps=fps, size=size)
         print(f"==> wrote {path}: {frames} frames {size[0]}x{size[1]} in "

@@ -113,7 +113,7 @@ class FoxgloveClient:
 @pytest.fixture(scope="module")
 def live():
     import warp as wp
-    wp.config.quiet = True
+    wp.config.log_level = wp.LOG_WARNING
     from impetus_ros.foxglove.live import LiveView
     from impetus_ros.physics import World
     world = World.from_scene(SCENE, device="cpu")

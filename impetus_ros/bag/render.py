@@ -244,7 +244,7 @@ def render_bag(bag: Path, out: Path | None = None, fps: float = 30.0, size=(1280
     if color not in ("speed", "body"):
         raise BagError(f"--color {color!r}: must be speed or body")
     import warp as wp
-    wp.config.quiet = True  # no banner before the progress bar
+    wp.config.log_level = wp.LOG_WARNING  # no banner before the progress bar
     from impetus_ros.render.movie import MovieWriter, check_size  # imageio and Warp: only here
     from impetus_ros.render.renderer import Renderer
 

@@ -25,7 +25,7 @@ def main(argv=None) -> int:
     ap.add_argument("--frame-id", default="world")
     args = ap.parse_args(argv)
     import warp as wp
-    wp.config.quiet = True  # before the physics package initialises Warp
+    wp.config.log_level = wp.LOG_WARNING  # no banner; set before the physics initialises Warp
     try:
         from .live import LiveView, wait_forever
     except ImportError as exc:
