@@ -52,6 +52,7 @@ def make_body_kernels(precision: str):
         reach: wp.array(dtype=scalar), first_sphere: wp.array(dtype=wp.int32),
         force: wp.array(dtype=vec3), torque: wp.array(dtype=vec3),
         touching_now: wp.array(dtype=wp.int32), touching: wp.array(dtype=wp.int32),
+        axes_inv: wp.array(dtype=quat), q_scene: wp.array(dtype=quat),
         gravity: vec3, dt: scalar, step_index: int,
         bad: wp.array(dtype=wp.int32), travel: wp.array(dtype=scalar),
     ):
@@ -101,6 +102,7 @@ def make_body_kernels(precision: str):
         v[b] = v_new
         w[b] = w_new
         momentum[b] = lw
+        q_scene[b] = q_new * axes_inv[b]  # the scene's body frame, for output
         # the fastest sphere centre's step length: what the speed-based substeps follow
         wp.atomic_max(travel, 0, (wp.length(v_new) + wp.length(w_new) * reach[b]) * dt)
 
@@ -111,7 +113,8 @@ def make_body_kernels(precision: str):
         offset: wp.array(dtype=vec3), first: int, inv_mass: wp.array(dtype=scalar),
         touching: wp.array(dtype=wp.int32), spin: wp.array(dtype=scalar),
         x_out: wp.array(dtype=vec3), v_out: wp.array(dtype=vec3), w_out: wp.array(dtype=vec3),
-        q_out: wp.array(dtype=quat), inv_mass_t: wp.array(dtype=scalar),
+        q_out: wp.array(dtype=quat), inv_mass_out: wp.array(dtype=scalar),
+        inv_mass_t: wp.array(dtype=scalar),
     ):
         s = wp.tid()
         b = sphere_body[s]
@@ -123,8 +126,12 @@ def make_body_kernels(precision: str):
         v_out[i] = v[b] + wp.cross(wb, arm)  # the rigid velocity field at the sphere's centre
         w_out[i] = wb
         q_out[i] = qb
-        # Friction's stick limit: the spheres that touched last step share the body's mass (so
-        # together they stop its slip in one step), plus the turn about the sphere's own centre.
-        inv_mass_t[i] = scalar(wp.max(touching[b], 1)) * inv_mass[b] + spin[s]
+        # The spheres that touched last step share the body's mass: each contact is damped (and
+        # its hard core bounces) for its share of the load, so a flat impact keeps the
+        # restitution; and friction's stick limit, plus the turn about the sphere's own centre,
+        # together stops the body's slip in one step.
+        im = scalar(wp.max(touching[b], 1)) * inv_mass[b]
+        inv_mass_out[i] = im
+        inv_mass_t[i] = im + spin[s]
 
     return integrate_bodies, place_body_spheres

@@ -3,10 +3,10 @@ offsets), their state (one buffer: each body is read and written by its own thre
 the two passes that move them (see body_kernels).
 
 A body's spheres are particles of the world's particle arrays, after the loose particles
-(indices ``first`` .. ``first + sphere_count``). Each sphere carries an equal share of the body's
-mass, M / K (Harada): that is the mass its contacts are damped and limited with, and the mass
-the stable step is chosen for. Its inertia is that of a solid sphere of the share, so a body of
-one sphere is exactly a loose particle.
+(indices ``first`` .. ``first + sphere_count``). A contact of a body sphere is damped and
+limited for the body's mass shared among the spheres that touched something last step
+(M / K_c, written by ``place``); the stable step is chosen for the smallest share, M / K, when
+all K spheres touch. A body of one sphere is exactly a loose particle.
 
 Inside, a body is kept in its principal frame: ``orientation`` here is the scene's orientation
 times the rotation from the principal axes to the scene's body axes. ``state()`` and the
@@ -88,6 +88,8 @@ class RigidBodies:
         self.momentum = wp.zeros(b, dtype=vec3, device=device)  # angular, world frame
         self._touching_now = wp.zeros(b, dtype=wp.int32, device=device)
         self._touching = wp.zeros(b, dtype=wp.int32, device=device)
+        self._axes_inv = arr(quat.conjugate(self._q_axes), self._quat)
+        self.q_scene = wp.zeros(b, dtype=self._quat, device=device)  # orientation in the scene's frame
         self.force = wp.zeros(b, dtype=vec3, device=device)
         self.torque = wp.zeros(b, dtype=vec3, device=device)
         self._initial = bodies
@@ -99,16 +101,16 @@ class RigidBodies:
         wp.launch(self._integrate, dim=self.count, device=self.device, inputs=[
             self.x, self.q, self.v, self.w, self.momentum, self._inv_mass, self._moments_d,
             self._isotropic, self._reach, self._first_sphere, self.force, self.torque,
-            self._touching_now, self._touching, self._vec3(*gravity), S(dt), step_index, bad,
-            travel])
+            self._touching_now, self._touching, self._axes_inv, self.q_scene, self._vec3(*gravity),
+            S(dt), step_index, bad, travel])
 
-    def place(self, state, inv_mass_t: wp.array):
+    def place(self, state, inv_mass: wp.array, inv_mass_t: wp.array):
         """Write the spheres' positions and velocities into a state buffer (its x, v, w, q), and
-        their friction masses into the world's ``inv_mass_t``."""
+        their contact masses into the world's ``inv_mass`` and ``inv_mass_t``."""
         wp.launch(self._place, dim=self.sphere_count, device=self.device, inputs=[
             self.x, self.q, self.v, self.w, self._sphere_body, self._offset, self.first,
             self._inv_mass, self._touching, self._spin, state.x, state.v, state.w, state.q,
-            inv_mass_t])
+            inv_mass, inv_mass_t])
 
     def step_kernel_args(self) -> dict:
         """The step kernel's body arguments: which body each sphere is of, where the bodies'
@@ -133,15 +135,13 @@ class RigidBodies:
         w = np.asarray(angular_velocity, dtype=np.float64)
         self.x.assign(np.asarray(position, dtype=dt))
         self.q.assign(q.astype(dt))
+        self.q_scene.assign(np.asarray(orientation, dtype=dt))
         self.v.assign(np.asarray(velocity, dtype=dt))
         self.w.assign(w.astype(dt))
         self.momentum.assign(quat.rotate(q, self._moments * quat.rotate(quat.conjugate(q), w)).astype(dt))
 
     def state(self) -> dict[str, np.ndarray]:
-        q_int = self.q.numpy().astype(np.float64)
-        q = quat.multiply(q_int, quat.conjugate(self._q_axes))
-        q *= np.where(q[:, 3:] < 0, -1.0, 1.0)  # one sign (w >= 0) for a stable output
-        return {"position": self.x.numpy().copy(), "orientation": q.astype(self._np),
+        return {"position": self.x.numpy().copy(), "orientation": self.q_scene.numpy().copy(),
                 "velocity": self.v.numpy().copy(), "angular_velocity": self.w.numpy().copy(),
                 "mass": self.mass.copy(), "inertia": self.inertia.copy()}
 

@@ -349,7 +349,7 @@ class World:
         loose(self._a.q).assign(s.orientation.astype(np_dtype))
         if self.bodies is not None:
             self.bodies.reset()
-            self.bodies.place(self._a, self._inv_mass_t)
+            self.bodies.place(self._a, self._inv_mass, self._inv_mass_t)
         # every particle starts released; the dry run below keeps that where an initial overlap holds
         # more spring energy than RELEASE_END of the cap (an overlap no approach made)
         self._a.ncontact.fill_(int(RELEASE_BIT))
@@ -454,7 +454,7 @@ class World:
             return
         if self.bodies is not None:
             self.bodies.integrate(self.gravity, dt, self._step_index, self._bad, self._travel)
-            self.bodies.place(self._b, self._inv_mass_t)
+            self.bodies.place(self._b, self._inv_mass, self._inv_mass_t)
         self._a, self._b = self._b, self._a
         self.time += dt
         if self.ball_position is not None:
@@ -619,6 +619,19 @@ class World:
                     "angular_velocity": z(0, 3), "mass": np.zeros(0), "inertia": np.zeros((0, 3, 3))}
         return self.bodies.state()
 
+    @property
+    def body_shapes(self) -> tuple:
+        """Each body's shape (scene_bodies.BodyShape: kind, params, spheres, mass, inertia)."""
+        return self.bodies.shapes if self.bodies is not None else ()
+
+    def body_device_arrays(self) -> dict[str, wp.array]:
+        """The bodies' current ``position`` (centre of mass) and ``orientation`` (x y z w, the
+        scene's body frame) as device arrays (no copy), for encoders that run on the device;
+        empty dict without bodies. Valid until the next step."""
+        if self.bodies is None:
+            return {}
+        return {"position": self.bodies.x, "orientation": self.bodies.q_scene}
+
     def body_spheres(self) -> dict[str, np.ndarray]:
         """Where the bodies' spheres are now: ``position`` (S, 3), ``radius`` (S,), ``body``
         (S,) index of the body each belongs to. In the order ``contact_pairs`` numbers them
@@ -651,7 +664,7 @@ class World:
                 raise ValueError(f"body orientation must be a finite non-zero quaternion, got {q.tolist()}")
             q = q / norm
         self.bodies.set_state(b, position=p, orientation=q)
-        self.bodies.place(self._a, self._inv_mass_t)
+        self.bodies.place(self._a, self._inv_mass, self._inv_mass_t)
 
     def set_body_velocity(self, index: int, velocity, angular_velocity=None):
         """Set body ``index``'s linear (and angular, world frame; None: keep) velocity."""
@@ -667,7 +680,7 @@ class World:
                 raise ValueError(f"body angular velocity must be finite, got {w.tolist()}")
             limits.ANGULAR_SPEED.check(float(np.linalg.norm(w)), "body angular speed")
         self.bodies.set_state(b, velocity=v, angular_velocity=w)
-        self.bodies.place(self._a, self._inv_mass_t)
+        self.bodies.place(self._a, self._inv_mass, self._inv_mass_t)
         self._max_speed = max(self._max_speed, self.bodies.max_speed())
 
     def body_angular_momentum(self) -> np.ndarray:
