@@ -141,7 +141,7 @@ def test_metadata_without_data_or_with_broken_yaml_is_one_line(tmp_path, capsys)
 def test_plot_of_a_bag_without_poses_says_so(sample, tmp_path, capsys):
     bag, _ = sample  # /blob and /clock only: no message may be decoded as a PoseArray
     rc, _, err = run_cli(main, ["plot", bag, "--out", str(tmp_path)], capsys)
-    one_error_line(rc, err, "no /particles/poses messages to plot")
+    one_error_line(rc, err, "no /particles/poses or /particles/cloud messages to plot")
 
 
 def test_plot_refuses_times_no_pose_is_near_and_an_out_that_is_a_file(tmp_path, capsys):

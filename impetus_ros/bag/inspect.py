@@ -28,6 +28,7 @@ from .recorder import TYPESTORE
 from .reindex import reindex
 
 POSES = "/particles/poses"
+BODIES = "/bodies/poses"
 CLOUD = "/particles/cloud"
 DIAGNOSTICS = "/diagnostics"
 
@@ -77,11 +78,12 @@ def info(bag: Path) -> str:
     return "\n".join(lines)
 
 
-def read_poses(bag: Path):
-    """[(sim time s, positions (N,3))] from the PoseArray topic, in stamp order."""
+def read_poses(bag: Path, topic: str = POSES):
+    """[(sim time s, positions (N,3))] from a PoseArray topic (the particles', or BODIES: the
+    rigid bodies' centres of mass), in stamp order."""
     out = []
     with opened(bag) as r:
-        conns = [c for c in r.connections if c.topic == POSES]
+        conns = [c for c in r.connections if c.topic == topic]
         # an empty list means every connection to rosbags: no topic, no messages
         for _, _, raw in (r.messages(connections=conns) if conns else ()):
             (sec, nsec), _, x, _ = decode_pose_array(raw)
@@ -150,8 +152,11 @@ def plot(bag: Path, times=None, out_dir: Path | None = None) -> list[Path]:
                              layout="constrained")
     lo = np.min([p[1].min(axis=0) for p in poses], axis=0)
     hi = np.max([p[1].max(axis=0) for p in poses], axis=0)
+    bodies = read_poses(bag, BODIES)
+    t_bodies = np.array([b[0] for b in bodies])
     for col, i in enumerate(idx):
         t, x = poses[i]
+        body_x = bodies[int(np.argmin(np.abs(t_bodies - t)))][1] if bodies else np.zeros((0, 3))
         if clouds:
             speed = clouds[i][2]
         elif i > 0 and len(poses[i - 1][1]) == len(x) and t > poses[i - 1][0]:
@@ -162,6 +167,11 @@ def plot(bag: Path, times=None, out_dir: Path | None = None) -> list[Path]:
             ax = axes[row][col]
             sc = ax.scatter(x[:, a], x[:, b], c=speed, s=3, cmap="viridis", vmin=0,
                             vmax=max(float(np.percentile(speed, 99)), 1e-3))
+            if len(body_x):  # rigid bodies' centres of mass, in their own colour over the grains
+                ax.scatter(body_x[:, a], body_x[:, b], s=40, marker="s", facecolors="none",
+                           edgecolors="tab:red", linewidths=1.2, label="rigid bodies")
+                if col == 0 and row == 0:
+                    ax.legend(loc="upper right", fontsize=7)
             ax.set_xlim(lo[a], hi[a])
             ax.set_ylim(lo[b], hi[b])
             ax.set_aspect("equal")

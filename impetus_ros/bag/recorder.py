@@ -1,6 +1,6 @@
 """impetus-record: record topics raw into a rosbag2 bag (metadata.yaml v9 + MCAP, cdr).
 
-    impetus-record -o output/bag                  # the node's topics (poses, cloud, markers, clock, diagnostics)
+    impetus-record -o output/bag                  # the node's topics (poses, cloud, markers, body poses, clock, diagnostics)
     impetus-record -o run --topics /clock particles/poses --duration 10
 
 Like `ros2 bag record`: it subscribes to serialized messages (no decode), with the QoS the
@@ -27,7 +27,8 @@ from rosbags.typesys import Stores, get_typestore
 
 from .writer import BagWriter
 
-DEFAULT_TOPICS = ("particles/poses", "particles/cloud", "particles/markers", "/clock", "/diagnostics")
+DEFAULT_TOPICS = ("particles/poses", "particles/cloud", "particles/markers", "bodies/poses", "/clock",
+                  "/diagnostics")
 TYPESTORE = get_typestore(Stores.ROS2_JAZZY)
 
 

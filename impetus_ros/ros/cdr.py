@@ -77,21 +77,25 @@ def _marker(w: CdrWriter, stamp, frame_id: str, ns: str, mid: int, mtype: int, a
 
 def marker_array(stamp: tuple[int, int], frame_id: str, positions: np.ndarray, diameter: float,
                  colors: np.ndarray, ball: tuple[np.ndarray, float] | None,
-                 planes: np.ndarray, plane_size: float = 2.0) -> bytes:
+                 planes: np.ndarray, plane_size: float = 2.0, bodies=()) -> bytes:
     return marker_array_writer(stamp, frame_id, positions, diameter, colors, ball, planes,
-                               plane_size).getvalue()
+                               plane_size, bodies).getvalue()
 
 
 def marker_array_writer(stamp, frame_id, positions, diameter, colors, ball, planes,
-                        plane_size: float = 2.0) -> CdrWriter:
-    """DELETEALL, one SPHERE_LIST of the particles (per-particle RGBA), the control sphere
-    (SPHERE), one thin CUBE per plane (centred at the plane's point nearest the origin)."""
-    markers = 2 + (ball is not None) + len(planes)
+                        plane_size: float = 2.0, bodies=()) -> CdrWriter:
+    """DELETEALL, one SPHERE_LIST of the particles (per-particle RGBA), the rigid bodies (namespace
+    "bodies", id = body index; body_markers.BodyMarker each), the control sphere (SPHERE), one
+    thin CUBE per plane (centred at the plane's point nearest the origin)."""
+    markers = 2 + len(bodies) + (ball is not None) + len(planes)
     w = CdrWriter()
     w.u32(markers)
     _marker(w, stamp, frame_id, "", 0, 0, DELETEALL)
     _marker(w, stamp, frame_id, "particles", 0, SPHERE_LIST, ADD,
             scale=(diameter, diameter, diameter), points=positions, colors=colors)
+    for i, b in enumerate(bodies):
+        _marker(w, stamp, frame_id, "bodies", i, b.mtype, ADD, pose=b.pose, scale=b.scale,
+                color=b.color, points=b.points)
     if ball is not None:
         (bx, by, bz), r = ball
         _marker(w, stamp, frame_id, "control_sphere", 0, SPHERE, ADD, pose=(bx, by, bz, 0, 0, 0, 1),

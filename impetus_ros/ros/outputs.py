@@ -1,5 +1,6 @@
 """sim_node's publishing side: particles/poses, particles/cloud (encoded on the simulation's
-device), particles/markers (a stride-decimated SPHERE_LIST, encoded on the host).
+device), particles/markers (a stride-decimated SPHERE_LIST and the rigid bodies, encoded on the host),
+and bodies/poses (the rigid bodies' centre-of-mass poses, when the scene has bodies).
 
 The big messages take three steps, none of which waits for the physics:
 1. ``publish`` (publish timer): a Warp kernel writes the message rows from the world's device
@@ -30,6 +31,7 @@ from impetus_ros.wire.device_encoder import (DeviceEncoder, Layout, Slot, cloud_
                                              marker_points, pose_layout)
 
 from . import cdr
+from .body_markers import body_markers
 from .handoff import HandOff
 
 # Above this many particles markers are off unless asked for: RViz draws a SPHERE_LIST of tens of
@@ -70,6 +72,8 @@ class Outputs:
         self.add_stream("poses", PoseArray, "particles/poses", pose_layout(), self._particles)
         self.add_stream("cloud", PointCloud2, "particles/cloud", cloud_layout(cloud_radius),
                         self._particles)
+        if world.body_count:  # centre-of-mass poses of the rigid bodies, x y z w in frame_id
+            self.add_stream("bodies", PoseArray, "bodies/poses", pose_layout(), self._bodies)
         self.pub_markers = node.create_publisher(MarkerArray, "particles/markers", self.qos)
         # Fixed per scene: SPHERE_LIST has one scale for all (the median diameter), and the planes.
         self.marker_diameter = 2.0 * float(np.median(world.radius)) if world.count else 0.0
@@ -85,6 +89,9 @@ class Outputs:
     def _particles(self):
         w = self.world
         return (w.device_arrays() if w.count else {}), w.count
+
+    def _bodies(self):
+        return self.world.body_device_arrays(), self.world.body_count
 
     @property
     def publishers(self) -> dict:
@@ -135,7 +142,9 @@ class Outputs:
         else:
             points, colors = np.zeros((0, 3)), np.zeros((0, 4), np.float32)
         ball = (w.ball_position, w.control_sphere_radius) if w.has_control_sphere else None
-        return cdr.marker_array(stamp, frame_id, points, self.marker_diameter, colors, ball, w.planes)
+        bodies = body_markers(w.body_shapes, w.body_state(), w.body_spheres()) if w.body_count else ()
+        return cdr.marker_array(stamp, frame_id, points, self.marker_diameter, colors, ball,
+                                w.planes, bodies=bodies)
 
     def diagnostics(self) -> dict:
         """For /diagnostics: how the big messages go out and what each last cost."""

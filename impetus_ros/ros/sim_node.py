@@ -271,6 +271,7 @@ class SimNode(Node):
             "dropped_particles": st["dropped_particles"],
             "max_penetration": f"{st['max_penetration']:.6g}",
             "kinetic_energy": f"{st['kinetic_energy']:.6g}",
+            "bodies": st["bodies"], "body_kinetic_energy": f"{st['body_kinetic_energy']:.6g}",
             "stages": " -> ".join(w.stages),
             "rejected_poses": ", ".join(f"{k}: {n}" for k, n in sorted(self.reject.counts.items())),
             **self.outputs.diagnostics(),
