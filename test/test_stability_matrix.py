@@ -13,7 +13,7 @@ def rows():
 
 
 def test_every_case_is_finite_or_stopped_with_a_message(rows):
-    assert len(rows) == 18
+    assert len(rows) == 20
     for r in rows.values():
         assert r.finite or r.action.startswith("stopped: non-finite particle state at step"), r
 
@@ -28,6 +28,16 @@ def test_nothing_tunnels(rows):
     # 1000 m/s at dt 2e-4 is 10 radii per step: the world substeps to half a radius per substep
     m = re.search(r"substepped x1\.\.(\d+)", rows["impact 1000 m/s on the floor plane"].action)
     assert m and int(m.group(1)) >= 20
+
+
+def test_rigid_bodies_neither_tunnel_nor_lose_their_restitution(rows):
+    heavy = rows["rigid body 1e3x a grain's mass on the pile"]
+    impact = rows["rigid body at 100 m/s onto the pile and floor"]
+    for r in (heavy, impact):
+        assert r.finite and "no tunnelling (body above the floor)" in r.action, r
+        assert r.energy_growth <= 1e-3 * r.e0, r
+    # a flat impact: each touching sphere is damped for its share of the body's load
+    assert impact.rebound == pytest.approx(0.3, rel=0.15), impact
 
 
 def test_step_size_limits(rows):

@@ -1,6 +1,6 @@
 """Error against run time: what each configuration's speed buys in accuracy.
 
-    python -m impetus_ros.bench.accuracy [--device cuda] [--quick] [--skip-piles]
+    python -m impetus_ros.bench.accuracy [--device cuda] [--quick] [--skip-piles] [--only a,b]
 
 Analytic scenes (error against theory):
   rebound   sphere on a plane at 0.5, 2, 5 m/s: |e_measured / e - 1|, worst speed
@@ -8,6 +8,10 @@ Analytic scenes (error against theory):
   roll      sliding to rolling: max(|v_end / (5/7 v0) - 1|, |t_roll / (2 v0 / (7 mu g)) - 1|)
   oblique   plane impacts at 20..70 deg from the normal: rebound tangential velocity and spin
             against rigid-body impact theory with Coulomb friction, worst angle, relative to |v|
+  incline   a rigid box (4x3x2 spheres) sliding down a 30 deg plane, mu 0.3:
+            |a / g (sin - mu cos) - 1| (dem only: the impulse solver refuses bodies)
+  tumble    a free box spun near its intermediate axis for 10 s (it flips): worst of the
+            relative drifts of angular momentum and kinetic energy
 Many-particle scenes (error against a float64 reference run at a quarter of the smallest dt):
   dense_pile (10,648 spheres) and default (2,560): top-surface height profile (8x8 bins, 90th
   percentile of particle tops per bin; RMS difference in radii),
@@ -130,6 +134,46 @@ def oblique(cfg):
     return wall, {"error": worst}
 
 
+# ---- rigid bodies -----------------------------------------------------------------------------
+BOX = {"size": [0.10, 0.06, 0.04], "sphere_radius": 0.01}
+
+
+def incline(cfg):
+    th, mu = math.radians(30.0), 0.3
+    n = [math.sin(th), 0.0, math.cos(th)]
+    down = np.array([math.cos(th), 0.0, -math.sin(th)])
+    make = lambda: World.from_scene({  # noqa: E731
+        "world": {"dt": cfg["dt"], "precision": cfg["precision"]},
+        "material": {"stiffness": 1e4, "friction": mu, "restitution": 0.3},
+        "collisions": {"particles": False}, "planes": [{"normal": n}], "particles": [],
+        "bodies": [{"box": BOX, "position": (np.array(n) * 0.0199).tolist(), "density": 500,
+                    "orientation": [0.0, math.sin(th / 2), 0.0, math.cos(th / 2)]}]},
+        device=cfg["device"])
+    ts, ss = [], []
+
+    def sample(w):
+        if w.time > 0.2:  # settled onto the plane
+            ts.append(w.time)
+            ss.append(float(w.body_state()["position"][0] @ down))
+    wall, _ = timed_run(make, 1.2, sample, 0.05)
+    a = 2.0 * np.polyfit(ts, ss, 2)[0]
+    return wall, {"error": abs(a / (G * (math.sin(th) - mu * math.cos(th))) - 1)}
+
+
+def tumble(cfg):
+    make = lambda: World.from_scene({  # noqa: E731
+        "world": {"dt": cfg["dt"], "precision": cfg["precision"], "gravity": [0, 0, 0]},
+        "material": {"stiffness": 1e3}, "collisions": {"particles": False}, "particles": [],
+        "bodies": [{"box": BOX, "position": [0, 0, 0], "density": 500,
+                    "angular_velocity": [0.05, 5.0, 0.05]}]}, device=cfg["device"])
+    w0 = make()
+    L0, E0 = w0.body_angular_momentum()[0], w0.stats()["body_kinetic_energy"]
+    wall, w = timed_run(make, 10.0)
+    dL = float(np.linalg.norm(w.body_angular_momentum()[0] - L0) / np.linalg.norm(L0))
+    dE = abs(w.stats()["body_kinetic_energy"] / E0 - 1)
+    return wall, {"error": max(dL, dE), "momentum_error": dL, "energy_error": dE}
+
+
 # ---- many-particle scenes ---------------------------------------------------------------------
 def pile_metrics(w, ke_history):
     s = w.state()
@@ -193,6 +237,9 @@ def main(argv=None):
     ap.add_argument("--device", default=None)
     ap.add_argument("--quick", action="store_true", help="fewer step sizes, shorter piles")
     ap.add_argument("--skip-piles", action="store_true")
+    ap.add_argument("--only", default=None,
+                    help="comma-separated scenes to re-measure; the other rows of the stored "
+                         "results for this device are kept")
     ap.add_argument("--pile-time", type=float, default=None, help="simulated seconds per pile run")
     ap.add_argument("--out", type=Path, default=RESULTS)
     ap.add_argument("--from-json", type=Path, default=None,
@@ -207,7 +254,12 @@ def main(argv=None):
     wp.init()
     device = args.device or ("cuda:0" if wp.get_cuda_device_count() else "cpu")
     card = wp.get_device(device).name
+    only = set(args.only.split(",")) if args.only else None
+    tag = "cpu" if device == "cpu" else card.replace(" ", "_")
     rows = []
+    stored = args.out / f"accuracy_{tag}.json"
+    if only and stored.exists():
+        rows = [r for r in json.loads(stored.read_text())["rows"] if r["scene"] not in only]
 
     def record(scene, cfg, dt, wall, errs):
         row = {"scene": scene, "solver": cfg["solver"], "grid": cfg.get("grid", "-"),
@@ -218,17 +270,24 @@ def main(argv=None):
               f"wall/sim-s={wall:9.3g}  error={errs['error']:.3g}", flush=True)
 
     dts = [2e-4, 1e-4, 3e-5, 1e-5] if not args.quick else [1e-4, 1e-5]
+    body_dts = [1e-3, 5e-4, 2e-4, 1e-4] if not args.quick else [1e-3, 2e-4]
     for name, fn, uses_grid in (("rebound", rebound, False), ("pair", pair, True),
-                                ("roll", roll, False), ("oblique", oblique, False)):
+                                ("roll", roll, False), ("oblique", oblique, False),
+                                ("incline", incline, False), ("tumble", tumble, False)):
+        if only and name not in only:
+            continue
+        bodies = name in ("incline", "tumble")
         for cfg in configs(device, grids=uses_grid):
-            for dt in dts:
+            if bodies and cfg["solver"] != "dem":
+                continue
+            for dt in (body_dts if bodies else dts):
                 c = {**cfg, "dt": dt}
                 if not uses_grid:
                     c.pop("grid")
                 wall, errs = fn(c)
                 record(name, cfg if uses_grid else {**cfg, "grid": "-"}, dt, wall, errs)
 
-    if not args.skip_piles:
+    if not args.skip_piles and not only:
         pile_time = args.pile_time or (0.3 if args.quick else 0.8)
         for scene_name, dts_pile in (("dense_pile", [4e-4, 2e-4, 1e-4]), ("default", [1e-3, 5e-4, 2.5e-4])):
             f = REPO / "config" / f"{scene_name}.yaml"
@@ -244,7 +303,6 @@ def main(argv=None):
                     wall, m = run_pile(f, cfg, pile_time, dt)
                     record(scene_name, cfg, dt, wall, compare(m, ref, r_mean))
 
-    tag = "cpu" if device == "cpu" else card.replace(" ", "_")
     write(rows, args.out, tag, card, device)
 
 

@@ -18,7 +18,7 @@ from pathlib import Path
 
 import numpy as np
 
-from impetus_ros.physics import NonFiniteStateError, SceneError, World
+from impetus_ros.physics import SceneError, SimulationFault, World
 from impetus_ros.physics.contact_law import critical_dt, damping_for_restitution
 
 RESULTS = Path(__file__).parent / "results"
@@ -110,11 +110,11 @@ def _run_case(name, scene, steps, device, drive=None, check=None) -> Row:
             pen = max(pen, st["max_penetration"] / r_min)
             dropped = max(dropped, st["dropped_particles"])
             top = max(top, st["max_speed"])
-    except NonFiniteStateError as exc:
+    except SimulationFault as exc:
         return Row(name, False, growth, pen, dropped, f"stopped: {exc}", time.perf_counter() - t0)
     action = (f"substepped x{min(substeps)}" + (f"..{max(substeps)}" if len(substeps) > 1 else "")
               if max(substeps) > 1 else "ran") + action
-    finite = all(np.isfinite(a).all() for a in w.state().values())
+    finite = all(np.isfinite(a).all() for a in (*w.state().values(), *w.body_state().values()))
     row = Row(name, finite, growth, pen, dropped, action, time.perf_counter() - t0, e0,
               max_speed=top, release_bound=0.5 * float(w.mass.sum()) * w.v_cap ** 2,
               restitution=w.restitution)
@@ -168,7 +168,28 @@ def cases(scale: int):
     out.append(("N = 1", {"particles": [{"position": [0, 0, 0.5], "radius": R}],
                           "planes": [{"normal": [0, 0, 1]}]}, 100, None, None))
     out.append(("control sphere at 100 m/s through the pile", pile(n, ball=True), 300, sweep_ball, None))
+    # rigid bodies: a box of 4 x 4 x 2 spheres of radius R
+    box = {"size": [8 * R, 8 * R, 4 * R], "sphere_radius": R}
+    top = 2 * n * R + 2.5 * R
+    out.append(("rigid body 1e3x a grain's mass on the pile",
+                {**pile(n), "bodies": [{"box": box, "position": [0, 0, top], "mass": 1e3 * MASS}]},
+                1000, None, body_above_floor(None)))
+    out.append(("rigid body at 100 m/s onto the pile and floor",
+                {**pile(n), "bodies": [{"box": box, "position": [0.3, 0.3, 0.3], "velocity": [0, 0, -100.0]}]},
+                500, None, body_above_floor(100.0)))
     return out
+
+
+def body_above_floor(v):
+    """Every body sphere still above the floor; with an impact speed, the body's rebound."""
+    def check(world):
+        z = world.body_spheres()["position"][:, 2]
+        tunnel = "no tunnelling (body above the floor)" if z.min() > 0 else f"TUNNELLED: sphere z min {z.min():.3g}"
+        if v is None:
+            return f"{tunnel}; body rests at z {world.body_state()['position'][0, 2]:.3g} m", None
+        e = float(world.body_state()["velocity"][0, 2]) / v
+        return f"{tunnel}; body rebound at {e:.3g} of the impact speed", e
+    return check
 
 
 def sweep_ball(world, k):
