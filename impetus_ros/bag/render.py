@@ -3,11 +3,14 @@
 Two passes over the bag. The first reads every particle message's stamp and extent (so the camera
 can frame the whole run and the progress bar knows the frame count); the second streams the
 messages again and, for each movie frame at t0 + k / fps of simulation time, renders the latest
-particle message stamped at or before it, with the control ball and planes of the latest markers.
+particle message stamped at or before it, with the control ball, planes and rigid bodies of the
+latest `particles/markers` message stamped at or before it (before the first one: the first).
 
 Particles come from `particles/cloud` (PointCloud2: x y z speed [radius]) when the bag has it,
 else from `particles/poses` (PoseArray; speed from the difference of successive messages). Radii:
 the cloud's radius field, else --radius, else the SPHERE_LIST scale of `particles/markers`.
+Rigid bodies come from the markers' "bodies" namespace: a CUBE or CYLINDER is drawn as that solid,
+a SPHERE_LIST (a sphere cluster or a mesh body) as its spheres, each in its marker's colour.
 """
 from __future__ import annotations
 
@@ -20,17 +23,19 @@ import numpy as np
 
 from impetus_ros.render import colors
 from impetus_ros.render.camera import Camera, framing
-from impetus_ros.render.scene import Ball, Plane, SceneFrame
+from impetus_ros.render.scene import Ball, Plane, SceneFrame, Solid
 from impetus_ros.ros.cdr import CUBE, DELETEALL, SPHERE, SPHERE_LIST, decode_pose_array
 from impetus_ros.wire import cloud as wire_cloud
 
 from . import BagError
 from .inspect import opened
-from .markers import decode_marker_array
+from .markers import decode_marker_array, marker_array_stamp
 
 POSES = "/particles/poses"
 CLOUD = "/particles/cloud"
 MARKERS = "/particles/markers"
+CYLINDER = 3  # visualization_msgs/Marker.CYLINDER
+BODIES_NS = "bodies"
 
 
 @dataclass
@@ -58,19 +63,58 @@ def decode_particles(topic: str, raw: bytes) -> Particles:
 
 
 @dataclass
+class BodySpheres:
+    """The spheres of the bodies drawn as spheres (SPHERE_LIST markers), one row each."""
+    positions: np.ndarray  # (S, 3)
+    radii: np.ndarray      # (S,)
+    colors: np.ndarray     # (S, 3) linear RGB
+
+    @classmethod
+    def empty(cls) -> "BodySpheres":
+        return cls(np.zeros((0, 3)), np.zeros(0), np.zeros((0, 3)))
+
+
+@dataclass
 class Colliders:
-    """What the markers say besides the particles: sphere size, the control ball, the planes."""
+    """What the markers say besides the particles: sphere size, the control ball, the planes, the
+    rigid bodies (solids and spheres)."""
     radius: float | None = None
     ball: Ball | None = None
     planes: tuple = ()
+    solids: tuple = ()
+    body_spheres: BodySpheres | None = None
+
+    def body_bounds(self) -> tuple[np.ndarray, np.ndarray] | None:
+        """The box around the bodies, None without any."""
+        lows = [b.centre - b.half_extent() for b in self.solids]
+        highs = [b.centre + b.half_extent() for b in self.solids]
+        sp = self.body_spheres
+        if sp is not None and len(sp.positions):
+            lows.append((sp.positions - sp.radii[:, None]).min(axis=0))
+            highs.append((sp.positions + sp.radii[:, None]).max(axis=0))
+        return (np.min(lows, axis=0), np.max(highs, axis=0)) if lows else None
+
+
+def linear_rgb(rgba) -> tuple[float, float, float]:
+    """A marker's colour as the renderer's linear RGB: lit head-on it shows the marker's own
+    colour after the display gamma."""
+    return tuple(float(v) for v in np.clip(np.asarray(rgba[:3], float), 0.0, 1.0) ** 2.2)
 
 
 def colliders_of(raw: bytes) -> Colliders:
-    out, planes = Colliders(), []
+    out, planes, solids, spheres = Colliders(), [], [], []
     for m in decode_marker_array(raw):
         if m.action == DELETEALL:
             continue
-        if m.type == SPHERE_LIST and m.ns == "particles":
+        if m.ns == BODIES_NS:
+            if m.type in (CUBE, CYLINDER):
+                solids.append(Solid("box" if m.type == CUBE else "cylinder", m.pose[:3],
+                                    rotation(m.pose[3:]), m.scale, linear_rgb(m.color)))
+            elif m.type == SPHERE_LIST and m.points:
+                x = m.point_list
+                spheres.append(BodySpheres(x, np.full(len(x), float(m.scale[0]) / 2.0),
+                                           np.tile(linear_rgb(m.color), (len(x), 1))))
+        elif m.type == SPHERE_LIST and m.ns == "particles":
             out.radius = float(m.scale[0]) / 2.0
         elif m.type == SPHERE and m.ns == "control_sphere":
             out.ball = Ball(m.pose[:3].copy(), float(m.scale[0]) / 2.0, (0.86, 0.86, 0.88))
@@ -81,7 +125,10 @@ def colliders_of(raw: bytes) -> Colliders:
             planes.append(Plane(normal, float(-normal @ centre), centre,
                                 np.stack([rot[:, 0], rot[:, 1]]),
                                 (float(m.scale[0]) / 2.0, float(m.scale[1]) / 2.0)))
-    out.planes = tuple(planes)
+    out.planes, out.solids = tuple(planes), tuple(solids)
+    if spheres:
+        out.body_spheres = BodySpheres(*(np.concatenate([getattr(b, k) for b in spheres])
+                                         for k in ("positions", "radii", "colors")))
     return out
 
 
@@ -95,7 +142,8 @@ def rotation(q) -> np.ndarray:
 
 @dataclass
 class Survey:
-    """The first pass: where particles come from, the run's time span and extent."""
+    """The first pass: where particles come from, the run's time span and extent (particles and
+    bodies)."""
     topic: str
     first: float
     last: float
@@ -130,9 +178,14 @@ def survey(bag: Path) -> Survey:
             raise BagError(f"{bag}: {topic} holds no particle positions to render")
         radius = None
         mconns = connections(r, MARKERS)
-        for _, _, raw in (r.messages(connections=mconns) if mconns else ()):
-            radius = colliders_of(raw).radius
-            break
+        for k, (_, _, raw) in enumerate(r.messages(connections=mconns) if mconns else ()):
+            col = colliders_of(raw)  # cheap: the particles' point list is skipped
+            if k == 0:
+                radius = col.radius
+            bounds = col.body_bounds()
+            if bounds is not None:  # the camera frames the bodies too
+                lows.append(bounds[0])
+                highs.append(bounds[1])
     return Survey(topic, min(stamps), max(stamps), len(stamps), np.min(lows, axis=0),
                   np.max(highs, axis=0), radius, has_radii)
 
@@ -144,34 +197,39 @@ def frame_times(first: float, last: float, fps: float) -> np.ndarray:
 
 def scene_frames(bag: Path, s: Survey, times: np.ndarray, radius: float, color: str, vmax: float):
     """SceneFrame for each time in `times` (ascending): the latest particles stamped at or before
-    it, with the latest markers' ball and planes."""
+    it, with the ball, planes and bodies of the latest markers stamped at or before it."""
     with opened(bag) as r:
         conns = connections(r, s.topic) + connections(r, MARKERS)
-        k, cur, prev, raw_markers = 0, None, None, None
-        current_markers = None
+        k, cur, prev = 0, None, None
+        markers = MarkerTimeline(float(times[-1]) if len(times) else -math.inf)
 
         def frame(t):
-            nonlocal current_markers
-            if current_markers is None or current_markers[0] is not raw_markers:
-                current_markers = (raw_markers, colliders_of(raw_markers) if raw_markers else Colliders())
-            col = current_markers[1]
+            col = markers.at(t)
             p = cur
-            radii = p.radii if p.radii is not None else radius
-            if color == "body":  # no body ids in a bag yet: every particle is a free one
-                rgb = colors.by_body(np.full(len(p.positions), -1))
+            n = len(p.positions)
+            if color == "body":  # grains all alike, so the bodies stand out in their colours
+                rgb = colors.by_body(np.full(n, -1))
             else:
                 speed = p.speed
                 if speed is None:
-                    ok = (prev is not None and len(prev.positions) == len(p.positions)
-                          and p.stamp > prev.stamp)
+                    ok = (prev is not None and len(prev.positions) == n and p.stamp > prev.stamp)
                     speed = (np.linalg.norm(p.positions - prev.positions, axis=1)
-                             / (p.stamp - prev.stamp)) if ok else np.zeros(len(p.positions))
+                             / (p.stamp - prev.stamp)) if ok else np.zeros(n)
                 rgb = colors.by_speed(speed, vmax)
-            return SceneFrame(t, p.positions, radii, rgb, col.ball, list(col.planes))
+            positions = p.positions
+            radii = np.broadcast_to(np.asarray(p.radii if p.radii is not None else radius,
+                                               np.float32), (n,))
+            sp = col.body_spheres
+            if sp is not None:
+                positions = np.concatenate([positions, sp.positions])
+                radii = np.concatenate([radii, sp.radii])
+                rgb = np.concatenate([rgb, sp.colors])
+            return SceneFrame(t, positions, radii, rgb, col.ball, list(col.planes),
+                              list(col.solids))
 
         for c, _, raw in r.messages(connections=conns):
             if c.topic == MARKERS:
-                raw_markers = raw
+                markers.add(raw)
                 continue
             p = decode_particles(s.topic, raw)
             if cur is not None and p.stamp < cur.stamp:
@@ -184,6 +242,38 @@ def scene_frames(bag: Path, s: Survey, times: np.ndarray, radius: float, color: 
         while cur is not None and k < len(times):
             yield frame(times[k])
             k += 1
+
+
+class MarkerTimeline:
+    """Marker messages in the order read; `at(t)` gives the colliders of the latest one stamped at
+    or before t (before the first one: the first; none read: none). Frames ask for ascending
+    times, so what is due is decoded once and dropped from the queue."""
+
+    def __init__(self, until: float):
+        self.until = until  # the last frame's time: later stamps matter only as a first message
+        self.pending: list[tuple[float, bytes]] = []  # read, not yet due
+        self.last_stamp = -math.inf
+        self.current: Colliders | None = None
+
+    def add(self, raw: bytes) -> None:
+        stamp = marker_array_stamp(raw)
+        if stamp is None or stamp < self.last_stamp:
+            return  # empty (changes nothing), or older than one already read: another timeline
+        if stamp > self.until + 1e-9 and (self.pending or self.current is not None):
+            return  # never due, and not the first either
+        self.last_stamp = stamp
+        self.pending.append((stamp, raw))
+
+    def at(self, t: float) -> Colliders:
+        due = 0
+        while due < len(self.pending) and self.pending[due][0] <= t + 1e-9:
+            due += 1
+        if due:
+            self.current = colliders_of(self.pending[due - 1][1])
+            del self.pending[:due]
+        elif self.current is None and self.pending:
+            self.current = colliders_of(self.pending[0][1])
+        return self.current if self.current is not None else Colliders()
 
 
 def parse_size(text: str) -> tuple[int, int]:

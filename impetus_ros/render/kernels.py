@@ -4,9 +4,11 @@ A primary ray finds the nearest sphere by walking a coarse occupancy grid over t
 and, through each occupied cell, marching in steps of one HashGrid cell: at each step a HashGrid
 query around the step's midpoint, with the largest radius plus half a step as reach, returns every
 sphere that can touch that piece of the ray; the march stops at the first step whose nearest hit
-lies inside it (a sphere hit later could not have been missed by an earlier step). Spheres, the control ball and the floor are lit by one directional light (Lambert +
-ambient + a small highlight) and a shadow ray through the same march; walls are translucent and
-composited over what lies behind them.
+lies inside it (a sphere hit later could not have been missed by an earlier step). Solids (the
+boxes and capped cylinders of rigid bodies) are intersected exactly in their own frames, every one
+by every ray. Spheres, solids, the control ball and the floor are lit by one directional light
+(Lambert + ambient + a small highlight) and a shadow ray through the same tests; walls are
+translucent and composited over what lies behind them.
 """
 from __future__ import annotations
 
@@ -27,6 +29,10 @@ BACKGROUND = wp.constant(0)
 PARTICLE = wp.constant(1)
 BALL = wp.constant(2)
 FLOOR = wp.constant(3)
+SOLID = wp.constant(4)
+
+SOLID_BOX = wp.constant(0)       # scene.Solid.KINDS order; half = half edge lengths
+SOLID_CYLINDER = wp.constant(1)  # half = (radius, radius, half length), axis = local z
 
 
 @wp.struct
@@ -49,6 +55,102 @@ def intersect_sphere(o: wp.vec3, d: wp.vec3, c: wp.vec3, r: float, t_min: float)
     if t > t_min:
         return t
     return INF
+
+
+@wp.struct
+class SolidHit:
+    t: float
+    index: int
+    normal: wp.vec3  # world frame, facing the ray
+
+
+@wp.func
+def enter_box(o: wp.vec3, d: wp.vec3, half: wp.vec3, t_min: float) -> wp.vec4:
+    """(t, local normal) where the ray (box frame) enters the box centred at the origin; t = INF
+    when it misses, or enters before t_min (an origin inside sees nothing: as for spheres)."""
+    t0 = float(-INF)
+    t1 = float(INF)
+    n = wp.vec3(0.0)
+    for k in range(3):
+        if wp.abs(d[k]) < 1.0e-12:
+            if wp.abs(o[k]) > half[k]:
+                return wp.vec4(INF, 0.0, 0.0, 0.0)
+        else:
+            s = wp.sign(d[k])  # the face the ray meets first is the one against it
+            near = (-s * half[k] - o[k]) / d[k]
+            far = (s * half[k] - o[k]) / d[k]
+            if near > t0:
+                t0 = near
+                n = wp.vec3(0.0)
+                n[k] = -s
+            t1 = wp.min(t1, far)
+    if t0 > t1 or t0 <= t_min:
+        return wp.vec4(INF, 0.0, 0.0, 0.0)
+    return wp.vec4(t0, n[0], n[1], n[2])
+
+
+@wp.func
+def enter_cylinder(o: wp.vec3, d: wp.vec3, r: float, h: float, t_min: float) -> wp.vec4:
+    """(t, local normal) where the ray (cylinder frame: axis z, |z| <= h) enters the capped
+    cylinder of radius r; t = INF when it misses or enters before t_min. A convex solid is entered
+    once: through the side's near half or through the cap facing the ray."""
+    best = wp.vec4(INF, 0.0, 0.0, 0.0)
+    a = d[0] * d[0] + d[1] * d[1]
+    if a > 1.0e-12:
+        b = (o[0] * d[0] + o[1] * d[1]) / a
+        qx = o[0] - b * d[0]  # the ray's point nearest the axis (in x y): keeps float32 precision
+        qy = o[1] - b * d[1]
+        disc = (r * r - qx * qx - qy * qy) / a
+        if disc >= 0.0:
+            t = -b - wp.sqrt(disc)
+            z = o[2] + t * d[2]
+            if t > t_min and wp.abs(z) <= h:
+                best = wp.vec4(t, (o[0] + t * d[0]) / r, (o[1] + t * d[1]) / r, 0.0)
+    if wp.abs(d[2]) > 1.0e-12:
+        s = -wp.sign(d[2])  # the cap facing the ray
+        t = (s * h - o[2]) / d[2]
+        px = o[0] + t * d[0]
+        py = o[1] + t * d[1]
+        if t > t_min and t < best[0] and px * px + py * py <= r * r:
+            best = wp.vec4(t, 0.0, 0.0, s)
+    return best
+
+
+@wp.func
+def trace_solids(kinds: wp.array(dtype=int), centres: wp.array(dtype=wp.vec3),
+                 rotations: wp.array(dtype=wp.mat33), halves: wp.array(dtype=wp.vec3),
+                 o: wp.vec3, d: wp.vec3, t_min: float, t_max: float, any_hit: int) -> SolidHit:
+    """Nearest solid the ray enters within (t_min, t_max); any one when any_hit != 0.
+
+    Every solid is tried (after a bounding-sphere test): right for the dozens of bodies a scene
+    has; thousands would want a grid like the spheres'."""
+    hit = SolidHit()
+    hit.t = t_max
+    hit.index = -1
+    hit.normal = wp.vec3(0.0, 0.0, 1.0)
+    for i in range(kinds.shape[0]):
+        half = halves[i]
+        reach = wp.length(half)
+        oc = centres[i] - o
+        along = wp.dot(oc, d)
+        q = oc - along * d
+        if wp.dot(q, q) > reach * reach or along + reach <= t_min or along - reach >= hit.t:
+            continue
+        rot = rotations[i]  # body -> world; its transpose takes the ray into the solid's frame
+        lo = wp.transpose(rot) @ (o - centres[i])
+        ld = wp.transpose(rot) @ d
+        e = wp.vec4(INF, 0.0, 0.0, 0.0)
+        if kinds[i] == SOLID_BOX:
+            e = enter_box(lo, ld, half, t_min)
+        else:
+            e = enter_cylinder(lo, ld, half[0], half[2], t_min)
+        if e[0] < hit.t:
+            hit.t = e[0]
+            hit.index = i
+            hit.normal = rot @ wp.vec3(e[1], e[2], e[3])
+            if any_hit != 0:
+                return hit
+    return hit
 
 
 @wp.func
@@ -180,6 +282,9 @@ def trace_pixels(grid: wp.uint64, centres: wp.array(dtype=wp.vec3), radii: wp.ar
                  colors: wp.array(dtype=wp.vec3), count: int, reach: float, step: float,
                  occ: Occupancy,
                  ball_centre: wp.vec3, ball_radius: float, ball_color: wp.vec3,
+                 solid_kinds: wp.array(dtype=int), solid_centres: wp.array(dtype=wp.vec3),
+                 solid_rotations: wp.array(dtype=wp.mat33), solid_halves: wp.array(dtype=wp.vec3),
+                 solid_colors: wp.array(dtype=wp.vec3),
                  floor: wp.vec4, has_floor: int, floor_u: wp.vec3, floor_v: wp.vec3,
                  checker: float, fade_centre: wp.vec3, fade_radius: float,
                  planes: wp.array(dtype=wp.vec4), plane_centres: wp.array(dtype=wp.vec3),
@@ -211,6 +316,15 @@ def trace_pixels(grid: wp.uint64, centres: wp.array(dtype=wp.vec3), radii: wp.ar
         if tb < t_hit:
             kind = BALL
             t_hit = tb
+    solid_normal = wp.vec3(0.0, 0.0, 1.0)
+    if solid_kinds.shape[0] > 0:
+        sh = trace_solids(solid_kinds, solid_centres, solid_rotations, solid_halves, eye, d, 0.0,
+                          t_hit, 0)
+        if sh.index >= 0:
+            kind = SOLID
+            t_hit = sh.t
+            index = sh.index
+            solid_normal = sh.normal
     fn = wp.vec3(floor[0], floor[1], floor[2])
     if has_floor != 0:
         denom = wp.dot(fn, d)
@@ -232,6 +346,9 @@ def trace_pixels(grid: wp.uint64, centres: wp.array(dtype=wp.vec3), radii: wp.ar
         elif kind == BALL:
             normal = wp.normalize(p - ball_centre)
             base = ball_color
+        elif kind == SOLID:
+            normal = solid_normal
+            base = solid_colors[index]
         else:
             cu = wp.floor(wp.dot(p, floor_u) / checker)
             cv = wp.floor(wp.dot(p, floor_v) / checker)
@@ -247,6 +364,10 @@ def trace_pixels(grid: wp.uint64, centres: wp.array(dtype=wp.vec3), radii: wp.ar
                     lit = 0.0
             if ball_radius > 0.0 and kind != BALL:
                 if intersect_sphere(o, light, ball_centre, ball_radius, 0.0) < INF:
+                    lit = 0.0
+            if lit > 0.0 and solid_kinds.shape[0] > 0:
+                if trace_solids(solid_kinds, solid_centres, solid_rotations, solid_halves, o,
+                                light, 0.0, INF, 1).index >= 0:
                     lit = 0.0
         half = wp.normalize(light - d)
         spec = shine * wp.pow(wp.max(wp.dot(normal, half), 0.0), SHININESS) * wp.step(-lit)

@@ -10,7 +10,7 @@ from impetus_ros.physics.grids import hash_dim_for
 
 from .camera import Camera
 from .kernels import Occupancy, mark_occupied_cells, trace_pixels
-from .scene import SceneFrame
+from .scene import SceneFrame, Solid
 
 OCCUPANCY_CELLS = 64  # per axis at most: rays skip empty space in steps of 1/64 of the box
 LIGHT = np.array([0.45, -0.35, 0.82])  # towards the light: high, from the camera's left
@@ -97,11 +97,20 @@ class Renderer:
         def arr(rows, dtype):
             return wp.array(np.asarray(rows, np.float32), dtype=dtype, device=dev)
 
+        solids = frame.solids
+        solid_kinds = wp.array(np.array([Solid.KINDS.index(b.kind) for b in solids], np.int32),
+                               dtype=int, device=dev)
+        solid_rows = (arr([b.centre for b in solids] or np.zeros((0, 3)), wp.vec3),
+                      arr([b.rotation for b in solids] or np.zeros((0, 3, 3)), wp.mat33),
+                      arr([b.scale / 2.0 for b in solids] or np.zeros((0, 3)), wp.vec3),
+                      arr([b.color for b in solids] or np.zeros((0, 3)), wp.vec3))
+
         wp.launch(trace_pixels, dim=(self.height, self.width), device=dev, inputs=[
             grid.id, centres, radii_wp, arr(colors if n else [[0, 0, 0]], wp.vec3),
             n, reach, step, occ,
             wp.vec3(*(ball.centre if ball else (0, 0, 0))), float(ball.radius if ball else 0.0),
             wp.vec3(*(ball.color if ball else (0, 0, 0))),
+            solid_kinds, *solid_rows,
             wp.vec4(*plane_rows[fi]) if floor else wp.vec4(0, 0, 1, 0), int(floor is not None),
             wp.vec3(*(floor.axes[0] if floor else (1, 0, 0))),
             wp.vec3(*(floor.axes[1] if floor else (0, 1, 0))),

@@ -1,5 +1,6 @@
-"""What one picture shows: spheres (particles, and later the spheres of rigid bodies), the control
-ball, and the collider planes. Plain arrays, so any reader (a bag, a live world) can fill it."""
+"""What one picture shows: spheres (particles, and the spheres of rigid bodies drawn as spheres),
+solids (the boxes and cylinders of rigid bodies), the control ball, and the collider planes. Plain
+arrays, so any reader (a bag, a live world) can fill it."""
 from __future__ import annotations
 
 from dataclasses import dataclass, field
@@ -12,6 +13,30 @@ class Ball:
     centre: np.ndarray   # (3,)
     radius: float
     color: tuple[float, float, float] = (1.0, 0.45, 0.12)
+
+
+@dataclass
+class Solid:
+    """A box, or a capped cylinder whose axis is its local z, as RViz draws a CUBE or CYLINDER
+    marker: `scale` is the box's edge lengths, or (2r, 2r, length) for a cylinder."""
+    kind: str            # "box" | "cylinder"
+    centre: np.ndarray   # (3,)
+    rotation: np.ndarray # (3,3) local -> world
+    scale: np.ndarray    # (3,)
+    color: tuple[float, float, float]  # linear RGB in [0, 1]
+
+    KINDS = ("box", "cylinder")
+
+    def __post_init__(self):
+        if self.kind not in self.KINDS:
+            raise ValueError(f"solid kind: must be box or cylinder, got {self.kind!r}")
+        self.centre = np.asarray(self.centre, float).reshape(3)
+        self.rotation = np.asarray(self.rotation, float).reshape(3, 3)
+        self.scale = np.asarray(self.scale, float).reshape(3)
+
+    def half_extent(self) -> np.ndarray:
+        """Half the world-axis box around it (the box's, also bounding the cylinder)."""
+        return np.abs(self.rotation) @ (self.scale / 2.0)
 
 
 @dataclass
@@ -42,6 +67,7 @@ class SceneFrame:
     colors: np.ndarray                       # (N,3) linear RGB in [0, 1]
     ball: Ball | None = None
     planes: list[Plane] = field(default_factory=list)
+    solids: list[Solid] = field(default_factory=list)
 
     def __post_init__(self):
         n = len(self.positions)
@@ -50,7 +76,7 @@ class SceneFrame:
         self.colors = np.asarray(self.colors, np.float32).reshape(n, 3)
 
     def bounds(self) -> tuple[np.ndarray, np.ndarray] | None:
-        """The box around every sphere and the ball; None when there is nothing to show."""
+        """The box around every sphere, solid and the ball; None when there is nothing to show."""
         lows, highs = [], []
         if len(self.positions):
             lows.append((self.positions - self.radii[:, None]).min(axis=0))
@@ -58,6 +84,9 @@ class SceneFrame:
         if self.ball is not None:
             lows.append(self.ball.centre - self.ball.radius)
             highs.append(self.ball.centre + self.ball.radius)
+        for solid in self.solids:
+            lows.append(solid.centre - solid.half_extent())
+            highs.append(solid.centre + solid.half_extent())
         if not lows:
             return None
         return np.min(lows, axis=0), np.max(highs, axis=0)
