@@ -92,3 +92,10 @@ SPHERE_RADIUS = RADIUS  # of the spheres a body is built from: the particles' ru
 MESH_SCALE = Range(0.0, 1.0e6, lo_open=True)
 INERTIA = Range(0.0, 1.0e15, "kg m^2", lo_open=True)  # a principal moment given in a scene
 MAX_MESH_BYTES = 64 << 20  # a body's mesh file is read whole: no larger than this
+
+# ---- colliders in scene files (read by the scene loader and the collider driver) --------------
+MAX_COLLIDERS = 256  # colliders a scene may list (each is tested against every particle)
+COLLIDER_SIZE = BODY_SIZE  # a box edge, a capsule's or a cylinder's length
+MAX_MESH_TRIANGLES = 1_000_000  # of a collider's mesh (its BVH is built on the device)
+# A collider's name: its pose topic is colliders/<name>/pose, so a ROS name token
+COLLIDER_NAME = re.compile(r"[A-Za-z_][A-Za-z0-9_]{0,63}")

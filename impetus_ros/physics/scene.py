@@ -68,6 +68,7 @@ class Scene:
     source: str = "<dict>"
     raw: dict = field(default_factory=dict, repr=False)
     bodies: Bodies | None = None  # rigid bodies (scene_bodies); None: the scene has none
+    colliders: tuple = ()  # ColliderSpecs (scene_colliders), in file order
 
     @property
     def count(self) -> int:
@@ -301,7 +302,7 @@ def _check_particle_budget(count: int, path: str) -> None:
 
 # ---- the schema ---------------------------------------------------------------------------------
 
-_TOP = {"world", "material", "particles", "bodies", "planes", "control_sphere", "collisions"}
+_TOP = {"world", "material", "particles", "bodies", "planes", "control_sphere", "collisions", "colliders"}
 _WORLD = {"gravity", "dt", "solver", "grid", "precision", "device", "seed", "substeps",
           "max_separation_speed", "slots_grid"}
 _MATERIAL = {"restitution", "friction", "stiffness", "density"}
@@ -344,6 +345,11 @@ def _parse(raw: Any, name: str, overrides: dict, base_dir: Path) -> Scene:
                                   .get("particles", True), "collisions.particles"),
     )
 
+    from .scene_colliders import parse_colliders  # it reads this module's readers, as scene_bodies does
+    colliders = parse_colliders(raw.get("colliders"), "colliders", base_dir,  # checked before allocating
+                                taken={"control_sphere": "the scene's control_sphere:"}
+                                if settings["control_sphere"] is not None else {})
+
     particles = raw.get("particles", [])
     if not isinstance(particles, list):
         _fail("particles", f"must be a list, got {type(particles).__name__}")
@@ -367,7 +373,7 @@ def _parse(raw: Any, name: str, overrides: dict, base_dir: Path) -> Scene:
     # A generator of its own, so adding bodies leaves a seed's particles as they were
     bodies = parse_bodies(raw.get("bodies"), "bodies", settings["density"], base_dir,
                           np.random.default_rng([settings["seed"], 1]), total)
-    return Scene(**settings, **arrays, source=name, raw=raw, bodies=bodies)
+    return Scene(**settings, **arrays, source=name, raw=raw, bodies=bodies, colliders=colliders)
 
 
 def _planes(planes: Any) -> np.ndarray:

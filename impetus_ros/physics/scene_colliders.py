@@ -1,0 +1,188 @@
+"""The ``colliders:`` list of a scene file: shaped bodies that particles and rigid bodies collide
+with but that never move in response, validated into ColliderSpec.
+
+Each item has a name (its pose topic is ``colliders/<name>/pose``), one shape in its own frame
+(``sphere``, ``box``, ``capsule``, ``cylinder``, the last two along local z, or a triangle
+``mesh`` read from a file), a pose, a mode (``static``: fixed; ``kinematic``: posed from outside)
+and optionally its own restitution and friction. Errors name the key path and the reason, as
+everywhere in a scene file. Imports no Warp (trimesh only when a mesh is read).
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any, Mapping
+
+import numpy as np
+
+from . import limits
+from .scene import _direction, _fail, _mapping, _quote, _ranged, _vec, _choice
+
+KINDS = ("sphere", "box", "capsule", "cylinder", "mesh")
+MODES = ("static", "kinematic")
+
+
+@dataclass(frozen=True, eq=False)  # eq=False: arrays inside; specs compare (and hash) by identity
+class ColliderSpec:
+    name: str
+    kind: str  # "sphere" | "box" | "capsule" | "cylinder" | "mesh"
+    # sphere {"radius"}; box {"size": (3,) full edge lengths}; capsule {"radius", "length"} (length:
+    # of the straight part between the cap centres, along local z); cylinder {"radius", "length"}
+    # (full length along local z); mesh {"file": absolute path str, "scale": float}
+    params: dict
+    position: np.ndarray  # (3,) of the shape's origin, world frame
+    orientation: np.ndarray  # (4,) unit quaternion x y z w
+    mode: str  # "static" | "kinematic"
+    restitution: float  # NaN: the scene's material.restitution
+    friction: float  # NaN: the scene's material.friction
+    vertices: np.ndarray | None = None  # mesh: (V, 3) float64 in the collider frame, scaled
+    triangles: np.ndarray | None = None  # mesh: (T, 3) int32; closed meshes wound outward
+    closed: bool = True  # mesh: watertight (has an inside); analytic shapes: True
+
+
+_ITEM = {"name", "shape", "position", "orientation", "mode", "material"}
+_SHAPES = {  # allowed keys, required keys
+    "sphere": ({"radius"}, {"radius"}),
+    "box": ({"size"}, {"size"}),
+    "capsule": ({"radius", "length"}, {"radius", "length"}),
+    "cylinder": ({"radius", "length"}, {"radius", "length"}),
+    "mesh": ({"file", "scale"}, {"file"}),
+}
+_IDENTITY = [0.0, 0.0, 0.0, 1.0]
+
+
+def parse_colliders(items: Any, path: str, base_dir: Path, *,
+                    taken: Mapping[str, str] | None = None) -> tuple[ColliderSpec, ...]:
+    """The ``colliders:`` list as ColliderSpecs in file order (empty when absent or empty).
+
+    ``base_dir`` is the directory relative mesh files are found in; ``taken`` maps names another
+    part of the scene already uses to the words for that part (``control_sphere`` -> "the
+    scene's control_sphere:"), so a collider cannot take them.
+    """
+    if items is None:
+        return ()
+    if not isinstance(items, list):
+        _fail(path, f"must be a list, got {type(items).__name__}")
+    if len(items) > limits.MAX_COLLIDERS:
+        _fail(path, f"{len(items):,} colliders, more than {limits.MAX_COLLIDERS}")
+    seen: dict[str, str] = dict(taken or {})
+    out = []
+    for i, item in enumerate(items):
+        spec = _collider(item, f"{path}[{i}]", Path(base_dir), seen)
+        seen[spec.name] = f"{path}[{i}]"
+        out.append(spec)
+    return tuple(out)
+
+
+def _collider(item: Any, path: str, base_dir: Path, seen: dict[str, str]) -> ColliderSpec:
+    item = _mapping(item, path, _ITEM, {"name", "shape", "position"})
+    name = _name(item["name"], f"{path}.name", seen)
+    kind, params, mesh = _shape(item["shape"], f"{path}.shape", base_dir)
+    position = _vec(item["position"], f"{path}.position", limits.COORDINATE)
+    orientation, _ = _direction(item.get("orientation", _IDENTITY), f"{path}.orientation", 4,
+                                "must be a non-zero quaternion (x y z w)")
+    mode = _choice(item.get("mode", "static"), f"{path}.mode", MODES)
+    restitution, friction = _material(item.get("material"), f"{path}.material")
+    vertices, triangles, closed = mesh if mesh else (None, None, True)
+    return ColliderSpec(name, kind, params, _frozen(position), _frozen(orientation), mode,
+                        restitution, friction, vertices, triangles, closed)
+
+
+def _name(v: Any, path: str, seen: dict[str, str]) -> str:
+    if not isinstance(v, str) or not limits.COLLIDER_NAME.fullmatch(v):
+        _fail(path, f"must be a name of letters, digits and underscores, not starting with a digit, "
+                    f"at most 64 characters (it names the topic colliders/<name>/pose), got {_quote(v)}")
+    if v in seen:
+        _fail(path, f"duplicate name {v!r}: {seen[v]} has it already")
+    return v
+
+
+def _shape(g: Any, path: str, base_dir: Path):
+    """(kind, params, mesh or None): exactly one shape key, its parameters checked."""
+    if not isinstance(g, dict):
+        _fail(path, f"must be a mapping with one of {', '.join(KINDS)}, got {type(g).__name__}")
+    kinds = [k for k in KINDS if k in g]
+    _mapping(g, path, set(KINDS))
+    if len(kinds) != 1:
+        _fail(path, f"needs exactly one shape ({', '.join(KINDS)}), got {', '.join(kinds) if kinds else 'none'}")
+    kind = kinds[0]
+    kpath = f"{path}.{kind}"
+    allowed, required = _SHAPES[kind]
+    p = _mapping(g[kind], kpath, allowed, required)
+    if kind == "sphere":
+        return kind, {"radius": _ranged(p["radius"], f"{kpath}.radius", limits.RADIUS)}, None
+    if kind == "box":
+        return kind, {"size": _frozen(_vec(p["size"], f"{kpath}.size", limits.COLLIDER_SIZE))}, None
+    if kind in ("capsule", "cylinder"):
+        return kind, {"radius": _ranged(p["radius"], f"{kpath}.radius", limits.RADIUS),
+                      "length": _ranged(p["length"], f"{kpath}.length", limits.COLLIDER_SIZE)}, None
+    file = p["file"]
+    if not isinstance(file, str) or not file:
+        _fail(f"{kpath}.file", f"must be a file name, got {_quote(file)}")
+    scale = _ranged(p.get("scale", 1.0), f"{kpath}.scale", limits.MESH_SCALE)
+    resolved = (base_dir / file).expanduser().absolute()
+    return kind, {"file": str(resolved), "scale": scale}, load_collider_mesh(resolved, scale, kpath)
+
+
+def load_collider_mesh(file: Path, scale: float, path: str) -> tuple[np.ndarray, np.ndarray, bool]:
+    """(vertices (V, 3) float64 scaled, triangles (T, 3) int32, closed) of the mesh in ``file``.
+
+    Open meshes are accepted (they act as two-sided surfaces); a closed one has an inside, so its
+    triangles are wound outward (flipped if the file winds them inward). Refusals name
+    ``path.file`` (or ``path.scale``) and the reason.
+    """
+    import trimesh  # only scenes with meshes pay for it
+
+    fpath = f"{path}.file"
+    if not file.is_file():
+        _fail(fpath, f"no such file: {file}")
+    size = file.stat().st_size
+    if size > limits.MAX_MESH_BYTES:
+        _fail(fpath, f"{file} is {size / 2 ** 20:.1f} MiB, more than the {limits.MAX_MESH_BYTES >> 20} MiB "
+                     f"a mesh may be")
+    try:  # unprocessed: processing would drop non-finite vertices silently
+        mesh = trimesh.load(str(file), force="mesh", process=False)
+    except Exception as exc:  # a reader's own error, whatever its type: the file is the fault
+        _fail(fpath, f"cannot read {file} as a mesh: {_short(exc)}")
+    if not isinstance(mesh, trimesh.Trimesh) or len(mesh.faces) == 0:
+        _fail(fpath, f"{file} holds no triangles")
+    if len(mesh.faces) > limits.MAX_MESH_TRIANGLES:
+        _fail(fpath, f"{file} has {len(mesh.faces):,} triangles, more than {limits.MAX_MESH_TRIANGLES:,}")
+    vertices = np.asarray(mesh.vertices, dtype=np.float64)
+    if not np.isfinite(vertices).all():
+        row = int(np.flatnonzero(~np.isfinite(vertices).all(axis=1))[0])
+        _fail(fpath, f"{file}: vertex {row} is not finite ({_quote(vertices[row].tolist())})")
+    scaled = vertices * scale
+    reach = float(np.abs(scaled).max())
+    if reach > limits.COORDINATE.hi:
+        _fail(f"{path}.scale", f"puts a vertex of {file} {reach:.3g} m from the collider's origin, "
+                               f"farther than {limits.COORDINATE.hi:g} m")
+    mesh = trimesh.Trimesh(scaled, np.asarray(mesh.faces), process=True)  # merged: shared edges found
+    closed = bool(mesh.is_watertight)
+    if closed and mesh.volume < 0.0:
+        mesh.invert()  # wound inward: outward normals are what "inside" is measured by
+    triangles = np.asarray(mesh.faces, dtype=np.int32)
+    return _frozen(mesh.vertices), _frozen(triangles, np.int32), closed
+
+
+def _short(exc: Exception) -> str:
+    text = str(exc) or type(exc).__name__
+    return text if len(text) <= 200 else text[:197] + "..."
+
+
+def _material(mat: Any, path: str) -> tuple[float, float]:
+    if mat is None:
+        return math.nan, math.nan
+    mat = _mapping(mat, path, {"restitution", "friction"})
+    restitution = (_ranged(mat["restitution"], f"{path}.restitution", limits.RESTITUTION)
+                   if "restitution" in mat else math.nan)
+    friction = _ranged(mat["friction"], f"{path}.friction", limits.FRICTION) if "friction" in mat else math.nan
+    return restitution, friction
+
+
+def _frozen(a, dtype=np.float64) -> np.ndarray:
+    """A read-only copy: specs are shared by whoever reads the scene."""
+    a = np.array(a, dtype=dtype)
+    a.setflags(write=False)
+    return a
