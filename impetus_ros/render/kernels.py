@@ -57,11 +57,41 @@ def intersect_sphere(o: wp.vec3, d: wp.vec3, c: wp.vec3, r: float, t_min: float)
     return INF
 
 
+@wp.func
+def clip_to_box(o: wp.vec3, d: wp.vec3, lo: wp.vec3, hi: wp.vec3) -> wp.vec2:
+    """(t_enter, t_exit) of the ray in the box; t_enter > t_exit when it misses."""
+    t0 = float(-INF)
+    t1 = float(INF)
+    for k in range(3):
+        if wp.abs(d[k]) < 1.0e-12:
+            if o[k] < lo[k] or o[k] > hi[k]:
+                return wp.vec2(1.0, 0.0)
+        else:
+            a = (lo[k] - o[k]) / d[k]
+            b = (hi[k] - o[k]) / d[k]
+            t0 = wp.max(t0, wp.min(a, b))
+            t1 = wp.min(t1, wp.max(a, b))
+    return wp.vec2(t0, t1)
+
+
 @wp.struct
 class SolidHit:
     t: float
     index: int
     normal: wp.vec3  # world frame, facing the ray
+
+
+@wp.struct
+class Solids:
+    """The boxes and cylinders (scene.Solid) of one frame, and the box around them all."""
+    kinds: wp.array(dtype=int)
+    centres: wp.array(dtype=wp.vec3)
+    rotations: wp.array(dtype=wp.mat33)  # local -> world
+    halves: wp.array(dtype=wp.vec3)
+    reaches: wp.array(dtype=float)  # bounding-sphere radius: |half|
+    colors: wp.array(dtype=wp.vec3)
+    lower: wp.vec3
+    upper: wp.vec3
 
 
 @wp.func
@@ -117,26 +147,31 @@ def enter_cylinder(o: wp.vec3, d: wp.vec3, r: float, h: float, t_min: float) -> 
 
 
 @wp.func
-def trace_solids(kinds: wp.array(dtype=int), centres: wp.array(dtype=wp.vec3),
-                 rotations: wp.array(dtype=wp.mat33), halves: wp.array(dtype=wp.vec3),
-                 o: wp.vec3, d: wp.vec3, t_min: float, t_max: float, any_hit: int) -> SolidHit:
+def trace_solids(solids: Solids, o: wp.vec3, d: wp.vec3, t_min: float, t_max: float,
+                 any_hit: int) -> SolidHit:
     """Nearest solid the ray enters within (t_min, t_max); any one when any_hit != 0.
 
-    Every solid is tried (after a bounding-sphere test): right for the dozens of bodies a scene
-    has; thousands would want a grid like the spheres'."""
+    A ray that misses the box around them all tries none; one that meets it tries every solid
+    (after a bounding-sphere test): right for the dozens of bodies a scene has; thousands would
+    want a grid like the spheres'."""
     hit = SolidHit()
     hit.t = t_max
     hit.index = -1
     hit.normal = wp.vec3(0.0, 0.0, 1.0)
+    span = clip_to_box(o, d, solids.lower, solids.upper)
+    if span[0] > span[1] or span[1] <= t_min or span[0] >= t_max:
+        return hit
+    kinds = solids.kinds
+    centres = solids.centres
     for i in range(kinds.shape[0]):
-        half = halves[i]
-        reach = wp.length(half)
+        half = solids.halves[i]
+        reach = solids.reaches[i]
         oc = centres[i] - o
         along = wp.dot(oc, d)
         q = oc - along * d
         if wp.dot(q, q) > reach * reach or along + reach <= t_min or along - reach >= hit.t:
             continue
-        rot = rotations[i]  # body -> world; its transpose takes the ray into the solid's frame
+        rot = solids.rotations[i]  # body -> world; its transpose takes the ray into the solid's frame
         lo = wp.transpose(rot) @ (o - centres[i])
         ld = wp.transpose(rot) @ d
         e = wp.vec4(INF, 0.0, 0.0, 0.0)
@@ -151,23 +186,6 @@ def trace_solids(kinds: wp.array(dtype=int), centres: wp.array(dtype=wp.vec3),
             if any_hit != 0:
                 return hit
     return hit
-
-
-@wp.func
-def clip_to_box(o: wp.vec3, d: wp.vec3, lo: wp.vec3, hi: wp.vec3) -> wp.vec2:
-    """(t_enter, t_exit) of the ray in the box; t_enter > t_exit when it misses."""
-    t0 = float(-INF)
-    t1 = float(INF)
-    for k in range(3):
-        if wp.abs(d[k]) < 1.0e-12:
-            if o[k] < lo[k] or o[k] > hi[k]:
-                return wp.vec2(1.0, 0.0)
-        else:
-            a = (lo[k] - o[k]) / d[k]
-            b = (hi[k] - o[k]) / d[k]
-            t0 = wp.max(t0, wp.min(a, b))
-            t1 = wp.min(t1, wp.max(a, b))
-    return wp.vec2(t0, t1)
 
 
 @wp.struct
@@ -282,9 +300,7 @@ def trace_pixels(grid: wp.uint64, centres: wp.array(dtype=wp.vec3), radii: wp.ar
                  colors: wp.array(dtype=wp.vec3), count: int, reach: float, step: float,
                  occ: Occupancy,
                  ball_centre: wp.vec3, ball_radius: float, ball_color: wp.vec3,
-                 solid_kinds: wp.array(dtype=int), solid_centres: wp.array(dtype=wp.vec3),
-                 solid_rotations: wp.array(dtype=wp.mat33), solid_halves: wp.array(dtype=wp.vec3),
-                 solid_colors: wp.array(dtype=wp.vec3),
+                 solids: Solids,
                  floor: wp.vec4, has_floor: int, floor_u: wp.vec3, floor_v: wp.vec3,
                  checker: float, fade_centre: wp.vec3, fade_radius: float,
                  planes: wp.array(dtype=wp.vec4), plane_centres: wp.array(dtype=wp.vec3),
@@ -317,9 +333,8 @@ def trace_pixels(grid: wp.uint64, centres: wp.array(dtype=wp.vec3), radii: wp.ar
             kind = BALL
             t_hit = tb
     solid_normal = wp.vec3(0.0, 0.0, 1.0)
-    if solid_kinds.shape[0] > 0:
-        sh = trace_solids(solid_kinds, solid_centres, solid_rotations, solid_halves, eye, d, 0.0,
-                          t_hit, 0)
+    if solids.kinds.shape[0] > 0:
+        sh = trace_solids(solids, eye, d, 0.0, t_hit, 0)
         if sh.index >= 0:
             kind = SOLID
             t_hit = sh.t
@@ -348,7 +363,7 @@ def trace_pixels(grid: wp.uint64, centres: wp.array(dtype=wp.vec3), radii: wp.ar
             base = ball_color
         elif kind == SOLID:
             normal = solid_normal
-            base = solid_colors[index]
+            base = solids.colors[index]
         else:
             cu = wp.floor(wp.dot(p, floor_u) / checker)
             cv = wp.floor(wp.dot(p, floor_v) / checker)
@@ -365,9 +380,8 @@ def trace_pixels(grid: wp.uint64, centres: wp.array(dtype=wp.vec3), radii: wp.ar
             if ball_radius > 0.0 and kind != BALL:
                 if intersect_sphere(o, light, ball_centre, ball_radius, 0.0) < INF:
                     lit = 0.0
-            if lit > 0.0 and solid_kinds.shape[0] > 0:
-                if trace_solids(solid_kinds, solid_centres, solid_rotations, solid_halves, o,
-                                light, 0.0, INF, 1).index >= 0:
+            if lit > 0.0 and solids.kinds.shape[0] > 0:
+                if trace_solids(solids, o, light, 0.0, INF, 1).index >= 0:
                     lit = 0.0
         half = wp.normalize(light - d)
         spec = shine * wp.pow(wp.max(wp.dot(normal, half), 0.0), SHININESS) * wp.step(-lit)

@@ -9,7 +9,7 @@ import warp as wp
 from impetus_ros.physics.grids import hash_dim_for
 
 from .camera import Camera
-from .kernels import Occupancy, mark_occupied_cells, trace_pixels
+from .kernels import Occupancy, Solids, mark_occupied_cells, trace_pixels
 from .scene import SceneFrame, Solid
 
 OCCUPANCY_CELLS = 64  # per axis at most: rays skip empty space in steps of 1/64 of the box
@@ -97,20 +97,25 @@ class Renderer:
         def arr(rows, dtype):
             return wp.array(np.asarray(rows, np.float32), dtype=dtype, device=dev)
 
-        solids = frame.solids
-        solid_kinds = wp.array(np.array([Solid.KINDS.index(b.kind) for b in solids], np.int32),
-                               dtype=int, device=dev)
-        solid_rows = (arr([b.centre for b in solids] or np.zeros((0, 3)), wp.vec3),
-                      arr([b.rotation for b in solids] or np.zeros((0, 3, 3)), wp.mat33),
-                      arr([b.scale / 2.0 for b in solids] or np.zeros((0, 3)), wp.vec3),
-                      arr([b.color for b in solids] or np.zeros((0, 3)), wp.vec3))
+        solids = Solids()
+        shown = frame.solids
+        solids.kinds = wp.array(np.array([Solid.KINDS.index(b.kind) for b in shown], np.int32),
+                                dtype=int, device=dev)
+        solids.centres = arr([b.centre for b in shown] or np.zeros((0, 3)), wp.vec3)
+        solids.rotations = arr([b.rotation for b in shown] or np.zeros((0, 3, 3)), wp.mat33)
+        solids.halves = arr([b.scale / 2.0 for b in shown] or np.zeros((0, 3)), wp.vec3)
+        solids.reaches = arr([np.linalg.norm(b.scale / 2.0) for b in shown], float)
+        solids.colors = arr([b.color for b in shown] or np.zeros((0, 3)), wp.vec3)
+        around = [(b.centre - b.half_extent(), b.centre + b.half_extent()) for b in shown]
+        solids.lower = wp.vec3(*(np.min([lo for lo, _ in around], axis=0) if shown else np.zeros(3)))
+        solids.upper = wp.vec3(*(np.max([hi for _, hi in around], axis=0) if shown else np.zeros(3)))
 
         wp.launch(trace_pixels, dim=(self.height, self.width), device=dev, inputs=[
             grid.id, centres, radii_wp, arr(colors if n else [[0, 0, 0]], wp.vec3),
             n, reach, step, occ,
             wp.vec3(*(ball.centre if ball else (0, 0, 0))), float(ball.radius if ball else 0.0),
             wp.vec3(*(ball.color if ball else (0, 0, 0))),
-            solid_kinds, *solid_rows,
+            solids,
             wp.vec4(*plane_rows[fi]) if floor else wp.vec4(0, 0, 1, 0), int(floor is not None),
             wp.vec3(*(floor.axes[0] if floor else (1, 0, 0))),
             wp.vec3(*(floor.axes[1] if floor else (0, 1, 0))),
