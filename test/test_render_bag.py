@@ -6,7 +6,7 @@ from rosbags.rosbag2 import StoragePlugin, Writer
 
 from impetus_ros.bag import render as bag_render
 from impetus_ros.bag.inspect import main
-from impetus_ros.bag.markers import decode_marker_array
+from impetus_ros.bag.markers import decode_marker_array, marker_array_stamp
 from impetus_ros.bag.recorder import TYPESTORE
 from impetus_ros.render.renderer import Renderer
 from impetus_ros.render.scene import SceneFrame
@@ -175,7 +175,8 @@ def test_a_bag_without_particles_says_so(tmp_path, capsys):
 
 
 def test_marker_shapes_read_what_rclpy_serialized():
-    """Every skipped list non-empty (texture, uv, mesh data, text), so each skip is exercised."""
+    """Every skipped list non-empty (texture, uv, mesh data, text), so each skip is exercised;
+    a body's SPHERE_LIST points are read, the particles' skipped."""
     from builtin_interfaces.msg import Duration
     from geometry_msgs.msg import Point
     from rclpy.serialization import serialize_message
@@ -197,11 +198,19 @@ def test_marker_shapes_read_what_rclpy_serialized():
     b.pose.orientation.w = 1.0
     b.scale.x = 0.12
     b.color.r, b.color.g, b.color.b, b.color.a = 1.0, 0.4, 0.1, 0.8
-    raw = bytes(serialize_message(MarkerArray(markers=[a, b])))
+    c = Marker(ns="bodies", id=2, type=Marker.SPHERE_LIST, action=Marker.ADD,
+               points=[Point(x=0.1, y=0.2, z=0.3), Point(x=-1.5, y=2.5, z=1e-3)])
+    a.header.stamp.sec, a.header.stamp.nanosec = 3, 250_000_000
+    raw = bytes(serialize_message(MarkerArray(markers=[a, b, c])))
     got = decode_marker_array(raw)
     assert [(m.ns, m.id, m.type, m.action, m.points) for m in got] == [
         ("particles", 4, Marker.SPHERE_LIST, Marker.ADD, 5), ("control_sphere", 0, Marker.SPHERE,
-                                                              Marker.ADD, 0)]
+                                                              Marker.ADD, 0),
+        ("bodies", 2, Marker.SPHERE_LIST, Marker.ADD, 2)]
+    assert got[0].point_list is None  # the particles' list is skipped, a body's is read
+    assert np.array_equal(got[2].point_list, [[0.1, 0.2, 0.3], [-1.5, 2.5, 1e-3]])
+    assert got[0].stamp == pytest.approx(3.25) and marker_array_stamp(raw) == pytest.approx(3.25)
+    assert marker_array_stamp(bytes(serialize_message(MarkerArray()))) is None
     assert np.allclose(got[0].scale, 0.03) and np.allclose(got[1].pose, [0.1, -0.2, 0.3, 0, 0, 0, 1])
     assert np.allclose(got[1].color, [1.0, 0.4, 0.1, 0.8])
     with pytest.raises(ValueError, match="cut short|past the end"):
