@@ -167,6 +167,55 @@ def test_subscribed_messages_decode_with_rclpy_and_match_the_world(live, client)
     assert values["particles"] == str(n) and values["device"] == "cpu"
 
 
+BODY_SCENE = {
+    "world": {"device": "cpu", "dt": 1e-3, "solver": "dem", "gravity": [0.0, 0.0, 0.0]},
+    "particles": [{"block": {"lower": [0.2, 0.2, 0.0], "upper": [0.26, 0.26, 0.03],
+                             "radius": 0.015, "spacing": 0.031}}],
+    "bodies": [{"box": {"size": [0.1, 0.06, 0.04], "sphere_radius": 0.01},
+                "position": [-0.1, 0.0, 0.1], "orientation": [0.0, 0.0, 0.3826834, 0.9238795]},
+               {"cylinder": {"radius": 0.03, "length": 0.05, "sphere_radius": 0.01},
+                "position": [0.05, -0.1, 0.1]},
+               {"spheres": {"centers": [[0, 0, 0], [0.03, 0, 0]], "radii": [0.01, 0.01]},
+                "position": [0.0, 0.1, 0.1]}],
+    "planes": [{"normal": [0, 0, 1], "offset": 0.0}],
+}
+
+
+def test_a_scene_with_bodies_serves_their_poses_and_markers(client):
+    """At rest without gravity the bodies keep their poses: bodies/poses (decoded with rclpy) has
+    one pose per body, equal to World.body_state(); the markers have the "bodies" namespace, a
+    CUBE, a CYLINDER and a SPHERE_LIST. A scene without bodies advertises no bodies/poses."""
+    from impetus_ros.foxglove.live import LiveView
+    from impetus_ros.physics import World
+    assert "/bodies/poses" not in client.channels
+    world = World.from_scene(BODY_SCENE)
+    state = world.body_state()
+    with LiveView(world, port=0, publish_hz=30.0) as view:
+        c = FoxgloveClient(view.port)
+        try:
+            c.wait_channels(["/bodies/poses", "/particles/markers"])
+            ch = c.channels["/bodies/poses"]
+            assert (ch["encoding"], ch["schemaName"], ch["schemaEncoding"]) == (
+                "cdr", "geometry_msgs/msg/PoseArray", "ros2msg")
+            c.subscribe("/bodies/poses", 1)
+            c.subscribe("/particles/markers", 2)
+            log_time, raw = c.receive("/bodies/poses")
+            poses = deserialize_message(raw, PoseArray)
+            markers = deserialize_message(c.receive("/particles/markers")[1], MarkerArray)
+        finally:
+            c.close()
+    assert len(poses.poses) == world.body_count == 3
+    assert log_time == poses.header.stamp.sec * 10**9 + poses.header.stamp.nanosec
+    got = np.array([[p.position.x, p.position.y, p.position.z, p.orientation.x, p.orientation.y,
+                     p.orientation.z, p.orientation.w] for p in poses.poses])
+    assert np.allclose(got[:, :3], state["position"], atol=1e-6)
+    assert np.allclose(got[:, 3:], state["orientation"], atol=1e-6)
+    bodies = [m for m in markers.markers if m.ns == "bodies"]
+    assert [(m.id, m.type) for m in bodies] == [(0, 1), (1, 3), (2, 7)]  # CUBE CYLINDER SPHERE_LIST
+    assert np.allclose([bodies[0].scale.x, bodies[0].scale.y, bodies[0].scale.z], [0.1, 0.06, 0.04])
+    assert len(bodies[2].points) == 2
+
+
 def test_simulation_runs_at_real_time(live, client):
     client.subscribe("/particles/poses", 4)
     seen = []  # (wall time received, log time): kept up with, so the queue delay stays the same

@@ -43,7 +43,8 @@ def main(argv=None) -> int:
     except (ValueError, OSError, RuntimeError) as exc:
         print(f"impetus-foxglove: {exc}", file=sys.stderr)
         return 2
-    print(f"impetus-foxglove: {world.count} particles on {world.device}, serving "
+    bodies = f" and {world.body_count} rigid bodies" if world.body_count else ""
+    print(f"impetus-foxglove: {world.count} particles{bodies} on {world.device}, serving "
           f"ws://{args.host}:{view.port} (Foxglove WebSocket); Ctrl-C stops", flush=True)
     signal.signal(signal.SIGTERM, _interrupt)  # stop as cleanly on SIGTERM as on Ctrl-C
     try:

@@ -2,8 +2,9 @@
 
 Channels (message encoding cdr, ros2msg schemas, stamps and log times in simulation time):
 /particles/cloud (PointCloud2: x y z speed radius), /particles/poses (PoseArray),
-/particles/markers (MarkerArray: SPHERE_LIST by speed, the ball, the planes), /diagnostics
-(DiagnosticArray, 1 Hz). A client may advertise /control_sphere/pose (geometry_msgs/PoseStamped,
+/particles/markers (MarkerArray: SPHERE_LIST by speed, the rigid bodies as sim_node draws them, the
+ball, the planes), /bodies/poses (PoseArray: each rigid body's centre-of-mass pose; only for a
+scene with bodies), /diagnostics (DiagnosticArray, 1 Hz). A client may advertise /control_sphere/pose (geometry_msgs/PoseStamped,
 cdr) and publish on it: the poses move the control ball under the node's rules (BallInput: frame,
 coordinate range, implied speed, a hold after 0.5 s without a pose).
 """
@@ -18,6 +19,7 @@ from foxglove.websocket import ServerListener
 from impetus_ros.physics import limits
 from impetus_ros.ros import cdr
 from impetus_ros.ros.ball_input import BallInput, PoseRefused
+from impetus_ros.ros.body_markers import body_markers
 from impetus_ros.wire.cloud import point_cloud2
 
 from . import schemas
@@ -75,6 +77,8 @@ class LiveView:
             "markers": channel("/particles/markers", schemas.MARKER_ARRAY),
             "diagnostics": channel("/diagnostics", schemas.DIAGNOSTIC_ARRAY),
         }
+        if self.world.body_count:
+            self.channels["bodies"] = channel("/bodies/poses", schemas.POSE_ARRAY)
         self.server = foxglove.start_server(
             name=self.name, host=self.host, port=self.port, context=self.context,
             capabilities=[Capability.ClientPublish], supported_encodings=["cdr"],
@@ -221,11 +225,19 @@ class LiveView:
         if ch["poses"].has_sinks():
             q = w.state()["orientation"]
             ch["poses"].log(cdr.pose_array(stamp, self.frame_id, x, q), log_time=log_time)
+        bodies = ch.get("bodies")
+        body_state = w.body_state() if w.body_count and (
+            ch["markers"].has_sinks() or bodies.has_sinks()) else None
+        if bodies is not None and bodies.has_sinks():
+            bodies.log(cdr.pose_array(stamp, self.frame_id, body_state["position"],
+                                      body_state["orientation"]), log_time=log_time)
         if ch["markers"].has_sinks():
             ball = (w.ball_position, w.control_sphere_radius) if w.has_control_sphere else None
+            shapes = (body_markers(w.body_shapes, body_state, w.body_spheres())
+                      if body_state is not None else ())
             ch["markers"].log(cdr.marker_array(stamp, self.frame_id, x, self.marker_diameter,
                                                cdr.speed_colors(speed, SPEED_COLOUR_MAX), ball,
-                                               w.planes), log_time=log_time)
+                                               w.planes, bodies=shapes), log_time=log_time)
         self.counts["published"] += 1
 
     def status(self) -> Status:
