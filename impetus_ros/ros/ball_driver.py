@@ -1,6 +1,13 @@
-"""ball_driver: publish control_sphere/pose along a path, so the ball can be driven without code.
+"""ball_driver: publish a pose along a path, so the control ball or any kinematic collider can
+be driven without code.
 
     ball_driver --path figure8 --speed 0.4 --height 0.06 --size 0.2
+    ball_driver --collider scoop --path loop --size 0.08 --height 0.1 --speed 0.15
+    ball_driver --collider paddle --path hold --spin-axis 0 0 1 --spin-rate 3.0
+
+The control ball (the default, ``--collider control_sphere``) is posed on control_sphere/pose;
+any other collider on colliders/<name>/pose. With ``--spin-rate`` the orientation turns about
+``--spin-axis`` (world frame) at that many rad/s, starting from ``--orientation``.
 
 By default it runs on simulation time (/clock from sim_node): the path is traced at ``speed``
 in simulated seconds whatever the real-time factor, and the stamps let sim_node derive the
@@ -20,7 +27,10 @@ from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.utilities import remove_ros_args
 
-PATHS = ("circle", "line", "figure8")
+from ..physics import limits
+
+PATHS = ("circle", "line", "figure8", "loop", "hold")
+CONTROL_SPHERE = "control_sphere"
 
 
 def path_point(path: str, t: float, speed: float, size: float, height: float,
@@ -37,18 +47,44 @@ def path_point(path: str, t: float, speed: float, size: float, height: float,
     if path == "figure8":  # lemniscate of Gerono; its mean speed is ~1.2 * size * da/dt
         a = speed * t / (1.2 * size)
         return np.array([cx + size * math.sin(a), cy + size * math.sin(a) * math.cos(a), height])
+    if path == "loop":  # a circle in the x-z plane: down on the +x side, along the bottom towards -x, up
+        a = speed * t / size
+        return np.array([cx + size * math.cos(a), cy, height - size * math.sin(a)])
+    if path == "hold":  # stay at the centre (a paddle or an auger that only spins)
+        return np.array([cx, cy, height])
     raise ValueError(f"unknown path {path!r}; choose one of {', '.join(PATHS)}")
+
+
+def spin_orientation(t: float, axis, rate: float, start=(0.0, 0.0, 0.0, 1.0)) -> np.ndarray:
+    """Unit quaternion (x y z w) at time t: ``start`` turned by rate * t about the world ``axis``."""
+    axis = np.asarray(axis, dtype=np.float64)
+    half = 0.5 * rate * t
+    turn = np.concatenate([math.sin(half) * axis / np.linalg.norm(axis), [math.cos(half)]])
+    return _quaternion_product(turn, np.asarray(start, dtype=np.float64))
+
+
+def _quaternion_product(a, b) -> np.ndarray:
+    """a * b (x y z w): rotate by b, then by a."""
+    av, aw, bv, bw = a[:3], a[3], b[:3], b[3]
+    return np.concatenate([aw * bv + bw * av + np.cross(av, bv), [aw * bw - av @ bv]])
+
+
+def pose_topic(collider: str) -> str:
+    return "control_sphere/pose" if collider == CONTROL_SPHERE else f"colliders/{collider}/pose"
 
 
 class BallDriver(Node):
     def __init__(self, args, **kwargs):
-        super().__init__("ball_driver", **kwargs)
+        name = "ball_driver" if args.collider == CONTROL_SPHERE else f"ball_driver_{args.collider}"
+        super().__init__(name, **kwargs)
         self.args = args
-        self.pub = self.create_publisher(PoseStamped, "control_sphere/pose", 10)
+        self.topic = pose_topic(args.collider)
+        self.pub = self.create_publisher(PoseStamped, self.topic, 10)
         self.t0 = None
         self.create_timer(1.0 / args.rate, self.tick)
-        self.get_logger().info(f"{args.path} path, {args.speed} m/s, size {args.size} m at "
-                               f"height {args.height} m, {args.rate} Hz "
+        spin = f", spinning {args.spin_rate} rad/s about {args.spin_axis}" if args.spin_rate else ""
+        self.get_logger().info(f"{self.topic}: {args.path} path, {args.speed} m/s, size {args.size} m at "
+                               f"height {args.height} m{spin}, {args.rate} Hz "
                                f"({'simulation' if args.sim_time else 'wall'} time)")
 
     def tick(self):
@@ -62,23 +98,33 @@ class BallDriver(Node):
         if a.duration and t - self.t0 > a.duration:
             raise SystemExit(0)
         p = path_point(a.path, t - self.t0, a.speed, a.size, a.height, (a.x, a.y))
+        q = spin_orientation(t - self.t0, a.spin_axis, a.spin_rate, a.orientation)
         msg = PoseStamped()
         msg.header.stamp = now.to_msg()
         msg.header.frame_id = a.frame_id
         msg.pose.position.x, msg.pose.position.y, msg.pose.position.z = (float(v) for v in p)
-        msg.pose.orientation.w = 1.0
+        o = msg.pose.orientation
+        o.x, o.y, o.z, o.w = (float(v) for v in q)
         self.pub.publish(msg)
 
 
 def parse(argv):
     ap = argparse.ArgumentParser(prog="ball_driver", description=__doc__,
                                  formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--path", choices=PATHS, default="figure8")
+    ap.add_argument("--collider", default=CONTROL_SPHERE,
+                    help="name of the collider to drive (control_sphere: the control ball)")
+    ap.add_argument("--path", choices=PATHS, default="figure8",
+                    help="loop: a circle in the x-z plane about height; hold: stay at the centre")
     ap.add_argument("--speed", type=float, default=0.4, help="m/s along the path")
     ap.add_argument("--size", type=float, default=0.2, help="half-extent of the path, m")
-    ap.add_argument("--height", type=float, default=0.06, help="z of the ball centre, m")
+    ap.add_argument("--height", type=float, default=0.06, help="z of the path: the ball's centre, a collider's origin, m")
     ap.add_argument("--x", type=float, default=0.0, help="path centre x, m")
     ap.add_argument("--y", type=float, default=0.0, help="path centre y, m")
+    ap.add_argument("--orientation", type=float, nargs=4, default=[0.0, 0.0, 0.0, 1.0],
+                    metavar=("X", "Y", "Z", "W"), help="starting orientation (quaternion)")
+    ap.add_argument("--spin-axis", type=float, nargs=3, default=[0.0, 0.0, 1.0], metavar=("X", "Y", "Z"),
+                    help="world-frame axis the orientation turns about")
+    ap.add_argument("--spin-rate", type=float, default=0.0, help="rad/s about --spin-axis (0: no spin)")
     ap.add_argument("--rate", type=float, default=50.0, help="poses per second")
     ap.add_argument("--frame-id", default="world")
     ap.add_argument("--duration", type=float, default=0.0, help="stop after this many s (0: never)")
@@ -88,6 +134,18 @@ def parse(argv):
     for name in ("speed", "size", "rate"):
         if not getattr(args, name) > 0:
             ap.error(f"--{name} must be > 0")
+    if not limits.COLLIDER_NAME.fullmatch(args.collider):
+        ap.error(f"--collider must be a collider name (letters, digits and underscores, not starting "
+                 f"with a digit, at most 64 characters), got {args.collider!r}")
+    if not math.isfinite(args.spin_rate) or abs(args.spin_rate) > limits.ANGULAR_SPEED.hi:
+        ap.error(f"--spin-rate must be finite and at most {limits.ANGULAR_SPEED.hi:g} rad/s in size, "
+                 f"got {args.spin_rate}")
+    for name, zero in (("spin_axis", "must not be zero-length"), ("orientation", "must be a non-zero quaternion")):
+        v = np.asarray(getattr(args, name), dtype=np.float64)
+        if not np.isfinite(v).all() or not np.abs(v).max() > 0.0:
+            ap.error(f"--{name.replace('_', '-')} {zero} of finite numbers, got {' '.join(map(str, v))}")
+        v = v / np.abs(v).max()  # scaled first: 1e300 or 1e-300 components normalise too
+        setattr(args, name, v / np.linalg.norm(v))
     return args
 
 
