@@ -153,12 +153,16 @@ def load_collider_mesh(file: Path, scale: float, path: str) -> tuple[np.ndarray,
     if not np.isfinite(vertices).all():
         row = int(np.flatnonzero(~np.isfinite(vertices).all(axis=1))[0])
         _fail(fpath, f"{file}: vertex {row} is not finite ({_quote(vertices[row].tolist())})")
+    faces = np.asarray(mesh.faces, dtype=np.int64)
+    if faces.min() < 0 or faces.max() >= len(vertices):  # a reader that kept a dangling index
+        bad = int(faces.max() if faces.max() >= len(vertices) else faces.min())
+        _fail(fpath, f"{file}: a triangle refers to vertex {bad}, and there are {len(vertices):,}")
     scaled = vertices * scale
     reach = float(np.abs(scaled).max())
     if reach > limits.COORDINATE.hi:
         _fail(f"{path}.scale", f"puts a vertex of {file} {reach:.3g} m from the collider's origin, "
                                f"farther than {limits.COORDINATE.hi:g} m")
-    mesh = trimesh.Trimesh(scaled, np.asarray(mesh.faces), process=True)  # merged: shared edges found
+    mesh = trimesh.Trimesh(scaled, faces, process=True)  # merged: shared edges found
     closed = bool(mesh.is_watertight)
     if closed and mesh.volume < 0.0:
         mesh.invert()  # wound inward: outward normals are what "inside" is measured by
