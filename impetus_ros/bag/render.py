@@ -24,6 +24,7 @@ import numpy as np
 from impetus_ros.render import colors
 from impetus_ros.render.camera import Camera, framing
 from impetus_ros.render.scene import Ball, Plane, SceneFrame, Solid
+from impetus_ros.ros.body_markers import CYLINDER
 from impetus_ros.ros.cdr import CUBE, DELETEALL, SPHERE, SPHERE_LIST, decode_pose_array
 from impetus_ros.wire import cloud as wire_cloud
 
@@ -34,7 +35,6 @@ from .markers import decode_marker_array, marker_array_stamp
 POSES = "/particles/poses"
 CLOUD = "/particles/cloud"
 MARKERS = "/particles/markers"
-CYLINDER = 3  # visualization_msgs/Marker.CYLINDER
 BODIES_NS = "bodies"
 
 
@@ -68,10 +68,6 @@ class BodySpheres:
     positions: np.ndarray  # (S, 3)
     radii: np.ndarray      # (S,)
     colors: np.ndarray     # (S, 3) linear RGB
-
-    @classmethod
-    def empty(cls) -> "BodySpheres":
-        return cls(np.zeros((0, 3)), np.zeros(0), np.zeros((0, 3)))
 
 
 @dataclass
