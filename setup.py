@@ -1,4 +1,5 @@
 """ament_python package: `colcon build` installs it so `ros2 run impetus_ros sim_node` finds it."""
+import os
 from glob import glob
 
 from setuptools import find_packages, setup
@@ -13,7 +14,8 @@ setup(
     data_files=[
         ("share/ament_index/resource_index/packages", ["resource/" + package_name]),
         ("share/" + package_name, ["package.xml"]),
-        ("share/" + package_name + "/config", glob("config/*")),
+        ("share/" + package_name + "/config", [f for f in glob("config/*") if os.path.isfile(f)]),
+        ("share/" + package_name + "/config/meshes", glob("config/meshes/*.stl")),
         ("share/" + package_name + "/launch", glob("launch/*.launch.py")),
     ],
     install_requires=["setuptools"],

@@ -48,8 +48,11 @@ def test_momentum_conserved_in_free_cloud(solver):
     world = World.from_scene(scene)
     m = world.state()["mass"][:, None]
     p0 = (m * world.state()["velocity"]).sum(axis=0)
-    world.step(600)
+    contacts = 0
+    for _ in range(6):  # the cloud flies apart: count the contacts along the way
+        world.step(100)
+        contacts = max(contacts, world.stats()["contacts"])
     s = world.state()
-    assert world.stats()["contacts"] > 0
+    assert contacts > 0
     p = (m * s["velocity"]).sum(axis=0)
     np.testing.assert_allclose(p, p0, atol=1e-9 * np.abs(p0).max())

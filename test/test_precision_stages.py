@@ -31,7 +31,7 @@ def test_float32_and_float64_agree():
 
 
 # A line of each pass's Python source, as Warp's code generator copies it into the kernel's C++.
-PASS_SOURCE = {"planes": "pl = planes[p]", "control_sphere": "d = xi - ball_pos",
+PASS_SOURCE = {"planes": "pl = planes[p]", "sphere_colliders": "dl = wp.length(p)",
                "particles": "wp.hash_grid_query(grid", "friction": "vt = vcp - n * wp.dot(vcp, n)"}
 
 
@@ -69,7 +69,7 @@ def test_each_pass_runs_when_the_scene_needs_it_and_is_not_even_compiled_otherwi
         scene["control_sphere"] = {"position": [3, 0, 3], "radius": 0.2}
     world = World.from_scene(scene)
     friction = friction and (planes or ball or pairs)  # friction needs a contact pass to act in
-    on = [n for n, flag in (("planes", planes), ("control_sphere", ball), ("particles", pairs),
+    on = [n for n, flag in (("planes", planes), ("sphere_colliders", ball), ("particles", pairs),
                             ("friction", friction)) if flag]
     expected = (["grid_build[sorted]"] if pairs else []) + [f"{solver}_step[{'+'.join(on) or 'free'}]"]
     assert world.stages == expected

@@ -291,6 +291,8 @@ def _lattice_inside(m, axes) -> np.ndarray:
                                np.full(cx.size, m.bounds[0, 2] - size)])
     up = np.tile([0.0, 0.0, 1.0], (len(origins), 1))
     hits, ray, _ = m.ray.intersects_location(origins, up, multiple_hits=True)
+    hits = np.asarray(hits, dtype=np.float64).reshape(-1, 3)  # no hit at all: an empty (0,) array
+    ray = np.asarray(ray, dtype=np.int64).reshape(-1)
     # crossings below each lattice z: a crossing at z_h lies below z_k exactly when k >= the
     # number of lattice z not above z_h
     below = np.zeros((len(origins), len(zs) + 1), dtype=np.int64)

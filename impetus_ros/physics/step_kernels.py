@@ -1,7 +1,7 @@
 """Generated step kernels: one fused contact + integrate kernel per scene variant.
 
-A variant is (solver, precision, planes?, control sphere?, particle contacts?, friction?, grid,
-rigid bodies?).
+A variant is (solver, precision, planes?, the collider shapes present, particle contacts?,
+friction?, grid, rigid bodies?, own materials?).
 Passes a scene does not need are removed at code generation with ``wp.static``, so a scene
 without planes runs no plane code, without friction no tangential/torque code, and so on.
 
@@ -15,6 +15,7 @@ from dataclasses import dataclass
 
 import warp as wp
 
+from .contact_law import BOUNCE_TABLE_SIZE
 from .limits import RUNAWAY_SPEED
 
 INT_MAX = 2147483647
@@ -32,6 +33,9 @@ RELEASE_BIT = wp.constant(1 << 30)
 COUNT_MASK = wp.constant((1 << 30) - 1)
 DEEP = wp.constant(1)  # contact flags returned by contact_response
 HELD = wp.constant(2)
+# collider shapes (colliders.py): the kind codes and the names of the passes
+COLLIDER_KINDS = ("sphere", "box", "capsule", "cylinder", "mesh")
+SPHERE_KIND, BOX_KIND, CAPSULE_KIND, CYLINDER_KIND, MESH_KIND = (wp.constant(i) for i in range(5))
 # bad[2] says what went wrong first: a runaway speed, or non-finite state
 FAULT_RUNAWAY = wp.constant(1)
 FAULT_NON_FINITE = wp.constant(2)
@@ -42,7 +46,7 @@ class Variant:
     solver: str  # "dem" | "impulse"
     precision: str  # "float32" | "float64"
     planes: bool
-    control_sphere: bool
+    colliders: tuple  # the collider kinds present (COLLIDER_KINDS names), in that order
     particles: bool
     friction: bool
     grid: str  # "sorted" | "slots" (ignored without particle contacts)
@@ -52,7 +56,8 @@ class Variant:
 
     @property
     def name(self) -> str:
-        parts = [p for p, on in (("planes", self.planes), ("control_sphere", self.control_sphere),
+        parts = [p for p, on in (("planes", self.planes),
+                                 *((f"{k}_colliders", True) for k in self.colliders),
                                  ("particles", self.particles), ("friction", self.friction),
                                  ("bodies", self.bodies)) if on]
         return f"{self.solver}_step[{'+'.join(parts) or 'free'}]"
@@ -69,7 +74,9 @@ def make_step_kernel(var: Variant):
     vec4 = wp.types.vector(4, scalar)
     quat = wp.types.quaternion(scalar)
     DEM = var.solver == "dem"
-    PLANES, BALL, PAIRS, FRICTION = var.planes, var.control_sphere, var.particles, var.friction
+    PLANES, PAIRS, FRICTION = var.planes, var.particles, var.friction
+    COLLIDERS = len(var.colliders) > 0
+    C_SPHERE, C_BOX, C_CAPSULE, C_CYLINDER, C_MESH = (k in var.colliders for k in COLLIDER_KINDS)
     SORTED = var.grid == "sorted"
     RECORD = var.record_pairs
     BODIES = var.bodies
@@ -95,7 +102,7 @@ def make_step_kernel(var: Variant):
     def contact_response(n: vec3, delta: scalar, delta_max: scalar, vrel: vec3, vcp: vec3,
                          m_eff: scalar, mt_eff: scalar, share: scalar, releasing: int, k: scalar,
                          zeta: scalar, e: scalar, mu: scalar, dt: scalar, v_cap: scalar,
-                         v_rest: scalar, bounce: wp.array(dtype=scalar)):
+                         v_rest: scalar, bounce: wp.array(dtype=scalar), boff: int):
         """Force (dem) or velocity impulse per unit mass-share (impulse) on i, normal and tangential.
 
         Returns (normal part, tangential part, flags) with the parts as vectors acting on i, in
@@ -128,10 +135,11 @@ def make_step_kernel(var: Variant):
                 if delta - vn_next * dt > delta_max and vn < zero:
                     a = -vn
                     wd = wp.sqrt(stored)
-                    pos = a / (a + wd) * scalar(bounce.shape[0] - 1)
-                    kb = wp.min(int(pos), bounce.shape[0] - 2)
+                    # the table of this contact's restitution starts at boff
+                    pos = a / (a + wd) * scalar(BOUNCE_TABLE_SIZE - 1)
+                    kb = wp.min(int(pos), BOUNCE_TABLE_SIZE - 2)
                     fr = pos - scalar(kb)
-                    u = (bounce[kb] * (one - fr) + bounce[kb + 1] * fr) * (a + wd)
+                    u = (bounce[boff + kb] * (one - fr) + bounce[boff + kb + 1] * fr) * (a + wd)
                     fn = wp.max(fn, (u - vn) * m_eff / (dt * share))
             fn = wp.max(fn, zero)  # never pull
             if stored > scalar(RELEASE_END * RELEASE_END) * v_cap * v_cap:
@@ -212,16 +220,16 @@ def make_step_kernel(var: Variant):
             mu_c = scalar(0.5) * (mu_i + mu_j)
         fn, ft, flags = contact_response(n, delta, HARD_CORE * wp.min(ri, rj), vrel, vcp, m_eff,
                                          mt_eff, share, releasing, k, zeta, e, mu_c, dt, v_cap,
-                                         v_rest, bounce)
+                                         v_rest, bounce, 0)
         return fn + ft, wp.cross(n * (-ai), ft), delta, flags
 
     @wp.func
     def fixed_body_contact(n: vec3, delta: scalar, vrel: vec3, wi: vec3, ri: scalar, im: scalar,
                            imt_i: scalar, share: scalar, releasing: int, k: scalar, zeta: scalar,
                            e: scalar, mu: scalar, gravity: vec3, dt: scalar, v_cap: scalar,
-                           v_rest: scalar, bounce: wp.array(dtype=scalar)):
-        """Contact with a body that does not move in response (a plane, the kinematic ball):
-        (force or impulse, torque, flags) on the particle."""
+                           v_rest: scalar, bounce: wp.array(dtype=scalar), boff: int):
+        """Contact with a body that does not move in response (a plane, a collider): (force or
+        impulse, torque, flags) on the particle. ``vrel``: relative to the body's surface."""
         vcp = vrel + wp.cross(wi, n * (-ri))
         if wp.static(DEM):
             # Stick means no slip at the end of the step, after this step's gravity (on an
@@ -229,8 +237,94 @@ def make_step_kernel(var: Variant):
             vcp = vcp + gravity * dt
         fn, ft, flags = contact_response(n, delta, HARD_CORE * ri, vrel, vcp, one / im,
                                          one / imt_i, share, releasing, k, zeta, e,
-                                         mu, dt, v_cap, v_rest, bounce)
+                                         mu, dt, v_cap, v_rest, bounce, boff)
         return fn + ft, wp.cross(n * (-ri), ft), flags
+
+    @wp.func
+    def collider_distance(kind: int, p: vec3, size: vec3, mesh: wp.uint64, closed: int,
+                          reach: scalar):
+        """Signed distance from the collider's surface to p (collider frame; < 0 inside) and the
+        outward unit normal there. Only the kinds the scene has are compiled in."""
+        d = scalar(1.0e30)
+        nl = vec3(zero, zero, one)
+        if wp.static(C_SPHERE):
+            if kind == SPHERE_KIND:
+                dl = wp.length(p)
+                d = dl - size[0]
+                if dl > scalar(1.0e-12):
+                    nl = p / dl
+        if wp.static(C_BOX):
+            if kind == BOX_KIND:
+                q = vec3(wp.abs(p[0]) - size[0], wp.abs(p[1]) - size[1], wp.abs(p[2]) - size[2])
+                out = vec3(wp.max(q[0], zero), wp.max(q[1], zero), wp.max(q[2], zero))
+                lo = wp.length(out)
+                if lo > zero:
+                    d = lo
+                    nl = vec3(wp.sign(p[0]) * out[0], wp.sign(p[1]) * out[1], wp.sign(p[2]) * out[2]) / lo
+                else:  # inside: out through the nearest face
+                    a = int(0)
+                    if q[1] > q[a]:
+                        a = 1
+                    if q[2] > q[a]:
+                        a = 2
+                    d = q[a]
+                    nl = vec3(zero, zero, zero)
+                    nl[a] = one
+                    if p[a] < zero:
+                        nl[a] = -one
+        if wp.static(C_CAPSULE):
+            if kind == CAPSULE_KIND:
+                c = vec3(zero, zero, wp.clamp(p[2], -size[1], size[1]))
+                dv = p - c
+                dl = wp.length(dv)
+                d = dl - size[0]
+                if dl > scalar(1.0e-12):
+                    nl = dv / dl
+        if wp.static(C_CYLINDER):
+            if kind == CYLINDER_KIND:
+                rho = wp.sqrt(p[0] * p[0] + p[1] * p[1])
+                u = vec3(one, zero, zero)
+                if rho > scalar(1.0e-12):
+                    u = vec3(p[0] / rho, p[1] / rho, zero)
+                dr = rho - size[0]
+                dz = wp.abs(p[2]) - size[1]
+                axial = vec3(zero, zero, wp.sign(p[2]))
+                if dr > zero and dz > zero:  # beyond the rim
+                    d = wp.sqrt(dr * dr + dz * dz)
+                    nl = (u * dr + axial * dz) / d
+                elif dr > dz:
+                    d = dr
+                    nl = u
+                else:
+                    d = dz
+                    nl = axial
+        if wp.static(C_MESH):
+            if kind == MESH_KIND:
+                pf = wp.vec3(float(p[0]), float(p[1]), float(p[2]))
+                if closed != 0:  # a closed mesh has an inside: pushed out through the nearest face
+                    hit = wp.mesh_query_point_sign_normal(mesh, pf, float(reach))
+                else:  # an open one is a two-sided surface
+                    hit = wp.mesh_query_point_no_sign(mesh, pf, float(reach))
+                if hit.result:
+                    cp = wp.mesh_eval_position(mesh, hit.face, hit.u, hit.v)
+                    dv = pf - cp
+                    dl = wp.length(dv)
+                    fn = wp.mesh_eval_face_normal(mesh, hit.face)
+                    if closed != 0:
+                        d = scalar(dl * hit.sign)
+                        nf = fn
+                        if dl > 1.0e-9:
+                            nf = dv * (hit.sign / dl)
+                        nl = vec3(scalar(nf[0]), scalar(nf[1]), scalar(nf[2]))
+                    else:
+                        d = scalar(dl)
+                        nf = fn
+                        if dl > 1.0e-9:
+                            nf = dv / dl
+                        elif wp.dot(fn, dv) < 0.0:
+                            nf = -fn
+                        nl = vec3(scalar(nf[0]), scalar(nf[1]), scalar(nf[2]))
+        return d, nl
 
     @wp.func
     def same_body(j: int, bi: int, first_sphere: int, sphere_body: wp.array(dtype=wp.int32)):
@@ -276,7 +370,14 @@ def make_step_kernel(var: Variant):
         radius: wp.array(dtype=scalar), inv_mass: wp.array(dtype=scalar),
         inv_inertia: wp.array(dtype=scalar), inv_mass_t: wp.array(dtype=scalar),
         planes: wp.array(dtype=vec4), num_planes: int,
-        ball_pos: vec3, ball_vel: vec3, ball_radius: scalar,
+        num_colliders: int, col_kind: wp.array(dtype=wp.int32), col_size: wp.array(dtype=vec3),
+        col_bound: wp.array(dtype=scalar), col_mesh: wp.array(dtype=wp.uint64),
+        col_closed: wp.array(dtype=wp.int32), col_x: wp.array(dtype=vec3),
+        col_q: wp.array(dtype=quat), col_v: wp.array(dtype=vec3), col_w: wp.array(dtype=vec3),
+        col_driven: wp.array(dtype=wp.int32), col_e: wp.array(dtype=scalar),
+        col_zeta: wp.array(dtype=scalar), col_mu: wp.array(dtype=scalar),
+        col_boff: wp.array(dtype=wp.int32), col_impulse: wp.array(dtype=wp.vec3d),
+        col_moment: wp.array(dtype=wp.vec3d),
         grid: wp.uint64, r_max: scalar,
         slot_count: wp.array(dtype=wp.int32), slot_items: wp.array(dtype=wp.int32),
         slot_lower: vec3, slot_inv_cell: scalar, slot_dims: wp.vec3i, slots_per_cell: int,
@@ -313,7 +414,7 @@ def make_step_kernel(var: Variant):
         pen = zero
         count = int(0)
         flags = int(0)  # DEEP / HELD over all of i's contacts
-        driven = int(0)  # 1: the kinematic ball touches i this step
+        driven = int(0)  # 1: a kinematic collider touches i this step
         nc_i = ncontact[i]
         share_i = scalar(wp.max(nc_i & COUNT_MASK, 1))
         release_i = int(0)
@@ -332,32 +433,54 @@ def make_step_kernel(var: Variant):
                 if delta > zero:
                     fb, tb, fl = fixed_body_contact(n, delta, vi, wi, ri, im, imt, share_i,
                                                     release_i, k, zeta, e, mu_i, gravity, dt, v_cap,
-                                                    v_rest, bounce)
+                                                    v_rest, bounce, 0)
                     flags = flags | fl
                     f = f + fb
                     tau = tau + tb
                     pen = wp.max(pen, delta)
                     count += 1
 
-        if wp.static(BALL):
-            d = xi - ball_pos
-            dist = wp.length(d)
-            delta = ri + ball_radius - dist
-            if delta > zero:
-                n = vec3(zero, zero, one)
-                if dist > scalar(1.0e-9) * (ri + ball_radius):
-                    n = d / dist
-                # The kinematic ball cannot be resisted, so its push is always an impact (hard
-                # core and restitution relative to the ball), never a release at v_cap: a
-                # particle held to v_cap would be overrun by a faster ball and crushed through.
-                fb, tb, fl = fixed_body_contact(n, delta, vi - ball_vel, wi, ri, im, imt, share_i,
-                                                0, k, zeta, e, mu_i, gravity, dt, v_cap, v_rest,
-                                                bounce)
-                driven = int(1)
-                f = f + fb
-                tau = tau + tb
-                pen = wp.max(pen, delta)
-                count += 1
+        if wp.static(COLLIDERS):
+            for c in range(num_colliders):
+                xc = col_x[c]
+                rel = xi - xc
+                if wp.length(rel) < col_bound[c] + ri:  # inside its bounding sphere: look closer
+                    qc = col_q[c]
+                    d, nl = collider_distance(col_kind[c], wp.quat_rotate_inv(qc, rel), col_size[c],
+                                              col_mesh[c], col_closed[c], col_bound[c] * scalar(2.0) + ri)
+                    if d < ri:
+                        n = wp.quat_rotate(qc, nl)
+                        delta = ri - d
+                        arm = xi - n * ri - xc  # the contact point, from the collider's origin
+                        v_surface = col_v[c] + wp.cross(col_w[c], arm)
+                        kinematic = col_driven[c]
+                        mu_c = mu_i
+                        if col_mu[c] >= zero:
+                            mu_c = col_mu[c]
+                        # A kinematic collider cannot be resisted, so its push is always an impact
+                        # (hard core and restitution relative to its surface), never a release at
+                        # v_cap: a particle held to v_cap would be overrun by a faster collider.
+                        fb, tb, fl = fixed_body_contact(n, delta, vi - v_surface, wi, ri, im, imt,
+                                                        share_i, release_i * (1 - kinematic), k,
+                                                        col_zeta[c], col_e[c], mu_c, gravity, dt,
+                                                        v_cap, v_rest, bounce, col_boff[c])
+                        if kinematic != 0:
+                            driven = int(1)
+                        else:
+                            flags = flags | fl
+                        f = f + fb
+                        tau = tau + tb
+                        pen = wp.max(pen, delta)
+                        count += 1
+                        # what the particle pushes the collider with, as an impulse over this step,
+                        # and its moment about the collider's origin (float64 sums: averaged later)
+                        push = -fb
+                        if wp.static(DEM):
+                            push = push * dt
+                        pd = wp.vec3d(wp.float64(push[0]), wp.float64(push[1]), wp.float64(push[2]))
+                        ad = wp.vec3d(wp.float64(arm[0]), wp.float64(arm[1]), wp.float64(arm[2]))
+                        wp.atomic_add(col_impulse, c, pd)
+                        wp.atomic_add(col_moment, c, wp.cross(ad, pd))
 
         if wp.static(PAIRS):
             if wp.static(SORTED):

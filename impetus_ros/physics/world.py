@@ -14,10 +14,12 @@ import numpy as np
 import warp as wp
 
 from . import limits
-from .contact_law import bounce_table, critical_dt, damping_for_restitution
+from .colliders import Colliders
+from .contact_law import BOUNCE_TABLE_SIZE, bounce_table, critical_dt, damping_for_restitution
 from .grids import SlotsGrid, SortedGrid
 from .rigid_bodies import RigidBodies
 from .scene import Scene, SceneError, load_scene
+from .scene_colliders import ColliderSpec
 from .step_kernels import (COUNT_MASK, FAULT_NON_FINITE, INT_MAX, RELEASE_BIT, Variant,
                            make_step_kernel, scalar_type)
 
@@ -146,8 +148,12 @@ class World:
         self._a = _State(self._n_all, self.precision, dev)
         self._b = _State(self._n_all, self.precision, dev)
         self._penetration = wp.zeros(max(self._n_all, 1), dtype=self.scalar, device=dev)
-        self._bounce = wp.array(bounce_table(self.restitution).astype(np_dtype), dtype=self.scalar,
-                                device=dev)  # the hard core's bounce for this restitution
+        self.colliders = self._make_colliders(scene)
+        # the hard core's bounce tables: the scene's restitution first, then one per collider with
+        # its own (fixed size: recorded launches keep this array)
+        own_e = [c.restitution for c in self.colliders.specs if np.isfinite(c.restitution)]
+        self._bounce = wp.zeros((1 + len(own_e)) * BOUNCE_TABLE_SIZE, dtype=self.scalar, device=dev)
+        self._set_contact_materials()
         self._bad = wp.array([INT_MAX, INT_MAX, 0], dtype=wp.int32, device=dev)  # step, particle, kind
         self._travel = wp.zeros(1, dtype=self.scalar, device=dev)
         self._pairs = wp.zeros(1, dtype=wp.vec2i, device=dev)
@@ -161,6 +167,45 @@ class World:
         self.r_min = float(self._radius_all.min()) if self._n_all else 1.0
         self._warn_hopeless()
         self.reset()
+
+    @staticmethod
+    def _collider_specs(scene: Scene) -> list:
+        """The scene's colliders; its control_sphere is one more, a kinematic sphere named
+        control_sphere with the scene's material."""
+        specs = list(getattr(scene, "colliders", ()) or ())
+        ball = scene.control_sphere
+        if ball is not None:
+            specs.insert(0, ColliderSpec(
+                name="control_sphere", kind="sphere", params={"radius": ball["radius"]},
+                position=np.asarray(ball["position"], dtype=np.float64),
+                orientation=np.array([0.0, 0.0, 0.0, 1.0]), mode="kinematic",
+                restitution=math.nan, friction=math.nan))
+        return specs
+
+    def _make_colliders(self, scene: Scene) -> Colliders:
+        specs = self._collider_specs(scene)
+        v0 = np.zeros((len(specs), 3))
+        if scene.control_sphere is not None:
+            v0[0] = scene.control_sphere["velocity"]
+        return Colliders(specs, self.precision, self.device, v0)
+
+    def _set_contact_materials(self):
+        """Bounce tables, damping and friction of every contact kind, from the scene's material and
+        the colliders' own (called at load and whenever restitution or friction change)."""
+        tables, offset_of = [bounce_table(self.restitution)], {}
+        e, zeta, mu, boff = [], [], [], []
+        for c in self.colliders.specs:
+            ec = float(c.restitution) if np.isfinite(c.restitution) else self.restitution
+            if ec != self.restitution and ec not in offset_of:
+                offset_of[ec] = len(tables) * BOUNCE_TABLE_SIZE
+                tables.append(bounce_table(ec))
+            e.append(ec)
+            zeta.append(self._zeta(ec))
+            mu.append(float(c.friction) if np.isfinite(c.friction) else -1.0)
+            boff.append(offset_of.get(ec, 0))
+        flat = np.concatenate(tables)
+        self._bounce[: len(flat)].assign(flat.astype(self._np))
+        self.colliders.set_materials(np.array(e), np.array(zeta), np.array(mu), np.array(boff))
 
     @classmethod
     def from_scene(cls, source: str | Path | dict | Scene, device: str | None = None,
@@ -225,7 +270,11 @@ class World:
             return math.inf
         m = float(self._mass_all.min())
         m_eff = 0.5 * m if self._has_pairs else m  # two of the lightest particles
-        return critical_dt(self.stiffness, m_eff, self._zeta(restitution))
+        limit = critical_dt(self.stiffness, m_eff, self._zeta(restitution))
+        for c in self.colliders.specs:  # a collider's own restitution damps its contacts
+            if np.isfinite(c.restitution):
+                limit = min(limit, critical_dt(self.stiffness, m, self._zeta(float(c.restitution))))
+        return limit
 
     def _choose_substeps(self, requested: int | None, dt: float,
                          restitution: float | None = None, quiet: bool = False) -> int:
@@ -307,10 +356,11 @@ class World:
             raise ValueError(why) from None
         if dry_run:
             return
-        if e != self.restitution:
-            self._bounce.assign(bounce_table(e).astype(self._np))
+        changed = e != self.restitution
         self._dt, self.base_substeps = float(new_dt), substeps
         self.restitution, self.friction, self.gravity = float(e), float(mu), g.copy()
+        if changed:
+            self._set_contact_materials()
         self._speed_substeps()
 
     def set_dt(self, dt: float):
@@ -319,12 +369,14 @@ class World:
 
     def variant(self, record_pairs: bool = False) -> Variant:
         planes = len(self.scene.planes) > 0
-        ball = self.scene.control_sphere is not None
+        kinds = self.colliders.kinds
+        own_mu = max([self._max_own_friction] + [float(c.friction) for c in self.colliders.specs
+                                                 if np.isfinite(c.friction)])
         return Variant(
             solver=self.scene.solver, precision=self.precision,
-            planes=planes, control_sphere=ball, particles=self._has_pairs,
-            friction=(self.friction > 0.0 or self._max_own_friction > 0.0)
-            and (planes or ball or self._has_pairs),  # needs a contact
+            planes=planes, colliders=kinds, particles=self._has_pairs,
+            friction=(self.friction > 0.0 or own_mu > 0.0)
+            and (planes or bool(kinds) or self._has_pairs),  # needs a contact
             grid=self.scene.grid if self._has_pairs else "none",
             record_pairs=record_pairs, bodies=self.bodies is not None,
             materials=self._max_own_friction >= 0.0)
@@ -361,11 +413,9 @@ class World:
         speeds = np.linalg.norm(s.velocity, axis=1) if self.count else np.zeros(1)
         self._max_speed = max(float(speeds.max()), self.bodies.max_speed() if self.bodies else 0.0)
         self._dropped = 0
-        ball = s.control_sphere
-        self.ball_position = None if ball is None else np.array(ball["position"], dtype=np.float64)
-        self.ball_velocity = None if ball is None else np.array(ball["velocity"], dtype=np.float64)
-        self._ball_set_time = None
-        if self._n_all and (self._has_pairs or len(s.planes) or s.control_sphere):
+        self.colliders.reset(self.time)
+        self.colliders.upload()
+        if self._n_all and (self._has_pairs or len(s.planes) or self.colliders.count):
             # Count the initial contacts (a dry run into the spare buffer): the first step then
             # splits its limits over them like every later step does.
             self._launch(self.variant(), self._a, self._b, self.dt_sub)
@@ -377,27 +427,57 @@ class World:
             self._a.ncontact.zero_()
 
     def set_control_sphere(self, position, velocity=None):
-        """Move the kinematic control sphere. ``velocity`` None: from the last position and time.
-
-        Between calls the sphere moves on with its velocity (dead reckoning), so a ball driven at
-        a lower rate than the physics step sweeps through particles instead of teleporting.
-        """
+        """Move the kinematic control sphere (the collider ``control_sphere``). ``velocity`` None:
+        from the last position and time. Between calls the sphere moves on with its velocity
+        (dead reckoning), so a ball driven at a lower rate than the physics step sweeps through
+        particles instead of teleporting."""
         if self.scene.control_sphere is None:
             raise RuntimeError("this scene has no control_sphere")
-        p = np.asarray(position, dtype=np.float64).reshape(3)
-        for i, c in enumerate(p):
-            limits.COORDINATE.check(float(c), f"control sphere position[{i}]")
-        if velocity is None:
-            if self._ball_set_time is not None and self.time > self._ball_set_time:
-                velocity = (p - self._ball_set_position) / (self.time - self._ball_set_time)
-            else:
-                velocity = np.zeros(3)
-        vel = np.asarray(velocity, dtype=np.float64).reshape(3)
-        if not np.all(np.isfinite(vel)):
-            raise ValueError(f"control sphere velocity must be finite, got {vel.tolist()}")
-        limits.SPEED.check(float(np.linalg.norm(vel)), "control sphere speed")
-        self.ball_position, self.ball_velocity = p.copy(), vel
-        self._ball_set_position, self._ball_set_time = p.copy(), self.time
+        self.set_collider_pose("control_sphere", position, velocity=velocity,
+                               angular_velocity=np.zeros(3))
+
+    @property
+    def ball_position(self) -> np.ndarray | None:
+        """The control sphere's centre now (a copy), None without one."""
+        return self.collider_pose("control_sphere")[0] if self.has_control_sphere else None
+
+    @property
+    def ball_velocity(self) -> np.ndarray | None:
+        return self.collider_velocity("control_sphere")[0] if self.has_control_sphere else None
+
+    # ---- colliders ----------------------------------------------------------------------------
+    @property
+    def collider_names(self) -> list[str]:
+        return list(self.colliders.names)
+
+    @property
+    def collider_specs(self) -> tuple:
+        """Each collider's shape and settings (scene_colliders.ColliderSpec), in index order."""
+        return self.colliders.specs
+
+    def set_collider_pose(self, name: str, position, orientation=None, velocity=None,
+                          angular_velocity=None):
+        """Pose kinematic collider ``name`` (world frame; orientation x y z w, None: keep).
+        None velocities: from this pose and the last one set (time in between: simulation time).
+        Between calls it moves on with its velocities. ValueError for a static collider or a bad
+        value, KeyError for an unknown name."""
+        self.colliders.set_pose(name, self.time, position, orientation, velocity, angular_velocity)
+
+    def collider_pose(self, name: str) -> tuple[np.ndarray, np.ndarray]:
+        """(position (3,), orientation (4,) x y z w) of collider ``name`` now (copies)."""
+        i = self.colliders.lookup(name)
+        return self.colliders.x[i].copy(), self.colliders.q[i].copy()
+
+    def collider_velocity(self, name: str) -> tuple[np.ndarray, np.ndarray]:
+        """(linear (3,), angular (3,)) velocity of collider ``name``, world frame (copies)."""
+        i = self.colliders.lookup(name)
+        return self.colliders.v[i].copy(), self.colliders.w[i].copy()
+
+    def collider_wrench(self, name: str) -> tuple[np.ndarray, np.ndarray]:
+        """(force (3,), torque (3,)) the particles and bodies exerted on collider ``name``, world
+        frame, torque about the collider's origin, averaged over the simulation time since the
+        last call for this collider (or since load / reset)."""
+        return self.colliders.wrench(name, self.time)
 
     def set_material(self, restitution: float | None = None, friction: float | None = None):
         """Takes effect at the next step; friction 0 switches to the variant without friction."""
@@ -410,8 +490,8 @@ class World:
         """Substeps so that no two bodies close in by more than MAX_TRAVEL radii per substep:
         beyond that a fast pair can pass through each other between two contact checks, or
         bounce off the hard core too coarsely to keep its restitution."""
-        ball = float(np.linalg.norm(self.ball_velocity)) if self.ball_velocity is not None else 0.0
-        v_rel = self._max_speed + max(self._max_speed, ball)
+        collider = self.colliders.fastest_surface()
+        v_rel = self._max_speed + max(self._max_speed, collider)
         # In floats until capped: an absurd speed must not overflow the integer conversion (a
         # runaway state is reported by the kernel's fault flag, not by an OverflowError here).
         need_f = v_rel * self._dt / (MAX_TRAVEL * self.r_min)
@@ -436,17 +516,20 @@ class World:
         self._check_finite()
         self._speed_substeps()
         self._travel.zero_()
+        self.colliders.upload()
         var = self.variant()
+        moving = self.colliders.moving
         for k in range(int(n) * self.substeps):
             self._step_index = self.steps + k // self.substeps
-            self._substep(var)
+            self._substep(var, moving=moving)
+        self.colliders.advance_host(int(n) * self.substeps * self.dt_sub)
         self.steps += int(n)
         self._check_finite()
         self._max_speed = float(self._travel.numpy()[0]) / self.dt_sub
         if self._grid is not None:
             self._dropped = self._grid.dropped()
 
-    def _substep(self, var: Variant, advance: bool = True):
+    def _substep(self, var: Variant, advance: bool = True, moving: bool = False):
         dt = self.dt_sub
         if self._n_all:
             self._launch(var, self._a, self._b, dt)
@@ -457,16 +540,11 @@ class World:
             self.bodies.place(self._b, self._inv_mass, self._inv_mass_t)
         self._a, self._b = self._b, self._a
         self.time += dt
-        if self.ball_position is not None:
-            p = self.ball_position + self.ball_velocity * dt
-            if np.abs(p).max() > limits.COORDINATE.hi:  # coasting out of the accepted space: stop
-                p = np.clip(p, limits.COORDINATE.lo, limits.COORDINATE.hi)
-                self.ball_velocity = np.zeros(3)
-            self.ball_position = p
+        if moving:
+            self.colliders.advance_device(dt)
 
     # Step-kernel arguments that can change between launches; the rest are fixed per buffer pair.
-    _VARYING = ("ball_pos", "ball_vel", "k", "zeta", "e", "mu", "gravity", "dt", "v_cap", "v_rest",
-                "step_index")
+    _VARYING = ("k", "zeta", "e", "mu", "gravity", "dt", "v_cap", "v_rest", "step_index")
 
     def _launch(self, var: Variant, src: _State, dst: _State, dt: float, cache: bool = True):
         if self._grid is not None:
@@ -491,26 +569,22 @@ class World:
 
     def _varying_args(self, dt: float) -> dict:
         S, V = self.scalar, self.vec3
-        ball = self.scene.control_sphere is not None
         # A resting contact's approach speed is what gravity adds in one step: no bounce from it.
         v_rest = 2.0 * float(np.linalg.norm(self.gravity)) * dt
-        return {"ball_pos": V(*(self.ball_position if ball else np.zeros(3))),
-                "ball_vel": V(*(self.ball_velocity if ball else np.zeros(3))),
-                "k": S(self.stiffness), "zeta": S(self._zeta()), "e": S(self.restitution),
+        return {"k": S(self.stiffness), "zeta": S(self._zeta()), "e": S(self.restitution),
                 "mu": S(self.friction), "gravity": V(*self.gravity), "dt": S(dt),
                 "v_cap": S(self.v_cap), "v_rest": S(v_rest), "step_index": self._step_index}
 
     def _fixed_args(self, src: _State, dst: _State) -> dict:
         S, V = self.scalar, self.vec3
         slots = self._grid if isinstance(self._grid, SlotsGrid) else None
-        ball = self.scene.control_sphere
         return {
             "x": src.x, "v": src.v, "w": src.w, "q": src.q, "ncontact": src.ncontact,
             "bounce": self._bounce,
             "radius": self._radius, "inv_mass": self._inv_mass, "inv_inertia": self._inv_inertia,
             "inv_mass_t": self._inv_mass_t,
             "planes": self._planes, "num_planes": len(self.scene.planes),
-            "ball_radius": S(ball["radius"] if ball else 0.0),
+            **self._collider_args(),
             "grid": wp.uint64(self._grid.id if isinstance(self._grid, SortedGrid) else 0),
             "r_max": S(self.r_max),
             "slot_count": slots.count if slots else self._dummy_i32,
@@ -529,6 +603,14 @@ class World:
                 "body_touching": self._dummy_i32}),
             "friction": self._friction_of,
         }
+
+    def _collider_args(self) -> dict:
+        c = self.colliders
+        return {"num_colliders": c.count, "col_kind": c.kind_d, "col_size": c.size_d,
+                "col_bound": c.bound_d, "col_mesh": c.mesh_d, "col_closed": c.closed_d,
+                "col_x": c.x_d, "col_q": c.q_d, "col_v": c.v_d, "col_w": c.w_d,
+                "col_driven": c.driven_d, "col_e": c.e_d, "col_zeta": c.zeta_d, "col_mu": c.mu_d,
+                "col_boff": c.boff_d, "col_impulse": c.impulse_d, "col_moment": c.moment_d}
 
     def _check_finite(self):
         step, i, kind = (int(x) for x in self._bad.numpy())

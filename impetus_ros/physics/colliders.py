@@ -1,0 +1,246 @@
+"""Colliders: shaped bodies the particles collide with but that do not move in response.
+
+A ``static`` collider stays where the scene put it; a ``kinematic`` one is posed from outside
+(``set_pose``) and moves on with its linear and angular velocity between two poses (dead
+reckoning), so a collider driven at a lower rate than the physics sweeps through the grains
+instead of teleporting. Shapes are queried in the collider's own frame (analytic distances, or
+a wp.Mesh built once), so moving a mesh needs no refit.
+
+State lives twice: on the host in float64 (the truth: poses, velocities, set times) and on the
+device for the kernels. The device copy is written once per World.step call and advanced by
+``advance_colliders`` every substep, the same motion the host applies in closed form at the end of
+the call; the next call writes the host's exact pose again, so float32 rounding never accumulates.
+
+What the particles push each collider with is summed on the device as an impulse and its moment
+about the collider's origin (float64); ``wrench`` turns the sums since the last call into the
+average force and torque over that time.
+"""
+
+import math
+
+import numpy as np
+import warp as wp
+
+from . import limits
+from . import quaternions as quat
+from .step_kernels import COLLIDER_KINDS, scalar_type
+
+
+def rotation(axis_angle: np.ndarray) -> np.ndarray:
+    """The unit quaternion (x y z w) of a rotation vector (axis * angle)."""
+    angle = float(np.linalg.norm(axis_angle))
+    if angle < 1e-300:
+        return np.array([0.0, 0.0, 0.0, 1.0])
+    return np.concatenate([axis_angle / angle * math.sin(0.5 * angle), [math.cos(0.5 * angle)]])
+
+
+def rotation_vector(q: np.ndarray) -> np.ndarray:
+    """Axis * angle (angle in [0, pi]) of a unit quaternion."""
+    q = q if q[3] >= 0 else -q
+    s = float(np.linalg.norm(q[:3]))
+    if s < 1e-15:
+        return 2.0 * q[:3]  # small angle
+    return q[:3] / s * 2.0 * math.atan2(s, q[3])
+
+
+def _make_advance(precision: str):
+    scalar = scalar_type(precision)
+    vec3 = wp.types.vector(3, scalar)
+    quat_t = wp.types.quaternion(scalar)
+
+    @wp.kernel(module="unique")
+    def advance_colliders(x: wp.array(dtype=vec3), q: wp.array(dtype=quat_t), v: wp.array(dtype=vec3),
+                w: wp.array(dtype=vec3), dt: scalar):
+        """One substep of dead reckoning: x += v dt, q turned by w dt (exact for constant w)."""
+        c = wp.tid()
+        x[c] = x[c] + v[c] * dt
+        wc = w[c]
+        speed = wp.length(wc)
+        if speed * dt > scalar(1.0e-15):
+            half = scalar(0.5) * speed * dt
+            axis = wc * (wp.sin(half) / speed)
+            q[c] = wp.normalize(quat_t(axis[0], axis[1], axis[2], wp.cos(half)) * q[c])
+
+    return advance_colliders
+
+
+_ADVANCE = {}
+
+
+def bound_and_size(spec) -> tuple[float, np.ndarray]:
+    """(bounding-sphere radius about the origin, the kernel's size vector) of a shape."""
+    p = spec.params
+    if spec.kind == "sphere":
+        return float(p["radius"]), np.array([p["radius"], 0.0, 0.0])
+    if spec.kind == "box":
+        half = 0.5 * np.asarray(p["size"], dtype=np.float64)
+        return float(np.linalg.norm(half)), half
+    if spec.kind in ("capsule", "cylinder"):
+        r, hl = float(p["radius"]), 0.5 * float(p["length"])
+        bound = hl + r if spec.kind == "capsule" else math.hypot(r, hl)
+        return bound, np.array([r, hl, 0.0])
+    return float(np.linalg.norm(spec.vertices, axis=1).max()), np.zeros(3)  # mesh
+
+
+class Colliders:
+    def __init__(self, specs, precision: str, device: str, velocities=None):
+        """``velocities``: (C, 3) initial linear velocities (the control ball's), else zero."""
+        self.specs = tuple(specs)
+        self._v0 = (np.zeros((len(self.specs), 3)) if velocities is None
+                    else np.asarray(velocities, dtype=np.float64).reshape(-1, 3))
+        self.count = c = len(self.specs)
+        self.names = [s.name for s in self.specs]
+        self.index = {n: i for i, n in enumerate(self.names)}
+        self.kinds = tuple(k for k in COLLIDER_KINDS if any(s.kind == k for s in self.specs))
+        self.device = device
+        self._np = np.float64 if precision == "float64" else np.float32
+        scalar = scalar_type(precision)
+        self._scalar = scalar
+        vec3 = wp.types.vector(3, scalar)
+        quat_t = wp.types.quaternion(scalar)
+        bounds, sizes = zip(*(bound_and_size(s) for s in self.specs)) if c else ((), ())
+        self.bound = np.array(bounds, dtype=np.float64)
+        self.kinematic = np.array([s.mode == "kinematic" for s in self.specs], dtype=bool)
+        self._meshes = [wp.Mesh(points=wp.array(s.vertices.astype(np.float32), dtype=wp.vec3, device=device),
+                                indices=wp.array(s.triangles.astype(np.int32).reshape(-1), dtype=wp.int32,
+                                                 device=device)) if s.kind == "mesh" else None
+                        for s in self.specs]  # kept alive: the kernels hold only their ids
+        n = max(c, 1)  # Warp arrays of one dummy entry where there are none
+        arr = lambda a, t: wp.array(np.asarray(a), dtype=t, device=device)  # noqa: E731
+        self.kind_d = arr([COLLIDER_KINDS.index(s.kind) for s in self.specs] or [0], wp.int32)
+        self.size_d = arr(np.array(sizes, dtype=self._np).reshape(-1, 3) if c else np.zeros((1, 3), self._np), vec3)
+        self.bound_d = arr(self.bound.astype(self._np) if c else np.zeros(1, self._np), scalar)
+        self.mesh_d = arr([m.id if m is not None else 0 for m in self._meshes] or [0], wp.uint64)
+        self.closed_d = arr([int(s.closed) for s in self.specs] or [1], wp.int32)
+        self.driven_d = arr(self.kinematic.astype(np.int32) if c else np.zeros(1, np.int32), wp.int32)
+        self.x_d = wp.zeros(n, dtype=vec3, device=device)
+        self.q_d = wp.zeros(n, dtype=quat_t, device=device)
+        self.v_d = wp.zeros(n, dtype=vec3, device=device)
+        self.w_d = wp.zeros(n, dtype=vec3, device=device)
+        self.e_d = wp.zeros(n, dtype=scalar, device=device)
+        self.zeta_d = wp.zeros(n, dtype=scalar, device=device)
+        self.mu_d = wp.full(n, -1.0, dtype=scalar, device=device)
+        self.boff_d = wp.zeros(n, dtype=wp.int32, device=device)
+        self.impulse_d = wp.zeros(n, dtype=wp.vec3d, device=device)
+        self.moment_d = wp.zeros(n, dtype=wp.vec3d, device=device)
+        if precision not in _ADVANCE:
+            _ADVANCE[precision] = _make_advance(precision)
+        self._advance = _ADVANCE[precision]
+        self.reset(0.0)
+
+    # ---- state --------------------------------------------------------------------------------
+    def reset(self, time: float):
+        self.x = np.array([s.position for s in self.specs], dtype=np.float64).reshape(-1, 3)
+        self.q = np.array([s.orientation for s in self.specs], dtype=np.float64).reshape(-1, 4)
+        self.v = self._v0.copy()
+        self.w = np.zeros((self.count, 3))
+        self._set = [None] * self.count  # (time, position, orientation) of the last set_pose
+        self.impulse_d.zero_()
+        self.moment_d.zero_()
+        self._taken = np.zeros((self.count, 2, 3))  # sums at the last wrench() of each
+        self._taken_time = np.full(self.count, time)
+        self._dirty = True
+
+    def set_pose(self, name: str, time: float, position, orientation=None, velocity=None,
+                 angular_velocity=None):
+        """Pose a kinematic collider; None velocities: from this pose and the last one."""
+        i = self.lookup(name)
+        what = self.label(i)
+        if not self.kinematic[i]:
+            raise ValueError(f"{what} is static: only kinematic colliders can be moved")
+        p = np.asarray(position, dtype=np.float64).reshape(3)
+        for k, c in enumerate(p):
+            limits.COORDINATE.check(float(c), f"{what} position[{k}]")
+        q = self.q[i] if orientation is None else np.asarray(orientation, dtype=np.float64).reshape(4)
+        norm = float(np.linalg.norm(q))
+        if not np.isfinite(norm) or norm < 1e-12:
+            raise ValueError(f"{what} orientation must be a finite non-zero quaternion, got {q.tolist()}")
+        q = q / norm
+        last = self._set[i]
+        dt = time - last[0] if last is not None else 0.0
+        if velocity is None:
+            velocity = (p - last[1]) / dt if dt > 0 else np.zeros(3)
+        if angular_velocity is None:
+            angular_velocity = (rotation_vector(quat.multiply(q, quat.conjugate(last[2]))) / dt
+                                if dt > 0 else np.zeros(3))
+        v = np.asarray(velocity, dtype=np.float64).reshape(3)
+        w = np.asarray(angular_velocity, dtype=np.float64).reshape(3)
+        for part, vec, rule in (("velocity", v, limits.SPEED), ("angular velocity", w, limits.ANGULAR_SPEED)):
+            if not np.all(np.isfinite(vec)):
+                raise ValueError(f"{what} {part} must be finite, got {vec.tolist()}")
+            rule.check(float(np.linalg.norm(vec)), f"{what} {part.replace('velocity', 'speed')}")
+        self.x[i], self.q[i], self.v[i], self.w[i] = p, q, v, w
+        self._set[i] = (time, p.copy(), q.copy())
+        self._dirty = True
+
+    def label(self, i: int) -> str:
+        return "control sphere" if self.names[i] == "control_sphere" else f"collider {self.names[i]!r}"
+
+    def lookup(self, name: str) -> int:
+        if name not in self.index:
+            raise KeyError(f"no collider named {name!r} (this scene has: "
+                           f"{', '.join(self.names) or 'none'})")
+        return self.index[name]
+
+    def set_materials(self, e: np.ndarray, zeta: np.ndarray, mu: np.ndarray, boff: np.ndarray):
+        """Each collider's restitution, damping ratio, friction (-1: the particle's own) and the
+        offset of its bounce table (the World resolves the scene's defaults)."""
+        if self.count:
+            self.e_d.assign(e.astype(self._np))
+            self.zeta_d.assign(zeta.astype(self._np))
+            self.mu_d.assign(mu.astype(self._np))
+            self.boff_d.assign(boff.astype(np.int32))
+
+    # ---- stepping -----------------------------------------------------------------------------
+    def upload(self):
+        """Before a step call: the host's exact poses and velocities to the device."""
+        if not self.count or not (self._dirty or self.moving):
+            return
+        self.x_d.assign(self.x.astype(self._np))
+        self.q_d.assign(self.q.astype(self._np))
+        self.v_d.assign(self.v.astype(self._np))
+        self.w_d.assign(self.w.astype(self._np))
+        self._dirty = False
+
+    @property
+    def moving(self) -> bool:
+        return bool(self.count and (np.any(self.v != 0.0) or np.any(self.w != 0.0)))
+
+    def advance_device(self, dt: float):
+        """One substep of the kinematic colliders' motion on the device."""
+        wp.launch(self._advance, dim=self.count, device=self.device,
+                  inputs=[self.x_d, self.q_d, self.v_d, self.w_d, self._scalar(dt)])
+
+    def advance_host(self, duration: float):
+        """The same motion over a step call, in closed form; a collider coasting out of the
+        accepted space stops at its edge."""
+        for i in range(self.count):
+            if not (np.any(self.v[i]) or np.any(self.w[i])):
+                continue
+            p = self.x[i] + self.v[i] * duration
+            self.q[i] = quat.multiply(rotation(self.w[i] * duration), self.q[i])
+            self.q[i] /= np.linalg.norm(self.q[i])
+            if np.abs(p).max() > limits.COORDINATE.hi:
+                p = np.clip(p, limits.COORDINATE.lo, limits.COORDINATE.hi)
+                self.v[i] = 0.0
+                self._dirty = True
+            self.x[i] = p
+
+    def fastest_surface(self) -> float:
+        """The fastest point of any collider's surface (|v| + |w| bound), for the substeps."""
+        if not self.count:
+            return 0.0
+        return float(np.max(np.linalg.norm(self.v, axis=1) + np.linalg.norm(self.w, axis=1) * self.bound))
+
+    # ---- reaction -----------------------------------------------------------------------------
+    def wrench(self, name: str, time: float) -> tuple[np.ndarray, np.ndarray]:
+        """(force (3,), torque (3,) about the collider's origin) the particles exerted on it,
+        world frame, averaged since the last call for this collider (zeros if no time passed)."""
+        i = self.lookup(name)
+        sums = np.stack([self.impulse_d.numpy()[i], self.moment_d.numpy()[i]])
+        span = time - self._taken_time[i]
+        delta = sums - self._taken[i]
+        self._taken[i], self._taken_time[i] = sums, time
+        if span <= 0:
+            return np.zeros(3), np.zeros(3)
+        return delta[0] / span, delta[1] / span
