@@ -242,7 +242,7 @@ def make_step_kernel(var: Variant):
 
     @wp.func
     def collider_distance(kind: int, p: vec3, size: vec3, mesh: wp.uint64, closed: int,
-                          reach: scalar):
+                          reach: scalar, tol: scalar):
         """Signed distance from the collider's surface to p (collider frame; < 0 inside) and the
         outward unit normal there. Only the kinds the scene has are compiled in."""
         d = scalar(1.0e30)
@@ -310,20 +310,21 @@ def make_step_kernel(var: Variant):
                     dv = pf - cp
                     dl = wp.length(dv)
                     fn = wp.mesh_eval_face_normal(mesh, hit.face)
+                    # Within tol of the surface p - cp is round-off, not a direction: take the
+                    # face's normal there.
+                    near = dl < float(tol)
+                    nf = fn
                     if closed != 0:
                         d = scalar(dl * hit.sign)
-                        nf = fn
-                        if dl > 1.0e-9:
+                        if not near:
                             nf = dv * (hit.sign / dl)
-                        nl = vec3(scalar(nf[0]), scalar(nf[1]), scalar(nf[2]))
                     else:
                         d = scalar(dl)
-                        nf = fn
-                        if dl > 1.0e-9:
+                        if not near:
                             nf = dv / dl
                         elif wp.dot(fn, dv) < 0.0:
                             nf = -fn
-                        nl = vec3(scalar(nf[0]), scalar(nf[1]), scalar(nf[2]))
+                    nl = vec3(scalar(nf[0]), scalar(nf[1]), scalar(nf[2]))
         return d, nl
 
     @wp.func
@@ -415,6 +416,11 @@ def make_step_kernel(var: Variant):
         count = int(0)
         flags = int(0)  # DEEP / HELD over all of i's contacts
         driven = int(0)  # 1: a kinematic collider touches i this step
+        kin_c = int(-1)  # the kinematic collider i overlaps most, for the hard stop below
+        kin_delta = zero
+        kin_n = vec3(zero, zero, zero)
+        kin_vs = vec3(zero, zero, zero)
+        kin_arm = vec3(zero, zero, zero)
         nc_i = ncontact[i]
         share_i = scalar(wp.max(nc_i & COUNT_MASK, 1))
         release_i = int(0)
@@ -447,7 +453,8 @@ def make_step_kernel(var: Variant):
                 if wp.length(rel) < col_bound[c] + ri:  # inside its bounding sphere: look closer
                     qc = col_q[c]
                     d, nl = collider_distance(col_kind[c], wp.quat_rotate_inv(qc, rel), col_size[c],
-                                              col_mesh[c], col_closed[c], col_bound[c] * scalar(2.0) + ri)
+                                              col_mesh[c], col_closed[c], col_bound[c] * scalar(2.0) + ri,
+                                              scalar(1.0e-3) * ri)
                     if d < ri:
                         n = wp.quat_rotate(qc, nl)
                         delta = ri - d
@@ -466,6 +473,12 @@ def make_step_kernel(var: Variant):
                                                         v_cap, v_rest, bounce, col_boff[c])
                         if kinematic != 0:
                             driven = int(1)
+                            if delta > kin_delta:
+                                kin_c = c
+                                kin_delta = delta
+                                kin_n = n
+                                kin_vs = v_surface
+                                kin_arm = arm
                         else:
                             flags = flags | fl
                         f = f + fb
@@ -550,6 +563,21 @@ def make_step_kernel(var: Variant):
             speed_new = wp.length(v_new)
             if speed_new > top:
                 v_new = v_new * (top / speed_new)
+        if wp.static(COLLIDERS):
+            if kin_c >= 0:
+                # A kinematic collider is unstoppable: whatever the neighbours push back with, i
+                # may not end this step deeper in it than the hard core (else a fast sweep would
+                # squeeze grains through it). The velocity this adds is the collider's push too.
+                closing = wp.dot(kin_vs - v_new, kin_n)
+                over = kin_delta + closing * dt - HARD_CORE * ri
+                if over > zero:
+                    dv = over / dt
+                    v_new = v_new + kin_n * dv
+                    push = kin_n * (-dv / im)
+                    pd = wp.vec3d(wp.float64(push[0]), wp.float64(push[1]), wp.float64(push[2]))
+                    ad = wp.vec3d(wp.float64(kin_arm[0]), wp.float64(kin_arm[1]), wp.float64(kin_arm[2]))
+                    wp.atomic_add(col_impulse, kin_c, pd)
+                    wp.atomic_add(col_moment, kin_c, wp.cross(ad, pd))
         x_new = xi + v_new * dt
         q_new = q[i]
         speed = wp.length(w_new)
