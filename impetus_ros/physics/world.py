@@ -463,6 +463,13 @@ class World:
         value, KeyError for an unknown name."""
         self.colliders.set_pose(name, self.time, position, orientation, velocity, angular_velocity)
 
+    def stop_collider(self, name: str):
+        """Stop kinematic collider ``name`` where it is now (dead reckoning may have carried it
+        past the accepted coordinates: stopped at their edge)."""
+        p, q = self.collider_pose(name)
+        self.set_collider_pose(name, np.clip(p, limits.COORDINATE.lo, limits.COORDINATE.hi), q,
+                               np.zeros(3), np.zeros(3))
+
     def collider_pose(self, name: str) -> tuple[np.ndarray, np.ndarray]:
         """(position (3,), orientation (4,) x y z w) of collider ``name`` now (copies)."""
         i = self.colliders.lookup(name)

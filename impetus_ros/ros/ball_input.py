@@ -1,4 +1,5 @@
-"""control_sphere/pose input: checks each pose and derives the ball's velocity.
+"""Pose input of a kinematic collider (control_sphere/pose, colliders/<name>/pose): checks each
+pose and derives the collider's velocity, linear and angular.
 
 One clock, simulation time (the /clock sim_node publishes): pose stamps are compared with each
 other (a driver stamps its poses with /clock), and the elapsed time the speed check and the hold
@@ -12,7 +13,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from impetus_ros.physics import limits
+from impetus_ros.physics import limits, quaternions
 
 HOLD_AFTER = 0.5  # s of simulation time without a pose: the ball stops (no dead reckoning into the void)
 STAMP_GAP = 1.0  # s: stamps farther apart give no velocity (the driver paused or restarted)
@@ -31,6 +32,7 @@ class _Accepted:
     stamp: float  # header stamp, s (0: none)
     position: np.ndarray
     sim_time: float  # node simulation time when it was accepted
+    orientation: np.ndarray | None = None
 
 
 class BallInput:
@@ -90,9 +92,32 @@ class BallInput:
             return None, f"{d:.3g} s after the previous one (>= {STAMP_GAP:g} s)"
         return d, ""
 
-    def accepted(self, position, stamp: float, moving: bool, sim_time: float):
+    def angular_velocity(self, orientation, stamp: float) -> tuple[np.ndarray, np.ndarray]:
+        """(unit orientation, angular velocity from the last accepted orientation over the stamp
+        interval; zeros without a usable interval), or PoseRefused for a quaternion that is not
+        finite and non-zero, or a turn faster than limits.ANGULAR_SPEED."""
+        q = np.asarray(orientation, dtype=np.float64).reshape(4)
+        norm = float(np.linalg.norm(q))
+        if not np.isfinite(norm) or norm < 1e-6:
+            raise PoseRefused("orientation", f"orientation {q.tolist()} is not a finite non-zero quaternion")
+        q = q / norm
+        interval, _ = self._interval(stamp)
+        if interval is None or self._last is None or self._last.orientation is None:
+            return q, np.zeros(3)
+        turn = quaternions.multiply(q, quaternions.conjugate(self._last.orientation))
+        turn = turn if turn[3] >= 0 else -turn  # the short way round
+        s = float(np.linalg.norm(turn[:3]))
+        omega = (turn[:3] / s * 2.0 * math.atan2(s, turn[3]) if s > 1e-15 else 2.0 * turn[:3]) / interval
+        try:
+            limits.ANGULAR_SPEED.check(float(np.linalg.norm(omega)), "implied angular speed")
+        except ValueError as exc:
+            raise PoseRefused("speed", f"{exc} (stamps {interval:.3g} s apart)") from None
+        return q, omega
+
+    def accepted(self, position, stamp: float, moving: bool, sim_time: float, orientation=None):
         """The World took the pose: it becomes the reference, and the hold timer restarts."""
-        self._last = _Accepted(stamp, np.asarray(position, dtype=np.float64).copy(), sim_time)
+        self._last = _Accepted(stamp, np.asarray(position, dtype=np.float64).copy(), sim_time,
+                               None if orientation is None else np.asarray(orientation, dtype=np.float64))
         self._hold_at = sim_time + HOLD_AFTER if moving else None
 
     # ---- hold timeout (simulation time) ---------------------------------------------------------

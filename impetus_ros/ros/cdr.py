@@ -77,17 +77,19 @@ def _marker(w: CdrWriter, stamp, frame_id: str, ns: str, mid: int, mtype: int, a
 
 def marker_array(stamp: tuple[int, int], frame_id: str, positions: np.ndarray, diameter: float,
                  colors: np.ndarray, ball: tuple[np.ndarray, float] | None,
-                 planes: np.ndarray, plane_size: float = 2.0, bodies=()) -> bytes:
+                 planes: np.ndarray, plane_size: float = 2.0, bodies=(), colliders=()) -> bytes:
     return marker_array_writer(stamp, frame_id, positions, diameter, colors, ball, planes,
-                               plane_size, bodies).getvalue()
+                               plane_size, bodies, colliders).getvalue()
 
 
 def marker_array_writer(stamp, frame_id, positions, diameter, colors, ball, planes,
-                        plane_size: float = 2.0, bodies=()) -> CdrWriter:
+                        plane_size: float = 2.0, bodies=(), colliders=()) -> CdrWriter:
     """DELETEALL, one SPHERE_LIST of the particles (per-particle RGBA), the rigid bodies (namespace
     "bodies", id = body index; body_markers.BodyMarker each), the control sphere (SPHERE), one
-    thin CUBE per plane (centred at the plane's point nearest the origin)."""
-    markers = 2 + len(bodies) + (ball is not None) + len(planes)
+    thin CUBE per plane (centred at the plane's point nearest the origin), the colliders
+    (namespace "colliders": (collider index, BodyMarker) pairs; a capsule is three markers, ids
+    index * 3 + k)."""
+    markers = 2 + len(bodies) + (ball is not None) + len(planes) + len(colliders)
     w = CdrWriter()
     w.u32(markers)
     _marker(w, stamp, frame_id, "", 0, 0, DELETEALL)
@@ -105,6 +107,11 @@ def marker_array_writer(stamp, frame_id, positions, diameter, colors, ball, plan
         q = quat_z_to(np.array([nx, ny, nz]))
         _marker(w, stamp, frame_id, "planes", i, CUBE, ADD, pose=(*centre, *q),
                 scale=(plane_size, plane_size, 0.002), color=(0.6, 0.6, 0.65, 0.25))
+    seen: dict[int, int] = {}
+    for index, m in colliders:
+        k = seen[index] = seen.get(index, -1) + 1
+        _marker(w, stamp, frame_id, "colliders", 3 * index + k, m.mtype, ADD, pose=m.pose,
+                scale=m.scale, color=m.color, points=m.points)
     return w
 
 

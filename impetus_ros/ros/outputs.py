@@ -22,7 +22,7 @@ from dataclasses import dataclass, field
 from typing import Callable
 
 import numpy as np
-from geometry_msgs.msg import PoseArray
+from geometry_msgs.msg import PoseArray, WrenchStamped
 from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import PointCloud2
 from visualization_msgs.msg import MarkerArray
@@ -32,6 +32,7 @@ from impetus_ros.wire.device_encoder import (DeviceEncoder, Layout, Slot, cloud_
 
 from . import cdr
 from .body_markers import body_markers
+from .collider_markers import collider_markers
 from .handoff import HandOff
 
 # Above this many particles markers are off unless asked for: RViz draws a SPHERE_LIST of tens of
@@ -79,6 +80,10 @@ class Outputs:
         self.marker_diameter = 2.0 * float(np.median(world.radius)) if world.count else 0.0
         self.marker_stride = 1
         self._error_logged = False
+        # colliders/<name>/wrench: what the grains push each collider with, averaged over the
+        # publish interval (force in frame_id, torque about the collider's origin)
+        self.pub_wrench = {n: node.create_publisher(WrenchStamped, f"colliders/{n}/wrench", 10)
+                           for n in world.collider_names}
 
     def add_stream(self, key: str, msg_type, topic: str, layout: Layout,
                    source: Callable[[], tuple[dict, int]]):
@@ -116,9 +121,23 @@ class Outputs:
                 s.pending.append(slot)
             s.encode_seconds = time.perf_counter() - t0
         self.poll()
+        self._wrenches(stamp, frame_id)
         if enabled.get("markers", True) and self.pub_markers.get_subscription_count() > 0:
             self.pub_markers.publish(self._markers(stamp, frame_id, max_markers))
             self.published["markers"] += 1
+
+    def _wrenches(self, stamp, frame_id: str):
+        for name, pub in self.pub_wrench.items():
+            if pub.get_subscription_count() == 0:
+                continue  # the average then covers the time since someone last listened
+            force, torque = self.world.collider_wrench(name)
+            msg = WrenchStamped()
+            msg.header.stamp.sec, msg.header.stamp.nanosec = stamp
+            msg.header.frame_id = frame_id
+            (msg.wrench.force.x, msg.wrench.force.y, msg.wrench.force.z) = (float(v) for v in force)
+            (msg.wrench.torque.x, msg.wrench.torque.y, msg.wrench.torque.z) = (float(v) for v in torque)
+            pub.publish(msg)
+            self.published[f"wrench/{name}"] = self.published.get(f"wrench/{name}", 0) + 1
 
     def poll(self):
         """Hand every slot whose bytes are complete to the publishing thread, in order."""
@@ -143,8 +162,9 @@ class Outputs:
             points, colors = np.zeros((0, 3)), np.zeros((0, 4), np.float32)
         ball = (w.ball_position, w.control_sphere_radius) if w.has_control_sphere else None
         bodies = body_markers(w.body_shapes, w.body_state(), w.body_spheres()) if w.body_count else ()
+        colliders = collider_markers(w.collider_specs, [w.collider_pose(n) for n in w.collider_names])
         return cdr.marker_array(stamp, frame_id, points, self.marker_diameter, colors, ball,
-                                w.planes, bodies=bodies)
+                                w.planes, bodies=bodies, colliders=colliders)
 
     def diagnostics(self) -> dict:
         """For /diagnostics: how the big messages go out and what each last cost."""

@@ -15,11 +15,9 @@ from __future__ import annotations
 import sys
 import time
 
-import numpy as np
 import rclpy
 from builtin_interfaces.msg import Time
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
-from geometry_msgs.msg import PoseStamped
 from rcl_interfaces.msg import SetParametersResult
 from rclpy._rclpy_pybind11 import RCLError
 from rclpy.clock import Clock as RclClock
@@ -31,10 +29,10 @@ from rclpy.parameter import Parameter
 from rosgraph_msgs.msg import Clock
 from std_srvs.srv import SetBool, Trigger
 
-from impetus_ros.physics import SimulationFault, World, limits
+from impetus_ros.physics import SimulationFault, World
 
 from . import cdr, parameters
-from .ball_input import BallInput, PoseRefused
+from .collider_inputs import ColliderInputs
 from .guards import guarded, guarded_service, guarded_validator
 from .outputs import MARKERS_DEFAULT_MAX_PARTICLES, Outputs
 from .pacing import Pacer
@@ -76,7 +74,6 @@ class SimNode(Node):
         self.time_offset = 0.0  # sim time before the last reset: /clock never goes back
         self._owed = 0.0  # real time: simulated seconds due but not yet a whole step
         self.fault: str | None = None
-        self.ball = BallInput(self.sim_time)
         self.pacer = Pacer()
         self.reject = KindThrottle(lambda text: self.get_logger().warn(text))
         self._step_wall = 0.0  # EMA of wall seconds per tick's stepping
@@ -99,8 +96,7 @@ class SimNode(Node):
         self.add_on_set_parameters_callback(guarded_validator(self, "parameter check", self._validate))
         self.add_post_set_parameters_callback(guarded(self, "parameter apply", self._apply))
 
-        self.create_subscription(PoseStamped, "control_sphere/pose",
-                                 guarded(self, "control_sphere/pose", self._on_ball_pose), 10)
+        self.colliders = ColliderInputs(self, w, self.sim_time, lambda: self._p("frame_id"), self.reject)
         self.create_service(Trigger, "~/reset", guarded_service(self, "~/reset", self._on_reset))
         self.create_service(SetBool, "~/pause", guarded_service(self, "~/pause", self._on_pause))
         self.create_service(Trigger, "~/step", guarded_service(self, "~/step", self._on_step))
@@ -210,18 +206,11 @@ class SimNode(Node):
         return done
 
     def _step_chunk(self, k: int) -> int:
-        if self.ball.hold_due(self.sim_time):
-            self._stop_ball()
-        until_hold = self.ball.steps_before_hold(self.sim_time, self.world.dt)
+        self.colliders.stop_due(self.sim_time)
+        until_hold = self.colliders.steps_before_hold(self.sim_time, self.world.dt)
         k = min(k, until_hold) if until_hold else k
         self.world.step(k)
         return k
-
-    def _stop_ball(self):
-        # Dead reckoning may have carried it past the coordinates the World accepts: stop it at the edge.
-        p = np.clip(self.world.ball_position, limits.COORDINATE.lo, limits.COORDINATE.hi)
-        self.world.set_control_sphere(p, np.zeros(3))
-        self.ball.held()
 
     def _stamp(self):
         return cdr.split_stamp(self.sim_time)
@@ -282,31 +271,12 @@ class SimNode(Node):
         self.pub_diag.publish(msg)
         self.published["diagnostics"] += 1
 
-    # ---- control sphere -----------------------------------------------------------------------
-    def _on_ball_pose(self, msg: PoseStamped):
-        w, pos = self.world, msg.pose.position
-        p = np.array([pos.x, pos.y, pos.z])
-        stamp = msg.header.stamp.sec + 1e-9 * msg.header.stamp.nanosec
-        try:
-            if not w.has_control_sphere:
-                raise PoseRefused("scene", "this scene has no control_sphere")
-            velocity = self.ball.check(p, stamp, msg.header.frame_id, self._p("frame_id"),
-                                       w.ball_position, self.sim_time)
-            try:
-                w.set_control_sphere(p, velocity)
-            except ValueError as exc:  # the World's own rule, should it be stricter than ours
-                raise PoseRefused("world", str(exc)) from None
-        except PoseRefused as exc:
-            self.reject(exc.kind, f"control_sphere/pose rejected: {exc}")
-            return
-        self.ball.accepted(p, stamp, bool(np.any(velocity)), self.sim_time)
-
     # ---- services -----------------------------------------------------------------------------
     def _on_reset(self, request, response):
         self.time_offset += self.world.time
         self.world.reset()
         self.fault = None
-        self.ball.restart(self.sim_time)
+        self.colliders.restart(self.sim_time)
         response.success, response.message = True, (
             f"reset to the scene's initial state; simulation time continues at {self.sim_time:.4f} s")
         return response
