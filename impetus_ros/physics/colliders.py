@@ -23,6 +23,7 @@ import warp as wp
 
 from . import limits
 from . import quaternions as quat
+from .kernel_args import fill
 from .step_kernels import COLLIDER_KINDS, scalar_type
 
 
@@ -231,6 +232,13 @@ class Colliders:
         if not self.count:
             return 0.0
         return float(np.max(np.linalg.norm(self.v, axis=1) + np.linalg.norm(self.w, axis=1) * self.bound))
+
+    def kernel_args(self, struct_type):
+        """The step kernel's ColliderArgs (kernel_args.py) over these device arrays."""
+        return fill(struct_type, count=self.count, kind=self.kind_d, size=self.size_d, bound=self.bound_d,
+                    mesh=self.mesh_d, closed=self.closed_d, x=self.x_d, q=self.q_d, v=self.v_d, w=self.w_d,
+                    driven=self.driven_d, e=self.e_d, zeta=self.zeta_d, boff=self.boff_d, mu=self.mu_d,
+                    impulse=self.impulse_d, moment=self.moment_d)
 
     # ---- reaction -----------------------------------------------------------------------------
     def wrench(self, name: str, time: float) -> tuple[np.ndarray, np.ndarray]:

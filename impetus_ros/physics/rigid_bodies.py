@@ -19,6 +19,7 @@ import warp as wp
 
 from . import quaternions as quat
 from .body_kernels import make_body_kernels
+from .kernel_args import fill
 from .step_kernels import scalar_type
 
 # Moments within this relative spread are one moment: the body turns exactly about omega.
@@ -112,11 +113,11 @@ class RigidBodies:
             self._inv_mass, self._touching, self._spin, state.x, state.v, state.w, state.q,
             inv_mass, inv_mass_t])
 
-    def step_kernel_args(self) -> dict:
-        """The step kernel's body arguments: which body each sphere is of, where the bodies'
-        centres are (the torque arm) and where to gather their forces and torques."""
-        return {"sphere_body": self._sphere_body, "body_x": self.x, "body_f": self.force,
-                "body_t": self.torque, "body_touching": self._touching_now}
+    def kernel_args(self, struct_type):
+        """The step kernel's BodyArgs (kernel_args.py): which body each sphere is of, where the
+        bodies' centres are (the torque arm) and where to gather their forces and contacts."""
+        return fill(struct_type, first_sphere=self.first, sphere_body=self._sphere_body, x=self.x,
+                    force=self.force, torque=self.torque, touching=self._touching_now)
 
     def clear_loads(self):
         """Forget gathered forces and contacts (after a dry run of the step kernel)."""

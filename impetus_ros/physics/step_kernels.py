@@ -16,6 +16,8 @@ from dataclasses import dataclass
 import warp as wp
 
 from .contact_law import BOUNCE_TABLE_SIZE
+from .kernel_args import arg_structs
+from .kernel_args import scalar_type as scalar_type
 from .limits import RUNAWAY_SPEED
 
 INT_MAX = 2147483647
@@ -63,10 +65,6 @@ class Variant:
         return f"{self.solver}_step[{'+'.join(parts) or 'free'}]"
 
 
-def scalar_type(precision: str):
-    return wp.float64 if precision == "float64" else wp.float32
-
-
 @functools.lru_cache(maxsize=None)
 def make_step_kernel(var: Variant):
     scalar = scalar_type(var.precision)
@@ -84,6 +82,8 @@ def make_step_kernel(var: Variant):
     zero = scalar(0.0)
     one = scalar(1.0)
     HARD_CORE = scalar(HARD_CORE_FRACTION)
+    structs = arg_structs(var.precision)
+    ColliderArgs, BodyArgs, SlotArgs = structs.colliders, structs.bodies, structs.slots
 
     @wp.func
     def coincident_normal(i: int, j: int):
@@ -328,12 +328,12 @@ def make_step_kernel(var: Variant):
         return d, nl
 
     @wp.func
-    def same_body(j: int, bi: int, first_sphere: int, sphere_body: wp.array(dtype=wp.int32)):
+    def same_body(j: int, bi: int, bod: BodyArgs):
         """True when j is a sphere of i's own body (bi; -1 for a loose particle): a body's
         spheres never touch each other. Always False (compiled away) without bodies."""
         if wp.static(BODIES):
-            if bi >= 0 and j >= first_sphere:
-                return sphere_body[j - first_sphere] == bi
+            if bi >= 0 and j >= bod.first_sphere:
+                return bod.sphere_body[j - bod.first_sphere] == bi
         return False
 
     @wp.func
@@ -371,22 +371,10 @@ def make_step_kernel(var: Variant):
         radius: wp.array(dtype=scalar), inv_mass: wp.array(dtype=scalar),
         inv_inertia: wp.array(dtype=scalar), inv_mass_t: wp.array(dtype=scalar),
         planes: wp.array(dtype=vec4), num_planes: int,
-        num_colliders: int, col_kind: wp.array(dtype=wp.int32), col_size: wp.array(dtype=vec3),
-        col_bound: wp.array(dtype=scalar), col_mesh: wp.array(dtype=wp.uint64),
-        col_closed: wp.array(dtype=wp.int32), col_x: wp.array(dtype=vec3),
-        col_q: wp.array(dtype=quat), col_v: wp.array(dtype=vec3), col_w: wp.array(dtype=vec3),
-        col_driven: wp.array(dtype=wp.int32), col_e: wp.array(dtype=scalar),
-        col_zeta: wp.array(dtype=scalar), col_mu: wp.array(dtype=scalar),
-        col_boff: wp.array(dtype=wp.int32), col_impulse: wp.array(dtype=wp.vec3d),
-        col_moment: wp.array(dtype=wp.vec3d),
-        grid: wp.uint64, r_max: scalar,
-        slot_count: wp.array(dtype=wp.int32), slot_items: wp.array(dtype=wp.int32),
-        slot_lower: vec3, slot_inv_cell: scalar, slot_dims: wp.vec3i, slots_per_cell: int,
+        col: ColliderArgs, grid: wp.uint64, r_max: scalar, slots: SlotArgs,
         k: scalar, zeta: scalar, e: scalar, mu: scalar, gravity: vec3, dt: scalar,
         v_cap: scalar, v_rest: scalar, bounce: wp.array(dtype=scalar), step_index: int,
-        first_sphere: int, sphere_body: wp.array(dtype=wp.int32), body_x: wp.array(dtype=vec3),
-        body_f: wp.array(dtype=vec3), body_t: wp.array(dtype=vec3),
-        body_touching: wp.array(dtype=wp.int32), friction: wp.array(dtype=scalar),
+        bod: BodyArgs, friction: wp.array(dtype=scalar),
         x_out: wp.array(dtype=vec3), v_out: wp.array(dtype=vec3), w_out: wp.array(dtype=vec3),
         q_out: wp.array(dtype=quat), ncontact_out: wp.array(dtype=wp.int32),
         penetration: wp.array(dtype=scalar), bad: wp.array(dtype=wp.int32),
@@ -428,8 +416,8 @@ def make_step_kernel(var: Variant):
             release_i = int(1)
         bi = int(-1)  # i's body, if i is a body's sphere
         if wp.static(BODIES):
-            if i >= first_sphere:
-                bi = sphere_body[i - first_sphere]
+            if i >= bod.first_sphere:
+                bi = bod.sphere_body[i - bod.first_sphere]
 
         if wp.static(PLANES):
             for p in range(num_planes):
@@ -447,30 +435,30 @@ def make_step_kernel(var: Variant):
                     count += 1
 
         if wp.static(COLLIDERS):
-            for c in range(num_colliders):
-                xc = col_x[c]
+            for c in range(col.count):
+                xc = col.x[c]
                 rel = xi - xc
-                if wp.length(rel) < col_bound[c] + ri:  # inside its bounding sphere: look closer
-                    qc = col_q[c]
-                    d, nl = collider_distance(col_kind[c], wp.quat_rotate_inv(qc, rel), col_size[c],
-                                              col_mesh[c], col_closed[c], col_bound[c] * scalar(2.0) + ri,
+                if wp.length(rel) < col.bound[c] + ri:  # inside its bounding sphere: look closer
+                    qc = col.q[c]
+                    d, nl = collider_distance(col.kind[c], wp.quat_rotate_inv(qc, rel), col.size[c],
+                                              col.mesh[c], col.closed[c], col.bound[c] * scalar(2.0) + ri,
                                               scalar(1.0e-3) * ri)
                     if d < ri:
                         n = wp.quat_rotate(qc, nl)
                         delta = ri - d
                         arm = xi - n * ri - xc  # the contact point, from the collider's origin
-                        v_surface = col_v[c] + wp.cross(col_w[c], arm)
-                        kinematic = col_driven[c]
+                        v_surface = col.v[c] + wp.cross(col.w[c], arm)
+                        kinematic = col.driven[c]
                         mu_c = mu_i
-                        if col_mu[c] >= zero:
-                            mu_c = col_mu[c]
+                        if col.mu[c] >= zero:
+                            mu_c = col.mu[c]
                         # A kinematic collider cannot be resisted, so its push is always an impact
                         # (hard core and restitution relative to its surface), never a release at
                         # v_cap: a particle held to v_cap would be overrun by a faster collider.
                         fb, tb, fl = fixed_body_contact(n, delta, vi - v_surface, wi, ri, im, imt,
                                                         share_i, release_i * (1 - kinematic), k,
-                                                        col_zeta[c], col_e[c], mu_c, gravity, dt,
-                                                        v_cap, v_rest, bounce, col_boff[c])
+                                                        col.zeta[c], col.e[c], mu_c, gravity, dt,
+                                                        v_cap, v_rest, bounce, col.boff[c])
                         if kinematic != 0:
                             driven = int(1)
                             if delta > kin_delta:
@@ -492,22 +480,22 @@ def make_step_kernel(var: Variant):
                             push = push * dt
                         pd = wp.vec3d(wp.float64(push[0]), wp.float64(push[1]), wp.float64(push[2]))
                         ad = wp.vec3d(wp.float64(arm[0]), wp.float64(arm[1]), wp.float64(arm[2]))
-                        wp.atomic_add(col_impulse, c, pd)
-                        wp.atomic_add(col_moment, c, wp.cross(ad, pd))
+                        wp.atomic_add(col.impulse, c, pd)
+                        wp.atomic_add(col.moment, c, wp.cross(ad, pd))
 
         if wp.static(PAIRS):
             if wp.static(SORTED):
                 qp = wp.vec3(float(xi[0]), float(xi[1]), float(xi[2]))
                 query = wp.hash_grid_query(grid, qp, float(ri + r_max) * 1.0001)
                 for j in query:
-                    if j != i and not same_body(j, bi, first_sphere, sphere_body):
+                    if j != i and not same_body(j, bi, bod):
                         f, tau, pen, count, flags = add_neighbour(
                             i, j, xi, vi, wi, ri, im, imt, x, v, w, radius, inv_mass, inv_mass_t,
                             ncontact, k, zeta, e, mu, gravity, dt, v_cap, v_rest, bounce,
                             friction, mu_i, pairs,
                             pair_count, f, tau, pen, count, flags)
             else:
-                rel = (xi - slot_lower) * slot_inv_cell
+                rel = (xi - slots.lower) * slots.inv_cell
                 cx = int(wp.floor(rel[0]))
                 cy = int(wp.floor(rel[1]))
                 cz = int(wp.floor(rel[2]))
@@ -517,13 +505,13 @@ def make_step_kernel(var: Variant):
                     gx = cx + c % 3 - 1
                     gy = cy + (c // 3) % 3 - 1
                     gz = cz + c // 9 - 1
-                    if (gx >= 0 and gy >= 0 and gz >= 0 and gx < slot_dims[0]
-                            and gy < slot_dims[1] and gz < slot_dims[2]):
-                        cell = (gz * slot_dims[1] + gy) * slot_dims[0] + gx
-                        filled = wp.min(slot_count[cell], slots_per_cell)
+                    if (gx >= 0 and gy >= 0 and gz >= 0 and gx < slots.dims[0]
+                            and gy < slots.dims[1] and gz < slots.dims[2]):
+                        cell = (gz * slots.dims[1] + gy) * slots.dims[0] + gx
+                        filled = wp.min(slots.count[cell], slots.per_cell)
                         for s in range(filled):
-                            j = slot_items[cell * slots_per_cell + s]
-                            if j != i and not same_body(j, bi, first_sphere, sphere_body):
+                            j = slots.items[cell * slots.per_cell + s]
+                            if j != i and not same_body(j, bi, bod):
                                 f, tau, pen, count, flags = add_neighbour(
                                     i, j, xi, vi, wi, ri, im, imt, x, v, w, radius, inv_mass,
                                     inv_mass_t, ncontact, k, zeta, e, mu, gravity, dt,
@@ -541,10 +529,10 @@ def make_step_kernel(var: Variant):
             if bi >= 0:
                 # A body's sphere: its force and its torque about the body's centre of mass go
                 # to the body (integrate_bodies moves it, place_body_spheres writes the sphere).
-                wp.atomic_add(body_f, bi, f)
-                wp.atomic_add(body_t, bi, wp.cross(xi - body_x[bi], f) + tau)
+                wp.atomic_add(bod.force, bi, f)
+                wp.atomic_add(bod.torque, bi, wp.cross(xi - bod.x[bi], f) + tau)
                 if count > 0:
-                    wp.atomic_add(body_touching, bi, 1)  # spheres in contact: their friction share                ncontact_out[i] = count | (released * RELEASE_BIT)
+                    wp.atomic_add(bod.touching, bi, 1)  # spheres in contact: their friction share                ncontact_out[i] = count | (released * RELEASE_BIT)
                 penetration[i] = pen
                 return
 
@@ -576,8 +564,8 @@ def make_step_kernel(var: Variant):
                     push = kin_n * (-dv / im)
                     pd = wp.vec3d(wp.float64(push[0]), wp.float64(push[1]), wp.float64(push[2]))
                     ad = wp.vec3d(wp.float64(kin_arm[0]), wp.float64(kin_arm[1]), wp.float64(kin_arm[2]))
-                    wp.atomic_add(col_impulse, kin_c, pd)
-                    wp.atomic_add(col_moment, kin_c, wp.cross(ad, pd))
+                    wp.atomic_add(col.impulse, kin_c, pd)
+                    wp.atomic_add(col.moment, kin_c, wp.cross(ad, pd))
         x_new = xi + v_new * dt
         q_new = q[i]
         speed = wp.length(w_new)

@@ -17,6 +17,7 @@ from . import limits
 from .colliders import Colliders
 from .contact_law import BOUNCE_TABLE_SIZE, bounce_table, critical_dt, damping_for_restitution
 from .grids import SlotsGrid, SortedGrid
+from .kernel_args import arg_structs, fill
 from .rigid_bodies import RigidBodies
 from .scene import Scene, SceneError, load_scene
 from .scene_colliders import ColliderSpec
@@ -583,41 +584,36 @@ class World:
                 "v_cap": S(self.v_cap), "v_rest": S(v_rest), "step_index": self._step_index}
 
     def _fixed_args(self, src: _State, dst: _State) -> dict:
-        S, V = self.scalar, self.vec3
-        slots = self._grid if isinstance(self._grid, SlotsGrid) else None
+        S = self.scalar
+        structs = arg_structs(self.precision)
         return {
             "x": src.x, "v": src.v, "w": src.w, "q": src.q, "ncontact": src.ncontact,
             "bounce": self._bounce,
             "radius": self._radius, "inv_mass": self._inv_mass, "inv_inertia": self._inv_inertia,
             "inv_mass_t": self._inv_mass_t,
             "planes": self._planes, "num_planes": len(self.scene.planes),
-            **self._collider_args(),
+            "col": self.colliders.kernel_args(structs.colliders),
             "grid": wp.uint64(self._grid.id if isinstance(self._grid, SortedGrid) else 0),
             "r_max": S(self.r_max),
-            "slot_count": slots.count if slots else self._dummy_i32,
-            "slot_items": slots.items if slots else self._dummy_i32,
-            "slot_lower": slots.lower_vec if slots else V(0.0, 0.0, 0.0),
-            "slot_inv_cell": slots.inv_cell if slots else S(1.0),
-            "slot_dims": slots.dims_vec if slots else wp.vec3i(1, 1, 1),
-            "slots_per_cell": slots.slots_per_cell if slots else 1,
+            "slots": self._slot_args(structs.slots),
             "x_out": dst.x, "v_out": dst.v, "w_out": dst.w, "q_out": dst.q,
             "ncontact_out": dst.ncontact, "penetration": self._penetration, "bad": self._bad,
             "travel": self._travel, "pairs": self._pairs, "pair_count": self._pair_count,
-            "first_sphere": self.count,
-            **(self.bodies.step_kernel_args() if self.bodies else {
-                "sphere_body": self._dummy_i32, "body_x": self._dummy_vec3,
-                "body_f": self._dummy_vec3, "body_t": self._dummy_vec3,
-                "body_touching": self._dummy_i32}),
+            "bod": (self.bodies.kernel_args(structs.bodies) if self.bodies else fill(
+                structs.bodies, first_sphere=self.count, sphere_body=self._dummy_i32,
+                x=self._dummy_vec3, force=self._dummy_vec3, torque=self._dummy_vec3,
+                touching=self._dummy_i32)),
             "friction": self._friction_of,
         }
 
-    def _collider_args(self) -> dict:
-        c = self.colliders
-        return {"num_colliders": c.count, "col_kind": c.kind_d, "col_size": c.size_d,
-                "col_bound": c.bound_d, "col_mesh": c.mesh_d, "col_closed": c.closed_d,
-                "col_x": c.x_d, "col_q": c.q_d, "col_v": c.v_d, "col_w": c.w_d,
-                "col_driven": c.driven_d, "col_e": c.e_d, "col_zeta": c.zeta_d, "col_mu": c.mu_d,
-                "col_boff": c.boff_d, "col_impulse": c.impulse_d, "col_moment": c.moment_d}
+    def _slot_args(self, struct_type):
+        g = self._grid if isinstance(self._grid, SlotsGrid) else None
+        if g is None:
+            return fill(struct_type, count=self._dummy_i32, items=self._dummy_i32,
+                        lower=self.vec3(0.0, 0.0, 0.0), inv_cell=self.scalar(1.0),
+                        dims=wp.vec3i(1, 1, 1), per_cell=1)
+        return fill(struct_type, count=g.count, items=g.items, lower=g.lower_vec, inv_cell=g.inv_cell,
+                    dims=g.dims_vec, per_cell=g.slots_per_cell)
 
     def _check_finite(self):
         step, i, kind = (int(x) for x in self._bad.numpy())
