@@ -52,6 +52,10 @@ class SortedGrid:
     def dropped(self) -> int:
         return 0
 
+    @property
+    def dropped_arr(self):
+        return None  # never drops: no counter
+
 
 class SlotsGrid:
     name = "grid_build[slots]"

@@ -597,6 +597,25 @@ def make_step_kernel(var: Variant):
 
 
 @functools.lru_cache(maxsize=None)
+def make_status_kernel(precision: str):
+    """The step call's outcome in one small array, so the host reads it with one copy (one
+    synchronisation a call): the first fault (step, particle, kind), the fastest travel of a
+    substep, the particles a slots grid dropped."""
+    scalar = scalar_type(precision)
+
+    @wp.kernel(module="unique")
+    def gather_status(bad: wp.array(dtype=wp.int32), travel: wp.array(dtype=scalar),
+                      dropped: wp.array(dtype=wp.int32), out: wp.array(dtype=wp.float64)):
+        out[0] = wp.float64(bad[0])
+        out[1] = wp.float64(bad[1])
+        out[2] = wp.float64(bad[2])
+        out[3] = wp.float64(travel[0])
+        out[4] = wp.float64(dropped[0])
+
+    return gather_status
+
+
+@functools.lru_cache(maxsize=None)
 def make_cast_kernel(precision: str):
     """float64 positions -> float32 copy for Warp's HashGrid, which stores float32 points."""
     vec3 = wp.types.vector(3, scalar_type(precision))

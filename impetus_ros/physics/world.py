@@ -22,7 +22,7 @@ from .rigid_bodies import RigidBodies
 from .scene import Scene, SceneError, load_scene
 from .scene_colliders import ColliderSpec
 from .step_kernels import (COUNT_MASK, FAULT_NON_FINITE, INT_MAX, RELEASE_BIT, Variant,
-                           make_step_kernel, scalar_type)
+                           make_status_kernel, make_step_kernel, scalar_type)
 
 log = logging.getLogger("impetus_ros.physics")
 
@@ -156,6 +156,8 @@ class World:
         self._bounce = wp.zeros((1 + len(own_e)) * BOUNCE_TABLE_SIZE, dtype=self.scalar, device=dev)
         self._set_contact_materials()
         self._bad = wp.array([INT_MAX, INT_MAX, 0], dtype=wp.int32, device=dev)  # step, particle, kind
+        self._status = wp.zeros(5, dtype=wp.float64, device=dev)  # see make_status_kernel
+        self._fault = (INT_MAX, INT_MAX, 0)  # the last status read: step, particle, kind
         self._travel = wp.zeros(1, dtype=self.scalar, device=dev)
         self._pairs = wp.zeros(1, dtype=wp.vec2i, device=dev)
         self._pair_count = wp.zeros(1, dtype=wp.int32, device=dev)
@@ -407,6 +409,7 @@ class World:
         # more spring energy than RELEASE_END of the cap (an overlap no approach made)
         self._a.ncontact.fill_(int(RELEASE_BIT))
         self._bad.assign(np.array([INT_MAX, INT_MAX, 0], dtype=np.int32))
+        self._fault = (INT_MAX, INT_MAX, 0)
         self._penetration.zero_()
         self.steps = 0
         self._step_index = 0
@@ -532,10 +535,20 @@ class World:
             self._substep(var, moving=moving)
         self.colliders.advance_host(int(n) * self.substeps * self.dt_sub)
         self.steps += int(n)
+        self._read_status()
         self._check_finite()
-        self._max_speed = float(self._travel.numpy()[0]) / self.dt_sub
-        if self._grid is not None:
-            self._dropped = self._grid.dropped()
+
+    def _read_status(self):
+        """Everything a step call reports back, in one copy from the device (one sync a call)."""
+        dropped = getattr(self._grid, "dropped_arr", None)
+        wp.launch(make_status_kernel(self.precision), dim=1, device=self.device,
+                  inputs=[self._bad, self._travel, dropped if dropped is not None else self._dummy_i32,
+                          self._status])
+        step, i, kind, travel, drops = self._status.numpy()
+        self._fault = (int(step), int(i), int(kind))
+        self._max_speed = float(travel) / self.dt_sub
+        if dropped is not None:
+            self._dropped = int(drops)
 
     def _substep(self, var: Variant, advance: bool = True, moving: bool = False):
         dt = self.dt_sub
@@ -616,7 +629,7 @@ class World:
                     dims=g.dims_vec, per_cell=g.slots_per_cell)
 
     def _check_finite(self):
-        step, i, kind = (int(x) for x in self._bad.numpy())
+        step, i, kind = self._fault
         if step == INT_MAX:
             return
         what = "particle"
