@@ -5,12 +5,17 @@ can frame the whole run and the progress bar knows the frame count); the second 
 messages again and, for each movie frame at t0 + k / fps of simulation time, renders the latest
 particle message stamped at or before it, with the control ball, planes and rigid bodies of the
 latest `particles/markers` message stamped at or before it (before the first one: the first).
+The camera frames the particles, the bodies and the colliders of the whole run.
 
 Particles come from `particles/cloud` (PointCloud2: x y z speed [radius]) when the bag has it,
 else from `particles/poses` (PoseArray; speed from the difference of successive messages). Radii:
 the cloud's radius field, else --radius, else the SPHERE_LIST scale of `particles/markers`.
 Rigid bodies come from the markers' "bodies" namespace: a CUBE or CYLINDER is drawn as that solid,
 a SPHERE_LIST (a sphere cluster or a mesh body) as its spheres, each in its marker's colour.
+Colliders come from the "colliders" namespace: a CUBE, CYLINDER or SPHERE (a capsule is a CYLINDER
+and two SPHEREs) as that solid, a TRIANGLE_LIST (a mesh collider) as its triangles, each in its
+marker's colour, opaque (the markers' alpha is ignored: a solid surface shades, shadows and hides
+what lies behind it as the bodies' do).
 """
 from __future__ import annotations
 
@@ -23,8 +28,9 @@ import numpy as np
 
 from impetus_ros.render import colors
 from impetus_ros.render.camera import Camera, framing
-from impetus_ros.render.scene import Ball, Plane, SceneFrame, Solid
+from impetus_ros.render.scene import Ball, Plane, SceneFrame, Solid, TriangleMesh
 from impetus_ros.ros.body_markers import CYLINDER
+from impetus_ros.ros.collider_markers import TRIANGLE_LIST
 from impetus_ros.ros.cdr import CUBE, DELETEALL, SPHERE, SPHERE_LIST, decode_pose_array
 from impetus_ros.wire import cloud as wire_cloud
 
@@ -36,6 +42,8 @@ POSES = "/particles/poses"
 CLOUD = "/particles/cloud"
 MARKERS = "/particles/markers"
 BODIES_NS = "bodies"
+COLLIDERS_NS = "colliders"
+SOLID_KINDS = {CUBE: "box", CYLINDER: "cylinder", SPHERE: "sphere"}  # marker type -> Solid kind
 
 
 @dataclass
@@ -73,17 +81,21 @@ class BodySpheres:
 @dataclass
 class Colliders:
     """What the markers say besides the particles: sphere size, the control ball, the planes, the
-    rigid bodies (solids and spheres)."""
+    solids (of rigid bodies and colliders), the bodies' spheres, the mesh colliders."""
     radius: float | None = None
     ball: Ball | None = None
     planes: tuple = ()
     solids: tuple = ()
     body_spheres: BodySpheres | None = None
+    meshes: tuple = ()
 
-    def body_bounds(self) -> tuple[np.ndarray, np.ndarray] | None:
-        """The box around the bodies, None without any."""
+    def shape_bounds(self) -> tuple[np.ndarray, np.ndarray] | None:
+        """The box around the bodies and colliders, None without any."""
         lows = [b.centre - b.half_extent() for b in self.solids]
         highs = [b.centre + b.half_extent() for b in self.solids]
+        for box in filter(None, (m.bounds() for m in self.meshes)):
+            lows.append(box[0])
+            highs.append(box[1])
         sp = self.body_spheres
         if sp is not None and len(sp.positions):
             lows.append((sp.positions - sp.radii[:, None]).min(axis=0))
@@ -98,14 +110,22 @@ def linear_rgb(rgba) -> tuple[float, float, float]:
 
 
 def colliders_of(raw: bytes) -> Colliders:
-    out, planes, solids, spheres = Colliders(), [], [], []
+    out, planes, solids, spheres, meshes = Colliders(), [], [], [], []
     for m in decode_marker_array(raw):
         if m.action == DELETEALL:
             continue
-        if m.ns == BODIES_NS:
+        if m.ns == COLLIDERS_NS:
+            if m.type in SOLID_KINDS:
+                solids.append(Solid(SOLID_KINDS[m.type], m.pose[:3], rotation(m.pose[3:]),
+                                    m.scale, linear_rgb(m.color)))
+            elif m.type == TRIANGLE_LIST and m.points >= 3:
+                corners = m.point_list[:m.points - m.points % 3] * m.scale  # RViz scales them
+                meshes.append(TriangleMesh(corners, m.pose[:3], rotation(m.pose[3:]),
+                                           linear_rgb(m.color)))
+        elif m.ns == BODIES_NS:
             if m.type in (CUBE, CYLINDER):
-                solids.append(Solid("box" if m.type == CUBE else "cylinder", m.pose[:3],
-                                    rotation(m.pose[3:]), m.scale, linear_rgb(m.color)))
+                solids.append(Solid(SOLID_KINDS[m.type], m.pose[:3], rotation(m.pose[3:]),
+                                    m.scale, linear_rgb(m.color)))
             elif m.type == SPHERE_LIST and m.points:
                 x = m.point_list
                 spheres.append(BodySpheres(x, np.full(len(x), float(m.scale[0]) / 2.0),
@@ -121,7 +141,7 @@ def colliders_of(raw: bytes) -> Colliders:
             planes.append(Plane(normal, float(-normal @ centre), centre,
                                 np.stack([rot[:, 0], rot[:, 1]]),
                                 (float(m.scale[0]) / 2.0, float(m.scale[1]) / 2.0)))
-    out.planes, out.solids = tuple(planes), tuple(solids)
+    out.planes, out.solids, out.meshes = tuple(planes), tuple(solids), tuple(meshes)
     if spheres:
         out.body_spheres = BodySpheres(*(np.concatenate([getattr(b, k) for b in spheres])
                                          for k in ("positions", "radii", "colors")))
@@ -178,8 +198,8 @@ def survey(bag: Path) -> Survey:
             col = colliders_of(raw)  # cheap: the particles' point list is skipped
             if k == 0:
                 radius = col.radius
-            bounds = col.body_bounds()
-            if bounds is not None:  # the camera frames the bodies too
+            bounds = col.shape_bounds()
+            if bounds is not None:  # the camera frames the bodies and colliders too
                 lows.append(bounds[0])
                 highs.append(bounds[1])
     return Survey(topic, min(stamps), max(stamps), len(stamps), np.min(lows, axis=0),
@@ -193,7 +213,8 @@ def frame_times(first: float, last: float, fps: float) -> np.ndarray:
 
 def scene_frames(bag: Path, s: Survey, times: np.ndarray, radius: float, color: str, vmax: float):
     """SceneFrame for each time in `times` (ascending): the latest particles stamped at or before
-    it, with the ball, planes and bodies of the latest markers stamped at or before it."""
+    it, with the ball, planes, bodies and colliders of the latest markers stamped at or before
+    it."""
     with opened(bag) as r:
         conns = connections(r, s.topic) + connections(r, MARKERS)
         k, cur, prev = 0, None, None
@@ -221,7 +242,7 @@ def scene_frames(bag: Path, s: Survey, times: np.ndarray, radius: float, color: 
                 radii = np.concatenate([radii, sp.radii])
                 rgb = np.concatenate([rgb, sp.colors])
             return SceneFrame(t, positions, radii, rgb, col.ball, list(col.planes),
-                              list(col.solids))
+                              list(col.solids), list(col.meshes))
 
         for c, _, raw in r.messages(connections=conns):
             if c.topic == MARKERS:
@@ -389,10 +410,12 @@ def render_still(bag: Path, t: float, size=(1280, 720), camera: dict | None = No
 
 
 def add_render_parser(sub) -> None:
-    p = sub.add_parser("render", help="a movie of the recorded particles, ball and planes",
+    p = sub.add_parser("render", help="a movie of the recorded particles, bodies, colliders, "
+                       "ball and planes",
                        description="Render BAG to a movie (MP4 through ffmpeg, or GIF): shaded "
-                       "spheres coloured by speed, the control ball, the floor and translucent "
-                       "walls, one frame per 1/fps of simulation time.")
+                       "spheres coloured by speed, the rigid bodies and colliders, the control "
+                       "ball, the floor and translucent walls, one frame per 1/fps of simulation "
+                       "time.")
     p.add_argument("bag", type=Path)
     p.add_argument("-o", "--out", type=Path, default=None,
                    help="movie file, .mp4 or .gif (default: BAG/render.mp4)")

@@ -5,10 +5,11 @@ and, through each occupied cell, marching in steps of one HashGrid cell: at each
 query around the step's midpoint, with the largest radius plus half a step as reach, returns every
 sphere that can touch that piece of the ray; the march stops at the first step whose nearest hit
 lies inside it (a sphere hit later could not have been missed by an earlier step). Solids (the
-boxes and capped cylinders of rigid bodies) are intersected exactly in their own frames, every one
-by every ray. Spheres, solids, the control ball and the floor are lit by one directional light
-(Lambert + ambient + a small highlight) and a shadow ray through the same tests; walls are
-translucent and composited over what lies behind them.
+boxes, capped cylinders and spheres of rigid bodies and colliders) are intersected exactly in their
+own frames, every one by every ray. Triangle meshes (mesh colliders) are wp.Mesh BVHs in world
+coordinates, each queried with wp.mesh_query_ray. Spheres, solids, meshes, the control ball and
+the floor are lit by one directional light (Lambert + ambient + a small highlight) and a shadow ray
+through the same tests; walls are translucent and composited over what lies behind them.
 """
 from __future__ import annotations
 
@@ -30,9 +31,11 @@ PARTICLE = wp.constant(1)
 BALL = wp.constant(2)
 FLOOR = wp.constant(3)
 SOLID = wp.constant(4)
+MESH = wp.constant(5)
 
 SOLID_BOX = wp.constant(0)       # scene.Solid.KINDS order; half = half edge lengths
 SOLID_CYLINDER = wp.constant(1)  # half = (radius, radius, half length), axis = local z
+SOLID_SPHERE = wp.constant(2)    # half = the semi-axes (one radius thrice for a sphere)
 
 
 @wp.struct
@@ -83,7 +86,7 @@ class SolidHit:
 
 @wp.struct
 class Solids:
-    """The boxes and cylinders (scene.Solid) of one frame, and the box around them all."""
+    """The boxes, cylinders and spheres (scene.Solid) of one frame, and the box around them all."""
     kinds: wp.array(dtype=int)
     centres: wp.array(dtype=wp.vec3)
     rotations: wp.array(dtype=wp.mat33)  # local -> world
@@ -147,6 +150,26 @@ def enter_cylinder(o: wp.vec3, d: wp.vec3, r: float, h: float, t_min: float) -> 
 
 
 @wp.func
+def enter_ellipsoid(o: wp.vec3, d: wp.vec3, half: wp.vec3, t_min: float) -> wp.vec4:
+    """(t, local normal) where the ray (its own frame) enters the ellipsoid of semi-axes `half`
+    centred at the origin; t = INF when it misses or enters before t_min. In coordinates scaled
+    by 1/half it is the unit sphere, met at the same t along the (no longer unit) direction."""
+    so = wp.cw_div(o, half)
+    sd = wp.cw_div(d, half)
+    a = wp.dot(sd, sd)
+    b = wp.dot(so, sd) / a
+    q = so - b * sd  # as intersect_sphere: the nearest point to the centre keeps the precision
+    disc = (1.0 - wp.dot(q, q)) / a
+    if disc < 0.0:
+        return wp.vec4(INF, 0.0, 0.0, 0.0)
+    t = -b - wp.sqrt(disc)
+    if t <= t_min:
+        return wp.vec4(INF, 0.0, 0.0, 0.0)
+    n = wp.normalize(wp.cw_div(so + t * sd, half))  # the gradient of |x / half|^2
+    return wp.vec4(t, n[0], n[1], n[2])
+
+
+@wp.func
 def trace_solids(solids: Solids, o: wp.vec3, d: wp.vec3, t_min: float, t_max: float,
                  any_hit: int) -> SolidHit:
     """Nearest solid the ray enters within (t_min, t_max); any one when any_hit != 0.
@@ -177,12 +200,45 @@ def trace_solids(solids: Solids, o: wp.vec3, d: wp.vec3, t_min: float, t_max: fl
         e = wp.vec4(INF, 0.0, 0.0, 0.0)
         if kinds[i] == SOLID_BOX:
             e = enter_box(lo, ld, half, t_min)
-        else:
+        elif kinds[i] == SOLID_CYLINDER:
             e = enter_cylinder(lo, ld, half[0], half[2], t_min)
+        else:
+            e = enter_ellipsoid(lo, ld, half, t_min)
         if e[0] < hit.t:
             hit.t = e[0]
             hit.index = i
             hit.normal = rot @ wp.vec3(e[1], e[2], e[3])
+            if any_hit != 0:
+                return hit
+    return hit
+
+
+@wp.struct
+class Meshes:
+    """The triangle meshes of one frame: a wp.Mesh id each (world coordinates) and its colour."""
+    ids: wp.array(dtype=wp.uint64)
+    colors: wp.array(dtype=wp.vec3)
+
+
+@wp.func
+def trace_meshes(meshes: Meshes, o: wp.vec3, d: wp.vec3, t_min: float, t_max: float,
+                 any_hit: int) -> SolidHit:
+    """Nearest triangle the ray meets within (t_min, t_max); any one when any_hit != 0. Either
+    side of a triangle is its outside: the normal is turned to face the ray, so an open mesh or
+    one wound either way is lit on the side the camera sees."""
+    hit = SolidHit()
+    hit.t = t_max
+    hit.index = -1
+    hit.normal = wp.vec3(0.0, 0.0, 1.0)
+    for i in range(meshes.ids.shape[0]):
+        q = wp.mesh_query_ray(meshes.ids[i], o, d, hit.t)
+        if q.result and q.t > t_min and q.t < hit.t:
+            hit.t = q.t
+            hit.index = i
+            n = q.normal
+            if wp.dot(n, d) > 0.0:
+                n = -n
+            hit.normal = n
             if any_hit != 0:
                 return hit
     return hit
@@ -300,7 +356,7 @@ def trace_pixels(grid: wp.uint64, centres: wp.array(dtype=wp.vec3), radii: wp.ar
                  colors: wp.array(dtype=wp.vec3), count: int, reach: float, step: float,
                  occ: Occupancy,
                  ball_centre: wp.vec3, ball_radius: float, ball_color: wp.vec3,
-                 solids: Solids,
+                 solids: Solids, meshes: Meshes,
                  floor: wp.vec4, has_floor: int, floor_u: wp.vec3, floor_v: wp.vec3,
                  checker: float, fade_centre: wp.vec3, fade_radius: float,
                  planes: wp.array(dtype=wp.vec4), plane_centres: wp.array(dtype=wp.vec3),
@@ -340,6 +396,13 @@ def trace_pixels(grid: wp.uint64, centres: wp.array(dtype=wp.vec3), radii: wp.ar
             t_hit = sh.t
             index = sh.index
             solid_normal = sh.normal
+    if meshes.ids.shape[0] > 0:
+        mh = trace_meshes(meshes, eye, d, 0.0, t_hit, 0)
+        if mh.index >= 0:
+            kind = MESH
+            t_hit = mh.t
+            index = mh.index
+            solid_normal = mh.normal
     fn = wp.vec3(floor[0], floor[1], floor[2])
     if has_floor != 0:
         denom = wp.dot(fn, d)
@@ -364,6 +427,9 @@ def trace_pixels(grid: wp.uint64, centres: wp.array(dtype=wp.vec3), radii: wp.ar
         elif kind == SOLID:
             normal = solid_normal
             base = solids.colors[index]
+        elif kind == MESH:
+            normal = solid_normal
+            base = meshes.colors[index]
         else:
             cu = wp.floor(wp.dot(p, floor_u) / checker)
             cv = wp.floor(wp.dot(p, floor_v) / checker)
@@ -382,6 +448,9 @@ def trace_pixels(grid: wp.uint64, centres: wp.array(dtype=wp.vec3), radii: wp.ar
                     lit = 0.0
             if lit > 0.0 and solids.kinds.shape[0] > 0:
                 if trace_solids(solids, o, light, 0.0, INF, 1).index >= 0:
+                    lit = 0.0
+            if lit > 0.0 and meshes.ids.shape[0] > 0:
+                if trace_meshes(meshes, o, light, 0.0, INF, 1).index >= 0:
                     lit = 0.0
         half = wp.normalize(light - d)
         spec = shine * wp.pow(wp.max(wp.dot(normal, half), 0.0), SHININESS) * wp.step(-lit)

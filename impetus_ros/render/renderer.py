@@ -9,8 +9,8 @@ import warp as wp
 from impetus_ros.physics.grids import hash_dim_for
 
 from .camera import Camera
-from .kernels import Occupancy, Solids, mark_occupied_cells, trace_pixels
-from .scene import SceneFrame, Solid
+from .kernels import Meshes, Occupancy, Solids, mark_occupied_cells, trace_pixels
+from .scene import SceneFrame, Solid, TriangleMesh
 
 OCCUPANCY_CELLS = 64  # per axis at most: rays skip empty space in steps of 1/64 of the box
 LIGHT = np.array([0.45, -0.35, 0.82])  # towards the light: high, from the camera's left
@@ -26,6 +26,40 @@ def nice_step(x: float) -> float:
     """1, 2 or 5 times a power of ten, near x (the floor's checker size)."""
     e = 10.0 ** math.floor(math.log10(x))
     return min((1.0, 2.0, 5.0, 10.0), key=lambda m: abs(m * e - x)) * e
+
+
+class MeshCache:
+    """A wp.Mesh for each of a frame's triangle meshes, kept between frames: built when a mesh's
+    triangles first show up, refitted when only its pose changed, left alone when neither did
+    (one frame after another holds the same mesh collider, moving or not)."""
+
+    def __init__(self, device):
+        self.device = device
+        self._entries: dict[tuple[int, int], tuple[bytes, wp.Mesh]] = {}
+
+    def ids(self, meshes: list[TriangleMesh]) -> list[int]:
+        """The wp.Mesh id of each non-empty mesh, in order; meshes no longer shown are dropped."""
+        kept, out = {}, []
+        for i, m in enumerate(meshes):
+            if not len(m.corners):
+                continue
+            key = (i, hash(m.corners.tobytes()))  # the slot and its triangles
+            pose = m.centre.tobytes() + m.rotation.tobytes()
+            entry = self._entries.get(key)
+            if entry is None:
+                points = wp.array(m.world_corners().astype(np.float32), dtype=wp.vec3,
+                                  device=self.device)
+                indices = wp.array(np.arange(len(m.corners), dtype=np.int32), dtype=int,
+                                   device=self.device)
+                entry = (pose, wp.Mesh(points=points, indices=indices))
+            elif entry[0] != pose:
+                entry[1].points.assign(m.world_corners().astype(np.float32))
+                entry[1].refit()
+                entry = (pose, entry[1])
+            kept[key] = entry
+            out.append(entry[1].id)
+        self._entries = kept
+        return out
 
 
 class Renderer:
@@ -44,6 +78,7 @@ class Renderer:
         self.hits = wp.zeros((self.height, self.width), dtype=int, device=self.device)
         self._grid = None
         self._grid_dim = 0
+        self._meshes = MeshCache(self.device)
 
     def _grid_for(self, count: int) -> wp.HashGrid:
         dim = hash_dim_for(count)
@@ -110,12 +145,18 @@ class Renderer:
         solids.lower = wp.vec3(*(np.min([lo for lo, _ in around], axis=0) if shown else np.zeros(3)))
         solids.upper = wp.vec3(*(np.max([hi for _, hi in around], axis=0) if shown else np.zeros(3)))
 
+        meshes = Meshes()
+        mesh_ids = self._meshes.ids(frame.meshes)
+        meshes.ids = wp.array(np.array(mesh_ids, np.uint64), dtype=wp.uint64, device=dev)
+        meshes.colors = arr([m.color for m in frame.meshes if len(m.corners)] or np.zeros((0, 3)),
+                            wp.vec3)
+
         wp.launch(trace_pixels, dim=(self.height, self.width), device=dev, inputs=[
             grid.id, centres, radii_wp, arr(colors if n else [[0, 0, 0]], wp.vec3),
             n, reach, step, occ,
             wp.vec3(*(ball.centre if ball else (0, 0, 0))), float(ball.radius if ball else 0.0),
             wp.vec3(*(ball.color if ball else (0, 0, 0))),
-            solids,
+            solids, meshes,
             wp.vec4(*plane_rows[fi]) if floor else wp.vec4(0, 0, 1, 0), int(floor is not None),
             wp.vec3(*(floor.axes[0] if floor else (1, 0, 0))),
             wp.vec3(*(floor.axes[1] if floor else (0, 1, 0))),

@@ -1,6 +1,7 @@
 """What one picture shows: spheres (particles, and the spheres of rigid bodies drawn as spheres),
-solids (the boxes and cylinders of rigid bodies), the control ball, and the collider planes. Plain
-arrays, so any reader (a bag, a live world) can fill it."""
+solids (the boxes, cylinders and spheres of rigid bodies and colliders), triangle meshes (mesh
+colliders), the control ball, and the collider planes. Plain arrays, so any reader (a bag, a live
+world) can fill it."""
 from __future__ import annotations
 
 from dataclasses import dataclass, field
@@ -17,26 +18,57 @@ class Ball:
 
 @dataclass
 class Solid:
-    """A box, or a capped cylinder whose axis is its local z, as RViz draws a CUBE or CYLINDER
-    marker: `scale` is the box's edge lengths, or (2r, 2r, length) for a cylinder."""
-    kind: str            # "box" | "cylinder"
+    """A box, a capped cylinder whose axis is its local z, or a sphere (an ellipsoid when its
+    scale is uneven), as RViz draws a CUBE, CYLINDER or SPHERE marker: `scale` is the box's edge
+    lengths, (2r, 2r, length) for a cylinder, the diameters along the local axes for a sphere."""
+    kind: str            # "box" | "cylinder" | "sphere"
     centre: np.ndarray   # (3,)
     rotation: np.ndarray # (3,3) local -> world
     scale: np.ndarray    # (3,)
     color: tuple[float, float, float]  # linear RGB in [0, 1]
 
-    KINDS = ("box", "cylinder")
+    KINDS = ("box", "cylinder", "sphere")
 
     def __post_init__(self):
         if self.kind not in self.KINDS:
-            raise ValueError(f"solid kind: must be box or cylinder, got {self.kind!r}")
+            raise ValueError(f"solid kind: must be box, cylinder or sphere, got {self.kind!r}")
         self.centre = np.asarray(self.centre, float).reshape(3)
         self.rotation = np.asarray(self.rotation, float).reshape(3, 3)
         self.scale = np.asarray(self.scale, float).reshape(3)
 
     def half_extent(self) -> np.ndarray:
-        """Half the world-axis box around it (the box's, also bounding the cylinder)."""
-        return np.abs(self.rotation) @ (self.scale / 2.0)
+        """Half the world-axis box around it (the box's, also bounding the cylinder; the
+        ellipsoid's own)."""
+        half = self.scale / 2.0
+        if self.kind == "sphere":
+            return np.sqrt((self.rotation * half) ** 2 @ np.ones(3))
+        return np.abs(self.rotation) @ half
+
+
+@dataclass
+class TriangleMesh:
+    """Triangles as RViz draws a TRIANGLE_LIST marker: `corners` (3T, 3) are the triangles' corners,
+    three a triangle, in the mesh's own frame, placed at `centre` turned by `rotation`."""
+    corners: np.ndarray  # (3T, 3)
+    centre: np.ndarray   # (3,)
+    rotation: np.ndarray # (3,3) local -> world
+    color: tuple[float, float, float]  # linear RGB in [0, 1]
+
+    def __post_init__(self):
+        self.corners = np.asarray(self.corners, float).reshape(-1, 3)
+        if len(self.corners) % 3:
+            raise ValueError(f"mesh corners: must come three a triangle, got {len(self.corners)}")
+        self.centre = np.asarray(self.centre, float).reshape(3)
+        self.rotation = np.asarray(self.rotation, float).reshape(3, 3)
+
+    def world_corners(self) -> np.ndarray:
+        return self.corners @ self.rotation.T + self.centre
+
+    def bounds(self) -> tuple[np.ndarray, np.ndarray] | None:
+        if not len(self.corners):
+            return None
+        x = self.world_corners()
+        return x.min(axis=0), x.max(axis=0)
 
 
 @dataclass
@@ -68,6 +100,7 @@ class SceneFrame:
     ball: Ball | None = None
     planes: list[Plane] = field(default_factory=list)
     solids: list[Solid] = field(default_factory=list)
+    meshes: list[TriangleMesh] = field(default_factory=list)
 
     def __post_init__(self):
         n = len(self.positions)
@@ -76,7 +109,8 @@ class SceneFrame:
         self.colors = np.asarray(self.colors, np.float32).reshape(n, 3)
 
     def bounds(self) -> tuple[np.ndarray, np.ndarray] | None:
-        """The box around every sphere, solid and the ball; None when there is nothing to show."""
+        """The box around every sphere, solid, mesh and the ball; None when there is nothing to
+        show."""
         lows, highs = [], []
         if len(self.positions):
             lows.append((self.positions - self.radii[:, None]).min(axis=0))
@@ -87,6 +121,9 @@ class SceneFrame:
         for solid in self.solids:
             lows.append(solid.centre - solid.half_extent())
             highs.append(solid.centre + solid.half_extent())
+        for box in filter(None, (m.bounds() for m in self.meshes)):
+            lows.append(box[0])
+            highs.append(box[1])
         if not lows:
             return None
         return np.min(lows, axis=0), np.max(highs, axis=0)
