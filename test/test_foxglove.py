@@ -216,6 +216,44 @@ def test_a_scene_with_bodies_serves_their_poses_and_markers(client):
     assert len(bodies[2].points) == 2
 
 
+def test_a_scene_with_colliders_draws_them_in_the_markers():
+    """colliders_small.yaml (a static plate, a kinematic paddle and the scoop mesh, and the
+    control ball): the markers decoded with rclpy have the "colliders" namespace with a CUBE per
+    box and the scoop's TRIANGLE_LIST, each at the World's collider pose, the mesh's points its
+    triangles' corners in the collider frame, static grey and kinematic orange; the control ball
+    keeps its own marker."""
+    from impetus_ros.foxglove.live import LiveView
+    from impetus_ros.physics import World
+    from impetus_ros.ros.collider_markers import KINEMATIC_COLOUR, STATIC_COLOUR
+    world = World.from_scene(str(REPO / "test" / "scenes" / "colliders_small.yaml"), device="cpu")
+    names = world.collider_names
+    with LiveView(world, port=0, publish_hz=30.0) as view:
+        c = FoxgloveClient(view.port)
+        try:
+            c.wait_channels(["/particles/markers"])
+            c.subscribe("/particles/markers", 1)
+            markers = deserialize_message(c.receive("/particles/markers")[1], MarkerArray)
+        finally:
+            c.close()
+    shown = [m for m in markers.markers if m.ns == "colliders"]
+    index = {n: names.index(n) for n in ("plate", "paddle", "scoop")}
+    assert [(m.id, m.type) for m in shown] == [(3 * index["plate"], 1), (3 * index["paddle"], 1),
+                                              (3 * index["scoop"], 11)]  # CUBE CUBE TRIANGLE_LIST
+    assert [m.ns for m in markers.markers].count("control_sphere") == 1
+    for m, name in zip(shown, ("plate", "paddle", "scoop")):
+        x, q = world.collider_pose(name)  # neither moves: nothing drives them
+        p = m.pose
+        assert np.allclose([p.position.x, p.position.y, p.position.z], x, atol=1e-9)
+        assert np.allclose([p.orientation.x, p.orientation.y, p.orientation.z, p.orientation.w], q)
+        colour = STATIC_COLOUR if name == "plate" else KINEMATIC_COLOUR
+        assert np.allclose([m.color.r, m.color.g, m.color.b, m.color.a], colour, atol=1e-6)
+    assert np.allclose([shown[0].scale.x, shown[0].scale.y, shown[0].scale.z], [0.4, 0.4, 0.02])
+    spec = world.collider_specs[index["scoop"]]
+    corners = np.array([[pt.x, pt.y, pt.z] for pt in shown[2].points])
+    assert len(corners) == 3 * len(spec.triangles) > 0
+    assert np.allclose(corners, spec.vertices[spec.triangles.reshape(-1)])
+
+
 def test_simulation_runs_at_real_time(live, client):
     client.subscribe("/particles/poses", 4)
     seen = []  # (wall time received, log time): kept up with, so the queue delay stays the same

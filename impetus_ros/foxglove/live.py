@@ -2,8 +2,8 @@
 
 Channels (message encoding cdr, ros2msg schemas, stamps and log times in simulation time):
 /particles/cloud (PointCloud2: x y z speed radius), /particles/poses (PoseArray),
-/particles/markers (MarkerArray: SPHERE_LIST by speed, the rigid bodies as sim_node draws them, the
-ball, the planes), /bodies/poses (PoseArray: each rigid body's centre-of-mass pose; only for a
+/particles/markers (MarkerArray: SPHERE_LIST by speed, the rigid bodies and colliders as sim_node
+draws them, the ball, the planes), /bodies/poses (PoseArray: each rigid body's centre-of-mass pose; only for a
 scene with bodies), /diagnostics (DiagnosticArray, 1 Hz). A client may advertise /control_sphere/pose (geometry_msgs/PoseStamped,
 cdr) and publish on it: the poses move the control ball under the node's rules (BallInput: frame,
 coordinate range, implied speed, a hold after 0.5 s without a pose).
@@ -20,6 +20,7 @@ from impetus_ros.physics import limits
 from impetus_ros.ros import cdr
 from impetus_ros.ros.ball_input import BallInput, PoseRefused
 from impetus_ros.ros.body_markers import body_markers
+from impetus_ros.ros.collider_markers import collider_markers
 from impetus_ros.wire.cloud import point_cloud2
 
 from . import schemas
@@ -235,9 +236,12 @@ class LiveView:
             ball = (w.ball_position, w.control_sphere_radius) if w.has_control_sphere else None
             shapes = (body_markers(w.body_shapes, body_state, w.body_spheres())
                       if body_state is not None else ())
+            colliders = collider_markers(w.collider_specs,
+                                         [w.collider_pose(n) for n in w.collider_names])
             ch["markers"].log(cdr.marker_array(stamp, self.frame_id, x, self.marker_diameter,
                                                cdr.speed_colors(speed, SPEED_COLOUR_MAX), ball,
-                                               w.planes, bodies=shapes), log_time=log_time)
+                                               w.planes, bodies=shapes, colliders=colliders),
+                              log_time=log_time)
         self.counts["published"] += 1
 
     def status(self) -> Status:
