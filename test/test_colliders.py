@@ -178,7 +178,8 @@ def test_a_wall_swept_at_100_m_s_lets_no_grain_through():
     wall_x = w.collider_pose("wall")[0][0]
     x = w.positions()[:, 0]
     assert wall_x > x0.max()
-    assert np.all(x > wall_x + 0.005 + R * 0.5), np.sort(x)[:5]
+    # every centre ahead of the front face by the hard core (half a radius) at least, to float32
+    assert np.all(x > wall_x + 0.005 + R * 0.5 - 1e-5), np.sort(x)[:5]
 
 
 def test_a_collider_s_own_restitution_and_the_stages():
@@ -223,3 +224,62 @@ def test_the_control_sphere_is_the_collider_control_sphere():
     static = world(particles=[], colliders=[cube("box")])
     with pytest.raises(ValueError, match="static"):
         static.set_collider_pose("cube", [0, 0, 0])
+
+
+def test_a_kinematic_collider_placed_in_a_bed_releases_it_like_a_static_one():
+    """An overlap at load is released at max_separation_speed (10 m/s) whatever the collider's
+    mode: the hard stop never pulls a particle out faster than the collider moves."""
+    grains = {"block": {"lower": [-0.05, -0.05, 0.01], "upper": [0.05, 0.05, 0.06], "radius": R, "spacing": 0.021}}
+    for mode in ("static", "kinematic"):
+        w = world(world={"dt": 5e-4}, material={"stiffness": 2e3}, particles=[grains], planes=[{"normal": [0, 0, 1]}],
+                  colliders=[{"name": "c", "shape": {"sphere": {"radius": 0.05}}, "position": [0, 0, 0.04], "mode": mode}])
+        top = 0.0
+        for _ in range(10):
+            w.step(5)
+            top = max(top, float(np.linalg.norm(w.velocities(), axis=1).max()))
+        assert 5.0 < top <= 1.2 * 10.0, (mode, top)
+
+
+def test_grains_pinched_between_two_kinematic_plates_stay_bounded():
+    grains = {"block": {"lower": [-0.03, -0.03, -0.03], "upper": [0.03, 0.03, 0.03], "radius": R, "spacing": 0.021}}
+    plate = {"box": {"size": [0.3, 0.3, 0.02]}}
+    w = world(world={"dt": 2e-4, "gravity": [0, 0, 0]}, material={"stiffness": 2e3}, particles=[grains],
+              colliders=[{"name": "lo", "shape": plate, "position": [0, 0, -0.05], "mode": "kinematic"},
+                         {"name": "hi", "shape": plate, "position": [0, 0, 0.05], "mode": "kinematic"}])
+    w.set_collider_pose("lo", [0, 0, -0.05], velocity=[0, 0, 1.0])
+    w.set_collider_pose("hi", [0, 0, 0.05], velocity=[0, 0, -1.0])
+    top = 0.0
+    for _ in range(20):  # 40 ms: the plates meet at 40 mm in, and overlap after
+        w.step(10)
+        top = max(top, float(np.linalg.norm(w.velocities(), axis=1).max()))
+    assert np.isfinite(w.positions()).all()
+    assert top < 20.0  # squeezed out sideways, not fired: 2 m/s of closing
+
+
+def test_setters_take_numbers_only_and_scale_quaternions_before_normalising():
+    w = world(particles=[], colliders=[{"name": "k", "shape": {"sphere": {"radius": 0.05}},
+                                        "position": [0, 0, 1], "mode": "kinematic"}],
+              bodies=[{"box": {"size": [0.06, 0.06, 0.06], "sphere_radius": 0.01}, "position": [1, 0, 1]}])
+    for bad, match in (([True, False, True], r"position\[0\] must be a number"),
+                       (["1", "2", "3"], r"position\[0\] must be a number"),
+                       ([1.0, 2.0], "must be 3 numbers"), ({"x": 1}, "must be 3 numbers")):
+        with pytest.raises(ValueError, match=match):
+            w.set_collider_pose("k", bad)
+        with pytest.raises(ValueError, match=match):
+            w.set_body_pose(0, bad)
+    w.set_collider_pose("k", [0, 0, 1], [0, 0, 1e-300, 1e-300])  # a direction, however small
+    np.testing.assert_allclose(w.collider_pose("k")[1], [0, 0, math.sqrt(0.5), math.sqrt(0.5)])
+    w.set_body_pose(0, [1, 0, 1], [1e300, 1e300, 0, 0])
+    np.testing.assert_allclose(np.abs(w.body_state()["orientation"][0]), [math.sqrt(0.5), math.sqrt(0.5), 0, 0], atol=1e-6)
+
+
+def test_the_wrench_while_paused_is_the_last_average():
+    grains = {"block": {"lower": [-0.05, -0.05, 0.0], "upper": [0.05, 0.05, 0.03], "radius": R, "spacing": 0.021}}
+    w = world(world={"dt": 5e-4}, material={"stiffness": 2e4}, particles=[grains],
+              colliders=[{"name": "plate", "shape": {"box": {"size": [0.3, 0.3, 0.02]}}, "position": [0, 0, -0.01]}])
+    w.step(400)
+    f1, t1 = w.collider_wrench("plate")
+    f2, t2 = w.collider_wrench("plate")  # no time in between
+    assert f1[2] < 0
+    np.testing.assert_array_equal(f1, f2)
+    np.testing.assert_array_equal(t1, t2)

@@ -21,7 +21,7 @@ import math
 import numpy as np
 import warp as wp
 
-from . import limits
+from . import api_values, limits
 from . import quaternions as quat
 from .kernel_args import fill
 from .step_kernels import COLLIDER_KINDS, scalar_type
@@ -140,6 +140,7 @@ class Colliders:
         self.moment_d.zero_()
         self._taken = np.zeros((self.count, 2, 3))  # sums at the last wrench() of each
         self._taken_time = np.full(self.count, time)
+        self._last_wrench = np.zeros((self.count, 2, 3))
         self._dirty = True
 
     def set_pose(self, name: str, time: float, position, orientation=None, velocity=None,
@@ -149,14 +150,10 @@ class Colliders:
         what = self.label(i)
         if not self.kinematic[i]:
             raise ValueError(f"{what} is static: only kinematic colliders can be moved")
-        p = np.asarray(position, dtype=np.float64).reshape(3)
+        p = api_values.vector(position, 3, f"{what} position")
         for k, c in enumerate(p):
             limits.COORDINATE.check(float(c), f"{what} position[{k}]")
-        q = self.q[i] if orientation is None else np.asarray(orientation, dtype=np.float64).reshape(4)
-        norm = float(np.linalg.norm(q))
-        if not np.isfinite(norm) or norm < 1e-12:
-            raise ValueError(f"{what} orientation must be a finite non-zero quaternion, got {q.tolist()}")
-        q = q / norm
+        q = self.q[i] if orientation is None else api_values.unit_quaternion(orientation, f"{what} orientation")
         last = self._set[i]
         dt = time - last[0] if last is not None else 0.0
         if velocity is None:
@@ -164,11 +161,9 @@ class Colliders:
         if angular_velocity is None:
             angular_velocity = (rotation_vector(quat.multiply(q, quat.conjugate(last[2]))) / dt
                                 if dt > 0 else np.zeros(3))
-        v = np.asarray(velocity, dtype=np.float64).reshape(3)
-        w = np.asarray(angular_velocity, dtype=np.float64).reshape(3)
+        v = api_values.vector(velocity, 3, f"{what} velocity")
+        w = api_values.vector(angular_velocity, 3, f"{what} angular velocity")
         for part, vec, rule in (("velocity", v, limits.SPEED), ("angular velocity", w, limits.ANGULAR_SPEED)):
-            if not np.all(np.isfinite(vec)):
-                raise ValueError(f"{what} {part} must be finite, got {vec.tolist()}")
             rule.check(float(np.linalg.norm(vec)), f"{what} {part.replace('velocity', 'speed')}")
         self.x[i], self.q[i], self.v[i], self.w[i] = p, q, v, w
         self._set[i] = (time, p.copy(), q.copy())
@@ -243,12 +238,14 @@ class Colliders:
     # ---- reaction -----------------------------------------------------------------------------
     def wrench(self, name: str, time: float) -> tuple[np.ndarray, np.ndarray]:
         """(force (3,), torque (3,) about the collider's origin) the particles exerted on it,
-        world frame, averaged since the last call for this collider (zeros if no time passed)."""
+        world frame, averaged since the last call for this collider. With no simulation time
+        since then (paused) the last average again: the load is still there."""
         i = self.lookup(name)
-        sums = np.stack([self.impulse_d.numpy()[i], self.moment_d.numpy()[i]])
         span = time - self._taken_time[i]
+        if span <= 0:
+            return self._last_wrench[i][0].copy(), self._last_wrench[i][1].copy()
+        sums = np.stack([self.impulse_d.numpy()[i], self.moment_d.numpy()[i]])
         delta = sums - self._taken[i]
         self._taken[i], self._taken_time[i] = sums, time
-        if span <= 0:
-            return np.zeros(3), np.zeros(3)
-        return delta[0] / span, delta[1] / span
+        self._last_wrench[i] = delta / span
+        return self._last_wrench[i][0].copy(), self._last_wrench[i][1].copy()

@@ -403,7 +403,6 @@ def make_step_kernel(var: Variant):
         pen = zero
         count = int(0)
         flags = int(0)  # DEEP / HELD over all of i's contacts
-        driven = int(0)  # 1: a kinematic collider touches i this step
         kin_c = int(-1)  # the kinematic collider i overlaps most, for the hard stop below
         kin_delta = zero
         kin_n = vec3(zero, zero, zero)
@@ -452,23 +451,21 @@ def make_step_kernel(var: Variant):
                         mu_c = mu_i
                         if col.mu[c] >= zero:
                             mu_c = col.mu[c]
-                        # A kinematic collider cannot be resisted, so its push is always an impact
-                        # (hard core and restitution relative to its surface), never a release at
-                        # v_cap: a particle held to v_cap would be overrun by a faster collider.
+                        # An overlap no approach explains (at load, after a teleport) is released
+                        # at v_cap like any other; a kinematic collider that overruns the particle
+                        # meanwhile is held off by the hard stop below.
                         fb, tb, fl = fixed_body_contact(n, delta, vi - v_surface, wi, ri, im, imt,
-                                                        share_i, release_i * (1 - kinematic), k,
+                                                        share_i, release_i, k,
                                                         col.zeta[c], col.e[c], mu_c, gravity, dt,
                                                         v_cap, v_rest, bounce, col.boff[c])
+                        flags = flags | fl
                         if kinematic != 0:
-                            driven = int(1)
                             if delta > kin_delta:
                                 kin_c = c
                                 kin_delta = delta
                                 kin_n = n
                                 kin_vs = v_surface
                                 kin_arm = arm
-                        else:
-                            flags = flags | fl
                         f = f + fb
                         tau = tau + tb
                         pen = wp.max(pen, delta)
@@ -543,7 +540,7 @@ def make_step_kernel(var: Variant):
         else:
             v_new = vi + f * im
             w_new = wi + tau * ii
-        if released != 0 and driven == 0:
+        if released != 0:
             # Being released from an overlap no approach explains: it may slow down (a wall, a
             # neighbour), but not speed up past v_cap or what it already had. The pair limits
             # alone bound only relative speeds, which add up across the layers of a cluster.
@@ -554,10 +551,11 @@ def make_step_kernel(var: Variant):
         if wp.static(COLLIDERS):
             if kin_c >= 0:
                 # A kinematic collider is unstoppable: whatever the neighbours push back with, i
-                # may not end this step deeper in it than the hard core (else a fast sweep would
-                # squeeze grains through it). The velocity this adds is the collider's push too.
+                # may not end this step deeper in it than the hard core, or than it already was
+                # (else a fast sweep would squeeze grains through it). At most this gives i the
+                # collider's own normal speed, never more; it is the collider's push too.
                 closing = wp.dot(kin_vs - v_new, kin_n)
-                over = kin_delta + closing * dt - HARD_CORE * ri
+                over = kin_delta + closing * dt - wp.max(kin_delta, HARD_CORE * ri)
                 if over > zero:
                     dv = over / dt
                     v_new = v_new + kin_n * dv

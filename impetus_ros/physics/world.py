@@ -13,7 +13,7 @@ from pathlib import Path
 import numpy as np
 import warp as wp
 
-from . import limits
+from . import api_values, limits
 from .colliders import Colliders
 from .contact_law import BOUNCE_TABLE_SIZE, bounce_table, critical_dt, damping_for_restitution
 from .grids import SlotsGrid, SortedGrid
@@ -487,7 +487,8 @@ class World:
     def collider_wrench(self, name: str) -> tuple[np.ndarray, np.ndarray]:
         """(force (3,), torque (3,)) the particles and bodies exerted on collider ``name``, world
         frame, torque about the collider's origin, averaged over the simulation time since the
-        last call for this collider (or since load / reset)."""
+        last call for this collider (or since load / reset); with no time since (paused), the
+        last average again."""
         return self.colliders.wrench(name, self.time)
 
     def set_material(self, restitution: float | None = None, friction: float | None = None):
@@ -751,31 +752,21 @@ class World:
         keep). Its velocities are kept. For tests and tools: a jump into other bodies or
         particles is pushed apart like any overlap."""
         b = self._body_index(index)
-        p = np.asarray(position, dtype=np.float64).reshape(3)
+        p = api_values.vector(position, 3, "body position")
         for i, c in enumerate(p):
             limits.COORDINATE.check(float(c), f"body position[{i}]")
-        q = None
-        if orientation is not None:
-            q = np.asarray(orientation, dtype=np.float64).reshape(4)
-            norm = float(np.linalg.norm(q))
-            if not np.isfinite(norm) or norm < 1e-12:
-                raise ValueError(f"body orientation must be a finite non-zero quaternion, got {q.tolist()}")
-            q = q / norm
+        q = None if orientation is None else api_values.unit_quaternion(orientation, "body orientation")
         self.bodies.set_state(b, position=p, orientation=q)
         self.bodies.place(self._a, self._inv_mass, self._inv_mass_t)
 
     def set_body_velocity(self, index: int, velocity, angular_velocity=None):
         """Set body ``index``'s linear (and angular, world frame; None: keep) velocity."""
         b = self._body_index(index)
-        v = np.asarray(velocity, dtype=np.float64).reshape(3)
-        if not np.all(np.isfinite(v)):
-            raise ValueError(f"body velocity must be finite, got {v.tolist()}")
+        v = api_values.vector(velocity, 3, "body velocity")
         limits.SPEED.check(float(np.linalg.norm(v)), "body speed")
         w = None
         if angular_velocity is not None:
-            w = np.asarray(angular_velocity, dtype=np.float64).reshape(3)
-            if not np.all(np.isfinite(w)):
-                raise ValueError(f"body angular velocity must be finite, got {w.tolist()}")
+            w = api_values.vector(angular_velocity, 3, "body angular velocity")
             limits.ANGULAR_SPEED.check(float(np.linalg.norm(w)), "body angular speed")
         self.bodies.set_state(b, velocity=v, angular_velocity=w)
         self.bodies.place(self._a, self._inv_mass, self._inv_mass_t)

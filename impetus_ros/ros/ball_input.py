@@ -13,7 +13,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from impetus_ros.physics import limits, quaternions
+from impetus_ros.physics import api_values, limits, quaternions
 
 HOLD_AFTER = 0.5  # s of simulation time without a pose: the ball stops (no dead reckoning into the void)
 STAMP_GAP = 1.0  # s: stamps farther apart give no velocity (the driver paused or restarted)
@@ -96,11 +96,10 @@ class BallInput:
         """(unit orientation, angular velocity from the last accepted orientation over the stamp
         interval; zeros without a usable interval), or PoseRefused for a quaternion that is not
         finite and non-zero, or a turn faster than limits.ANGULAR_SPEED."""
-        q = np.asarray(orientation, dtype=np.float64).reshape(4)
-        norm = float(np.linalg.norm(q))
-        if not np.isfinite(norm) or norm < 1e-6:
-            raise PoseRefused("orientation", f"orientation {q.tolist()} is not a finite non-zero quaternion")
-        q = q / norm
+        try:
+            q = api_values.unit_quaternion(orientation, "orientation")
+        except ValueError as exc:
+            raise PoseRefused("orientation", str(exc)) from None
         interval, _ = self._interval(stamp)
         if interval is None or self._last is None or self._last.orientation is None:
             return q, np.zeros(3)

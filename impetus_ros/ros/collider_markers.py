@@ -11,7 +11,7 @@ from impetus_ros.physics import quaternions
 from .body_markers import CUBE, CYLINDER, BodyMarker
 
 SPHERE, TRIANGLE_LIST = 2, 11
-STATIC_COLOUR = (0.55, 0.55, 0.6, 0.6)
+STATIC_COLOUR = (0.30, 0.38, 0.50, 0.6)  # slate: apart from the floor and the grains
 KINEMATIC_COLOUR = (1.0, 0.55, 0.15, 0.8)
 
 

@@ -1,0 +1,33 @@
+"""Values given to the World's setters, checked as strictly as a scene file checks them: real
+numbers only (no bools, strings or objects), the right count, finite; quaternions scaled before
+they are normalised (so 1e-300 or 1e300 components are a direction, not an overflow)."""
+import numbers
+
+import numpy as np
+
+
+def vector(value, n: int, what: str) -> np.ndarray:
+    """``value`` as a float64 array of ``n`` finite real numbers, or ValueError naming ``what``."""
+    try:
+        items = list(np.asarray(value, dtype=object).reshape(-1))
+    except (TypeError, ValueError):
+        raise ValueError(f"{what} must be {n} numbers, got {str(value)[:40]!r}") from None
+    if np.ndim(value) > 1 or len(items) != n:
+        raise ValueError(f"{what} must be {n} numbers, got {str(value)[:40]!r}")
+    for k, x in enumerate(items):
+        if isinstance(x, (bool, np.bool_)) or not isinstance(x, numbers.Real):
+            raise ValueError(f"{what}[{k}] must be a number, got {str(x)[:20]!r}")
+    out = np.array([float(x) for x in items])
+    if not np.all(np.isfinite(out)):
+        raise ValueError(f"{what} must be finite, got {out.tolist()}")
+    return out
+
+
+def unit_quaternion(value, what: str) -> np.ndarray:
+    """A finite, non-zero quaternion (x y z w) normalised, or ValueError naming ``what``."""
+    q = vector(value, 4, what)
+    big = float(np.abs(q).max())
+    if big == 0.0:
+        raise ValueError(f"{what} must be a finite non-zero quaternion, got {q.tolist()}")
+    q = q / big  # scaled first: the norm of 1e300 components would overflow
+    return q / np.linalg.norm(q)
