@@ -283,3 +283,13 @@ def test_the_wrench_while_paused_is_the_last_average():
     assert f1[2] < 0
     np.testing.assert_array_equal(f1, f2)
     np.testing.assert_array_equal(t1, t2)
+
+
+def test_an_ascii_stl_that_is_not_utf8_loads(tmp_path):
+    """trimesh decodes text meshes through charset_normalizer (a pinned requirement)."""
+    import trimesh
+    text = trimesh.creation.box(extents=[0.1, 0.1, 0.1]).export(file_type="stl_ascii")
+    (tmp_path / "latin1.stl").write_bytes(text.replace("solid", "solid caf\xe9", 1).encode("latin-1"))
+    w = world(particles=[], colliders=[{"name": "m", "shape": {"mesh": {"file": str(tmp_path / "latin1.stl")}},
+                                        "position": [0, 0, 0]}])
+    assert len(w.collider_specs[0].triangles) == 12 and w.collider_specs[0].closed
