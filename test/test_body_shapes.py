@@ -266,3 +266,67 @@ def test_point_triangle_distance_against_the_edges_and_the_face():
         if on_face:
             ref = min(ref, abs(np.dot(p[i] - a[i], n)))
         assert got[i] == pytest.approx(ref, rel=1e-9, abs=1e-12)
+
+
+# ---- meshes that look closed but have no inside -------------------------------------------------
+
+def doubled_triangle(path):
+    """A triangle and its reverse: watertight, and encloses nothing."""
+    path.write_text("v 0 0 0\nv 0.1 0 0\nv 0 0.1 0\nf 1 2 3\nf 1 3 2\n")
+    return path
+
+
+def projective_plane(path):
+    """The 6-vertex triangulation of the real projective plane: every edge on two faces, and no
+    winding makes the faces agree (a one-sided closed surface)."""
+    rng = np.random.default_rng(5)
+    faces = [(1, 2, 3), (1, 3, 4), (1, 4, 5), (1, 5, 6), (1, 6, 2), (2, 3, 5), (3, 4, 6), (4, 5, 2),
+             (5, 6, 3), (6, 2, 4)]
+    path.write_text("".join(f"v {x:.6f} {y:.6f} {z:.6f}\n" for x, y, z in 0.1 * rng.random((6, 3)))
+                    + "".join(f"f {a} {b} {c}\n" for a, b, c in faces))
+    return path
+
+
+def cube_with_a_flipped_face(path, size=0.1):
+    cube = trimesh.creation.box([size] * 3)
+    faces = cube.faces.copy()
+    faces[3] = faces[3][::-1]
+    trimesh.Trimesh(cube.vertices, faces, process=False).export(path)
+    return path
+
+
+def two_cubes_one_inward(path):
+    a = trimesh.creation.box([0.1] * 3)
+    b = trimesh.creation.box([0.1] * 3)
+    b.invert()
+    b.apply_translation([0.5, 0.0, 0.0])
+    trimesh.util.concatenate([a, b]).export(path)
+    return path
+
+
+def test_a_closed_mesh_of_no_volume_is_refused_without_a_warning(tmp_path, recwarn):
+    f = doubled_triangle(tmp_path / "flat2.obj")
+    with pytest.raises(bs.ShapeError, match="encloses no volume") as err:
+        bs.mesh(f, 0.01)
+    assert err.value.key == "file" and str(f) in err.value.reason
+    assert not [w for w in recwarn if issubclass(w.category, RuntimeWarning)], [str(w.message) for w in recwarn]
+
+
+def test_a_one_sided_closed_mesh_is_refused(tmp_path):
+    with pytest.raises(bs.ShapeError, match="cannot be wound consistently") as err:
+        bs.mesh(projective_plane(tmp_path / "rp2.obj"), 0.01)
+    assert err.value.key == "file"
+
+
+def test_a_face_wound_against_the_rest_is_turned_and_the_cube_filled(tmp_path):
+    g = bs.mesh(cube_with_a_flipped_face(tmp_path / "flip.stl"), 0.01)
+    assert g.volume == pytest.approx(1e-3, rel=1e-6)
+    np.testing.assert_allclose(g.inertia_per_density, box_inertia(1e-3, 0.1, 0.1, 0.1), rtol=1e-5)
+    # the box generator's 5 x 5 x 5 lattice: the flipped face lets no centre out, none in twice
+    assert len(g.centers) == 125 and np.all(np.abs(g.centers) + 0.01 <= 0.05 + 1e-7)
+
+
+def test_a_part_wound_inward_is_refused_by_number(tmp_path):
+    with pytest.raises(bs.ShapeError, match=r"part 1 of 2 is wound inward.*not positive") as err:
+        bs.mesh(two_cubes_one_inward(tmp_path / "two.stl"), 0.01)
+    assert err.value.key == "file"

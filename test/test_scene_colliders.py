@@ -219,3 +219,64 @@ def test_the_collider_count_is_bounded():
 def test_colliders_must_be_a_list():
     with pytest.raises(SceneError, match=r"^colliders: must be a list, got dict"):
         load_scene({"particles": [], "colliders": {"name": "a"}})
+
+
+# ---- meshes that look closed but have no inside -------------------------------------------------
+
+def mesh_collider(file):
+    (c,) = load_scene(scene(collider(shape={"mesh": {"file": str(file)}}))).colliders
+    return c
+
+
+def outward(c, centre):
+    """Per face: its normal points away from ``centre`` (the centre of the face's part)."""
+    a, b, d = (c.vertices[c.triangles[:, k]] for k in range(3))
+    normal = np.cross(b - a, d - a)
+    return np.einsum("ij,ij->i", normal, (a + b + d) / 3.0 - centre) > 0
+
+
+def test_a_closed_mesh_of_no_volume_is_an_open_surface_and_warns_nothing(tmp_path, recwarn):
+    (tmp_path / "flat2.obj").write_text("v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\nf 1 3 2\n")
+    c = mesh_collider(tmp_path / "flat2.obj")
+    assert c.closed is False and len(c.triangles) == 2
+    assert not [w for w in recwarn if issubclass(w.category, RuntimeWarning)], [str(w.message) for w in recwarn]
+
+
+def test_a_one_sided_closed_mesh_is_an_open_surface(tmp_path):
+    from test_body_shapes import projective_plane
+    c = mesh_collider(projective_plane(tmp_path / "rp2.obj"))
+    assert c.closed is False and len(c.triangles) == 10
+
+
+def test_a_face_wound_against_the_rest_is_turned_outward(tmp_path):
+    cube = trimesh.creation.box(extents=(0.2, 0.2, 0.2))
+    faces = cube.faces.copy()
+    faces[5] = faces[5][::-1]
+    for name, f in (("flip.stl", faces), ("flip_inward.stl", faces[:, ::-1])):  # 11 of 12 faces in
+        trimesh.Trimesh(cube.vertices, f, process=False).export(tmp_path / name)
+        c = mesh_collider(tmp_path / name)
+        assert c.closed is True and outward(c, np.zeros(3)).all(), name
+        assert signed_volume(c.vertices, c.triangles) == pytest.approx(8e-3, rel=1e-5)
+
+
+def test_each_part_of_a_closed_mesh_is_turned_outward(tmp_path):
+    a, b = trimesh.creation.box(extents=(0.1, 0.1, 0.1)), trimesh.creation.box(extents=(0.1, 0.1, 0.1))
+    b.invert()
+    b.apply_translation([0.5, 0.0, 0.0])
+    trimesh.util.concatenate([a, b]).export(tmp_path / "two.stl")
+    c = mesh_collider(tmp_path / "two.stl")
+    centre = np.where(c.vertices[c.triangles[:, 0], 0:1] > 0.25, [0.5, 0.0, 0.0], [0.0, 0.0, 0.0])
+    assert c.closed is True and len(c.triangles) == 24 and outward(c, centre).all()
+    assert signed_volume(c.vertices, c.triangles) == pytest.approx(2e-3, rel=1e-5)
+
+
+def test_grains_far_from_a_closed_mesh_of_no_volume_stay_where_they_are(tmp_path):
+    from impetus_ros.physics import World
+    (tmp_path / "flat2.obj").write_text("v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\nf 1 3 2\n")
+    grains = [[0.2, 0.2, 0.5], [0.2, 0.2, -0.5], [0.2, 0.2, 0.05], [5.0, 5.0, 5.0]]
+    w = World.from_scene({"world": {"device": "cpu", "dt": 5e-4, "gravity": [0, 0, 0]},
+                          "particles": [{"position": p, "radius": 0.01} for p in grains],
+                          "colliders": [collider(shape={"mesh": {"file": str(tmp_path / "flat2.obj")}},
+                                                 position=[0, 0, 0])]}, device="cpu")
+    w.step(20)
+    np.testing.assert_array_equal(w.positions(), np.array(grains, dtype=w.positions().dtype))

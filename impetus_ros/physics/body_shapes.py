@@ -18,6 +18,8 @@ from pathlib import Path
 
 import numpy as np
 
+from .closed_mesh import NoInside, orient_outward
+
 # Relative slack for "the sphere fits": size == 2r written in decimal must not be refused.
 _FIT_TOLERANCE = 1e-9
 # The same for mesh vertices, often float32 (STL): a 0.1 m edge there is 0.1 +- 1.5e-9 m.
@@ -211,7 +213,7 @@ def spheres(centers, radii) -> ShapeGeometry:
 
 def load_mesh(file: Path, scale: float = 1.0):
     """The closed triangle mesh in ``file`` (STL, OBJ, or any format trimesh reads) times ``scale``,
-    or ShapeError("file", why not)."""
+    every part wound outward, or ShapeError("file", why not)."""
     import trimesh  # only scenes with meshes pay for it
 
     file = Path(file)
@@ -221,15 +223,23 @@ def load_mesh(file: Path, scale: float = 1.0):
     if size > _max_mesh_bytes():
         raise ShapeError("file", f"{file} is {size / 2 ** 20:.1f} MiB, more than the "
                                  f"{_max_mesh_bytes() >> 20} MiB a mesh may be")
-    try:
-        mesh = trimesh.load(str(file), force="mesh")
+    try:  # unprocessed: processing would drop non-finite vertices silently
+        mesh = trimesh.load(str(file), force="mesh", process=False)
     except Exception as exc:  # a reader's own error, whatever its type: the file is the fault
         raise ShapeError("file", f"cannot read {file} as a mesh: {exc}") from None
     if not isinstance(mesh, trimesh.Trimesh) or len(mesh.faces) == 0:
         raise ShapeError("file", f"{file} holds no triangles")
-    if not mesh.is_watertight:
-        raise ShapeError("file", f"{file} is not a closed surface (not watertight): it has no inside "
-                                 f"to fill with spheres or to take a mass from")
+    mesh = trimesh.Trimesh(mesh.vertices, mesh.faces, process=True)  # merged: shared edges found
+    try:
+        outward = orient_outward(mesh.vertices, mesh.faces)
+    except NoInside as exc:
+        raise ShapeError("file", f"{file} {exc}: it has no inside to fill with spheres or to take a "
+                                 f"mass from") from None
+    if outward.inward:
+        k = outward.inward[0]
+        raise ShapeError("file", f"{file}: part {k} of {outward.parts} is wound inward: its enclosed volume "
+                                 f"is {-outward.volumes[k]:.3g} m^3, not positive (faces wound inward?)")
+    mesh = trimesh.Trimesh(mesh.vertices, outward.faces, process=False)
     if scale != 1.0:
         mesh.apply_scale(scale)
     return mesh
@@ -247,10 +257,7 @@ def mesh(file: Path, sphere_radius: float, scale: float = 1.0, max_spheres: int 
     from trimesh.triangles import mass_properties
 
     m = load_mesh(file, scale)
-    props = mass_properties(m.triangles, density=1.0)
-    if not props.volume > 0.0:
-        raise ShapeError("file", f"{file}: the enclosed volume is {props.volume:.3g} m^3, not positive "
-                                 f"(faces wound inward?)")
+    props = mass_properties(m.triangles, density=1.0)  # load_mesh leaves every part a positive volume
     r = float(sphere_radius)
     lo, hi = m.bounds
     extent = hi - lo

@@ -17,6 +17,7 @@ from typing import Any, Mapping
 import numpy as np
 
 from . import limits
+from .closed_mesh import NoInside, orient_outward
 from .scene import _direction, _fail, _mapping, _quote, _ranged, _vec, _choice
 
 KINDS = ("sphere", "box", "capsule", "cylinder", "mesh")
@@ -129,7 +130,9 @@ def load_collider_mesh(file: Path, scale: float, path: str) -> tuple[np.ndarray,
     """(vertices (V, 3) float64 scaled, triangles (T, 3) int32, closed) of the mesh in ``file``.
 
     Open meshes are accepted (they act as two-sided surfaces); a closed one has an inside, so its
-    triangles are wound outward (flipped if the file winds them inward). Refusals name
+    triangles are wound outward, part by part (a face or a part the file winds inward is turned).
+    A watertight mesh without an inside (one-sided, or a closed part holding no volume, such as a
+    triangle and its reverse) is open. Refusals name
     ``path.file`` (or ``path.scale``) and the reason.
     """
     import trimesh  # only scenes with meshes pay for it
@@ -163,10 +166,10 @@ def load_collider_mesh(file: Path, scale: float, path: str) -> tuple[np.ndarray,
         _fail(f"{path}.scale", f"puts a vertex of {file} {reach:.3g} m from the collider's origin, "
                                f"farther than {limits.COORDINATE.hi:g} m")
     mesh = trimesh.Trimesh(scaled, faces, process=True)  # merged: shared edges found
-    closed = bool(mesh.is_watertight)
-    if closed and mesh.volume < 0.0:
-        mesh.invert()  # wound inward: outward normals are what "inside" is measured by
-    triangles = np.asarray(mesh.faces, dtype=np.int32)
+    try:  # outward normals are what "inside" is measured by
+        triangles, closed = orient_outward(mesh.vertices, mesh.faces).faces, True
+    except NoInside:  # not watertight, one-sided, or a closed part holding no volume: two-sided
+        triangles, closed = mesh.faces, False
     return _frozen(mesh.vertices), _frozen(triangles, np.int32), closed
 
 
