@@ -330,3 +330,16 @@ def test_a_part_wound_inward_is_refused_by_number(tmp_path):
     with pytest.raises(bs.ShapeError, match=r"part 1 of 2 is wound inward.*not positive") as err:
         bs.mesh(two_cubes_one_inward(tmp_path / "two.stl"), 0.01)
     assert err.value.key == "file"
+
+
+@pytest.mark.parametrize("text, words", [
+    ("v 0 0 0\nv 0.1 0 0\nv nan 0.1 0\nv 0 0 0.1\nf 1 3 2\nf 1 2 4\nf 2 3 4\nf 3 1 4\n", "vertex 2 is not finite"),
+    ("v 0 0 0\nv 0.1 0 0\nv 0 inf 0\nv 0 0 0.1\nf 1 3 2\nf 1 2 4\nf 2 3 4\nf 3 1 4\n", "vertex 2 is not finite"),
+    ("v nan 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n", "vertex 0 is not finite"),
+    ("v 0 0 0\nv 0.1 0 0\nv 0 0.1 0\n", "holds no triangles"),
+])
+def test_a_mesh_with_a_vertex_not_finite_says_so(tmp_path, text, words):
+    (tmp_path / "bad.obj").write_text(text)
+    with pytest.raises(bs.ShapeError, match=words) as err:
+        bs.mesh(tmp_path / "bad.obj", 0.01)
+    assert err.value.key == "file"

@@ -229,7 +229,12 @@ def load_mesh(file: Path, scale: float = 1.0):
         raise ShapeError("file", f"cannot read {file} as a mesh: {exc}") from None
     if not isinstance(mesh, trimesh.Trimesh) or len(mesh.faces) == 0:
         raise ShapeError("file", f"{file} holds no triangles")
-    mesh = trimesh.Trimesh(mesh.vertices, mesh.faces, process=True)  # merged: shared edges found
+    vertices = np.asarray(mesh.vertices, dtype=np.float64)
+    finite = np.isfinite(vertices).all(axis=1)
+    if not finite.all():
+        row = int(np.flatnonzero(~finite)[0])
+        raise ShapeError("file", f"{file}: vertex {row} is not finite ({vertices[row].tolist()})")
+    mesh = trimesh.Trimesh(vertices, mesh.faces, process=True)  # merged: shared edges found
     try:
         outward = orient_outward(mesh.vertices, mesh.faces)
     except NoInside as exc:

@@ -44,6 +44,8 @@ def orient_outward(vertices, faces) -> OutwardMesh:
     leaves them."""
     v = np.asarray(vertices, dtype=np.float64)
     f = np.asarray(faces, dtype=np.int64).reshape(-1, 3)
+    if len(f) == 0:
+        raise NoInside("holds no triangles")
     directed = f[:, [0, 1, 1, 2, 2, 0]].reshape(-1, 2)
     undirected = np.sort(directed, axis=1)
     order = np.lexsort(undirected.T[::-1])
