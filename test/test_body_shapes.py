@@ -201,24 +201,53 @@ def test_torus_mesh_spheres_lie_inside_the_tube_and_fast():
     assert g.volume == pytest.approx(smooth * facets(24) * facets(12), rel=1e-3)
 
 
-def test_a_mesh_thinner_than_a_sphere_keeps_the_centres_inside(tmp_path):
+def tilted_plate(path):
+    """A 100 x 100 x 15 mm plate turned 45 degrees about x: its bounding box is 100 x 81 x 81 mm,
+    so a sphere of up to 40 mm radius fits the box, while the plate is thinner than 20 mm."""
     plate = trimesh.creation.box([0.1, 0.1, 0.015])
-    f = tmp_path / "plate.stl"
-    plate.export(f)
-    g = bs.mesh(f, 0.01)  # no centre is 1 cm from both faces: the centres inside are kept
-    assert len(g.centers) == 25 and np.allclose(g.centers[:, 2], 0.0, atol=1e-9)
-    assert plate.contains(g.centers).all()
+    plate.apply_transform(trimesh.transformations.rotation_matrix(math.pi / 4, [1.0, 0.0, 0.0]))
+    plate.export(path)
+    return plate
+
+
+def test_a_mesh_thinner_than_a_sphere_keeps_the_centres_inside(tmp_path):
+    plate = tilted_plate(tmp_path / "plate.stl")
+    g = bs.mesh(tmp_path / "plate.stl", 0.01)  # no centre is 1 cm from both faces: the centres inside are kept
+    assert len(g.centers) == 15 and plate.contains(g.centers).all()
+    normal = np.array([0.0, -math.sin(math.pi / 4), math.cos(math.pi / 4)])  # the plate's, turned
+    assert np.all(np.abs(g.centers @ normal) < 0.0075)
+
+
+@pytest.mark.parametrize("size,r", [((0.1, 0.1, 0.1), 0.2), ((0.1, 0.1, 0.1), 0.0501), ((0.1, 0.1, 0.015), 0.01)])
+def test_a_sphere_larger_than_the_mesh_is_refused(tmp_path, size, r):
+    trimesh.creation.box(size).export(tmp_path / "box.stl")
+    with pytest.raises(bs.ShapeError, match="larger than the shape") as err:
+        bs.mesh(tmp_path / "box.stl", r)
+    assert err.value.key == "sphere_radius" and f"{min(size):g} m" in err.value.reason
+
+
+def test_a_sphere_as_wide_as_the_mesh_fits(tmp_path):
+    trimesh.creation.box([0.1, 0.1, 0.1]).export(tmp_path / "box.stl")
+    g = bs.mesh(tmp_path / "box.stl", 0.05)
+    np.testing.assert_allclose(g.centers, [[0.0, 0.0, 0.0]], atol=1e-9)
 
 
 @pytest.mark.parametrize("file,r,key,match", [
     (OPEN_MESH, 0.01, "file", "not a closed surface"),
     (DATA / "no_such_mesh.stl", 0.01, "file", "no such file"),
-    (TORUS_MESH, 0.05, "sphere_radius", "falls inside the mesh"),
+    (TORUS_MESH, 0.05, "sphere_radius", "larger than the shape: the mesh's bounds are 0.14 x 0.14 x 0.04 m"),
 ])
 def test_bad_meshes_are_refused_naming_the_key(file, r, key, match):
     with pytest.raises(bs.ShapeError, match=match) as err:
         bs.mesh(file, r)
     assert err.value.key == key
+
+
+def test_a_sphere_that_fits_the_bounds_but_not_the_mesh_is_refused(tmp_path):
+    tilted_plate(tmp_path / "plate.stl")
+    with pytest.raises(bs.ShapeError, match="falls inside the mesh") as err:
+        bs.mesh(tmp_path / "plate.stl", 0.04)
+    assert err.value.key == "sphere_radius"
 
 
 def test_an_inside_out_mesh_is_refused(tmp_path):

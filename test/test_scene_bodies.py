@@ -201,7 +201,9 @@ def mesh_body(file, **g):
     ([mesh_body(DATA / "open_box.stl")], r"^bodies\[0\]\.mesh\.file: .*open_box\.stl is not a closed surface"),
     ([mesh_body(DATA / "missing.stl")], r"^bodies\[0\]\.mesh\.file: no such file: .*missing\.stl"),
     ([mesh_body(BOX_MESH, scale=0.0)], r"^bodies\[0\]\.mesh\.scale: must be > 0"),
-    ([mesh_body(DATA / "torus_R50_r20mm.obj", sphere_radius=0.05)], r"^bodies\[0\]\.mesh\.sphere_radius: no centre"),
+    ([mesh_body(DATA / "torus_R50_r20mm.obj", sphere_radius=0.05)],
+     r"^bodies\[0\]\.mesh\.sphere_radius: 0\.05 m is larger than the shape"),
+    ([mesh_body(DATA / "cube_mesh.stl", sphere_radius=0.2)], r"^bodies\[0\]\.mesh\.sphere_radius: 0\.2 m is larger than the shape"),
     ([{"mesh": {"file": 3, "sphere_radius": 0.01}, "position": [0, 0, 0]}], r"^bodies\[0\]\.mesh\.file: must be a file name"),
     ("many", r"^bodies: must be a list"),
 ])

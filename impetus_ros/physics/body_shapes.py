@@ -258,7 +258,8 @@ def _max_mesh_bytes() -> int:
 def mesh(file: Path, sphere_radius: float, scale: float = 1.0, max_spheres: int | None = None) -> ShapeGeometry:
     """A closed mesh, its mass properties from trimesh's exact volume integrals; spheres on a
     lattice of spacing 2r over its bounds, keeping the centres inside at least r from the surface
-    (the spheres then lie inside), or, if none is that deep, every centre inside."""
+    (the spheres then lie inside), or, if none is that deep, every centre inside. A sphere wider
+    than the bounds' smallest extent is refused, as for a box."""
     from trimesh.triangles import mass_properties
 
     m = load_mesh(file, scale)
@@ -266,6 +267,10 @@ def mesh(file: Path, sphere_radius: float, scale: float = 1.0, max_spheres: int 
     r = float(sphere_radius)
     lo, hi = m.bounds
     extent = hi - lo
+    if extent.min() < 2.0 * r * (1.0 - _MESH_TOLERANCE):  # as for a box: no sphere fits across it
+        raise ShapeError("sphere_radius", f"{r:g} m is larger than the shape: the mesh's bounds are "
+                                          f"{' x '.join(f'{e:.3g}' for e in extent)} m, the smallest less "
+                                          f"than the sphere's diameter {2 * r:g} m")
     n = np.maximum(1, np.ceil(extent / (2.0 * r) - _MESH_TOLERANCE)).astype(np.int64)
     candidates = math.prod(n.tolist())
     if candidates > MAX_MESH_CANDIDATES:
