@@ -141,6 +141,12 @@ def test_bodies_leave_the_particles_of_a_seed_unchanged():
     assert alone.bodies is None and with_bodies.bodies.count == 3
 
 
+def test_one_copy_may_be_placed_in_a_box_of_no_extent():
+    for mode in ("random", "grid"):
+        s = load_scene(scene({"box": BOX, mode: {"lower": [0.1, 0.2, 0.3], "upper": [0.1, 0.2, 0.3]}}))
+        np.testing.assert_array_equal(s.bodies.position, [[0.1, 0.2, 0.3]])
+
+
 def test_quaternions_are_normalised():
     q = load_scene(scene(body(orientation=[0, 0, 2, 2]))).bodies.orientation[0]
     assert np.allclose(q, [0, 0, math.sqrt(0.5), math.sqrt(0.5)], rtol=1e-12)
@@ -185,6 +191,8 @@ def mesh_body(file, **g):
     ([{"box": BOX, "count": 2, "grid": {"lower": [0, 0, 0], "upper": [1, 1, 1]},
        "random": {"lower": [0, 0, 0], "upper": [1, 1, 1]}}], r"^bodies\[0\]\.grid: not with random"),
     ([{"box": BOX, "count": 2, "grid": {"lower": [0, 0, 0], "upper": [0, 0, 0]}}], r"^bodies\[0\]\.grid: lower == upper"),
+    ([{"box": BOX, "count": 2, "random": {"lower": [0.1, 0.2, 0.3], "upper": [0.1, 0.2, 0.3]}}],
+     r"^bodies\[0\]\.random: lower == upper: a box of no extent cannot hold 2 copies"),
     ([{"box": BOX, "count": 2, "random": {"lower": [0, 0, 0], "upper": [1, -1, 1]}}],
      r"^bodies\[0\]\.random\.upper\[1\]: must be >= lower\[1\]"),
     ([body(inertia=[1.0, 1.0, 3.0])], r"^bodies\[0\]\.inertia: principal moments \[1, 1, 3\] break the triangle inequality"),

@@ -247,10 +247,10 @@ def _placement(item: dict, path: str, count: int):
     for i in range(3):
         if upper[i] < lower[i]:
             _fail(f"{path}.{mode}.upper[{i}]", f"must be >= lower[{i}] ({lower[i]:g}), got {upper[i]:g}")
+    if count > 1 and not (upper > lower).any():  # every copy at one point: they would overlap
+        _fail(f"{path}.{mode}", f"lower == upper: a box of no extent cannot hold {count} copies")
     if mode == "random":
         return lambda rng: random_positions(lower, upper, count, rng)
-    if count > 1 and not (upper > lower).any():
-        _fail(f"{path}.grid", f"lower == upper: a box of no extent cannot hold {count} copies")
     positions = grid_positions(lower, upper, count)
     return lambda rng: positions.copy()
 
