@@ -152,3 +152,52 @@ def test_both_yaml_loaders_agree(loader, text, outcome):
     else:
         with pytest.raises(SceneError, match=outcome):
             scene_file.load_yaml(text, cls)
+
+
+# A key given twice in one mapping is refused (PyYAML keeps the last silently), by its key path
+# and line; keys merged in with << may be overridden, as YAML intends.
+@pytest.mark.parametrize("loader", ["PyLoader", "CLoader"])
+@pytest.mark.parametrize("text,outcome", [
+    ("colliders:\n  - {name: c, name: d, position: [0, 0, 0]}\n",
+     r"^colliders\[0\]\.name: duplicate key 'name' at line 2 \(first at line 2\)$"),
+    ("world:\n  dt: 0.001\n  seed: 1\n  dt: 0.002\nparticles: []\n",
+     r"^world\.dt: duplicate key 'dt' at line 4 \(first at line 2\)$"),
+    ("particles: []\nworld: {}\nparticles: []\n", r"^particles: duplicate key 'particles' at line 3 \(first at line 1\)$"),
+    ("a: {'b': 1, b: 2}", r"^a\.b: duplicate key 'b' at line 1"),
+    ("a: {1: x, 0x1: y}", r"^a\.0x1: duplicate key 1 at line 1"),
+    ("a:\n  - [0, {k: 1}]\n  - [1, {k: 1, k: 2}]\n", r"^a\[1\]\[1\]\.k: duplicate key 'k' at line 3"),
+    ("base: &b {x: 1, y: 2}\nm: {<<: *b, x: 3}\n", {"base": {"x": 1, "y": 2}, "m": {"x": 3, "y": 2}}),
+    ("m: {<<: &b {x: 1, x: 2}, y: 3}\n", r"duplicate key 'x' at line 1"),
+    ("a: {b: 1, c: 2}\nd: {b: 1}\n", {"a": {"b": 1, "c": 2}, "d": {"b": 1}}),
+])
+def test_a_duplicate_key_is_refused(loader, text, outcome):
+    from impetus_ros.physics import scene_file
+    cls = getattr(scene_file, loader, None)
+    if cls is None:
+        pytest.skip("PyYAML without libyaml")
+    if isinstance(outcome, dict):
+        assert scene_file.load_yaml(text, cls) == outcome
+    else:
+        with pytest.raises(SceneError, match=outcome):
+            scene_file.load_yaml(text, cls)
+
+
+def test_a_duplicate_key_in_a_scene_file_names_the_file(tmp_path):
+    f = tmp_path / "s.yaml"
+    f.write_text("particles: []\ncolliders:\n  - {name: c, name: d, shape: {sphere: {radius: 0.1}}, position: [0, 0, 0.2]}\n")
+    with pytest.raises(SceneError, match=r"s\.yaml: colliders\[0\]\.name: duplicate key 'name' at line 3"):
+        load_scene(f)
+
+
+@pytest.mark.parametrize("loader", ["PyLoader", "CLoader"])
+def test_every_shipped_scene_file_reads_with_unique_keys(loader):
+    from pathlib import Path
+    from impetus_ros.physics import scene_file
+    cls = getattr(scene_file, loader, None)
+    if cls is None:
+        pytest.skip("PyYAML without libyaml")
+    repo = Path(__file__).resolve().parents[1]
+    files = sorted(repo.glob("config/*.yaml")) + sorted(repo.glob("test/scenes/*.yaml"))
+    assert len(files) >= 10
+    for f in files:
+        assert isinstance(scene_file.load_yaml(scene_file.read_text(f), cls), dict), f

@@ -1,5 +1,6 @@
 """Reading a scene file at bounded cost: a size limit, UTF-8 only, and YAML whose nodes are counted
-as they are read (an alias counts every node it repeats) with YAML 1.2 floats and one-line errors.
+as they are read (an alias counts every node it repeats) with YAML 1.2 floats, no key given twice
+in a mapping, and one-line errors.
 scene.py turns what this returns into a validated Scene.
 """
 from __future__ import annotations
@@ -14,6 +15,7 @@ import yaml
 from yaml.composer import Composer
 from yaml.constructor import SafeConstructor
 from yaml.events import AliasEvent
+from yaml.nodes import MappingNode, ScalarNode, SequenceNode
 from yaml.parser import Parser
 from yaml.reader import Reader
 from yaml.resolver import Resolver
@@ -130,24 +132,93 @@ class _BudgetComposer(Composer):
                              "(an alias counts every node it repeats)")
 
 
-class PyLoader(_BudgetComposer, Reader, Scanner, Parser, SafeConstructor, _Resolver):
+_MERGE_TAG = "tag:yaml.org,2002:merge"
+
+
+class _UniqueKeyConstructor(SafeConstructor):
+    """SafeConstructor refusing a key given twice in one mapping (PyYAML keeps the last silently,
+    so a repeated key would replace a value unseen), naming the key path and the line. Keys merged
+    in with ``<<`` may be overridden, as YAML intends; the merged mappings' own keys are checked."""
+
+    def __init__(self):
+        super().__init__()
+        self._root = None  # the document's node: where key paths start
+        self._checked = set()  # ids of the mappings checked already
+
+    def construct_document(self, node):
+        self._root = node
+        return super().construct_document(node)
+
+    def construct_mapping(self, node, deep=False):
+        if isinstance(node, MappingNode):
+            self._refuse_duplicate_keys(node)
+        return super().construct_mapping(node, deep=deep)
+
+    def _refuse_duplicate_keys(self, node: MappingNode):
+        if id(node) in self._checked:  # merged again through another alias: once is enough
+            return
+        self._checked.add(id(node))
+        first: dict = {}
+        for key_node, value_node in node.value:
+            if key_node.tag == _MERGE_TAG:
+                merged = value_node.value if isinstance(value_node, SequenceNode) else [value_node]
+                for m in merged:
+                    if isinstance(m, MappingNode):
+                        self._refuse_duplicate_keys(m)
+                continue
+            if not isinstance(key_node, ScalarNode):
+                continue  # a mapping or list as a key: SafeConstructor refuses it (unhashable)
+            key = self.construct_object(key_node)
+            line = key_node.start_mark.line + 1
+            try:
+                if key not in first:
+                    first[key] = line
+                    continue
+            except TypeError:  # unhashable: SafeConstructor says so
+                continue
+            where = _key_path(self._root, node)
+            path = f"{clip(f'{where}.' if where else '', 120)}{clip(key_node.value, 60)}: " if where is not None else ""
+            raise SceneError(f"{path}duplicate key {clip(repr(key), 60)} at line {line} "
+                             f"(first at line {first[key]})")
+
+
+def _key_path(root, target) -> str | None:
+    """The key path from ``root`` to the node ``target`` ('' for the root itself; None where it
+    is reached through no chain of scalar keys and list items)."""
+    stack, seen = [(root, "")], set()
+    while stack:
+        node, path = stack.pop()
+        if node is target:
+            return path
+        if node is None or id(node) in seen:
+            continue
+        seen.add(id(node))
+        if isinstance(node, MappingNode):
+            stack.extend((v, f"{path}.{k.value}" if path else str(k.value))
+                         for k, v in node.value if isinstance(k, ScalarNode))
+        elif isinstance(node, SequenceNode):
+            stack.extend((v, f"{path}[{i}]") for i, v in enumerate(node.value))
+    return None
+
+
+class PyLoader(_BudgetComposer, Reader, Scanner, Parser, _UniqueKeyConstructor, _Resolver):
     def __init__(self, text: str):
         Reader.__init__(self, text)
         Scanner.__init__(self)
         Parser.__init__(self)
         _BudgetComposer.__init__(self)
-        SafeConstructor.__init__(self)
+        _UniqueKeyConstructor.__init__(self)
         _Resolver.__init__(self)
 
 
 try:  # libyaml's scanner and parser (C) under the same composer: several times faster
     from yaml.cyaml import CParser
 
-    class CLoader(_BudgetComposer, CParser, SafeConstructor, _Resolver):
+    class CLoader(_BudgetComposer, CParser, _UniqueKeyConstructor, _Resolver):
         def __init__(self, text: str):
             CParser.__init__(self, text)
             _BudgetComposer.__init__(self)
-            SafeConstructor.__init__(self)
+            _UniqueKeyConstructor.__init__(self)
             _Resolver.__init__(self)
     Loader = CLoader
 except ImportError:  # PyYAML built without libyaml
