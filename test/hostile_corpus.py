@@ -81,6 +81,17 @@ def _symlink_to(target):
     return make
 
 
+def _mesh_body(obj_text, sphere_radius=0.01):
+    """A scene of one mesh body whose OBJ file (beside it) holds ``obj_text``."""
+    def make(d):
+        (d / "m.obj").write_text(obj_text)
+        (d / "s.yaml").write_text("world: {device: cpu}\n"
+                                  f"bodies: [{{mesh: {{file: m.obj, sphere_radius: {sphere_radius}}}, position: [0, 0, 1]}}]\n")
+        return "s.yaml"
+    return make
+
+
+_TETRAHEDRON = "v 0 0 0\nv 0.1 0 0\nv 0 0.1 0\nv 0 0 0.1\nf 1 3 2\nf 1 2 4\nf 2 3 4\nf 3 1 4\n"
 _rng = random.Random(8)
 _GOOD = scene()
 
@@ -118,6 +129,8 @@ CASES = [
     ("tab-indent", "world:\n\tdt: 1\nparticles: []\n", r"not valid YAML", 2),
     ("bad-indent", "world:\n  dt: 1\n dt: 2\nparticles: []\n", r"not valid YAML", 2),
     ("duplicate-anchor", "world: {dt: &a 0.001, seed: &a 1}\nparticles: []\n", r"not valid YAML", 2),
+    ("duplicate-key", "particles: []\ncolliders:\n  - {name: c, name: d, shape: {sphere: {radius: 0.1}}, position: [0, 0, 1]}\n",
+     r"s\.yaml: colliders\[0\]\.name: duplicate key 'name' at line 3", 2),
     ("undefined-alias", "world: {dt: *nowhere}\nparticles: []\n", r"not valid YAML", 2),
     ("two-documents", _GOOD + "---\n" + _GOOD, r"not valid YAML", 2),
     ("python-tag", "!!python/object/apply:os.system ['echo pwned']\n", r"not valid YAML", 2),
@@ -330,6 +343,15 @@ CASES = [
     ("random-count-missing", scene(particle=rand(count=None)), r"particles\[0\]\.random\.count: required key is missing", 2),
     ("two-randoms-over-max", scene(particles=f"[{rand(count='9000000')}, {rand(count='9000000')}]"),
      r"particles: 18,000,000 particles in all, more than 16,777,216", 2),
+
+    # ---- mesh bodies: one line, no warning beside it ---------------------------------------------
+    ("mesh-body-doubled-triangle", _mesh_body("v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\nf 1 3 2\n"),
+     r"bodies\[0\]\.mesh\.file: .*m\.obj encloses no volume", 2),
+    ("mesh-body-nan-vertex", _mesh_body(_TETRAHEDRON.replace("v 0 0.1 0", "v nan 0.1 0")),
+     r"bodies\[0\]\.mesh\.file: .*m\.obj: vertex 2 is not finite", 2),
+    ("mesh-body-sphere-wider", _mesh_body(_TETRAHEDRON, 0.2), r"bodies\[0\]\.mesh\.sphere_radius: 0\.2 m is larger than the shape", 2),
+    ("bodies-random-no-extent", "world: {device: cpu}\nbodies: [{box: {size: [0.1, 0.1, 0.1], sphere_radius: 0.01}, "
+     "count: 3, random: {lower: [0, 0, 1], upper: [0, 0, 1]}}]\n", r"bodies\[0\]\.random: lower == upper", 2),
 
     # ---- planes --------------------------------------------------------------------------------
     ("plane-zero-normal", scene(extra="planes: [{normal: [0, 0, 0]}]"), r"planes\[0\]\.normal: must not be zero-length", 2),
