@@ -151,3 +151,49 @@ def test_bad_options_are_refused_by_name(argv, words, capsys):
     with pytest.raises(SystemExit):
         parse(argv)
     assert words in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("argv, words", [
+    (["--speed", "inf"], "--speed must be finite"),
+    (["--speed", "nan"], "--speed must be finite"),
+    (["--speed", "0"], "--speed must be > 0 m/s"),
+    (["--speed", "2e4"], "--speed must be <= 10000 m/s"),
+    (["--size", "inf"], "--size must be finite"),
+    (["--size", "-0.1"], "--size must be > 0 m"),
+    (["--height", "nan"], "--height must be finite"),
+    (["--height=-inf"], "--height must be finite"),
+    (["--height", "2e4"], "--height must be <= 10000 m"),
+    (["--x", "inf"], "--x must be finite"),
+    (["--y=-1e5"], "--y must be >= -10000 m"),
+    (["--x", "9999.9", "--size", "0.2"], "--x: the figure8 path reaches 10000.1 m"),
+    (["--path", "loop", "--height", "-9999.9", "--size", "0.2"], "--height: the loop path reaches -10000.1 m"),
+    (["--rate", "inf"], "--rate must be finite"),
+    (["--rate", "0"], "--rate must be > 0 Hz"),
+    (["--rate", "-50"], "--rate must be > 0 Hz"),
+    (["--rate", "1e5"], "--rate must be <= 1000 Hz"),
+    (["--duration", "-5"], "--duration must be >= 0 s"),
+    (["--duration", "nan"], "--duration must be finite"),
+    (["--spin-rate", "157.1", "--rate", "50"], "--spin-rate 157.1 rad/s at --rate 50 Hz turns 3.142 rad between poses"),
+    (["--spin-rate", "-10", "--rate", "2"], "half a turn or more"),
+])
+def test_numbers_a_pose_stream_cannot_carry_are_refused_by_name(argv, words, capsys):
+    with pytest.raises(SystemExit) as exit_:
+        parse(argv)
+    assert exit_.value.code == 2
+    err = capsys.readouterr().err
+    assert words in err, err
+
+
+def test_just_under_half_a_turn_per_pose_and_the_bounds_themselves_are_accepted():
+    args = parse(["--spin-rate", "157", "--rate", "50", "--speed", "1e4", "--x", "-9999.75", "--size", "0.25",
+                  "--duration", "0"])
+    assert args.spin_rate == 157.0 and args.rate == 50.0 and args.speed == 1e4
+    assert parse(["--rate", "1000", "--path", "hold", "--height", "1e4", "--x", "1e4"]).rate == 1000.0
+
+
+def test_help_says_how_fast_a_spin_may_be(capsys):
+    with pytest.raises(SystemExit) as exit_:
+        parse(["--help"])
+    assert exit_.value.code == 0
+    out = " ".join(capsys.readouterr().out.split())
+    assert "less than half a turn between poses" in out and "|spin-rate| < pi x rate" in out

@@ -108,6 +108,16 @@ class BallDriver(Node):
         self.pub.publish(msg)
 
 
+# The accepted range of each number; a path must also stay within the scene's coordinates.
+SPEED = limits.Range(0.0, limits.SPEED.hi, "m/s", lo_open=True)
+SIZE = limits.Range(0.0, limits.COORDINATE.hi, "m", lo_open=True)
+RATE = limits.Range(0.0, 1000.0, "Hz", lo_open=True)  # faster only loads DDS: no step is that short
+DURATION = limits.Range(0.0, math.inf, "s")
+# How far each path reaches from its centre along x, y and z, in units of --size.
+PATH_REACH = {"circle": (1.0, 1.0, 0.0), "line": (1.0, 0.0, 0.0), "figure8": (1.0, 0.5, 0.0),
+              "loop": (1.0, 0.0, 1.0), "hold": (0.0, 0.0, 0.0)}
+
+
 def parse(argv):
     ap = argparse.ArgumentParser(prog="ball_driver", description=__doc__,
                                  formatter_class=argparse.RawDescriptionHelpFormatter)
@@ -115,31 +125,52 @@ def parse(argv):
                     help="name of the collider to drive (control_sphere: the control ball)")
     ap.add_argument("--path", choices=PATHS, default="figure8",
                     help="loop: a circle in the x-z plane about height; hold: stay at the centre")
-    ap.add_argument("--speed", type=float, default=0.4, help="m/s along the path")
-    ap.add_argument("--size", type=float, default=0.2, help="half-extent of the path, m")
-    ap.add_argument("--height", type=float, default=0.06, help="z of the path: the ball's centre, a collider's origin, m")
+    ap.add_argument("--speed", type=float, default=0.4, help=f"m/s along the path ({SPEED.text()})")
+    ap.add_argument("--size", type=float, default=0.2, help=f"half-extent of the path, m ({SIZE.text()})")
+    ap.add_argument("--height", type=float, default=0.06,
+                    help="z of the path: the ball's centre, a collider's origin, m")
     ap.add_argument("--x", type=float, default=0.0, help="path centre x, m")
-    ap.add_argument("--y", type=float, default=0.0, help="path centre y, m")
+    ap.add_argument("--y", type=float, default=0.0, help="path centre y, m (the path stays within "
+                                                         f"+-{limits.COORDINATE.hi:g} m on every axis)")
     ap.add_argument("--orientation", type=float, nargs=4, default=[0.0, 0.0, 0.0, 1.0],
                     metavar=("X", "Y", "Z", "W"), help="starting orientation (quaternion)")
     ap.add_argument("--spin-axis", type=float, nargs=3, default=[0.0, 0.0, 1.0], metavar=("X", "Y", "Z"),
                     help="world-frame axis the orientation turns about")
-    ap.add_argument("--spin-rate", type=float, default=0.0, help="rad/s about --spin-axis (0: no spin)")
-    ap.add_argument("--rate", type=float, default=50.0, help="poses per second")
+    ap.add_argument("--spin-rate", type=float, default=0.0,
+                    help="rad/s about --spin-axis (0: no spin); less than half a turn between poses, "
+                         "|spin-rate| < pi x rate: the receiver takes the angular velocity from "
+                         "successive orientations, and half a turn or more reads as a slower or "
+                         "backward spin")
+    ap.add_argument("--rate", type=float, default=50.0, help=f"poses per second ({RATE.text()})")
     ap.add_argument("--frame-id", default="world")
     ap.add_argument("--duration", type=float, default=0.0, help="stop after this many s (0: never)")
     ap.add_argument("--wall-time", dest="sim_time", action="store_false",
                     help="use wall time instead of /clock")
     args = ap.parse_args(argv)
-    for name in ("speed", "size", "rate"):
-        if not getattr(args, name) > 0:
-            ap.error(f"--{name} must be > 0")
+    for name, rule in (("speed", SPEED), ("size", SIZE), ("height", limits.COORDINATE), ("x", limits.COORDINATE),
+                       ("y", limits.COORDINATE), ("rate", RATE), ("duration", DURATION)):
+        try:
+            rule.check(getattr(args, name), f"--{name}")
+        except ValueError as exc:
+            ap.error(str(exc))
+    for name, reach in zip(("x", "y", "height"), PATH_REACH[args.path]):
+        centre = getattr(args, name)
+        far = centre + math.copysign(reach * args.size, centre)
+        if abs(far) > limits.COORDINATE.hi:
+            ap.error(f"--{name}: the {args.path} path reaches {far:g} m (--{name} {centre:g} and --size "
+                     f"{args.size:g}), beyond +-{limits.COORDINATE.hi:g} m")
     if not limits.COLLIDER_NAME.fullmatch(args.collider):
         ap.error(f"--collider must be a collider name (letters, digits and underscores, not starting "
                  f"with a digit, at most 64 characters), got {args.collider!r}")
     if not math.isfinite(args.spin_rate) or abs(args.spin_rate) > limits.ANGULAR_SPEED.hi:
         ap.error(f"--spin-rate must be finite and at most {limits.ANGULAR_SPEED.hi:g} rad/s in size, "
                  f"got {args.spin_rate}")
+    turn = abs(args.spin_rate) / args.rate
+    if turn >= math.pi:
+        ap.error(f"--spin-rate {args.spin_rate:g} rad/s at --rate {args.rate:g} Hz turns {turn:.4g} rad between "
+                 f"poses, half a turn or more: a pose stream cannot carry it (the receiver takes the angular "
+                 f"velocity from successive orientations and would read a slower or backward spin); "
+                 f"raise --rate above {abs(args.spin_rate) / math.pi:.4g} Hz or lower --spin-rate")
     for name, zero in (("spin_axis", "must not be zero-length"), ("orientation", "must be a non-zero quaternion")):
         v = np.asarray(getattr(args, name), dtype=np.float64)
         if not np.isfinite(v).all() or not np.abs(v).max() > 0.0:
