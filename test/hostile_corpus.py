@@ -18,7 +18,8 @@ SPHERE = "{position: [0, 0, 1], radius: 0.05}"
 
 def scene(world="", material="", particle=SPHERE, extra="", particles=None):
     """A small valid scene on the CPU with one field replaced by raw YAML."""
-    w = ", ".join(x for x in ("device: cpu", world) if x)
+    device = "" if world.lstrip().startswith("device:") else "device: cpu"  # a key given once
+    w = ", ".join(x for x in (device, world) if x)
     body = f"[{particle}]" if particles is None else particles
     return f"world: {{{w}}}\nmaterial: {{{material}}}\nparticles: {body}\n{extra}"
 
