@@ -403,11 +403,6 @@ def make_step_kernel(var: Variant):
         pen = zero
         count = int(0)
         flags = int(0)  # DEEP / HELD over all of i's contacts
-        kin_c = int(-1)  # the kinematic collider i overlaps most, for the hard stop below
-        kin_delta = zero
-        kin_n = vec3(zero, zero, zero)
-        kin_vs = vec3(zero, zero, zero)
-        kin_arm = vec3(zero, zero, zero)
         nc_i = ncontact[i]
         share_i = scalar(wp.max(nc_i & COUNT_MASK, 1))
         release_i = int(0)
@@ -433,6 +428,48 @@ def make_step_kernel(var: Variant):
                     pen = wp.max(pen, delta)
                     count += 1
 
+        if wp.static(PAIRS):
+            if wp.static(SORTED):
+                qp = wp.vec3(float(xi[0]), float(xi[1]), float(xi[2]))
+                query = wp.hash_grid_query(grid, qp, float(ri + r_max) * 1.0001)
+                for j in query:
+                    if j != i and not same_body(j, bi, bod):
+                        f, tau, pen, count, flags = add_neighbour(
+                            i, j, xi, vi, wi, ri, im, imt, x, v, w, radius, inv_mass, inv_mass_t,
+                            ncontact, k, zeta, e, mu, gravity, dt, v_cap, v_rest, bounce,
+                            friction, mu_i, pairs,
+                            pair_count, f, tau, pen, count, flags)
+            else:
+                rel = (xi - slots.lower) * slots.inv_cell
+                cx = int(wp.floor(rel[0]))
+                cy = int(wp.floor(rel[1]))
+                cz = int(wp.floor(rel[2]))
+                # One flat loop over the 27 cells (27 > Warp's unroll limit, so it stays a loop:
+                # three nested 3-loops would be unrolled into 27 inlined copies of the contact code).
+                for c in range(27):
+                    gx = cx + c % 3 - 1
+                    gy = cy + (c // 3) % 3 - 1
+                    gz = cz + c // 9 - 1
+                    if (gx >= 0 and gy >= 0 and gz >= 0 and gx < slots.dims[0]
+                            and gy < slots.dims[1] and gz < slots.dims[2]):
+                        cell = (gz * slots.dims[1] + gy) * slots.dims[0] + gx
+                        filled = wp.min(slots.count[cell], slots.per_cell)
+                        for s in range(filled):
+                            j = slots.items[cell * slots.per_cell + s]
+                            if j != i and not same_body(j, bi, bod):
+                                f, tau, pen, count, flags = add_neighbour(
+                                    i, j, xi, vi, wi, ri, im, imt, x, v, w, radius, inv_mass,
+                                    inv_mass_t, ncontact, k, zeta, e, mu, gravity, dt,
+                                    v_cap, v_rest, bounce, friction, mu_i, pairs, pair_count, f,
+                                    tau, pen, count, flags)
+
+        # The colliders after the pairs: what the hard stop below needs from them (kin_*) is then
+        # live only from here on, not through the neighbour walk (registers: occupancy).
+        kin_c = int(-1)  # the kinematic collider i overlaps most, for the hard stop below
+        kin_delta = zero
+        kin_n = vec3(zero, zero, zero)
+        kin_vs = vec3(zero, zero, zero)
+        kin_arm = vec3(zero, zero, zero)
         if wp.static(COLLIDERS):
             for c in range(col.count):
                 xc = col.x[c]
@@ -479,41 +516,6 @@ def make_step_kernel(var: Variant):
                         ad = wp.vec3d(wp.float64(arm[0]), wp.float64(arm[1]), wp.float64(arm[2]))
                         wp.atomic_add(col.impulse, c, pd)
                         wp.atomic_add(col.moment, c, wp.cross(ad, pd))
-
-        if wp.static(PAIRS):
-            if wp.static(SORTED):
-                qp = wp.vec3(float(xi[0]), float(xi[1]), float(xi[2]))
-                query = wp.hash_grid_query(grid, qp, float(ri + r_max) * 1.0001)
-                for j in query:
-                    if j != i and not same_body(j, bi, bod):
-                        f, tau, pen, count, flags = add_neighbour(
-                            i, j, xi, vi, wi, ri, im, imt, x, v, w, radius, inv_mass, inv_mass_t,
-                            ncontact, k, zeta, e, mu, gravity, dt, v_cap, v_rest, bounce,
-                            friction, mu_i, pairs,
-                            pair_count, f, tau, pen, count, flags)
-            else:
-                rel = (xi - slots.lower) * slots.inv_cell
-                cx = int(wp.floor(rel[0]))
-                cy = int(wp.floor(rel[1]))
-                cz = int(wp.floor(rel[2]))
-                # One flat loop over the 27 cells (27 > Warp's unroll limit, so it stays a loop:
-                # three nested 3-loops would be unrolled into 27 inlined copies of the contact code).
-                for c in range(27):
-                    gx = cx + c % 3 - 1
-                    gy = cy + (c // 3) % 3 - 1
-                    gz = cz + c // 9 - 1
-                    if (gx >= 0 and gy >= 0 and gz >= 0 and gx < slots.dims[0]
-                            and gy < slots.dims[1] and gz < slots.dims[2]):
-                        cell = (gz * slots.dims[1] + gy) * slots.dims[0] + gx
-                        filled = wp.min(slots.count[cell], slots.per_cell)
-                        for s in range(filled):
-                            j = slots.items[cell * slots.per_cell + s]
-                            if j != i and not same_body(j, bi, bod):
-                                f, tau, pen, count, flags = add_neighbour(
-                                    i, j, xi, vi, wi, ri, im, imt, x, v, w, radius, inv_mass,
-                                    inv_mass_t, ncontact, k, zeta, e, mu, gravity, dt,
-                                    v_cap, v_rest, bounce, friction, mu_i, pairs, pair_count, f,
-                                    tau, pen, count, flags)
 
         # Released while a released contact of i (its own release, or its neighbour's) holds
         # more than RELEASE_END of v_cap; newly released when an overlap is deeper than an
