@@ -39,7 +39,7 @@ class ColliderSpec:
     friction: float  # NaN: the scene's material.friction
     vertices: np.ndarray | None = None  # mesh: (V, 3) float64 in the collider frame, scaled
     triangles: np.ndarray | None = None  # mesh: (T, 3) int32; closed meshes wound outward
-    closed: bool = True  # mesh: watertight (has an inside); analytic shapes: True
+    closed: bool = True  # mesh: has an inside (watertight, every part wound one way around a volume); analytic: True
 
 
 _ITEM = {"name", "shape", "position", "orientation", "mode", "material"}
