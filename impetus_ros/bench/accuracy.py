@@ -33,6 +33,8 @@ import warp as wp
 
 from impetus_ros.physics import World, load_scene
 
+from .results_files import device_tag
+
 RESULTS = Path(__file__).parent / "results"
 REPO = Path(__file__).resolve().parents[2]
 G = 9.81
@@ -248,14 +250,14 @@ def main(argv=None):
     args = ap.parse_args(argv)
     if args.from_json:
         d = json.loads(args.from_json.read_text())
-        tag = "cpu" if d["device"] == "cpu" else d["card"].replace(" ", "_")
+        tag = device_tag(d["device"], d["card"])
         return write(d["rows"], args.out, tag, d["card"], d["device"], d["date"])
     wp.config.quiet = True
     wp.init()
     device = args.device or ("cuda:0" if wp.get_cuda_device_count() else "cpu")
     card = wp.get_device(device).name
     only = set(args.only.split(",")) if args.only else None
-    tag = "cpu" if device == "cpu" else card.replace(" ", "_")
+    tag = device_tag(device, card)
     rows = []
     stored = args.out / f"accuracy_{tag}.json"
     if only and stored.exists():

@@ -17,7 +17,6 @@ Results go to impetus_ros/bench/results/bodies_throughput_<device>.{md,json}.
 from __future__ import annotations
 
 import argparse
-import json
 import math
 import time
 from pathlib import Path
@@ -27,6 +26,8 @@ import warp as wp
 
 from impetus_ros.physics import World
 from impetus_ros.physics.generators import block_positions
+
+from .results_files import time_steps, write_results
 
 RESULTS = Path(__file__).parent / "results"
 R = 0.01
@@ -69,15 +70,6 @@ def scene(grains: int, boxes: int, rigid: bool) -> dict:
     return s
 
 
-def timed(w: World, steps: int) -> float:
-    w.step(1)  # compile / load, first contact count
-    wp.synchronize_device(w.device)
-    t0 = time.perf_counter()
-    w.step(steps)
-    wp.synchronize_device(w.device)
-    return time.perf_counter() - t0
-
-
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--device", default=None)
@@ -98,7 +90,7 @@ def main(argv=None):
     for rigid in (True, False):
         w = World.from_scene(scene(grains, boxes, rigid), device=device)
         spheres = w.count + w.body_spheres()["position"].shape[0]
-        wall = timed(w, steps)
+        wall = time_steps(w, steps)
         finite = bool(np.isfinite(w.positions()).all() and np.isfinite(w.body_state()["position"]).all())
         rows.append({"run": "rigid boxes" if rigid else "loose spheres", "grains": grains, "boxes": boxes,
                      "spheres": spheres, "steps": steps, "substeps": w.substeps, "wall_s": wall,
@@ -109,11 +101,8 @@ def main(argv=None):
               flush=True)
     ratio = rows[0]["sphere_steps_per_s"] / rows[1]["sphere_steps_per_s"]
     print(f"rigid / loose: {ratio:.3f}")
-    tag = "cpu" if device == "cpu" else card.replace(" ", "_")
-    meta = {"device": device, "card": card, "date": time.strftime("%Y-%m-%d %H:%M"), "ratio": ratio}
-    args.out.mkdir(parents=True, exist_ok=True)
-    (args.out / f"bodies_throughput_{tag}.json").write_text(json.dumps({**meta, "rows": rows}, indent=1))
-    lines = [f"The cost of rigidity on **{card}** ({device}), {meta['date']}: {grains:,} grains and "
+    date = time.strftime("%Y-%m-%d %H:%M")
+    lines = [f"The cost of rigidity on **{card}** ({device}), {date}: {grains:,} grains and "
              f"{boxes:,} boxes of 27 spheres, {steps} steps of {DT:g} s (see bodies_throughput.py).", "",
              "| run | spheres | substeps | us / step | sphere-steps / s | finite | stages |",
              "|---|---:|---:|---:|---:|---|---|"]
@@ -121,8 +110,7 @@ def main(argv=None):
         lines.append(f"| {r['run']} | {r['spheres']:,} | {r['substeps']} | {r['us_per_step']:.1f} | "
                      f"{r['sphere_steps_per_s']:.3g} | {r['finite']} | {r['stages']} |")
     lines += ["", f"Rigid boxes run at **{ratio:.3f}x** the loose spheres' rate."]
-    (args.out / f"bodies_throughput_{tag}.md").write_text("\n".join(lines) + "\n")
-    print(f"wrote {args.out / f'bodies_throughput_{tag}.md'}")
+    write_results(args.out, "bodies_throughput", device, card, rows, lines, date=date, ratio=ratio)
 
 
 if __name__ == "__main__":

@@ -17,7 +17,6 @@ Results go to impetus_ros/bench/results/colliders_throughput_<device>.{md,json}.
 from __future__ import annotations
 
 import argparse
-import json
 import math
 import time
 from pathlib import Path
@@ -27,6 +26,8 @@ import warp as wp
 
 from impetus_ros.physics import World, load_scene
 from impetus_ros.physics.generators import block_positions
+
+from .results_files import time_steps, write_results
 
 RESULTS = Path(__file__).parent / "results"
 REPO = Path(__file__).resolve().parents[2]
@@ -82,12 +83,7 @@ def clear_of(points: np.ndarray, centres: np.ndarray) -> np.ndarray:
 
 def timed(scene: dict, points: np.ndarray, device: str, steps: int) -> tuple[float, World]:
     w = World(load_scene(scene).with_particles(points, R), device=device)
-    w.step(1)
-    wp.synchronize_device(w.device)
-    t0 = time.perf_counter()
-    w.step(steps)
-    wp.synchronize_device(w.device)
-    return (time.perf_counter() - t0) / steps, w
+    return time_steps(w, steps) / steps, w
 
 
 def main(argv=None):
@@ -120,19 +116,15 @@ def main(argv=None):
         print(f"{label:14s} {rows[-1]['us_per_step']:10.1f} us/step  x{rows[-1]['ratio']:.3f}  "
               f"substeps {w.substeps}  {rows[-1]['stages']}",
               flush=True)
-    tag = "cpu" if device == "cpu" else card.replace(" ", "_")
-    meta = {"device": device, "card": card, "date": time.strftime("%Y-%m-%d %H:%M"), "steps": steps}
-    args.out.mkdir(parents=True, exist_ok=True)
-    (args.out / f"colliders_throughput_{tag}.json").write_text(json.dumps({**meta, "rows": rows}, indent=1))
-    lines = [f"The cost of colliders on **{card}** ({device}), {meta['date']}: {rows[0]['grains']:,} grains, "
+    date = time.strftime("%Y-%m-%d %H:%M")
+    lines = [f"The cost of colliders on **{card}** ({device}), {date}: {rows[0]['grains']:,} grains, "
              f"{steps} steps of {DT:g} s (see colliders_throughput.py).", "",
              "| run | colliders | us / step | substeps | x no colliders | finite | stages |",
              "|---|---:|---:|---:|---:|---|---|"]
     for r in rows:
         lines.append(f"| {r['run']} | {r['colliders']} | {r['us_per_step']:.1f} | {r['substeps']} | "
                      f"{r['ratio']:.3f} | {r['finite']} | {r['stages']} |")
-    (args.out / f"colliders_throughput_{tag}.md").write_text("\n".join(lines) + "\n")
-    print(f"wrote {args.out / f'colliders_throughput_{tag}.md'}")
+    write_results(args.out, "colliders_throughput", device, card, rows, lines, date=date, steps=steps)
 
 
 if __name__ == "__main__":

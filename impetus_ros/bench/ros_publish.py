@@ -24,6 +24,7 @@ from pathlib import Path
 import numpy as np
 
 from . import delivery
+from .results_files import device_tag
 
 RESULTS = Path(__file__).parent / "results"
 TRANSPORTS = {"default": {},
@@ -264,7 +265,7 @@ def main(argv=None):
             lines.append(f"| {Path(scene).name} | {r['particles']} | {r['dt']:g} | {bare['rtf']:.3f} | "
                          f"{r['rtf']:.3f} | {r['rtf'] / min(bare['rtf'], 1.0):.2f} | "
                          f"{r['cloud_hz']:.1f} | {r['poses_hz']:.1f} |")
-    tag = "cpu" if device == "cpu" else card.replace(" ", "_")
+    tag = device_tag(device, card)
     args.out.mkdir(parents=True, exist_ok=True)
     path = args.out / f"ros_publish_{tag}.md"
     path.write_text("\n".join(lines) + "\n")

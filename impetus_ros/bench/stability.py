@@ -21,6 +21,8 @@ import numpy as np
 from impetus_ros.physics import SceneError, SimulationFault, World
 from impetus_ros.physics.contact_law import critical_dt, damping_for_restitution
 
+from .results_files import device_tag
+
 RESULTS = Path(__file__).parent / "results"
 R = 0.02  # particle radius of the matrix scenes
 MASS = 1000.0 * 4 / 3 * math.pi * R ** 3
@@ -243,7 +245,7 @@ def main(argv=None):
                      f"{r.max_penetration:.3g} | {r.dropped} | {r.action} |")
         print(f"{r.case:55s} finite={r.finite!s:5s} dE={r.energy_growth:9.3g} J  pen={r.max_penetration:7.3g} r  "
               f"dropped={r.dropped:4d}  {r.action}")
-    tag = "cpu" if args.device == "cpu" else card.replace(" ", "_")
+    tag = device_tag(args.device, card)
     args.out.mkdir(parents=True, exist_ok=True)
     (args.out / f"stability_{tag}.md").write_text("\n".join(lines) + "\n")
     print(f"wrote {args.out / f'stability_{tag}.md'}")

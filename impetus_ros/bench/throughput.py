@@ -58,6 +58,8 @@ import warp as wp
 
 from impetus_ros.physics import World, load_scene
 
+from .results_files import device_tag
+
 RESULTS = Path(__file__).parent / "results"
 RADIUS = 0.01
 DT = 1e-4
@@ -451,7 +453,7 @@ def main(argv=None):
 
 def write(meta, rows, out: Path):
     card, device = meta["card"], meta["device"]
-    tag = "cpu" if device == "cpu" else card.replace(" ", "_")
+    tag = device_tag(device, card)
     out.mkdir(parents=True, exist_ok=True)
     (out / f"throughput_{tag}.json").write_text(json.dumps({"meta": meta, "rows": rows}, indent=1))
     gs, gc = meta["groups_shipped"], meta["groups_scaled"]
