@@ -31,7 +31,7 @@ def test_float32_and_float64_agree():
 
 
 # A line of each pass's Python source, as Warp's code generator copies it into the kernel's C++.
-PASS_SOURCE = {"planes": "pl = planes[p]", "sphere_colliders": "dl = wp.length(p)",
+PASS_SOURCE = {"planes": "pl = planes[p]", "sphere_colliders": "xc = col.x[c]",
                "particles": "wp.hash_grid_query(grid", "friction": "vt = vcp - n * wp.dot(vcp, n)"}
 
 

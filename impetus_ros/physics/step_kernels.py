@@ -247,12 +247,16 @@ def make_step_kernel(var: Variant):
         outward unit normal there. Only the kinds the scene has are compiled in."""
         d = scalar(1.0e30)
         nl = vec3(zero, zero, one)
-        if wp.static(C_SPHERE):
-            if kind == SPHERE_KIND:
-                dl = wp.length(p)
+        if wp.static(C_SPHERE or C_CAPSULE):
+            # A sphere is a capsule whose segment has no length (its size is (r, 0, 0)): the
+            # distance to the nearest point of the segment, less the radius.
+            if kind == SPHERE_KIND or kind == CAPSULE_KIND:
+                c = vec3(zero, zero, wp.clamp(p[2], -size[1], size[1]))
+                dv = p - c
+                dl = wp.length(dv)
                 d = dl - size[0]
                 if dl > scalar(1.0e-12):
-                    nl = p / dl
+                    nl = dv / dl
         if wp.static(C_BOX):
             if kind == BOX_KIND:
                 q = vec3(wp.abs(p[0]) - size[0], wp.abs(p[1]) - size[1], wp.abs(p[2]) - size[2])
@@ -272,14 +276,6 @@ def make_step_kernel(var: Variant):
                     nl[a] = one
                     if p[a] < zero:
                         nl[a] = -one
-        if wp.static(C_CAPSULE):
-            if kind == CAPSULE_KIND:
-                c = vec3(zero, zero, wp.clamp(p[2], -size[1], size[1]))
-                dv = p - c
-                dl = wp.length(dv)
-                d = dl - size[0]
-                if dl > scalar(1.0e-12):
-                    nl = dv / dl
         if wp.static(C_CYLINDER):
             if kind == CYLINDER_KIND:
                 rho = wp.sqrt(p[0] * p[0] + p[1] * p[1])
