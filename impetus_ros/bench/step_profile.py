@@ -1,0 +1,136 @@
+"""Where a step's time goes: GPU time per kernel (Warp's CUDA activity timing), the wall time of
+a step call, and the fraction of the card's copy bandwidth the step achieves.
+
+    python -m impetus_ros.bench.step_profile [--device cuda] [--sizes 10000 1000000] [--frames 8]
+
+Scenes are the throughput benchmark's (the same lattice pile, r = 1 cm, dt = 1e-4 s): "full" is
+dem/sorted with a floor, the control ball and friction; "particles" has only particle contacts.
+Each run steps one untimed 64-step frame, then ``--frames`` frames under the timer.
+
+Bandwidth: the bytes the step moves per particle are those of its own state (read, written:
+position, velocity, spin, orientation, contact count and the per-particle constants), times
+particle-steps/s, over the rate of a same-run copy kernel (read + write of a 256 MB array).
+Neighbour reads are not counted, so this is a floor on the traffic, as a fraction of the card.
+CPU runs report wall times only (the timer sees only CUDA work).
+"""
+from __future__ import annotations
+
+import argparse
+import time
+from collections import defaultdict
+from pathlib import Path
+
+import warp as wp
+
+from impetus_ros.physics import World
+
+from .results_files import write_results
+from .throughput import RADIUS, SUBSTEPS, lattice, scene, source_commit
+
+RESULTS = Path(__file__).parent / "results"
+CONFIGS = {"full": dict(solver="dem", grid="sorted"),
+           "particles": dict(solver="dem", grid="sorted", planes=False, ball=False, friction=False)}
+
+
+@wp.kernel
+def copy_vec4(src: wp.array(dtype=wp.vec4), dst: wp.array(dtype=wp.vec4)):
+    i = wp.tid()
+    dst[i] = src[i]
+
+
+def copy_bandwidth(device, mbytes: int = 256, reps: int = 20) -> float:
+    """Bytes per second a plain copy kernel moves (read + write)."""
+    n = mbytes * 2 ** 20 // 16
+    a = wp.zeros(n, dtype=wp.vec4, device=device)
+    b = wp.zeros_like(a)
+    wp.launch(copy_vec4, dim=n, inputs=[a, b], device=device)
+    wp.synchronize_device(device)
+    t0 = time.perf_counter()
+    for _ in range(reps):
+        wp.launch(copy_vec4, dim=n, inputs=[a, b], device=device)
+    wp.synchronize_device(device)
+    return 2 * 16 * n * reps / (time.perf_counter() - t0)
+
+
+def state_bytes(world: World) -> int:
+    """Bytes of a particle's own state one step reads and writes (see the module docstring)."""
+    s = 4 if world.precision == "float32" else 8
+    read = (3 + 3 + 3 + 4) * s + 4 + 4 * s  # x v w q, ncontact; radius, inv mass/inertia/mass_t
+    write = (3 + 3 + 3 + 4) * s + 4 + s  # x v w q, ncontact, penetration
+    return read + write
+
+
+def profile(world: World, frames: int, cuda: bool) -> dict:
+    world.step(SUBSTEPS)
+    wp.synchronize_device(world.device)
+    if cuda:
+        wp.timing_begin(cuda_filter=wp.TIMING_KERNEL | wp.TIMING_KERNEL_BUILTIN | wp.TIMING_MEMCPY
+                        | wp.TIMING_MEMSET | wp.TIMING_GRAPH)
+    t0 = time.perf_counter()
+    for _ in range(frames):
+        world.step(SUBSTEPS)
+    wp.synchronize_device(world.device)
+    wall = time.perf_counter() - t0
+    per = defaultdict(lambda: [0, 0.0])
+    if cuda:
+        for r in wp.timing_end():
+            per[r.name][0] += 1
+            per[r.name][1] += r.elapsed  # ms
+    steps = frames * SUBSTEPS
+    kernels = sorted(({"name": k, "calls_per_step": c / steps, "us_per_step": 1e3 * ms / steps}
+                      for k, (c, ms) in per.items()), key=lambda d: -d["us_per_step"])
+    return {"us_per_step": 1e6 * wall / steps, "pps": world.count * steps / wall,
+            "gpu_us_per_step": sum(k["us_per_step"] for k in kernels), "kernels": kernels,
+            "substeps": world.substeps, "stages": " -> ".join(world.stages)}
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--device", default=None)
+    ap.add_argument("--sizes", type=int, nargs="+", default=None)
+    ap.add_argument("--configs", nargs="+", default=list(CONFIGS), choices=list(CONFIGS))
+    ap.add_argument("--frames", type=int, default=8)
+    ap.add_argument("--out", type=Path, default=RESULTS)
+    args = ap.parse_args(argv)
+    wp.config.quiet = True
+    wp.init()
+    device = args.device or ("cuda:0" if wp.get_cuda_device_count() else "cpu")
+    cuda = device.startswith("cuda")
+    card = wp.get_device(device).name
+    sizes = args.sizes or ([10_000, 100_000, 1_000_000] if cuda else [4000])
+    bw = copy_bandwidth(device) if cuda else None
+    print(f"device: {device} ({card}); warp {wp.__version__}"
+          + (f"; copy kernel {bw / 1e12:.2f} TB/s" if bw else ""))
+    rows = []
+    for n in sizes:
+        points = lattice(n, RADIUS)
+        for label in args.configs:
+            w = World.from_scene(scene(points, device=device, **CONFIGS[label]))
+            r = profile(w, args.frames, cuda)
+            r.update(n=len(points), config=label, bytes_per_particle=state_bytes(w))
+            if bw:
+                r["bandwidth_fraction"] = r["pps"] * r["bytes_per_particle"] / bw
+            rows.append(r)
+            frac = f", {100 * r['bandwidth_fraction']:.1f}% of copy bandwidth" if bw else ""
+            print(f"N={r['n']:>8d} {label:10s} {r['us_per_step']:9.1f} us/step wall "
+                  f"({r['pps']:.3e} p-steps/s{frac}); GPU {r['gpu_us_per_step']:.1f} us/step; "
+                  f"substeps {r['substeps']}")
+            for k in r["kernels"][:8]:
+                print(f"      {k['us_per_step']:9.1f} us  x{k['calls_per_step']:.2f}  {k['name']}")
+    lines = [f"Step profile on **{card}** ({device}), warp {wp.__version__}, commit {source_commit()}, "
+             f"{time.strftime('%Y-%m-%d %H:%M')}. {args.frames} frames of {SUBSTEPS} steps after one "
+             "untimed frame; GPU time per kernel from Warp's CUDA activity timer."
+             + (f" Copy kernel: {bw / 1e12:.2f} TB/s." if bw else ""), "",
+             "| N | scene | wall us/step | particle-steps/s | GPU us/step | of copy bandwidth | top kernels (us/step) |",
+             "|---:|---|---:|---:|---:|---:|---|"]
+    for r in rows:
+        top = "; ".join(f"{k['name']} {k['us_per_step']:.1f}" for k in r["kernels"][:4])
+        frac = f"{100 * r['bandwidth_fraction']:.2f}%" if "bandwidth_fraction" in r else "-"
+        lines.append(f"| {r['n']} | {r['config']} | {r['us_per_step']:.1f} | {r['pps']:.3e} | "
+                     f"{r['gpu_us_per_step']:.1f} | {frac} | {top} |")
+    write_results(args.out, "step_profile", device, card, rows, lines, warp=wp.__version__,
+                  commit=source_commit(), copy_bandwidth=bw)
+
+
+if __name__ == "__main__":
+    main()
