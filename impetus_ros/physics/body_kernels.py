@@ -53,7 +53,7 @@ def make_body_kernels(precision: str):
         force: wp.array(dtype=vec3), torque: wp.array(dtype=vec3),
         touching_now: wp.array(dtype=wp.int32), touching: wp.array(dtype=wp.int32),
         axes_inv: wp.array(dtype=quat), q_scene: wp.array(dtype=quat),
-        gravity: vec3, dt: scalar, step_index: int,
+        gravity: vec3, dt: scalar, clock: wp.array(dtype=wp.int32),
         bad: wp.array(dtype=wp.int32), travel: wp.array(dtype=scalar),
     ):
         b = wp.tid()
@@ -93,6 +93,7 @@ def make_body_kernels(precision: str):
         elif wp.length(v_new) > scalar(RUNAWAY_SPEED):
             fault = FAULT_RUNAWAY
         if fault != 0:  # named by the body's first sphere (the World turns it back into the body)
+            step_index = clock[0]
             first = wp.atomic_min(bad, 0, step_index)
             if step_index <= first:
                 wp.atomic_min(bad, 1, first_sphere[b])

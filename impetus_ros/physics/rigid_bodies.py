@@ -97,13 +97,13 @@ class RigidBodies:
         self._integrate, self._place = make_body_kernels(precision)
 
     # ---- passes -------------------------------------------------------------------------------
-    def integrate(self, gravity, dt: float, step_index: int, bad: wp.array, travel: wp.array):
+    def integrate(self, gravity, dt: float, clock: wp.array, bad: wp.array, travel: wp.array):
         S = scalar_type("float64" if self._np is np.float64 else "float32")
         wp.launch(self._integrate, dim=self.count, device=self.device, inputs=[
             self.x, self.q, self.v, self.w, self.momentum, self._inv_mass, self._moments_d,
             self._isotropic, self._reach, self._first_sphere, self.force, self.torque,
             self._touching_now, self._touching, self._axes_inv, self.q_scene, self._vec3(*gravity),
-            S(dt), step_index, bad, travel])
+            S(dt), clock, bad, travel])
 
     def place(self, state, inv_mass: wp.array, inv_mass_t: wp.array):
         """Write the spheres' positions and velocities into a state buffer (its x, v, w, q), and

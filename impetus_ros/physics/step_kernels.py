@@ -65,8 +65,15 @@ class Variant:
         return f"{self.solver}_step[{'+'.join(parts) or 'free'}]"
 
 
+# CUDA: the fused kernel of a scene with friction and colliders needs ~150 registers a thread,
+# which leaves room for one 256-thread block per SM (12.5% occupancy; the H100 ran it 1.5x
+# slower than capped at 96 registers in blocks of 128). Spills stay few; the CPU ignores both.
+MAX_REGISTERS = 96
+BLOCK_DIM = 128
+
+
 @functools.lru_cache(maxsize=None)
-def make_step_kernel(var: Variant):
+def make_step_kernel(var: Variant, max_registers: int | None = MAX_REGISTERS):
     scalar = scalar_type(var.precision)
     vec3 = wp.types.vector(3, scalar)
     vec4 = wp.types.vector(4, scalar)
@@ -360,7 +367,7 @@ def make_step_kernel(var: Variant):
             return f + fp, tau + tp, wp.max(pen, delta), count + 1, flags | fl
         return f, tau, pen, count, flags
 
-    @wp.kernel(module="unique")
+    @wp.kernel(module="unique", **({"cuda_max_registers": max_registers} if max_registers else {}))
     def step(
         x: wp.array(dtype=vec3), v: wp.array(dtype=vec3), w: wp.array(dtype=vec3),
         q: wp.array(dtype=quat), ncontact: wp.array(dtype=wp.int32),
@@ -369,7 +376,7 @@ def make_step_kernel(var: Variant):
         planes: wp.array(dtype=vec4), num_planes: int,
         col: ColliderArgs, grid: wp.uint64, r_max: scalar, slots: SlotArgs,
         k: scalar, zeta: scalar, e: scalar, mu: scalar, gravity: vec3, dt: scalar,
-        v_cap: scalar, v_rest: scalar, bounce: wp.array(dtype=scalar), step_index: int,
+        v_cap: scalar, v_rest: scalar, bounce: wp.array(dtype=scalar), clock: wp.array(dtype=wp.int32),
         bod: BodyArgs, friction: wp.array(dtype=scalar),
         x_out: wp.array(dtype=vec3), v_out: wp.array(dtype=vec3), w_out: wp.array(dtype=vec3),
         q_out: wp.array(dtype=quat), ncontact_out: wp.array(dtype=wp.int32),
@@ -577,6 +584,7 @@ def make_step_kernel(var: Variant):
             fault = FAULT_RUNAWAY
         if fault != 0:
             # The first bad step wins; only particles bad at that step may name the particle.
+            step_index = clock[0]
             first = wp.atomic_min(bad, 0, step_index)
             if step_index <= first:
                 wp.atomic_min(bad, 1, i)
@@ -590,6 +598,13 @@ def make_step_kernel(var: Variant):
         wp.atomic_max(travel, 0, wp.length(v_new) * dt)  # fastest particle's step length
 
     return step
+
+
+@wp.kernel
+def tick_clock(clock: wp.array(dtype=wp.int32)):
+    """One step done: the device's step count, which names the step of a fault (so a recorded
+    graph of steps needs no step number from the host)."""
+    clock[0] = clock[0] + 1
 
 
 @functools.lru_cache(maxsize=None)

@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import logging
 import math
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
@@ -21,8 +22,9 @@ from .kernel_args import arg_structs, fill
 from .rigid_bodies import RigidBodies
 from .scene import Scene, SceneError, load_scene
 from .scene_colliders import ColliderSpec
-from .step_kernels import (COUNT_MASK, FAULT_NON_FINITE, INT_MAX, RELEASE_BIT, Variant,
-                           make_status_kernel, make_step_kernel, scalar_type)
+from .step_kernels import (BLOCK_DIM, COUNT_MASK, FAULT_NON_FINITE, INT_MAX, MAX_REGISTERS,
+                           RELEASE_BIT, Variant, make_status_kernel, make_step_kernel, scalar_type,
+                           tick_clock)
 
 log = logging.getLogger("impetus_ros.physics")
 
@@ -36,6 +38,10 @@ MAX_TRAVEL = 0.125
 MAX_SUBSTEPS = limits.MAX_SUBSTEPS
 # Load-time warnings for scenes that run but hopelessly (see _warn_hopeless)
 CPU_PARTICLES_WARN = 1_000_000
+# Recorded graphs of whole steps: the most steps one graph holds, and the graphs kept (a step
+# call of n steps replays graphs of the powers of two that sum to n)
+GRAPH_STEPS = 64
+GRAPH_CACHE = 32
 RADIUS_RATIO_WARN = 20.0
 MASS_RATIO_WARN = 1.0e4
 
@@ -83,9 +89,27 @@ class _State:
         self.ncontact = wp.zeros(n, dtype=wp.int32, device=device)
 
 
+@dataclass(frozen=True)
+class LaunchSettings:
+    """How the step is launched; the physics is the same in every setting (bit for bit).
+
+    graphs: record each step call's launches once as a graph (CUDA graph; Warp's CPU capture)
+    and replay it, instead of one Python launch per kernel. max_registers and block_dim: the
+    step kernel's register cap and threads a block on CUDA (see step_kernels.MAX_REGISTERS)."""
+    graphs: bool = True
+    max_registers: int | None = MAX_REGISTERS
+    block_dim: int = BLOCK_DIM
+
+
+# How steps were launched before graphs and the register cap (benchmarks compare against it)
+PLAIN_LAUNCH = LaunchSettings(graphs=False, max_registers=None, block_dim=256)
+
+
 class World:
-    def __init__(self, scene: Scene, device: str | None = None):
+    def __init__(self, scene: Scene, device: str | None = None,
+                 launch: LaunchSettings | None = None):
         wp.init()
+        self.launch = launch or LaunchSettings()
         self.scene = scene
         self.device = resolve_device(device or scene.device)
         self.precision = scene.precision
@@ -164,6 +188,9 @@ class World:
         self._dummy_i32 = wp.zeros(1, dtype=wp.int32, device=dev)
         self._dummy_vec3 = wp.zeros(1, dtype=self.vec3, device=dev)
         self._launches = {}  # recorded step launches, per (variant, source, destination buffer)
+        self._clock = wp.zeros(1, dtype=wp.int32, device=dev)  # steps done, counted on the device
+        self._graphs = {}  # recorded graphs of steps (see _replay), oldest first
+        self._loaded = set()  # (variant, moving) run once without a graph: its kernels are loaded
         self._dt = scene.dt
         self.base_substeps = self._choose_substeps(scene.substeps, scene.dt)
         self.substeps = self.base_substeps
@@ -212,9 +239,9 @@ class World:
 
     @classmethod
     def from_scene(cls, source: str | Path | dict | Scene, device: str | None = None,
-                   **world_overrides) -> "World":
+                   launch: LaunchSettings | None = None, **world_overrides) -> "World":
         scene = source if isinstance(source, Scene) else load_scene(source, **world_overrides)
-        return cls(scene, device=device)
+        return cls(scene, device=device, launch=launch)
 
     # ---- setup helpers ------------------------------------------------------------------------
     def _make_slots_grid(self, scene: Scene) -> SlotsGrid:
@@ -412,7 +439,7 @@ class World:
         self._fault = (INT_MAX, INT_MAX, 0)
         self._penetration.zero_()
         self.steps = 0
-        self._step_index = 0
+        self._clock.zero_()
         self.time = 0.0
         speeds = np.linalg.norm(s.velocity, axis=1) if self.count else np.zeros(1)
         self._max_speed = max(float(speeds.max()), self.bodies.max_speed() if self.bodies else 0.0)
@@ -531,9 +558,18 @@ class World:
         self.colliders.upload()
         var = self.variant()
         moving = self.colliders.moving
-        for k in range(int(n) * self.substeps):
-            self._step_index = self.steps + k // self.substeps
-            self._substep(var, moving=moving)
+        if self.launch.graphs and (var, moving) in self._loaded:
+            done = 0
+            while done < n:
+                chunk = min(GRAPH_STEPS, 1 << (int(n) - done).bit_length() - 1)
+                self._replay(var, moving, chunk)
+                done += chunk
+        else:  # plain launches (the first call of a variant also loads its kernels)
+            for _ in range(int(n)):
+                self._one_step(var, moving)
+            self._loaded.add((var, moving))
+        for _ in range(int(n) * self.substeps):
+            self.time += self.dt_sub
         self.colliders.advance_host(int(n) * self.substeps * self.dt_sub)
         self.steps += int(n)
         self._read_status()
@@ -551,22 +587,53 @@ class World:
         if dropped is not None:
             self._dropped = int(drops)
 
-    def _substep(self, var: Variant, advance: bool = True, moving: bool = False):
+    def _one_step(self, var: Variant, moving: bool):
+        """One step's launches: its substeps, then the device's step count."""
+        for _ in range(self.substeps):
+            self._substep(var, moving)
+        wp.launch(tick_clock, dim=1, inputs=[self._clock], device=self.device)
+
+    def _replay(self, var: Variant, moving: bool, steps: int):
+        """``steps`` steps from a recorded graph: recorded at the first call with these settings
+        (recording runs nothing), then launched. Everything a step reads that may change between
+        calls (collider poses, the bounce tables, body states) lives in device arrays the graph
+        reads; the kernels' scalar arguments are part of the key."""
+        key = (var, moving, steps, self.substeps, id(self._a), self._scalars_key())
+        graph = self._graphs.pop(key, None)
+        if graph is None:
+            with wp.ScopedCapture(device=self.device, force_module_load=False) as capture:
+                for _ in range(steps):
+                    self._one_step(var, moving)  # swaps the buffers as the replay will
+            graph = capture.graph
+        elif steps * self.substeps % 2:
+            self._a, self._b = self._b, self._a
+        wp.capture_launch(graph)
+        self._graphs[key] = graph
+        while len(self._graphs) > GRAPH_CACHE:
+            self._graphs.pop(next(iter(self._graphs)))
+
+    @property
+    def recorded_graphs(self) -> int:
+        """How many recorded graphs of steps are kept for replay (0 with graphs off)."""
+        return len(self._graphs)
+
+    def _scalars_key(self) -> tuple:
+        return (self.stiffness, self._zeta(), self.restitution, self.friction,
+                tuple(self.gravity.tolist()), self.dt_sub, self.v_cap)
+
+    def _substep(self, var: Variant, moving: bool = False):
         dt = self.dt_sub
         if self._n_all:
             self._launch(var, self._a, self._b, dt)
-        if not advance:
-            return
         if self.bodies is not None:
-            self.bodies.integrate(self.gravity, dt, self._step_index, self._bad, self._travel)
+            self.bodies.integrate(self.gravity, dt, self._clock, self._bad, self._travel)
             self.bodies.place(self._b, self._inv_mass, self._inv_mass_t)
         self._a, self._b = self._b, self._a
-        self.time += dt
         if moving:
             self.colliders.advance_device(dt)
 
     # Step-kernel arguments that can change between launches; the rest are fixed per buffer pair.
-    _VARYING = ("k", "zeta", "e", "mu", "gravity", "dt", "v_cap", "v_rest", "step_index")
+    _VARYING = ("k", "zeta", "e", "mu", "gravity", "dt", "v_cap", "v_rest")
 
     def _launch(self, var: Variant, src: _State, dst: _State, dt: float, cache: bool = True):
         if self._grid is not None:
@@ -577,10 +644,11 @@ class World:
         if cmd is None:
             args = self._fixed_args(src, dst)
             args.update(varying)
-            kernel = make_step_kernel(var)
+            kernel = make_step_kernel(var, self.launch.max_registers)
             names = [a.label for a in kernel.adj.args]
             cmd = wp.launch(kernel, dim=self._n_all, device=self.device,
-                            inputs=[args[n] for n in names], record_cmd=True)
+                            inputs=[args[n] for n in names], record_cmd=True,
+                            block_dim=self.launch.block_dim)
             cmd.index = {n: names.index(n) for n in self._VARYING}
             if cache:
                 self._launches[key] = cmd
@@ -595,14 +663,14 @@ class World:
         v_rest = 2.0 * float(np.linalg.norm(self.gravity)) * dt
         return {"k": S(self.stiffness), "zeta": S(self._zeta()), "e": S(self.restitution),
                 "mu": S(self.friction), "gravity": V(*self.gravity), "dt": S(dt),
-                "v_cap": S(self.v_cap), "v_rest": S(v_rest), "step_index": self._step_index}
+                "v_cap": S(self.v_cap), "v_rest": S(v_rest)}
 
     def _fixed_args(self, src: _State, dst: _State) -> dict:
         S = self.scalar
         structs = arg_structs(self.precision)
         return {
             "x": src.x, "v": src.v, "w": src.w, "q": src.q, "ncontact": src.ncontact,
-            "bounce": self._bounce,
+            "bounce": self._bounce, "clock": self._clock,
             "radius": self._radius, "inv_mass": self._inv_mass, "inv_inertia": self._inv_inertia,
             "inv_mass_t": self._inv_mass_t,
             "planes": self._planes, "num_planes": len(self.scene.planes),

@@ -1,0 +1,76 @@
+"""Steps replayed from recorded graphs are the plain launches' steps, bit for bit, whatever
+changes between calls: collider poses, body velocities, materials, gravity, the step count."""
+import numpy as np
+import pytest
+
+from impetus_ros.physics import World
+from impetus_ros.physics.world import PLAIN_LAUNCH, LaunchSettings, RunawayStateError
+
+from test_impacts_and_release import free_fall
+
+R = 0.01
+
+
+def busy_scene() -> dict:
+    """Grains falling on a floor beside a box body, a kinematic paddle sweeping through them."""
+    return {"world": {"device": "cpu", "dt": 2e-4},
+            "material": {"restitution": 0.4, "friction": 0.4, "stiffness": 2e3},
+            "particles": [{"block": {"lower": [-0.05, -0.05, 0.012], "upper": [0.05, 0.05, 0.06],
+                                     "radius": R, "spacing": 0.021, "jitter": 0.3}}],
+            "planes": [{"normal": [0, 0, 1]}],
+            "bodies": [{"box": {"size": [0.04, 0.04, 0.02], "sphere_radius": 0.01},
+                        "position": [0.0, 0.0, 0.09],
+                        "density": 1000.0}],
+            "colliders": [{"name": "paddle", "shape": {"box": {"size": [0.01, 0.12, 0.03]}},
+                           "position": [-0.08, 0.0, 0.02], "mode": "kinematic"}]}
+
+
+def drive(world: World) -> list:
+    """Step calls of many lengths (graphs of both buffer parities) with changes in between;
+    returns what the world reports after each call."""
+    out = []
+    for k, n in enumerate((1, 3, 2, 5, 1, 7, 4, 3)):
+        world.set_collider_pose("paddle", [-0.08 + 0.01 * k, 0.0, 0.02], velocity=[0.5, 0.0, 0.0],
+                                angular_velocity=[0.0, 0.0, 1.0])
+        if k == 3:
+            world.set_body_velocity(0, [0.0, 0.0, -0.5], [0.0, 2.0, 0.0])
+        if k == 5:
+            world.configure(friction=0.0, gravity=[0.0, 1.0, -9.81])  # another variant and key
+        world.step(n)
+        force, torque = world.collider_wrench("paddle")
+        out.append((world.state(), world.body_state(), force, torque, world.time, world.steps,
+                    world.stats()["contacts"]))
+    return out
+
+
+def test_graph_replay_is_the_plain_launches_bit_for_bit():
+    plain = drive(World.from_scene(busy_scene(), launch=PLAIN_LAUNCH))
+    graphs = World.from_scene(busy_scene(), launch=LaunchSettings(graphs=True, max_registers=None,
+                                                                   block_dim=256))
+    replayed = drive(graphs)
+    assert graphs.recorded_graphs > 0  # the later calls did replay graphs
+    moved = np.abs(plain[-1][0]["position"] - plain[0][0]["position"]).max()
+    assert moved > 0.5 * R  # the scene did something to compare
+    for a, b in zip(plain, replayed):
+        for key in a[0]:
+            np.testing.assert_array_equal(a[0][key], b[0][key], err_msg=key)
+        for key in a[1]:
+            np.testing.assert_array_equal(a[1][key], b[1][key], err_msg=f"body {key}")
+        np.testing.assert_array_equal(a[2], b[2])
+        np.testing.assert_array_equal(a[3], b[3])
+        assert a[4:] == b[4:]
+
+
+def test_a_fault_inside_a_replayed_graph_names_its_step():
+    # particle 1 passes the runaway speed at step 3: inside the second call, which is a graph
+    world = World(free_fall([0.0, -7.0e4 + 1.0], -1.0e5))
+    world.step(1)
+    world.step(1)
+    with pytest.raises(RunawayStateError, match=r"at step 3 \(particle 1,"):
+        world.step(20)
+    assert world.recorded_graphs > 0
+    world.reset()
+    world.step(1)
+    world.step(1)
+    with pytest.raises(RunawayStateError, match=r"at step 3 \(particle 1,"):  # the same after reset
+        world.step(20)
