@@ -86,7 +86,7 @@ if _test_device:
 
     _init = World.__init__
 
-    def _init_on_test_device(self, scene, device=None):
-        _init(self, scene, device=device or _test_device)
+    def _init_on_test_device(self, scene, device=None, **settings):
+        _init(self, scene, device=device or _test_device, **settings)
 
     World.__init__ = _init_on_test_device

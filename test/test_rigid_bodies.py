@@ -235,7 +235,7 @@ def test_body_spheres_find_exactly_the_brute_force_contacts(grid):
 def test_stages_show_the_body_passes_only_when_there_are_bodies():
     w = floor_world([{"box": BOX, "position": [0, 0, 0.05]}])
     assert w.stages[-2:] == ["integrate_bodies", "place_body_spheres"]
-    assert "bodies" in w.stages[1]
+    assert "bodies" in w.stages[-3]  # the step kernel, just before them
     plain = world(particles=[{"position": [0, 0, 0.1], "radius": 0.01}], planes=[{"normal": [0, 0, 1]}])
     assert not any("bod" in s for s in plain.stages)
     assert plain.body_state()["position"].shape == (0, 3)

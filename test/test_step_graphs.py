@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from impetus_ros.physics import World
-from impetus_ros.physics.world import PLAIN_LAUNCH, LaunchSettings, RunawayStateError
+from impetus_ros.physics.world import LaunchSettings, RunawayStateError
 
 from test_impacts_and_release import free_fall
 
@@ -43,10 +43,14 @@ def drive(world: World) -> list:
     return out
 
 
-def test_graph_replay_is_the_plain_launches_bit_for_bit():
-    plain = drive(World.from_scene(busy_scene(), launch=PLAIN_LAUNCH))
-    graphs = World.from_scene(busy_scene(), launch=LaunchSettings(graphs=True, max_registers=None,
-                                                                   block_dim=256))
+@pytest.mark.parametrize("neighbour_list", [False, True])
+def test_graph_replay_is_the_plain_launches_bit_for_bit(neighbour_list):
+    # on the CPU: a GPU's atomics (the bodies' force sums) add in no fixed order, so two plain
+    # runs there differ too
+    plain = drive(World.from_scene(busy_scene(), device="cpu", launch=LaunchSettings(
+        graphs=False, neighbour_list=neighbour_list)))
+    graphs = World.from_scene(busy_scene(), device="cpu", launch=LaunchSettings(
+        graphs=True, neighbour_list=neighbour_list))
     replayed = drive(graphs)
     assert graphs.recorded_graphs > 0  # the later calls did replay graphs
     moved = np.abs(plain[-1][0]["position"] - plain[0][0]["position"]).max()

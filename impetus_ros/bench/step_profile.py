@@ -4,7 +4,9 @@ a step call, and the fraction of the card's copy bandwidth the step achieves.
     python -m impetus_ros.bench.step_profile [--device cuda] [--sizes 10000 1000000] [--frames 8]
 
 Scenes are the throughput benchmark's (the same lattice pile, r = 1 cm, dt = 1e-4 s): "full" is
-dem/sorted with a floor, the control ball and friction; "particles" has only particle contacts.
+dem/sorted with a floor, the control ball and friction; "particles" has only particle contacts;
+"_previous": the same stepped as before graphs, the register cap and the neighbour list
+(world.PLAIN_LAUNCH).
 Each run steps one untimed 64-step frame, then ``--frames`` frames under the timer.
 
 Bandwidth: the bytes the step moves per particle are those of its own state (read, written:
@@ -23,41 +25,17 @@ from pathlib import Path
 import warp as wp
 
 from impetus_ros.physics import World
+from impetus_ros.physics.world import PLAIN_LAUNCH
 
+from .bandwidth import copy_bandwidth, state_bytes
 from .results_files import write_results
 from .throughput import RADIUS, SUBSTEPS, lattice, scene, source_commit
 
 RESULTS = Path(__file__).parent / "results"
-CONFIGS = {"full": dict(solver="dem", grid="sorted"),
-           "particles": dict(solver="dem", grid="sorted", planes=False, ball=False, friction=False)}
-
-
-@wp.kernel
-def copy_vec4(src: wp.array(dtype=wp.vec4), dst: wp.array(dtype=wp.vec4)):
-    i = wp.tid()
-    dst[i] = src[i]
-
-
-def copy_bandwidth(device, mbytes: int = 256, reps: int = 20) -> float:
-    """Bytes per second a plain copy kernel moves (read + write)."""
-    n = mbytes * 2 ** 20 // 16
-    a = wp.zeros(n, dtype=wp.vec4, device=device)
-    b = wp.zeros_like(a)
-    wp.launch(copy_vec4, dim=n, inputs=[a, b], device=device)
-    wp.synchronize_device(device)
-    t0 = time.perf_counter()
-    for _ in range(reps):
-        wp.launch(copy_vec4, dim=n, inputs=[a, b], device=device)
-    wp.synchronize_device(device)
-    return 2 * 16 * n * reps / (time.perf_counter() - t0)
-
-
-def state_bytes(world: World) -> int:
-    """Bytes of a particle's own state one step reads and writes (see the module docstring)."""
-    s = 4 if world.precision == "float32" else 8
-    read = (3 + 3 + 3 + 4) * s + 4 + 4 * s  # x v w q, ncontact; radius, inv mass/inertia/mass_t
-    write = (3 + 3 + 3 + 4) * s + 4 + s  # x v w q, ncontact, penetration
-    return read + write
+FULL = dict(solver="dem", grid="sorted")
+PARTICLES = dict(solver="dem", grid="sorted", planes=False, ball=False, friction=False)
+CONFIGS = {"full": (FULL, None), "particles": (PARTICLES, None),  # (scene, launch settings)
+           "full_previous": (FULL, PLAIN_LAUNCH), "particles_previous": (PARTICLES, PLAIN_LAUNCH)}
 
 
 def profile(world: World, frames: int, cuda: bool) -> dict:
@@ -105,7 +83,8 @@ def main(argv=None):
     for n in sizes:
         points = lattice(n, RADIUS)
         for label in args.configs:
-            w = World.from_scene(scene(points, device=device, **CONFIGS[label]))
+            cfg, launch = CONFIGS[label]
+            w = World.from_scene(scene(points, device=device, **cfg), launch=launch)
             r = profile(w, args.frames, cuda)
             r.update(n=len(points), config=label, bytes_per_particle=state_bytes(w))
             if bw:

@@ -57,7 +57,9 @@ import numpy as np
 import warp as wp
 
 from impetus_ros.physics import World, load_scene
+from impetus_ros.physics.world import PLAIN_LAUNCH
 
+from .bandwidth import copy_bandwidth, state_bytes
 from .results_files import device_tag
 
 RESULTS = Path(__file__).parent / "results"
@@ -321,16 +323,20 @@ def run_world(w: World, points, device, steps, has_floor=True):
     wall, frame = timed_frames(lambda: w.step(SUBSTEPS), lambda: wp.synchronize_device(device),
                                steps // SUBSTEPS)
     r = float(w.radius.min())
+    st = w.stats()
     return {"stages": " -> ".join(w.stages), "steps": steps // SUBSTEPS * SUBSTEPS, "wall": wall,
             "median_frame": frame, "pps": w.count * SUBSTEPS / frame,
-            "pps_total": w.count * steps / wall, "dropped": w.stats()["dropped_particles"],
-            "substeps": w.substeps,
+            "pps_total": w.count * steps / wall, "dropped": st["dropped_particles"],
+            "substeps": w.substeps, "bytes_per_particle": state_bytes(w),
+            "neighbour_rebuilds": st["neighbour_rebuilds"],
             **sanity(points, w.positions().astype(np.float64), r, lambda p: p[:, 2], device,
                      has_floor)}
 
 
 def run_ours(points, device, cfg, steps):
-    w = World.from_scene(scene(points, device=device, **cfg))
+    cfg = dict(cfg)
+    launch = PLAIN_LAUNCH if cfg.pop("previous", False) else None
+    w = World.from_scene(scene(points, device=device, **cfg), launch=launch)
     return run_world(w, points, device, steps, has_floor=cfg.get("planes", True))
 
 
@@ -351,7 +357,10 @@ def run_ours_shipped(device, steps):
     return run_world(World.from_scene(s), pts, device, steps)
 
 
-CONFIGS = [  # (label, kwargs for our scene)
+PREVIOUS = "dem sorted, previous step"
+CONFIGS = [  # (label, kwargs for our scene; previous: stepped as before graphs, the register
+    # cap and the neighbour list, world.PLAIN_LAUNCH)
+    (PREVIOUS, dict(solver="dem", grid="sorted", previous=True)),
     ("dem sorted", dict(solver="dem", grid="sorted")),
     ("dem slots", dict(solver="dem", grid="slots")),
     ("impulse sorted", dict(solver="impulse", grid="sorted")),
@@ -366,6 +375,10 @@ BASELINE = "warp example_dem, scaled to r (as its authors run it)"
 def _line(n, label, r, ratio=None):
     flag = "" if r["physical"] else "  NOT PHYSICAL"
     rt = f"  x{ratio:.2f}" if ratio is not None else ""
+    if "vs_previous" in r:
+        rt += f" (x{r['vs_previous']:.2f} previous)"
+    if "bandwidth_fraction" in r:
+        rt += f"  {100 * r['bandwidth_fraction']:.1f}% bw"
     return (f"N={n:>8d}  {label:52s} {r['pps']:10.3e} particle-steps/s{rt}  "
             f"nb {r['neighbours_start']:.2f}->{r['neighbours_end']:.2f}  "
             f"low {r['lowest_centre_over_r']:.2f} r{flag}"
@@ -409,6 +422,7 @@ def main(argv=None):
         raise SystemExit(f"--steps and --shipped-steps must be multiples of {SUBSTEPS}")
     card = wp.get_device(device).name
     check_copy(device)
+    bw = copy_bandwidth(device) if cuda else None
     c = scaled_constants(RADIUS, DT)
     print(f"device: {device} ({card}); warp {wp.__version__}; r {RADIUS} m, dt {DT} s, "
           f"{steps} timed steps per run")
@@ -423,9 +437,16 @@ def main(argv=None):
         base = r["pps"]
         rows.append({"n": n, "config": BASELINE, **r})
         print(_line(n, BASELINE, r))
+        previous = None
         for label, cfg in CONFIGS:
             r = run_ours(points, device, cfg, steps)
             r["vs_example"] = r["pps"] / base
+            if label == PREVIOUS:
+                previous = r["pps"]
+            elif label == "dem sorted" and previous:
+                r["vs_previous"] = r["pps"] / previous
+            if bw:
+                r["bandwidth_fraction"] = r["pps"] * r["bytes_per_particle"] / bw
             rows.append({"n": n, "config": label, **r})
             print(_line(n, label, r, r["vs_example"]))
     if shipped_steps:
@@ -446,7 +467,7 @@ def main(argv=None):
             "commit": source_commit(),
             "timing": "median 64-step frame, each frame synchronised (mean of all: pps_total)",
             "date": time.strftime("%Y-%m-%d %H:%M"), "radius": RADIUS, "dt": DT, "steps": steps,
-            "shipped_steps": shipped_steps, "example_scaled": c,
+            "shipped_steps": shipped_steps, "example_scaled": c, "copy_bandwidth": bw,
             "groups_shipped": groups(SHIPPED), "groups_scaled": groups(c)}
     write(meta, rows, args.out)
 
@@ -474,12 +495,21 @@ def write(meta, rows, out: Path):
              "lowest centre above the floor surface / r after the run (about 1 at rest; "
              "'particles only' has no floor and falls). `physical`: nb <= 12 and low >= 0.5. "
              "`dropped`: particles the slots grid lost at the end (its speed then covers fewer "
-             "contacts).", "",
-             "| N | configuration | stages | particle-steps/s | ours / example | nb | low | "
-             "physical | dropped |", "|---:|---|---|---:|---:|---:|---:|---|---:|"]
+             "contacts). 'previous step': the same scene stepped as before step graphs, the "
+             "register cap and the neighbour list (`world.PLAIN_LAUNCH`); `/ previous` is dem "
+             "sorted over it. `of copy bw`: the bytes of a particle's own state a step reads and "
+             "writes x particle-steps/s, over a same-run copy kernel's "
+             + (f"{meta['copy_bandwidth'] / 1e12:.2f} TB/s" if meta.get("copy_bandwidth") else "rate (GPU only)")
+             + " (neighbour reads not counted).", "",
+             "| N | configuration | stages | particle-steps/s | ours / example | / previous | "
+             "of copy bw | nb | low | physical | dropped |",
+             "|---:|---|---|---:|---:|---:|---:|---:|---:|---|---:|"]
     for r in rows:
         ratio = f"{r['vs_example']:.2f}" if "vs_example" in r else "1 (baseline)"
+        prev = f"{r['vs_previous']:.2f}" if "vs_previous" in r else ""
+        bw = f"{100 * r['bandwidth_fraction']:.1f}%" if r.get("bandwidth_fraction") else ""
         lines.append(f"| {r['n']} | {r['config']} | `{r['stages']}` | {r['pps']:.3e} | {ratio} | "
+                     f"{prev} | {bw} | "
                      f"{r['neighbours_start']:.2f} -> {r['neighbours_end']:.2f} | "
                      f"{r['lowest_centre_over_r']:.2f} | {'yes' if r['physical'] else 'NO'} | "
                      f"{r['dropped']} |")

@@ -1,6 +1,6 @@
 """The step kernel's argument groups as Warp structs, one set per precision: what the colliders,
-the rigid bodies and the slots grid hand the kernel travels as one argument each, so a new group
-of arrays does not grow every signature."""
+the rigid bodies, the slots grid and the neighbour list hand the kernel travels as one argument
+each, so a new group of arrays does not grow every signature."""
 import functools
 from dataclasses import dataclass
 
@@ -16,6 +16,7 @@ class ArgStructs:
     colliders: type
     bodies: type
     slots: type
+    neighbours: type
 
 
 @functools.lru_cache(maxsize=None)
@@ -62,7 +63,13 @@ def arg_structs(precision: str) -> ArgStructs:
         dims: wp.vec3i
         per_cell: int
 
-    return ArgStructs(ColliderArgs, BodyArgs, SlotArgs)
+    @wp.struct
+    class NeighbourArgs:
+        count: wp.array(dtype=wp.int32)  # candidates of each particle; > capacity: walk the grid
+        items: wp.array(dtype=wp.int32)  # capacity entries a particle
+        capacity: int
+
+    return ArgStructs(ColliderArgs, BodyArgs, SlotArgs, NeighbourArgs)
 
 
 def fill(struct_type, **values):

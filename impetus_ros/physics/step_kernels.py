@@ -55,6 +55,7 @@ class Variant:
     record_pairs: bool = False  # test hook: also list every contact pair found
     bodies: bool = False  # particles from first_sphere on are rigid bodies' spheres
     materials: bool = False  # some particles have their own friction coefficient
+    neighbours: str = "walk"  # sorted grid: "walk" its 27 cells, or "list" (neighbour_list.py)
 
     @property
     def name(self) -> str:
@@ -83,6 +84,7 @@ def make_step_kernel(var: Variant, max_registers: int | None = MAX_REGISTERS):
     COLLIDERS = len(var.colliders) > 0
     C_SPHERE, C_BOX, C_CAPSULE, C_CYLINDER, C_MESH = (k in var.colliders for k in COLLIDER_KINDS)
     SORTED = var.grid == "sorted"
+    LIST = SORTED and var.neighbours == "list"
     RECORD = var.record_pairs
     BODIES = var.bodies
     MATERIALS = var.materials and var.friction
@@ -91,6 +93,7 @@ def make_step_kernel(var: Variant, max_registers: int | None = MAX_REGISTERS):
     HARD_CORE = scalar(HARD_CORE_FRACTION)
     structs = arg_structs(var.precision)
     ColliderArgs, BodyArgs, SlotArgs = structs.colliders, structs.bodies, structs.slots
+    NeighbourArgs = structs.neighbours
 
     @wp.func
     def coincident_normal(i: int, j: int):
@@ -342,10 +345,10 @@ def make_step_kernel(var: Variant, max_registers: int | None = MAX_REGISTERS):
     @wp.func
     def record_pair(i: int, j: int, pairs: wp.array(dtype=wp.vec2i),
                     pair_count: wp.array(dtype=wp.int32)):
-        if j > i:
-            slot = wp.atomic_add(pair_count, 0, 1)
-            if slot < pairs.shape[0]:
-                pairs[slot] = wp.vec2i(i, j)
+        # from both sides: a contact only one of the two sees would break momentum
+        slot = wp.atomic_add(pair_count, 0, 1)
+        if slot < pairs.shape[0]:
+            pairs[slot] = wp.vec2i(i, j)
 
     @wp.func
     def add_neighbour(i: int, j: int, xi: vec3, vi: vec3, wi: vec3, ri: scalar, im: scalar,
@@ -374,7 +377,7 @@ def make_step_kernel(var: Variant, max_registers: int | None = MAX_REGISTERS):
         radius: wp.array(dtype=scalar), inv_mass: wp.array(dtype=scalar),
         inv_inertia: wp.array(dtype=scalar), inv_mass_t: wp.array(dtype=scalar),
         planes: wp.array(dtype=vec4), num_planes: int,
-        col: ColliderArgs, grid: wp.uint64, r_max: scalar, slots: SlotArgs,
+        col: ColliderArgs, grid: wp.uint64, r_max: scalar, slots: SlotArgs, nbr: NeighbourArgs,
         k: scalar, zeta: scalar, e: scalar, mu: scalar, gravity: vec3, dt: scalar,
         v_cap: scalar, v_rest: scalar, bounce: wp.array(dtype=scalar), clock: wp.array(dtype=wp.int32),
         bod: BodyArgs, friction: wp.array(dtype=scalar),
@@ -433,15 +436,29 @@ def make_step_kernel(var: Variant, max_registers: int | None = MAX_REGISTERS):
 
         if wp.static(PAIRS):
             if wp.static(SORTED):
-                qp = wp.vec3(float(xi[0]), float(xi[1]), float(xi[2]))
-                query = wp.hash_grid_query(grid, qp, float(ri + r_max) * 1.0001)
-                for j in query:
-                    if j != i and not same_body(j, bi, bod):
-                        f, tau, pen, count, flags = add_neighbour(
-                            i, j, xi, vi, wi, ri, im, imt, x, v, w, radius, inv_mass, inv_mass_t,
-                            ncontact, k, zeta, e, mu, gravity, dt, v_cap, v_rest, bounce,
-                            friction, mu_i, pairs,
-                            pair_count, f, tau, pen, count, flags)
+                listed = int(-1)  # i's listed candidates; -1: walk the grid's cells
+                if wp.static(LIST):
+                    listed = nbr.count[i]
+                    if listed > nbr.capacity:
+                        listed = -1  # more than the list holds: walk
+                if listed >= 0:
+                    if wp.static(LIST):  # the list holds no pair of one body's spheres
+                        for s in range(listed):
+                            f, tau, pen, count, flags = add_neighbour(
+                                i, nbr.items[i * nbr.capacity + s], xi, vi, wi, ri, im, imt, x, v,
+                                w, radius, inv_mass, inv_mass_t, ncontact, k, zeta, e, mu,
+                                gravity, dt, v_cap, v_rest, bounce, friction, mu_i, pairs,
+                                pair_count, f, tau, pen, count, flags)
+                else:
+                    qp = wp.vec3(float(xi[0]), float(xi[1]), float(xi[2]))
+                    query = wp.hash_grid_query(grid, qp, float(ri + r_max) * 1.0001)
+                    for j in query:
+                        if j != i and not same_body(j, bi, bod):
+                            f, tau, pen, count, flags = add_neighbour(
+                                i, j, xi, vi, wi, ri, im, imt, x, v, w, radius, inv_mass,
+                                inv_mass_t, ncontact, k, zeta, e, mu, gravity, dt, v_cap, v_rest,
+                                bounce, friction, mu_i, pairs, pair_count, f, tau, pen, count,
+                                flags)
             else:
                 rel = (xi - slots.lower) * slots.inv_cell
                 cx = int(wp.floor(rel[0]))

@@ -19,6 +19,7 @@ from .colliders import Colliders
 from .contact_law import BOUNCE_TABLE_SIZE, bounce_table, critical_dt, damping_for_restitution
 from .grids import SlotsGrid, SortedGrid
 from .kernel_args import arg_structs, fill
+from .neighbour_list import SKIN_FRACTION, NeighbourList
 from .rigid_bodies import RigidBodies
 from .scene import Scene, SceneError, load_scene
 from .scene_colliders import ColliderSpec
@@ -87,6 +88,7 @@ class _State:
         self.w = wp.zeros(n, dtype=vec3, device=device)
         self.q = wp.zeros(n, dtype=wp.types.quaternion(scalar), device=device)
         self.ncontact = wp.zeros(n, dtype=wp.int32, device=device)
+        self.stale = wp.ones(1, dtype=wp.int32, device=device)  # neighbour_list.py: rebuild first
 
 
 @dataclass(frozen=True)
@@ -95,14 +97,19 @@ class LaunchSettings:
 
     graphs: record each step call's launches once as a graph (CUDA graph; Warp's CPU capture)
     and replay it, instead of one Python launch per kernel. max_registers and block_dim: the
-    step kernel's register cap and threads a block on CUDA (see step_kernels.MAX_REGISTERS)."""
+    step kernel's register cap and threads a block on CUDA (see step_kernels.MAX_REGISTERS).
+    neighbour_list: a sorted grid's contacts come from a neighbour list with a skin
+    (neighbour_list.py) instead of each step's walk of 27 cells: the same contacts, summed in
+    another order (so not bit for bit)."""
     graphs: bool = True
     max_registers: int | None = MAX_REGISTERS
     block_dim: int = BLOCK_DIM
+    neighbour_list: bool = True
 
 
-# How steps were launched before graphs and the register cap (benchmarks compare against it)
-PLAIN_LAUNCH = LaunchSettings(graphs=False, max_registers=None, block_dim=256)
+# How steps were launched before graphs, the register cap and the neighbour list (benchmarks
+# compare against it)
+PLAIN_LAUNCH = LaunchSettings(graphs=False, max_registers=None, block_dim=256, neighbour_list=False)
 
 
 class World:
@@ -163,9 +170,15 @@ class World:
 
         self._has_pairs = scene.particle_collisions and self._n_all > 1
         self._grid = None
+        self._neighbours = None
         if self._has_pairs:
             if scene.grid == "sorted":
-                self._grid = SortedGrid(self._n_all, 2.0 * self.r_max, self.precision, dev)
+                skin = 0.0
+                if self.launch.neighbour_list:
+                    skin = SKIN_FRACTION * float(self._radius_all.min())
+                    self._neighbours = NeighbourList(self._n_all, skin, self.precision, dev,
+                                                     bodies=self.bodies is not None)
+                self._grid = SortedGrid(self._n_all, 2.0 * self.r_max + skin, self.precision, dev)
             else:
                 self._grid = self._make_slots_grid(scene)
 
@@ -409,7 +422,8 @@ class World:
             and (planes or bool(kinds) or self._has_pairs),  # needs a contact
             grid=self.scene.grid if self._has_pairs else "none",
             record_pairs=record_pairs, bodies=self.bodies is not None,
-            materials=self._max_own_friction >= 0.0)
+            materials=self._max_own_friction >= 0.0,
+            neighbours="list" if self._neighbours is not None else "walk")
 
     @property
     def stages(self) -> list[str]:
@@ -417,6 +431,8 @@ class World:
         if self._n_all == 0:
             return []
         stages = [self._grid.name] if self._grid is not None else []
+        if self._neighbours is not None:
+            stages.append(self._neighbours.name)
         stages.append(self.variant().name)
         if self.bodies is not None:
             stages += ["integrate_bodies", "place_body_spheres"]
@@ -435,6 +451,7 @@ class World:
         # every particle starts released; the dry run below keeps that where an initial overlap holds
         # more spring energy than RELEASE_END of the cap (an overlap no approach made)
         self._a.ncontact.fill_(int(RELEASE_BIT))
+        self._moved()
         self._bad.assign(np.array([INT_MAX, INT_MAX, 0], dtype=np.int32))
         self._fault = (INT_MAX, INT_MAX, 0)
         self._penetration.zero_()
@@ -635,9 +652,16 @@ class World:
     # Step-kernel arguments that can change between launches; the rest are fixed per buffer pair.
     _VARYING = ("k", "zeta", "e", "mu", "gravity", "dt", "v_cap", "v_rest")
 
+    def _moved(self):
+        """The host moved particles: the next step rebuilds the neighbour list."""
+        self._a.stale.fill_(1)
+
     def _launch(self, var: Variant, src: _State, dst: _State, dt: float, cache: bool = True):
         if self._grid is not None:
             self._grid.build(src.x)
+        if self._neighbours is not None:
+            self._neighbours.refresh(self._grid.id, src.x, self._radius, self.r_max, src.stale,
+                                     dst.stale, self._body_args())
         varying = self._varying_args(dt)
         key = (var, id(src), id(dst))
         cmd = self._launches.get(key) if cache else None
@@ -681,12 +705,21 @@ class World:
             "x_out": dst.x, "v_out": dst.v, "w_out": dst.w, "q_out": dst.q,
             "ncontact_out": dst.ncontact, "penetration": self._penetration, "bad": self._bad,
             "travel": self._travel, "pairs": self._pairs, "pair_count": self._pair_count,
-            "bod": (self.bodies.kernel_args(structs.bodies) if self.bodies else fill(
-                structs.bodies, first_sphere=self.count, sphere_body=self._dummy_i32,
-                x=self._dummy_vec3, force=self._dummy_vec3, torque=self._dummy_vec3,
-                touching=self._dummy_i32)),
+            "bod": self._body_args(),
+            "nbr": (self._neighbours.kernel_args(structs.neighbours) if self._neighbours else fill(
+                structs.neighbours, count=self._dummy_i32, items=self._dummy_i32, capacity=0)),
             "friction": self._friction_of,
         }
+
+    def _body_args(self):
+        """The step's BodyArgs (made once: its arrays are fixed)."""
+        if getattr(self, "_bod", None) is None:
+            structs = arg_structs(self.precision)
+            self._bod = (self.bodies.kernel_args(structs.bodies) if self.bodies is not None else fill(
+                structs.bodies, first_sphere=self.count, sphere_body=self._dummy_i32,
+                x=self._dummy_vec3, force=self._dummy_vec3, torque=self._dummy_vec3,
+                touching=self._dummy_i32))
+        return self._bod
 
     def _slot_args(self, struct_type):
         g = self._grid if isinstance(self._grid, SlotsGrid) else None
@@ -714,8 +747,8 @@ class World:
         raise RunawayStateError(f"runaway {what} speed (> {limits.RUNAWAY_SPEED:g} m/s) {where}")
 
     def contact_pairs(self) -> set[tuple[int, int]]:
-        """Every particle pair (i < j) the neighbour pass finds in contact now (test hook).
-        Indices count the loose particles first, then the bodies' spheres (``body_spheres``)."""
+        """Every particle pair (i < j) the neighbour pass finds in contact now (test hook), as
+        seen from i. With the sorted grid a pair seen from one side only is an error. Indices count the loose particles first, then the bodies' spheres (``body_spheres``)."""
         if not self._has_pairs:
             return set()
         if self._pairs.shape[0] < PAIR_CAPACITY:
@@ -728,7 +761,11 @@ class World:
         k = int(self._pair_count.numpy()[0])
         if k > PAIR_CAPACITY:
             raise RuntimeError(f"{k} pairs exceed the test hook's capacity {PAIR_CAPACITY}")
-        return {tuple(map(int, p)) for p in self._pairs.numpy()[:k]}
+        seen = {tuple(map(int, p)) for p in self._pairs.numpy()[:k]}
+        one_sided = sorted(p for p in seen if p[::-1] not in seen)
+        if one_sided and isinstance(self._grid, SortedGrid):  # the slots grid drops by design
+            raise RuntimeError(f"contacts seen from one side only (i sees j, j not i): {one_sided[:5]}")
+        return {p for p in seen if p[0] < p[1]}
 
     def state(self) -> dict[str, np.ndarray]:
         """Copies of the loose particles' state as numpy arrays (world precision; mass and radius
@@ -826,6 +863,7 @@ class World:
         q = None if orientation is None else api_values.unit_quaternion(orientation, "body orientation")
         self.bodies.set_state(b, position=p, orientation=q)
         self.bodies.place(self._a, self._inv_mass, self._inv_mass_t)
+        self._moved()
 
     def set_body_velocity(self, index: int, velocity, angular_velocity=None):
         """Set body ``index``'s linear (and angular, world frame; None: keep) velocity."""
@@ -866,6 +904,7 @@ class World:
             "dt_sub": self.dt_sub,
             "device": self.device,
             "dropped_particles": self._dropped,
+            "neighbour_rebuilds": self._neighbours.rebuilds() if self._neighbours else None,
             "max_penetration": float(self._penetration.numpy()[: self._n_all].max()) if self._n_all else 0.0,
             "contacts": int((self._a.ncontact.numpy() & int(COUNT_MASK)).sum()) if self._n_all else 0,
             "kinetic_energy": float(0.5 * np.sum(self.mass * np.sum(v * v, axis=1))

@@ -1,0 +1,97 @@
+"""The neighbour list with a skin finds exactly the brute-force contact set on moving, colliding
+scenes (between its rebuilds too), rebuilds only when something moved, and steps the same
+physics as the walk of the grid's cells."""
+import numpy as np
+import pytest
+
+from impetus_ros.physics import World
+from impetus_ros.physics.world import LaunchSettings
+
+from test_grids import brute_force_pairs
+
+R = 0.01
+LIST = LaunchSettings(neighbour_list=True)
+WALK = LaunchSettings(neighbour_list=False)
+
+
+def falling_scene(precision="float32", big=True, jitter=0.4) -> dict:
+    """Grains falling onto a floor and a big sphere (more candidates than a list holds), a
+    control ball pushed through them."""
+    parts = [{"block": {"lower": [-0.06, -0.06, 0.011], "upper": [0.06, 0.06, 0.08],
+                        "radius": R, "spacing": 0.0205, "jitter": jitter}}]
+    if big:
+        parts.append({"position": [0.0, 0.0, 0.13], "radius": 0.045, "mass": 0.5})
+    return {"world": {"device": "cpu", "dt": 2e-4, "precision": precision},
+            "material": {"restitution": 0.3, "friction": 0.4, "stiffness": 3e3},
+            "particles": parts, "planes": [{"normal": [0, 0, 1]}],
+            "control_sphere": {"position": [-0.12, 0.0, 0.03], "radius": 0.03}}
+
+
+def test_the_list_finds_the_brute_force_contacts_while_everything_moves():
+    w = World.from_scene(falling_scene(), launch=LIST)
+    assert "neighbour_list" in w.stages
+    rebuilds = []
+    for k in range(14):
+        w.set_control_sphere([-0.12 + 0.02 * k, 0.0, 0.03], [1.0, 0.0, 0.0])
+        w.step(1 + k % 4)
+        x = w.positions().astype(np.float64)
+        expected = brute_force_pairs(x, w.radius)
+        assert len(expected) > 20
+        assert w.contact_pairs() == expected, f"call {k}"
+        rebuilds.append(w.stats()["neighbour_rebuilds"])
+    assert rebuilds[-1] > 1  # it did rebuild while things moved
+
+
+def test_a_particle_with_more_candidates_than_the_list_holds_walks_the_grid():
+    # 1 cm grains poured around an 8 cm sphere on the floor: it has ~90 candidates, more than
+    # a list holds
+    big_r = 0.08
+    g = np.stack(np.meshgrid(*[np.arange(-0.12, 0.1201, 0.0205)] * 2, np.arange(0.011, 0.2, 0.0205),
+                             indexing="ij"), -1).reshape(-1, 3)
+    g = g[np.linalg.norm(g - [0.0, 0.0, big_r], axis=1) > big_r + 1.05 * R]
+    parts = [{"position": p.tolist(), "radius": R} for p in g]
+    parts.append({"position": [0.0, 0.0, big_r], "radius": big_r, "mass": 0.5})
+    scene = falling_scene()
+    scene.pop("control_sphere")
+    w = World.from_scene({**scene, "particles": parts}, launch=LIST)
+    w.step(400)  # the grains have fallen onto and around it
+    x = w.positions().astype(np.float64)
+    big = len(x) - 1
+    expected = brute_force_pairs(x, w.radius)
+    assert sum(1 for i, j in expected if big in (i, j)) > 8
+    assert w.contact_pairs() == expected
+
+
+def test_a_resting_pile_seldom_rebuilds():
+    # (one grain rolling away on the floor would make it rebuild every few steps: the test is
+    # global, over every particle)
+    w = World.from_scene(falling_scene(big=False, jitter=0.0), launch=LIST)
+    w.step(1000)  # settled
+    assert np.linalg.norm(w.velocities(), axis=1).max() < 0.05
+    before = w.stats()["neighbour_rebuilds"]
+    w.step(200)
+    assert w.stats()["neighbour_rebuilds"] - before <= 2
+
+
+def test_teleporting_rebuilds_the_list():
+    scene = {"world": {"device": "cpu", "gravity": [0, 0, 0]},
+             "particles": [{"position": [0, 0, 0], "radius": R}, {"position": [0.5, 0, 0], "radius": R}],
+             "bodies": [{"spheres": {"centers": [[0, 0, 0]], "radii": [R]}, "position": [1.0, 0, 0],
+                         "mass": 0.01}]}
+    w = World.from_scene(scene, launch=LIST)
+    w.step(2)
+    assert w.contact_pairs() == set()
+    w.set_body_pose(0, [0.015, 0.0, 0.0])  # onto particle 0
+    assert w.contact_pairs() == {(0, 2)}
+
+
+def test_the_list_steps_the_same_physics_as_the_walk():
+    # float64: summing the same contacts in another order differs by round-off, which the
+    # pile's chaos amplifies only slowly over 300 steps
+    a = World.from_scene(falling_scene("float64"), launch=LIST)
+    b = World.from_scene(falling_scene("float64"), launch=WALK)
+    for w in (a, b):
+        w.step(300)
+    np.testing.assert_allclose(a.positions(), b.positions(), atol=1e-9)
+    assert a.stats()["contacts"] == b.stats()["contacts"]
+    assert a.stats()["kinetic_energy"] == pytest.approx(b.stats()["kinetic_energy"], rel=1e-6)
