@@ -393,8 +393,9 @@ def make_step_kernel(var: Variant, max_registers: int | None = MAX_REGISTERS):
     ):
         tid = wp.tid()
         i = tid
-        if wp.static(PAIRS and SORTED):
+        if wp.static(PAIRS and SORTED and not LIST):
             i = wp.hash_grid_point_id(grid, tid)  # walk particles in cell order: coherent reads
+        # (with the list the state itself is in cell order: cell_order.py)
         xi = x[i]
         vi = v[i]
         wi = w[i]
@@ -632,12 +633,13 @@ def tick_clock(clock: wp.array(dtype=wp.int32)):
 def make_status_kernel(precision: str):
     """The step call's outcome in one small array, so the host reads it with one copy (one
     synchronisation a call): the first fault (step, particle, kind), the fastest travel of a
-    substep, the particles a slots grid dropped."""
+    substep, the particles a slots grid dropped, the neighbour list's rebuilds so far."""
     scalar = scalar_type(precision)
 
     @wp.kernel(module="unique")
     def gather_status(bad: wp.array(dtype=wp.int32), travel: wp.array(dtype=scalar),
-                      dropped: wp.array(dtype=wp.int32), out: wp.array(dtype=wp.float64)):
+                      dropped: wp.array(dtype=wp.int32), builds: wp.array(dtype=wp.int32),
+                      out: wp.array(dtype=wp.float64)):
         out[0] = wp.float64(bad[0])
         out[1] = wp.float64(bad[1])
         out[2] = wp.float64(bad[2])
@@ -646,6 +648,7 @@ def make_status_kernel(precision: str):
             fastest = wp.max(fastest, travel[s])
         out[3] = wp.float64(fastest)
         out[4] = wp.float64(dropped[0])
+        out[5] = wp.float64(builds[0])
 
     return gather_status
 

@@ -15,6 +15,7 @@ import numpy as np
 import warp as wp
 
 from . import api_values, limits
+from .cell_order import CellOrder
 from .colliders import Colliders
 from .contact_law import BOUNCE_TABLE_SIZE, bounce_table, critical_dt, damping_for_restitution
 from .grids import SlotsGrid, SortedGrid
@@ -39,6 +40,9 @@ MAX_TRAVEL = 0.125
 MAX_SUBSTEPS = limits.MAX_SUBSTEPS
 # Load-time warnings for scenes that run but hopelessly (see _warn_hopeless)
 CPU_PARTICLES_WARN = 1_000_000
+# Particle state is put back in cell order once the neighbour list was rebuilt this often since
+# the last time (each rebuild: some particle moved half the skin)
+REORDER_AFTER_REBUILDS = 8
 # Recorded graphs of whole steps: the most steps one graph holds, and the graphs kept (a step
 # call of n steps replays graphs of the powers of two that sum to n)
 GRAPH_STEPS = 64
@@ -99,8 +103,9 @@ class LaunchSettings:
     and replay it, instead of one Python launch per kernel. max_registers and block_dim: the
     step kernel's register cap and threads a block on CUDA (see step_kernels.MAX_REGISTERS).
     neighbour_list: a sorted grid's contacts come from a neighbour list with a skin
-    (neighbour_list.py) instead of each step's walk of 27 cells: the same contacts, summed in
-    another order (so not bit for bit)."""
+    (neighbour_list.py) instead of each step's walk of 27 cells, and the particles' state is kept
+    in cell order (cell_order.py): the same contacts, summed in another order (so not bit for
+    bit)."""
     graphs: bool = True
     max_registers: int | None = MAX_REGISTERS
     block_dim: int = BLOCK_DIM
@@ -158,6 +163,12 @@ class World:
             own[n:] = np.where(np.isnan(body_mu), -1.0, body_mu)
         self._max_own_friction = float(own.max()) if len(own) else -1.0
         self._friction_of = wp.array(own.astype(np_dtype), dtype=self.scalar, device=dev)
+        # what reset writes back into the per-particle constants (the cell order permutes them)
+        self._constants = [(self._radius, self._radius_all.astype(np_dtype)),
+                           (self._inv_mass, (1.0 / self._mass_all).astype(np_dtype)),
+                           (self._inv_inertia, (1.0 / inertia).astype(np_dtype)),
+                           (self._inv_mass_t, (3.5 / self._mass_all).astype(np_dtype)),
+                           (self._friction_of, own.astype(np_dtype))]
         self._planes = wp.array(scene.planes.astype(np_dtype).reshape(-1, 4), dtype=self.vec4,
                                 device=dev) if len(scene.planes) else wp.zeros(1, dtype=self.vec4, device=dev)
         self.r_max = float(self._radius_all.max()) if self._n_all else 0.0
@@ -181,6 +192,9 @@ class World:
                 self._grid = SortedGrid(self._n_all, 2.0 * self.r_max + skin, self.precision, dev)
             else:
                 self._grid = self._make_slots_grid(scene)
+        self._cell_order = None
+        if self._neighbours is not None and n > 1:
+            self._cell_order = CellOrder(n, self._n_all, self.precision, dev)
 
         # ---- state: double-buffered -----------------------------------------------------------
         self._a = _State(self._n_all, self.precision, dev)
@@ -193,7 +207,7 @@ class World:
         self._bounce = wp.zeros((1 + len(own_e)) * BOUNCE_TABLE_SIZE, dtype=self.scalar, device=dev)
         self._set_contact_materials()
         self._bad = wp.array([INT_MAX, INT_MAX, 0], dtype=wp.int32, device=dev)  # step, particle, kind
-        self._status = wp.zeros(5, dtype=wp.float64, device=dev)  # see make_status_kernel
+        self._status = wp.zeros(6, dtype=wp.float64, device=dev)  # see make_status_kernel
         self._fault = (INT_MAX, INT_MAX, 0)  # the last status read: step, particle, kind
         self._travel = wp.zeros(int(TRAVEL_SLOTS), dtype=self.scalar, device=dev)
         self._pairs = wp.zeros(1, dtype=wp.vec2i, device=dev)
@@ -441,6 +455,12 @@ class World:
     def reset(self):
         """Back to the scene's initial state; ``time`` restarts at 0."""
         s, np_dtype, loose = self.scene, self._np, self._loose
+        if self._cell_order is not None:  # back to scene order, then sorted at the first step
+            self._cell_order.reset()
+            for array, values in self._constants:
+                array.assign(values)
+            self._reorder_due = True
+            self._builds_at_reorder = 0
         loose(self._a.x).assign(s.position.astype(np_dtype))
         loose(self._a.v).assign(s.velocity.astype(np_dtype))
         loose(self._a.w).assign(s.angular_velocity.astype(np_dtype))
@@ -471,6 +491,9 @@ class World:
             self._penetration.zero_()
             if self.bodies is not None:
                 self.bodies.clear_loads()
+            # a bad initial state is the first real step's to report (in that step's order of
+            # the particles: the first step may put them in cell order)
+            self._bad.assign(np.array([INT_MAX, INT_MAX, 0], dtype=np.int32))
         else:
             self._a.ncontact.zero_()
 
@@ -571,6 +594,8 @@ class World:
             raise ValueError(f"step(n): n must be a whole number >= 0, got {n!r}")
         self._check_finite()
         self._speed_substeps()
+        if self._cell_order is not None and self._reorder_due:
+            self._reorder()
         self._travel.zero_()
         self.colliders.upload()
         var = self.variant()
@@ -595,14 +620,48 @@ class World:
     def _read_status(self):
         """Everything a step call reports back, in one copy from the device (one sync a call)."""
         dropped = getattr(self._grid, "dropped_arr", None)
+        builds = self._neighbours.builds if self._neighbours is not None else self._dummy_i32
         wp.launch(make_status_kernel(self.precision), dim=1, device=self.device,
                   inputs=[self._bad, self._travel, dropped if dropped is not None else self._dummy_i32,
-                          self._status])
-        step, i, kind, travel, drops = self._status.numpy()
-        self._fault = (int(step), int(i), int(kind))
+                          builds, self._status])
+        step, i, kind, travel, drops, rebuilds = self._status.numpy()
+        self._fault = (int(step), self._particle_id(int(i)) if step != INT_MAX else int(i), int(kind))
+        if self._cell_order is not None and rebuilds - self._builds_at_reorder >= REORDER_AFTER_REBUILDS:
+            self._reorder_due = True
+            self._builds_at_reorder = rebuilds
         self._max_speed = float(travel) / self.dt_sub
         if dropped is not None:
             self._dropped = int(drops)
+
+    def _reorder(self):
+        """Put the loose particles' state (and their constants) in the grid's cell order."""
+        self._grid.build(self._a.x)
+        self._cell_order.apply(self._grid.grid, self._a, self._b,
+                               [self._radius, self._inv_mass, self._inv_inertia, self._inv_mass_t,
+                                self._friction_of])
+        self._a, self._b = self._b, self._a
+        self._moved()  # the list holds slots: rebuild it
+        self._reorder_due = False
+
+    @property
+    def storage_order(self) -> np.ndarray:
+        """Which loose particle each storage slot holds (the state is kept in cell order with the
+        neighbour list; every other answer of the World is in particle order)."""
+        if self._cell_order is None or self._cell_order.slot_of_id is None:
+            return np.arange(self.count)
+        return self._cell_order.ids.numpy().astype(np.int64)
+
+    def _in_particle_order(self, values: np.ndarray) -> np.ndarray:
+        """Per-slot values of the loose particles (the first ``count``) in particle order."""
+        slots = self._cell_order.slot_of_id if self._cell_order is not None else None
+        return values if slots is None else values[slots]
+
+    def _particle_id(self, i: int) -> int:
+        """The particle in slot i (a body's sphere keeps its slot)."""
+        ids = self._cell_order.slot_of_id if self._cell_order is not None else None
+        if ids is None or i >= self.count:
+            return int(i)
+        return int(self._cell_order.ids.numpy()[i])
 
     def _one_step(self, var: Variant, moving: bool):
         """One step's launches: its substeps, then the device's step count."""
@@ -761,7 +820,11 @@ class World:
         k = int(self._pair_count.numpy()[0])
         if k > PAIR_CAPACITY:
             raise RuntimeError(f"{k} pairs exceed the test hook's capacity {PAIR_CAPACITY}")
-        seen = {tuple(map(int, p)) for p in self._pairs.numpy()[:k]}
+        found = self._pairs.numpy()[:k].astype(np.int64)
+        if self._cell_order is not None and self._cell_order.slot_of_id is not None:
+            ids = np.concatenate([self._cell_order.ids.numpy(), np.arange(self.count, self._n_all)])
+            found = ids[found]
+        seen = {tuple(map(int, p)) for p in found}
         one_sided = sorted(p for p in seen if p[::-1] not in seen)
         if one_sided and isinstance(self._grid, SortedGrid):  # the slots grid drops by design
             raise RuntimeError(f"contacts seen from one side only (i sees j, j not i): {one_sided[:5]}")
@@ -770,12 +833,12 @@ class World:
     def state(self) -> dict[str, np.ndarray]:
         """Copies of the loose particles' state as numpy arrays (world precision; mass and radius
         float64). Rigid bodies: ``body_state``."""
-        n = self.count
+        n, order = self.count, self._in_particle_order
         return {
-            "position": self._a.x.numpy()[:n].copy(),
-            "velocity": self._a.v.numpy()[:n].copy(),
-            "angular_velocity": self._a.w.numpy()[:n].copy(),
-            "orientation": self._a.q.numpy()[:n].copy(),
+            "position": order(self._a.x.numpy()[:n]).copy(),
+            "velocity": order(self._a.v.numpy()[:n]).copy(),
+            "angular_velocity": order(self._a.w.numpy()[:n]).copy(),
+            "orientation": order(self._a.q.numpy()[:n]).copy(),
             "radius": self.radius.copy(),
             "mass": self.mass.copy(),
         }
@@ -784,10 +847,13 @@ class World:
         """The current state of the loose particles as device arrays (views, no copy), for
         encoders that run on the device: ``position``, ``velocity``, ``orientation`` (xyzw) in the
         world's precision, ``radius``. Valid until the next ``step`` or ``reset`` (which swap the
-        buffers): read them before stepping again."""
+        buffers): read them before stepping again. Kept in cell order, they are copied into
+        particle order first (on the device)."""
         loose = self._loose
-        return {"position": loose(self._a.x), "velocity": loose(self._a.v),
-                "orientation": loose(self._a.q), "radius": loose(self._radius)}
+        arrays = (loose(self._a.x), loose(self._a.v), loose(self._a.q), loose(self._radius))
+        if self._cell_order is not None and self._cell_order.slot_of_id is not None:
+            return self._cell_order.in_particle_order(*arrays)
+        return dict(zip(("position", "velocity", "orientation", "radius"), arrays))
 
     def _loose(self, a: wp.array) -> wp.array:
         """The loose particles' part of a per-particle array (the bodies' spheres follow them)."""
@@ -799,13 +865,13 @@ class World:
         return a[:n]
 
     def positions(self) -> np.ndarray:
-        return self._a.x.numpy()[: self.count]
+        return self._in_particle_order(self._a.x.numpy()[: self.count])
 
     def velocities(self) -> np.ndarray:
-        return self._a.v.numpy()[: self.count]
+        return self._in_particle_order(self._a.v.numpy()[: self.count])
 
     def orientations(self) -> np.ndarray:
-        return self._a.q.numpy()[: self.count]
+        return self._in_particle_order(self._a.q.numpy()[: self.count])
 
     # ---- rigid bodies -------------------------------------------------------------------------
     @property

@@ -1,0 +1,131 @@
+"""Particle state kept in the grid's cell order, so a step's reads are coalesced.
+
+The step gathers every neighbour's state. In scene order (or once a flow has mixed the grains)
+the 32 threads of a warp read 32 scattered places, each costing a whole memory sector (on an
+H100 86% of the step's sectors were such excess). Permuting the loose particles' state into the
+order of the sorted hash grid puts neighbours next to each other in memory: thread i handles the
+particle in slot i, its own reads are contiguous with its warp's, and its neighbours' are nearby.
+
+``ids[slot]`` names the particle each slot holds; the World answers every question in particle
+order through it, so the permutation never shows outside. The bodies' spheres stay where they are
+(after the loose particles): the body passes address them by index.
+"""
+import functools
+
+import numpy as np
+import warp as wp
+
+from .kernel_args import scalar_type
+
+
+@functools.lru_cache(maxsize=None)
+def make_order_kernels(precision: str):
+    scalar = scalar_type(precision)
+    vec3 = wp.types.vector(3, scalar)
+    quat = wp.types.quaternion(scalar)
+
+    @wp.kernel(module="unique")
+    def rank_in_grid(grid: wp.uint64, count: int, rank: wp.array(dtype=wp.int32),
+                     slot: wp.array(dtype=wp.int32)):
+        tid = wp.tid()
+        i = wp.hash_grid_point_id(grid, tid)
+        if i < count:  # a loose particle: its place in cell order (the spheres keep theirs)
+            rank[i] = tid
+            slot[i] = i
+
+    @wp.kernel(module="unique")
+    def gather_state(order: wp.array(dtype=wp.int32), count: int,
+                     x: wp.array(dtype=vec3), v: wp.array(dtype=vec3), w: wp.array(dtype=vec3),
+                     q: wp.array(dtype=quat), nc: wp.array(dtype=wp.int32),
+                     x_out: wp.array(dtype=vec3), v_out: wp.array(dtype=vec3),
+                     w_out: wp.array(dtype=vec3), q_out: wp.array(dtype=quat),
+                     nc_out: wp.array(dtype=wp.int32)):
+        s = wp.tid()
+        o = s
+        if s < count:
+            o = order[s]
+        x_out[s] = x[o]
+        v_out[s] = v[o]
+        w_out[s] = w[o]
+        q_out[s] = q[o]
+        nc_out[s] = nc[o]
+
+    @wp.kernel(module="unique")
+    def gather_scalars(order: wp.array(dtype=wp.int32), count: int, src: wp.array(dtype=scalar),
+                       dst: wp.array(dtype=scalar)):
+        s = wp.tid()
+        o = s
+        if s < count:
+            o = order[s]
+        dst[s] = src[o]
+
+    @wp.kernel(module="unique")
+    def gather_ids(order: wp.array(dtype=wp.int32), ids: wp.array(dtype=wp.int32),
+                   ids_out: wp.array(dtype=wp.int32)):
+        s = wp.tid()
+        ids_out[s] = ids[order[s]]
+
+    @wp.kernel(module="unique")
+    def to_particle_order(ids: wp.array(dtype=wp.int32), x: wp.array(dtype=vec3),
+                          v: wp.array(dtype=vec3), q: wp.array(dtype=quat),
+                          r: wp.array(dtype=scalar), x_out: wp.array(dtype=vec3),
+                          v_out: wp.array(dtype=vec3), q_out: wp.array(dtype=quat),
+                          r_out: wp.array(dtype=scalar)):
+        s = wp.tid()
+        k = ids[s]
+        x_out[k] = x[s]
+        v_out[k] = v[s]
+        q_out[k] = q[s]
+        r_out[k] = r[s]
+
+    return rank_in_grid, gather_state, gather_scalars, gather_ids, to_particle_order
+
+
+class CellOrder:
+    """The permutation of the loose particles and what applies it (see the module docstring)."""
+
+    def __init__(self, count: int, total: int, precision: str, device):
+        self.count, self.total = int(count), int(total)
+        self.precision, self.device = precision, device
+        (self._rank, self._gather_state, self._gather_scalars, self._gather_ids,
+         self._to_particle_order) = make_order_kernels(precision)
+        self._keys = wp.zeros(2 * self.count, dtype=wp.int32, device=device)
+        self._order = wp.zeros(2 * self.count, dtype=wp.int32, device=device)
+        self.ids = wp.array(np.arange(self.count, dtype=np.int32), device=device)
+        self._ids_next = wp.zeros_like(self.ids)
+        self._scratch = wp.zeros(max(self.total, 1), dtype=scalar_type(precision), device=device)
+        self.slot_of_id = None  # host: slot_of_id[k] is where particle k is; None: in order
+        self._out = None
+
+    def reset(self):
+        self.ids.assign(np.arange(self.count, dtype=np.int32))
+        self.slot_of_id = None
+
+    def apply(self, grid, src, dst, scalars: list):
+        """Permute state ``src`` into ``dst`` in the cell order of ``grid`` (built from src.x),
+        and each per-particle array of ``scalars`` in place."""
+        n, dev = self.count, self.device
+        wp.launch(self._rank, dim=self.total, inputs=[grid.id, n, self._keys, self._order], device=dev)
+        wp.utils.radix_sort_pairs(self._keys, self._order, n)
+        wp.launch(self._gather_state, dim=self.total, inputs=[
+            self._order, n, src.x, src.v, src.w, src.q, src.ncontact,
+            dst.x, dst.v, dst.w, dst.q, dst.ncontact], device=dev)
+        for a in scalars:
+            wp.launch(self._gather_scalars, dim=self.total, inputs=[self._order, n, a, self._scratch],
+                      device=dev)
+            wp.copy(a, self._scratch, count=self.total)
+        wp.launch(self._gather_ids, dim=n, inputs=[self._order, self.ids, self._ids_next], device=dev)
+        self.ids, self._ids_next = self._ids_next, self.ids
+        ids = self.ids.numpy()
+        inverse = np.empty(n, dtype=np.int64)
+        inverse[ids] = np.arange(n)
+        self.slot_of_id = inverse
+
+    def in_particle_order(self, x, v, q, r) -> dict:
+        """The loose particles' position, velocity, orientation and radius in particle order
+        (copies on the device, valid until the next call)."""
+        if self._out is None:
+            self._out = [wp.empty(self.count, dtype=a.dtype, device=self.device) for a in (x, v, q, r)]
+        wp.launch(self._to_particle_order, dim=self.count,
+                  inputs=[self.ids, x, v, q, r, *self._out], device=self.device)
+        return dict(zip(("position", "velocity", "orientation", "radius"), self._out))
