@@ -94,12 +94,26 @@ class CellOrder:
         self.ids = wp.array(np.arange(self.count, dtype=np.int32), device=device)
         self._ids_next = wp.zeros_like(self.ids)
         self._scratch = wp.zeros(max(self.total, 1), dtype=scalar_type(precision), device=device)
-        self.slot_of_id = None  # host: slot_of_id[k] is where particle k is; None: in order
+        self.permuted = False  # False: slot k holds particle k
+        self._slot_of_id = None  # host copy of the inverse, made when first asked for
         self._out = None
 
     def reset(self):
         self.ids.assign(np.arange(self.count, dtype=np.int32))
-        self.slot_of_id = None
+        self.permuted = False
+        self._slot_of_id = None
+
+    @property
+    def slot_of_id(self):
+        """Host: slot_of_id[k] is the slot particle k is in; None while in particle order. Read
+        from the device when first asked for after a permutation (the step never needs it)."""
+        if not self.permuted:
+            return None
+        if self._slot_of_id is None:
+            inverse = np.empty(self.count, dtype=np.int64)
+            inverse[self.ids.numpy()] = np.arange(self.count)
+            self._slot_of_id = inverse
+        return self._slot_of_id
 
     def apply(self, grid, src, dst, scalars: list):
         """Permute state ``src`` into ``dst`` in the cell order of ``grid`` (built from src.x),
@@ -116,10 +130,8 @@ class CellOrder:
             wp.copy(a, self._scratch, count=self.total)
         wp.launch(self._gather_ids, dim=n, inputs=[self._order, self.ids, self._ids_next], device=dev)
         self.ids, self._ids_next = self._ids_next, self.ids
-        ids = self.ids.numpy()
-        inverse = np.empty(n, dtype=np.int64)
-        inverse[ids] = np.arange(n)
-        self.slot_of_id = inverse
+        self.permuted = True
+        self._slot_of_id = None
 
     def in_particle_order(self, x, v, q, r) -> dict:
         """The loose particles' position, velocity, orientation and radius in particle order

@@ -42,7 +42,7 @@ MAX_SUBSTEPS = limits.MAX_SUBSTEPS
 CPU_PARTICLES_WARN = 1_000_000
 # Particle state is put back in cell order once the neighbour list was rebuilt this often since
 # the last time (each rebuild: some particle moved half the skin)
-REORDER_AFTER_REBUILDS = 8
+REORDER_AFTER_REBUILDS = 16
 # Recorded graphs of whole steps: the most steps one graph holds, and the graphs kept (a step
 # call of n steps replays graphs of the powers of two that sum to n)
 GRAPH_STEPS = 64
@@ -647,7 +647,7 @@ class World:
     def storage_order(self) -> np.ndarray:
         """Which loose particle each storage slot holds (the state is kept in cell order with the
         neighbour list; every other answer of the World is in particle order)."""
-        if self._cell_order is None or self._cell_order.slot_of_id is None:
+        if self._cell_order is None or not self._cell_order.permuted:
             return np.arange(self.count)
         return self._cell_order.ids.numpy().astype(np.int64)
 
@@ -658,8 +658,7 @@ class World:
 
     def _particle_id(self, i: int) -> int:
         """The particle in slot i (a body's sphere keeps its slot)."""
-        ids = self._cell_order.slot_of_id if self._cell_order is not None else None
-        if ids is None or i >= self.count:
+        if self._cell_order is None or not self._cell_order.permuted or i >= self.count:
             return int(i)
         return int(self._cell_order.ids.numpy()[i])
 
@@ -821,7 +820,7 @@ class World:
         if k > PAIR_CAPACITY:
             raise RuntimeError(f"{k} pairs exceed the test hook's capacity {PAIR_CAPACITY}")
         found = self._pairs.numpy()[:k].astype(np.int64)
-        if self._cell_order is not None and self._cell_order.slot_of_id is not None:
+        if self._cell_order is not None and self._cell_order.permuted:
             ids = np.concatenate([self._cell_order.ids.numpy(), np.arange(self.count, self._n_all)])
             found = ids[found]
         seen = {tuple(map(int, p)) for p in found}
@@ -851,7 +850,7 @@ class World:
         particle order first (on the device)."""
         loose = self._loose
         arrays = (loose(self._a.x), loose(self._a.v), loose(self._a.q), loose(self._radius))
-        if self._cell_order is not None and self._cell_order.slot_of_id is not None:
+        if self._cell_order is not None and self._cell_order.permuted:
             return self._cell_order.in_particle_order(*arrays)
         return dict(zip(("position", "velocity", "orientation", "radius"), arrays))
 
