@@ -219,15 +219,19 @@ def test_body_spheres_find_exactly_the_brute_force_contacts(grid):
                        "orientation": "random", "random": {"lower": [-0.06] * 3, "upper": [0.06] * 3}},
                       {"cylinder": {"radius": 0.03, "length": 0.06, "sphere_radius": 0.01},
                        "position": [0.02, -0.01, 0.0]}])
-    for _ in range(3):  # at load, and after moving
+    for k in range(3):  # at load, and after moving (released from their overlaps, they part)
         s, b = w.state(), w.body_spheres()
         x = np.concatenate([s["position"], b["position"]]).astype(np.float64)
         r = np.concatenate([s["radius"], b["radius"]])
         body = np.concatenate([np.full(w.count, -1), b["body"]])
         expected, same_body = brute_force_pairs(x, r, body)
         assert same_body > 0  # the lattice's own spheres overlap: the exclusion is exercised
-        assert any(i >= w.count for i, _ in expected)  # and body spheres touch others
-        assert w.contact_pairs() == expected
+        assert any(i >= w.count for i, _ in expected) or k > 0  # body spheres touch others at load
+        found = w.contact_pairs()
+        if w.stats()["dropped_particles"]:
+            assert grid == "slots" and k > 0  # a grain flew out of its fixed domain: dropped by design
+            break
+        assert found == expected
         w.step(20)
 
 

@@ -556,7 +556,8 @@ def make_step_kernel(var: Variant, max_registers: int | None = MAX_REGISTERS):
                 wp.atomic_add(bod.force, bi, f)
                 wp.atomic_add(bod.torque, bi, wp.cross(xi - bod.x[bi], f) + tau)
                 if count > 0:
-                    wp.atomic_add(bod.touching, bi, 1)  # spheres in contact: their friction share                ncontact_out[i] = count | (released * RELEASE_BIT)
+                    wp.atomic_add(bod.touching, bi, 1)  # spheres in contact: their friction share
+                ncontact_out[i] = count | (released * RELEASE_BIT)
                 penetration[i] = pen
                 return
 

@@ -25,8 +25,8 @@ from .rigid_bodies import RigidBodies
 from .scene import Scene, SceneError, load_scene
 from .scene_colliders import ColliderSpec
 from .step_kernels import (BLOCK_DIM, COUNT_MASK, FAULT_NON_FINITE, INT_MAX, MAX_REGISTERS,
-                           RELEASE_BIT, TRAVEL_SLOTS, Variant, make_status_kernel, make_step_kernel, scalar_type,
-                           tick_clock)
+                           RELEASE_BIT, TRAVEL_SLOTS, Variant, make_status_kernel, make_step_kernel,
+                           scalar_type, tick_clock)
 
 log = logging.getLogger("impetus_ros.physics")
 
@@ -97,9 +97,9 @@ class _State:
 
 @dataclass(frozen=True)
 class LaunchSettings:
-    """How the step is launched; the physics is the same in every setting (bit for bit).
+    """How the step is launched.
 
-    graphs: record each step call's launches once as a graph (CUDA graph; Warp's CPU capture)
+    graphs, max_registers and block_dim leave the physics bit for bit as it is. graphs: record each step call's launches once as a graph (CUDA graph; Warp's CPU capture)
     and replay it, instead of one Python launch per kernel. max_registers and block_dim: the
     step kernel's register cap and threads a block on CUDA (see step_kernels.MAX_REGISTERS).
     neighbour_list: a sorted grid's contacts come from a neighbour list with a skin
@@ -214,6 +214,7 @@ class World:
         self._pair_count = wp.zeros(1, dtype=wp.int32, device=dev)
         self._dummy_i32 = wp.zeros(1, dtype=wp.int32, device=dev)
         self._dummy_vec3 = wp.zeros(1, dtype=self.vec3, device=dev)
+        self._bod = None  # the step's BodyArgs, made at the first launch (_body_args)
         self._launches = {}  # recorded step launches, per (variant, source, destination buffer)
         self._clock = wp.zeros(1, dtype=wp.int32, device=dev)  # steps done, counted on the device
         self._graphs = {}  # recorded graphs of steps (see _replay), oldest first
@@ -771,7 +772,7 @@ class World:
 
     def _body_args(self):
         """The step's BodyArgs (made once: its arrays are fixed)."""
-        if getattr(self, "_bod", None) is None:
+        if self._bod is None:
             structs = arg_structs(self.precision)
             self._bod = (self.bodies.kernel_args(structs.bodies) if self.bodies is not None else fill(
                 structs.bodies, first_sphere=self.count, sphere_body=self._dummy_i32,
