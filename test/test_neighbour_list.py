@@ -95,3 +95,19 @@ def test_the_list_steps_the_same_physics_as_the_walk():
     np.testing.assert_allclose(a.positions(), b.positions(), atol=1e-9)
     assert a.stats()["contacts"] == b.stats()["contacts"]
     assert a.stats()["kinetic_energy"] == pytest.approx(b.stats()["kinetic_energy"], rel=1e-6)
+
+
+@pytest.mark.parametrize("launch", [LIST, WALK], ids=["list", "walk"])
+def test_a_float64_world_far_from_the_origin_loses_no_contact(launch):
+    # 9 km out a float32 copy of the positions rounds by ~1 mm, more than the query's margin:
+    # the grid holds the world's own float64 points
+    rng = np.random.default_rng(6)
+    pos = 9000.0 + rng.uniform(-0.12, 0.12, (1500, 3))
+    vel = rng.normal(0.0, 0.3, (1500, 3))
+    w = World.from_scene({"world": {"device": "cpu", "dt": 2e-4, "precision": "float64", "gravity": [0, 0, 0]},
+                          "material": {"restitution": 0.9, "friction": 0.0, "stiffness": 3e3},
+                          "particles": [{"position": p.tolist(), "radius": R, "velocity": v.tolist()}
+                                        for p, v in zip(pos, vel)]}, launch=launch)
+    for _ in range(14):
+        w.step(3)
+        assert w.contact_pairs() == brute_force_pairs(w.positions(), w.radius)

@@ -12,7 +12,7 @@ import math
 import numpy as np
 import warp as wp
 
-from .step_kernels import make_cast_kernel, make_slots_build_kernel, scalar_type
+from .step_kernels import make_slots_build_kernel, scalar_type
 
 
 def hash_dim_for(count: int) -> int:
@@ -31,19 +31,13 @@ class SortedGrid:
         self.cell_size = float(cell_size)
         self.precision = precision
         self.device = device
-        self.grid = wp.HashGrid(hash_dim, hash_dim, hash_dim, device=device)
-        # HashGrid stores float32 points: float64 worlds keep a float32 copy for the build only;
-        # the contact test itself is done in the world's precision.
-        self.points32 = (wp.empty(count, dtype=wp.vec3, device=device)
-                         if precision == "float64" else None)
+        # Points of the world's precision: a float32 copy of a float64 world far from the origin
+        # rounds by more than a query's margin (1 mm at 9 km) and loses contacts.
+        self.grid = wp.HashGrid(hash_dim, hash_dim, hash_dim, device=device,
+                                dtype=scalar_type(precision))
 
     def build(self, x: wp.array):
-        pts = x
-        if self.points32 is not None:
-            wp.launch(make_cast_kernel(self.precision), dim=len(x), inputs=[x, self.points32],
-                      device=self.device)
-            pts = self.points32
-        self.grid.build(pts, self.cell_size)
+        self.grid.build(x, self.cell_size)
 
     @property
     def id(self):

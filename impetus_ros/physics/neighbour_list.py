@@ -65,9 +65,8 @@ def make_list_kernels(precision: str, bodies: bool):
         if wp.static(BODIES):
             if i >= bod.first_sphere:
                 bi = bod.sphere_body[i - bod.first_sphere]
-        qp = wp.vec3(float(xi[0]), float(xi[1]), float(xi[2]))
         n = int(0)
-        for j in wp.hash_grid_query(grid, qp, float(ri + r_max + skin) * 1.0001):
+        for j in wp.hash_grid_query(grid, xi, (ri + r_max + skin) * scalar(1.0001)):
             if j != i:
                 same = False
                 if wp.static(BODIES):
@@ -120,5 +119,5 @@ class NeighbourList:
         return fill(struct_type, count=self.count, items=self.items, capacity=self.capacity)
 
     def rebuilds(self) -> int:
-        """Times the list was rebuilt since the world was made."""
+        """Times the list was rebuilt since the world was made or reset."""
         return int(self.builds.numpy()[0])

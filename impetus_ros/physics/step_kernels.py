@@ -455,8 +455,8 @@ def make_step_kernel(var: Variant, max_registers: int | None = MAX_REGISTERS):
                                 gravity, dt, v_cap, v_rest, bounce, friction, mu_i, pairs,
                                 pair_count, f, tau, pen, count, flags)
                 else:
-                    qp = wp.vec3(float(xi[0]), float(xi[1]), float(xi[2]))
-                    query = wp.hash_grid_query(grid, qp, float(ri + r_max) * 1.0001)
+                    # the grid holds points of the world's precision (grids.py)
+                    query = wp.hash_grid_query(grid, xi, (ri + r_max) * scalar(1.0001))
                     for j in query:
                         if j != i and not same_body(j, bi, bod):
                             f, tau, pen, count, flags = add_neighbour(
@@ -652,20 +652,6 @@ def make_status_kernel(precision: str):
         out[5] = wp.float64(builds[0])
 
     return gather_status
-
-
-@functools.lru_cache(maxsize=None)
-def make_cast_kernel(precision: str):
-    """float64 positions -> float32 copy for Warp's HashGrid, which stores float32 points."""
-    vec3 = wp.types.vector(3, scalar_type(precision))
-
-    @wp.kernel(module="unique")
-    def cast(src: wp.array(dtype=vec3), dst: wp.array(dtype=wp.vec3)):
-        i = wp.tid()
-        p = src[i]
-        dst[i] = wp.vec3(float(p[0]), float(p[1]), float(p[2]))
-
-    return cast
 
 
 @functools.lru_cache(maxsize=None)

@@ -462,6 +462,8 @@ class World:
                 array.assign(values)
             self._reorder_due = True
             self._builds_at_reorder = 0
+        if self._neighbours is not None:
+            self._neighbours.builds.zero_()
         loose(self._a.x).assign(s.position.astype(np_dtype))
         loose(self._a.v).assign(s.velocity.astype(np_dtype))
         loose(self._a.w).assign(s.angular_velocity.astype(np_dtype))
@@ -610,7 +612,8 @@ class World:
         else:  # plain launches (the first call of a variant also loads its kernels)
             for _ in range(int(n)):
                 self._one_step(var, moving)
-            self._loaded.add((var, moving))
+            if n:
+                self._loaded.add((var, moving))
         for _ in range(int(n) * self.substeps):
             self.time += self.dt_sub
         self.colliders.advance_host(int(n) * self.substeps * self.dt_sub)
@@ -815,6 +818,7 @@ class World:
         self._pair_count.zero_()
         scratch = _State(self._n_all, self.precision, self.device)
         self._launch(self.variant(record_pairs=True), self._a, scratch, self.dt_sub, cache=False)
+        self._a.stale.zero_()  # the list (if any) is now built for these positions
         if self.bodies is not None:
             self.bodies.clear_loads()
         k = int(self._pair_count.numpy()[0])
