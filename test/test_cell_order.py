@@ -38,6 +38,8 @@ def test_particles_keep_their_identity_in_cell_order():
     np.testing.assert_array_equal(arrays["position"].numpy(), w.positions())
     np.testing.assert_array_equal(arrays["velocity"].numpy(), w.velocities())
     np.testing.assert_array_equal(arrays["radius"].numpy(), w.state()["radius"].astype(np.float32))
+    w.step(3)  # a new state: gathered again
+    np.testing.assert_array_equal(w.device_arrays()["position"].numpy(), w.positions())
     w.reset()
     np.testing.assert_array_equal(w.positions(), x0.astype(np.float32))
 

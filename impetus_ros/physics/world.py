@@ -215,6 +215,8 @@ class World:
         self._dummy_i32 = wp.zeros(1, dtype=wp.int32, device=dev)
         self._dummy_vec3 = wp.zeros(1, dtype=self.vec3, device=dev)
         self._bod = None  # the step's BodyArgs, made at the first launch (_body_args)
+        self._state_version = 0  # counts the changes of the state (steps, resets)
+        self._gathered = None  # (state version, device_arrays in particle order)
         self._launches = {}  # recorded step launches, per (variant, source, destination buffer)
         self._clock = wp.zeros(1, dtype=wp.int32, device=dev)  # steps done, counted on the device
         self._graphs = {}  # recorded graphs of steps (see _replay), oldest first
@@ -456,6 +458,7 @@ class World:
     def reset(self):
         """Back to the scene's initial state; ``time`` restarts at 0."""
         s, np_dtype, loose = self.scene, self._np, self._loose
+        self._state_version += 1
         if self._cell_order is not None:  # back to scene order, then sorted at the first step
             self._cell_order.reset()
             for array, values in self._constants:
@@ -618,6 +621,7 @@ class World:
             self.time += self.dt_sub
         self.colliders.advance_host(int(n) * self.substeps * self.dt_sub)
         self.steps += int(n)
+        self._state_version += 1
         self._read_status()
         self._check_finite()
 
@@ -856,7 +860,10 @@ class World:
         loose = self._loose
         arrays = (loose(self._a.x), loose(self._a.v), loose(self._a.q), loose(self._radius))
         if self._cell_order is not None and self._cell_order.permuted:
-            return self._cell_order.in_particle_order(*arrays)
+            # gathered once per state: the node's outputs each ask for them
+            if self._gathered is None or self._gathered[0] != self._state_version:
+                self._gathered = (self._state_version, self._cell_order.in_particle_order(*arrays))
+            return dict(self._gathered[1])
         return dict(zip(("position", "velocity", "orientation", "radius"), arrays))
 
     def _loose(self, a: wp.array) -> wp.array:
