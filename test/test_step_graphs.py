@@ -1,12 +1,12 @@
 """Steps replayed from recorded graphs are the plain launches' steps, bit for bit, whatever
 changes between calls: collider poses, body velocities, materials, gravity, the step count."""
+from dataclasses import replace
+
 import numpy as np
 import pytest
 
-from impetus_ros.physics import World
+from impetus_ros.physics import World, load_scene
 from impetus_ros.physics.world import LaunchSettings, RunawayStateError
-
-from test_impacts_and_release import free_fall
 
 R = 0.01
 
@@ -26,10 +26,10 @@ def busy_scene() -> dict:
 
 
 def drive(world: World) -> list:
-    """Step calls of many lengths (graphs of both buffer parities) with changes in between;
-    returns what the world reports after each call."""
+    """Step calls of many lengths (graphs of both buffer parities, recorded at a chunk's third
+    run) with changes in between; returns what the world reports after each call."""
     out = []
-    for k, n in enumerate((1, 3, 2, 5, 1, 7, 4, 3)):
+    for k, n in enumerate((1, 3, 2, 5, 3, 7, 3, 3, 5, 3, 5, 5, 3)):
         world.set_collider_pose("paddle", [-0.08 + 0.01 * k, 0.0, 0.02], velocity=[0.5, 0.0, 0.0],
                                 angular_velocity=[0.0, 0.0, 1.0])
         if k == 3:
@@ -65,16 +65,23 @@ def test_graph_replay_is_the_plain_launches_bit_for_bit(neighbour_list):
         assert a[4:] == b[4:]
 
 
+def near_runaway() -> World:
+    """Particle 1 just under the runaway speed, gaining 10 m/s a step: it passes 1e5 m/s at step
+    10. Its speed barely changes, so the speed-based substeps do not (they are part of a graph)."""
+    base = load_scene({"world": {"device": "cpu", "dt": 0.01, "gravity": [0, 0, -1000.0]},
+                       "particles": [{"position": [0, 0, 0], "radius": 1000.0, "mass": 1.0},
+                                     {"position": [5000.0, 0, 0], "radius": 1000.0, "mass": 1.0}],
+                       "collisions": {"particles": False}})
+    return World(replace(base, velocity=np.array([[0.0, 0.0, 0.0], [0.0, 0.0, -99_900.0]])))
+
+
 def test_a_fault_inside_a_replayed_graph_names_its_step():
-    # particle 1 passes the runaway speed at step 3: inside the second call, which is a graph
-    world = World(free_fall([0.0, -7.0e4 + 1.0], -1.0e5))
-    world.step(1)
-    world.step(1)
-    with pytest.raises(RunawayStateError, match=r"at step 3 \(particle 1,"):
-        world.step(20)
-    assert world.recorded_graphs > 0
-    world.reset()
-    world.step(1)
-    world.step(1)
-    with pytest.raises(RunawayStateError, match=r"at step 3 \(particle 1,"):  # the same after reset
-        world.step(20)
+    world = near_runaway()
+    for _ in range(2):  # and the same again after a reset
+        world.step(1)
+        for _ in range(4):  # steps 1-8; the chunk of 2 steps is recorded at its third run
+            world.step(2)
+        assert world.recorded_graphs > 0
+        with pytest.raises(RunawayStateError, match=r"at step 10 \(particle 1,"):
+            world.step(2)  # steps 9-10: a replay
+        world.reset()

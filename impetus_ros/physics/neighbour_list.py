@@ -101,19 +101,28 @@ class NeighbourList:
         self.count = wp.zeros(count, dtype=wp.int32, device=device)
         self.items = wp.zeros(count * self.capacity, dtype=wp.int32, device=device)
         self.builds = wp.zeros(1, dtype=wp.int32, device=device)
+        self._launches = {}  # recorded launches per (positions, flag, next flag) arrays
 
     def refresh(self, grid_id, x: wp.array, radius: wp.array, r_max: float, stale: wp.array,
-                stale_next: wp.array, body_args):
+                stale_next: wp.array, body_args, cache: bool = True):
         """Flag and, where flagged, rebuild (see the module docstring). ``stale``: the flag of the
-        buffer ``x`` is in; ``stale_next``: that of the buffer the step writes."""
-        flag_moved, refresh = make_list_kernels(self.precision, self.bodies)
-        n = len(x)
-        wp.launch(flag_moved, dim=n, inputs=[x, self.x_built, self._half_skin, stale],
-                  device=self.device)
-        wp.launch(refresh, dim=n, inputs=[grid_id, x, radius, scalar_type(self.precision)(r_max),
-                                          self._skin, stale, stale_next, body_args, self.capacity,
-                                          self.x_built, self.count, self.items, self.builds],
-                  device=self.device)
+        buffer ``x`` is in; ``stale_next``: that of the buffer the step writes. ``cache``: keep the
+        recorded launches (for the world's own buffers, not a one-off one)."""
+        key = (id(x), id(stale), id(stale_next))
+        cmds = self._launches.get(key) if cache else None
+        if cmds is None:  # recorded once per buffer pair: replaying skips packing the arguments
+            flag_moved, refresh = make_list_kernels(self.precision, self.bodies)
+            n = len(x)
+            cmds = (wp.launch(flag_moved, dim=n, inputs=[x, self.x_built, self._half_skin, stale],
+                              device=self.device, record_cmd=True),
+                    wp.launch(refresh, dim=n, inputs=[
+                        grid_id, x, radius, scalar_type(self.precision)(r_max), self._skin, stale,
+                        stale_next, body_args, self.capacity, self.x_built, self.count, self.items,
+                        self.builds], device=self.device, record_cmd=True))
+            if cache:
+                self._launches[key] = cmds
+        for cmd in cmds:
+            cmd.launch()
 
     def kernel_args(self, struct_type):
         return fill(struct_type, count=self.count, items=self.items, capacity=self.capacity)

@@ -47,6 +47,9 @@ REORDER_AFTER_REBUILDS = 16
 # call of n steps replays graphs of the powers of two that sum to n)
 GRAPH_STEPS = 64
 GRAPH_CACHE = 32
+# A chunk of steps is recorded once it has run this often with the same settings: recording costs
+# ~10x a plain run (on the CPU), so a chunk size a call uses only once is not worth it
+RECORD_AFTER = 2
 RADIUS_RATIO_WARN = 20.0
 MASS_RATIO_WARN = 1.0e4
 
@@ -220,6 +223,7 @@ class World:
         self._launches = {}  # recorded step launches, per (variant, source, destination buffer)
         self._clock = wp.zeros(1, dtype=wp.int32, device=dev)  # steps done, counted on the device
         self._graphs = {}  # recorded graphs of steps (see _replay), oldest first
+        self._runs = {}  # how often each chunk of steps ran before it was recorded
         self._loaded = set()  # (variant, moving) run once without a graph: its kernels are loaded
         self._dt = scene.dt
         self.base_substeps = self._choose_substeps(scene.substeps, scene.dt)
@@ -606,21 +610,22 @@ class World:
         self.colliders.upload()
         var = self.variant()
         moving = self.colliders.moving
-        if self.launch.graphs and (var, moving) in self._loaded:
-            done = 0
-            while done < n:
-                chunk = min(GRAPH_STEPS, 1 << (int(n) - done).bit_length() - 1)
-                self._replay(var, moving, chunk)
-                done += chunk
-        else:  # plain launches (the first call of a variant also loads its kernels)
-            for _ in range(int(n)):
+        n, done = int(n), 0
+        if not (self.launch.graphs and (var, moving) in self._loaded):
+            # plain launches; with graphs only the first step of a variant (it loads the kernels)
+            done = min(n, 1) if self.launch.graphs else n
+            for _ in range(done):
                 self._one_step(var, moving)
-            if n:
+            if done:
                 self._loaded.add((var, moving))
-        for _ in range(int(n) * self.substeps):
+        while done < n:
+            chunk = min(GRAPH_STEPS, 1 << (n - done).bit_length() - 1)
+            self._replay(var, moving, chunk)
+            done += chunk
+        for _ in range(n * self.substeps):
             self.time += self.dt_sub
-        self.colliders.advance_host(int(n) * self.substeps * self.dt_sub)
-        self.steps += int(n)
+        self.colliders.advance_host(n * self.substeps * self.dt_sub)
+        self.steps += n
         self._state_version += 1
         self._read_status()
         self._check_finite()
@@ -677,12 +682,19 @@ class World:
         wp.launch(tick_clock, dim=1, inputs=[self._clock], device=self.device)
 
     def _replay(self, var: Variant, moving: bool, steps: int):
-        """``steps`` steps from a recorded graph: recorded at the first call with these settings
-        (recording runs nothing), then launched. Everything a step reads that may change between
+        """``steps`` steps from a recorded graph: run plainly the first RECORD_AFTER times, then
+        recorded (recording runs nothing) and launched. Everything a step reads that may change between
         calls (collider poses, the bounce tables, body states) lives in device arrays the graph
         reads; the kernels' scalar arguments are part of the key."""
         key = (var, moving, steps, self.substeps, id(self._a), self._scalars_key())
         graph = self._graphs.pop(key, None)
+        if graph is None and self._runs.get(key, 0) < RECORD_AFTER:
+            self._runs[key] = self._runs.get(key, 0) + 1
+            if len(self._runs) > 16 * GRAPH_CACHE:
+                self._runs.clear()
+            for _ in range(steps):
+                self._one_step(var, moving)
+            return
         if graph is None:
             with wp.ScopedCapture(device=self.device, force_module_load=False) as capture:
                 for _ in range(steps):
@@ -727,7 +739,7 @@ class World:
             self._grid.build(src.x)
         if self._neighbours is not None:
             self._neighbours.refresh(self._grid.id, src.x, self._radius, self.r_max, src.stale,
-                                     dst.stale, self._body_args())
+                                     dst.stale, self._body_args(), cache=cache)
         varying = self._varying_args(dt)
         key = (var, id(src), id(dst))
         cmd = self._launches.get(key) if cache else None
