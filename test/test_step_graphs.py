@@ -72,7 +72,8 @@ def near_runaway() -> World:
                        "particles": [{"position": [0, 0, 0], "radius": 1000.0, "mass": 1.0},
                                      {"position": [5000.0, 0, 0], "radius": 1000.0, "mass": 1.0}],
                        "collisions": {"particles": False}})
-    return World(replace(base, velocity=np.array([[0.0, 0.0, 0.0], [0.0, 0.0, -99_900.0]])))
+    return World(replace(base, velocity=np.array([[0.0, 0.0, 0.0], [0.0, 0.0, -99_900.0]])),
+                 launch=LaunchSettings(graphs=True))  # (the CPU's default is plain launches)
 
 
 def test_a_fault_inside_a_replayed_graph_names_its_step():

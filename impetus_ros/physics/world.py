@@ -102,14 +102,16 @@ class _State:
 class LaunchSettings:
     """How the step is launched.
 
-    graphs, max_registers and block_dim leave the physics bit for bit as it is. graphs: record each step call's launches once as a graph (CUDA graph; Warp's CPU capture)
-    and replay it, instead of one Python launch per kernel. max_registers and block_dim: the
-    step kernel's register cap and threads a block on CUDA (see step_kernels.MAX_REGISTERS).
-    neighbour_list: a sorted grid's contacts come from a neighbour list with a skin
+    graphs, max_registers and block_dim leave the physics bit for bit as it is. graphs: record
+    each step call's launches once as a graph (CUDA graph; Warp's CPU capture) and replay it,
+    instead of one Python launch per kernel; None: on CUDA only (on the CPU recording costs ~10x
+    a plain run and replaying gains little but for the tiniest scenes). max_registers and
+    block_dim: the step kernel's register cap and threads a block on CUDA (see
+    step_kernels.MAX_REGISTERS). neighbour_list: a sorted grid's contacts come from a neighbour list with a skin
     (neighbour_list.py) instead of each step's walk of 27 cells, and the particles' state is kept
     in cell order (cell_order.py): the same contacts, summed in another order (so not bit for
     bit)."""
-    graphs: bool = True
+    graphs: bool | None = None
     max_registers: int | None = MAX_REGISTERS
     block_dim: int = BLOCK_DIM
     neighbour_list: bool = True
@@ -127,6 +129,8 @@ class World:
         self.launch = launch or LaunchSettings()
         self.scene = scene
         self.device = resolve_device(device or scene.device)
+        self._use_graphs = (self.launch.graphs if self.launch.graphs is not None
+                            else self.device.startswith("cuda"))
         self.precision = scene.precision
         self.scalar = scalar_type(self.precision)
         self.vec3 = wp.types.vector(3, self.scalar)
@@ -611,9 +615,9 @@ class World:
         var = self.variant()
         moving = self.colliders.moving
         n, done = int(n), 0
-        if not (self.launch.graphs and (var, moving) in self._loaded):
+        if not (self._use_graphs and (var, moving) in self._loaded):
             # plain launches; with graphs only the first step of a variant (it loads the kernels)
-            done = min(n, 1) if self.launch.graphs else n
+            done = min(n, 1) if self._use_graphs else n
             for _ in range(done):
                 self._one_step(var, moving)
             if done:
