@@ -21,7 +21,7 @@ import functools
 import warp as wp
 
 from .limits import RUNAWAY_SPEED
-from .step_kernels import FAULT_NON_FINITE, FAULT_RUNAWAY, TRAVEL_SLOTS, scalar_type
+from .step_kernels import FAULT_NON_FINITE, FAULT_RUNAWAY, scalar_type
 
 
 @functools.lru_cache(maxsize=None)
@@ -105,7 +105,7 @@ def make_body_kernels(precision: str):
         momentum[b] = lw
         q_scene[b] = q_new * axes_inv[b]  # the scene's body frame, for output
         # the fastest sphere centre's step length: what the speed-based substeps follow
-        wp.atomic_max(travel, b % TRAVEL_SLOTS, (wp.length(v_new) + wp.length(w_new) * reach[b]) * dt)
+        wp.atomic_max(travel, 0, (wp.length(v_new) + wp.length(w_new) * reach[b]) * dt)
 
     @wp.kernel(module="unique")
     def place_body_spheres(

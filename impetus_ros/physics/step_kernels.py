@@ -38,10 +38,6 @@ HELD = wp.constant(2)
 # collider shapes (colliders.py): the kind codes and the names of the passes
 COLLIDER_KINDS = ("sphere", "box", "capsule", "cylinder", "mesh")
 SPHERE_KIND, BOX_KIND, CAPSULE_KIND, CYLINDER_KIND, MESH_KIND = (wp.constant(i) for i in range(5))
-# The fastest particle's step length is a max over every particle: gathered with atomics into
-# this many slots (thread i into slot i % TRAVEL_SLOTS), not one. A million threads' atomics on
-# one address queue up at it one at a time; the status kernel takes the max of the slots.
-TRAVEL_SLOTS = wp.constant(1024)
 # bad[2] says what went wrong first: a runaway speed, or non-finite state
 FAULT_RUNAWAY = wp.constant(1)
 FAULT_NON_FINITE = wp.constant(2)
@@ -618,7 +614,7 @@ def make_step_kernel(var: Variant, max_registers: int | None = MAX_REGISTERS):
         q_out[i] = q_new
         ncontact_out[i] = count | (released * RELEASE_BIT)  # one int: a neighbour reads both
         penetration[i] = pen
-        wp.atomic_max(travel, tid % TRAVEL_SLOTS, wp.length(v_new) * dt)  # fastest particle's step length
+        wp.atomic_max(travel, 0, wp.length(v_new) * dt)  # fastest particle's step length
 
     return step
 
@@ -644,10 +640,7 @@ def make_status_kernel(precision: str):
         out[0] = wp.float64(bad[0])
         out[1] = wp.float64(bad[1])
         out[2] = wp.float64(bad[2])
-        fastest = travel[0]
-        for s in range(1, TRAVEL_SLOTS):
-            fastest = wp.max(fastest, travel[s])
-        out[3] = wp.float64(fastest)
+        out[3] = wp.float64(travel[0])
         out[4] = wp.float64(dropped[0])
         out[5] = wp.float64(builds[0])
 

@@ -25,8 +25,8 @@ from .rigid_bodies import RigidBodies
 from .scene import Scene, SceneError, load_scene
 from .scene_colliders import ColliderSpec
 from .step_kernels import (BLOCK_DIM, COUNT_MASK, FAULT_NON_FINITE, INT_MAX, MAX_REGISTERS,
-                           RELEASE_BIT, TRAVEL_SLOTS, Variant, make_status_kernel, make_step_kernel,
-                           scalar_type, tick_clock)
+                           RELEASE_BIT, Variant, make_status_kernel, make_step_kernel, scalar_type,
+                           tick_clock)
 
 log = logging.getLogger("impetus_ros.physics")
 
@@ -216,7 +216,7 @@ class World:
         self._bad = wp.array([INT_MAX, INT_MAX, 0], dtype=wp.int32, device=dev)  # step, particle, kind
         self._status = wp.zeros(6, dtype=wp.float64, device=dev)  # see make_status_kernel
         self._fault = (INT_MAX, INT_MAX, 0)  # the last status read: step, particle, kind
-        self._travel = wp.zeros(int(TRAVEL_SLOTS), dtype=self.scalar, device=dev)
+        self._travel = wp.zeros(1, dtype=self.scalar, device=dev)
         self._pairs = wp.zeros(1, dtype=wp.vec2i, device=dev)
         self._pair_count = wp.zeros(1, dtype=wp.int32, device=dev)
         self._dummy_i32 = wp.zeros(1, dtype=wp.int32, device=dev)
