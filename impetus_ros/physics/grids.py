@@ -29,8 +29,6 @@ class SortedGrid:
     def __init__(self, count: int, cell_size: float, precision: str, device, hash_dim: int | None = None):
         hash_dim = hash_dim or hash_dim_for(count)
         self.cell_size = float(cell_size)
-        self.precision = precision
-        self.device = device
         # Points of the world's precision: a float32 copy of a float64 world far from the origin
         # rounds by more than a query's margin (1 mm at 9 km) and loses contacts.
         self.grid = wp.HashGrid(hash_dim, hash_dim, hash_dim, device=device,

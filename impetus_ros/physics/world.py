@@ -221,7 +221,12 @@ class World:
         self._pair_count = wp.zeros(1, dtype=wp.int32, device=dev)
         self._dummy_i32 = wp.zeros(1, dtype=wp.int32, device=dev)
         self._dummy_vec3 = wp.zeros(1, dtype=self.vec3, device=dev)
-        self._bod = None  # the step's BodyArgs, made at the first launch (_body_args)
+        # the step's BodyArgs (its arrays are fixed; without bodies, dummies no sphere refers to)
+        body_structs = arg_structs(self.precision).bodies
+        self._bod = (self.bodies.kernel_args(body_structs) if self.bodies is not None else fill(
+            body_structs, first_sphere=self.count, sphere_body=self._dummy_i32,
+            x=self._dummy_vec3, force=self._dummy_vec3, torque=self._dummy_vec3,
+            touching=self._dummy_i32))
         self._state_version = 0  # counts the changes of the state (steps, resets)
         self._gathered = None  # (state version, device_arrays in particle order)
         self._launches = {}  # recorded step launches, per (variant, source, destination buffer)
@@ -743,7 +748,7 @@ class World:
             self._grid.build(src.x)
         if self._neighbours is not None:
             self._neighbours.refresh(self._grid.id, src.x, self._radius, self.r_max, src.stale,
-                                     dst.stale, self._body_args(), cache=cache)
+                                     dst.stale, self._bod, cache=cache)
         varying = self._varying_args(dt)
         key = (var, id(src), id(dst))
         cmd = self._launches.get(key) if cache else None
@@ -787,21 +792,11 @@ class World:
             "x_out": dst.x, "v_out": dst.v, "w_out": dst.w, "q_out": dst.q,
             "ncontact_out": dst.ncontact, "penetration": self._penetration, "bad": self._bad,
             "travel": self._travel, "pairs": self._pairs, "pair_count": self._pair_count,
-            "bod": self._body_args(),
+            "bod": self._bod,
             "nbr": (self._neighbours.kernel_args(structs.neighbours) if self._neighbours else fill(
                 structs.neighbours, count=self._dummy_i32, items=self._dummy_i32, capacity=0)),
             "friction": self._friction_of,
         }
-
-    def _body_args(self):
-        """The step's BodyArgs (made once: its arrays are fixed)."""
-        if self._bod is None:
-            structs = arg_structs(self.precision)
-            self._bod = (self.bodies.kernel_args(structs.bodies) if self.bodies is not None else fill(
-                structs.bodies, first_sphere=self.count, sphere_body=self._dummy_i32,
-                x=self._dummy_vec3, force=self._dummy_vec3, torque=self._dummy_vec3,
-                touching=self._dummy_i32))
-        return self._bod
 
     def _slot_args(self, struct_type):
         g = self._grid if isinstance(self._grid, SlotsGrid) else None
