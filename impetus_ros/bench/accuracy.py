@@ -33,7 +33,7 @@ import warp as wp
 
 from impetus_ros.physics import World, load_scene
 
-from .results_files import device_tag
+from .results_files import bench_device, device_tag
 
 RESULTS = Path(__file__).parent / "results"
 REPO = Path(__file__).resolve().parents[2]
@@ -252,9 +252,7 @@ def main(argv=None):
         d = json.loads(args.from_json.read_text())
         tag = device_tag(d["device"], d["card"])
         return write(d["rows"], args.out, tag, d["card"], d["device"], d["date"])
-    wp.config.quiet = True
-    wp.init()
-    device = args.device or ("cuda:0" if wp.get_cuda_device_count() else "cpu")
+    device = bench_device(args.device)
     card = wp.get_device(device).name
     only = set(args.only.split(",")) if args.only else None
     tag = device_tag(device, card)

@@ -27,7 +27,7 @@ import warp as wp
 from impetus_ros.physics import World
 from impetus_ros.physics.generators import block_positions
 
-from .results_files import time_steps, write_results
+from .results_files import bench_device, time_steps, write_results
 
 RESULTS = Path(__file__).parent / "results"
 R = 0.01
@@ -78,9 +78,7 @@ def main(argv=None):
     ap.add_argument("--steps", type=int, default=None, help="default: 1000 on CUDA, 100 on the CPU")
     ap.add_argument("--out", type=Path, default=RESULTS)
     args = ap.parse_args(argv)
-    wp.config.quiet = True
-    wp.init()
-    device = args.device or ("cuda:0" if wp.get_cuda_device_count() else "cpu")
+    device = bench_device(args.device)
     gpu = device != "cpu"
     grains = args.grains or (100_000 if gpu else 10_000)
     boxes = args.boxes or (1000 if gpu else 100)

@@ -27,7 +27,7 @@ import warp as wp
 from impetus_ros.physics import World, load_scene
 from impetus_ros.physics.generators import block_positions
 
-from .results_files import time_steps, write_results
+from .results_files import bench_device, time_steps, write_results
 
 RESULTS = Path(__file__).parent / "results"
 REPO = Path(__file__).resolve().parents[2]
@@ -93,9 +93,7 @@ def main(argv=None):
     ap.add_argument("--steps", type=int, default=None, help="default: 1000 on CUDA, 20 on the CPU")
     ap.add_argument("--out", type=Path, default=RESULTS)
     args = ap.parse_args(argv)
-    wp.config.quiet = True
-    wp.init()
-    device = args.device or ("cuda:0" if wp.get_cuda_device_count() else "cpu")
+    device = bench_device(args.device)
     gpu = device != "cpu"
     grains = args.grains
     steps = args.steps or (1000 if gpu else 20)

@@ -1,5 +1,6 @@
-"""What every benchmark does with its figures: name them by the device that made them, time
-World steps the same way, and keep the latest in results/ as JSON beside a Markdown table."""
+"""What every benchmark does with its figures: run on the device asked for (or the GPU when there
+is one), name them by the device that made them, time World steps the same way, and keep the
+latest in results/ as JSON beside a Markdown table."""
 from __future__ import annotations
 
 import json
@@ -7,6 +8,20 @@ import time
 from pathlib import Path
 
 import warp as wp
+
+
+def bench_device(name: str | None) -> str:
+    """Warp started quietly, and ``--device`` as a Warp device name by the World's own rule
+    (none given: cuda:0 when there is a GPU, else cpu); a bad name exits with the reason."""
+    from impetus_ros.physics.scene import SceneError
+    from impetus_ros.physics.world import resolve_device
+
+    wp.config.quiet = True
+    wp.init()
+    try:
+        return resolve_device(name or "auto")
+    except SceneError as exc:
+        raise SystemExit(f"--device: {str(exc).removeprefix('world.device: ')}") from None
 
 
 def device_tag(device: str, card: str) -> str:

@@ -24,7 +24,7 @@ from pathlib import Path
 import numpy as np
 
 from . import delivery
-from .results_files import device_tag
+from .results_files import bench_device, device_tag
 
 RESULTS = Path(__file__).parent / "results"
 TRANSPORTS = {"default": {},
@@ -219,9 +219,7 @@ def main(argv=None):
         os.environ.pop(k, None)
     os.environ.update(TRANSPORTS[args.transport])  # before rclpy starts Fast DDS
     import warp as wp
-    wp.config.quiet = True
-    wp.init()
-    device = args.device or ("cuda:0" if wp.get_cuda_device_count() else "cpu")
+    device = bench_device(args.device)
     card = wp.get_device(device).name
     commit = os.environ.get("IMPETUS_COMMIT") or subprocess.run(
         ["git", "rev-parse", "--short", "HEAD"], capture_output=True, text=True,

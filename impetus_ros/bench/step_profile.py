@@ -28,7 +28,7 @@ from impetus_ros.physics import World
 from impetus_ros.physics.world import PLAIN_LAUNCH, LaunchSettings
 
 from .bandwidth import copy_bandwidth, state_bytes
-from .results_files import write_results
+from .results_files import bench_device, write_results
 from .throughput import RADIUS, SUBSTEPS, lattice, scene, source_commit
 
 RESULTS = Path(__file__).parent / "results"
@@ -72,9 +72,7 @@ def main(argv=None):
     ap.add_argument("--frames", type=int, default=8)
     ap.add_argument("--out", type=Path, default=RESULTS)
     args = ap.parse_args(argv)
-    wp.config.quiet = True
-    wp.init()
-    device = args.device or ("cuda:0" if wp.get_cuda_device_count() else "cpu")
+    device = bench_device(args.device)
     cuda = device.startswith("cuda")
     card = wp.get_device(device).name
     sizes = args.sizes or ([10_000, 100_000, 1_000_000] if cuda else [4000])

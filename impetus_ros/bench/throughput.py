@@ -60,7 +60,7 @@ from impetus_ros.physics import World, load_scene
 from impetus_ros.physics.world import PLAIN_LAUNCH
 
 from .bandwidth import copy_bandwidth, state_bytes
-from .results_files import device_tag
+from .results_files import bench_device, device_tag
 
 RESULTS = Path(__file__).parent / "results"
 RADIUS = 0.01
@@ -411,9 +411,7 @@ def main(argv=None):
     if args.from_json:
         d = json.loads(args.from_json.read_text())
         return write(d["meta"], d["rows"], args.out)
-    wp.config.quiet = True
-    wp.init()
-    device = args.device or ("cuda:0" if wp.get_cuda_device_count() else "cpu")
+    device = bench_device(args.device)
     cuda = device.startswith("cuda")
     sizes = args.sizes or ([10_000, 100_000, 1_000_000, 4_000_000] if cuda else [1000, 4000, 16000])
     steps = args.steps or (2048 if cuda else 1024)
