@@ -21,6 +21,7 @@ from .contact_law import BOUNCE_TABLE_SIZE, bounce_table, critical_dt, damping_f
 from .grids import SlotsGrid, SortedGrid
 from .kernel_args import arg_structs, fill
 from .neighbour_list import SKIN_FRACTION, NeighbourList
+from .particle_sums import ParticleSums
 from .rigid_bodies import RigidBodies
 from .scene import Scene, SceneError, load_scene
 from .scene_colliders import ColliderSpec
@@ -207,6 +208,7 @@ class World:
         self._a = _State(self._n_all, self.precision, dev)
         self._b = _State(self._n_all, self.precision, dev)
         self._penetration = wp.zeros(max(self._n_all, 1), dtype=self.scalar, device=dev)
+        self._sums = ParticleSums(dev)
         self.colliders = self._make_colliders(scene)
         # the hard core's bounce tables: the scene's restitution first, then one per collider with
         # its own (fixed size: recorded launches keep this array)
@@ -972,13 +974,11 @@ class World:
 
     def stats(self) -> dict:
         """Counts and energies; ``kinetic_energy`` and ``potential_energy`` cover particles and
-        bodies (rotation included), ``body_kinetic_energy`` the bodies alone."""
-        s = self.state()
-        v = s["velocity"].astype(np.float64)
-        w = s["angular_velocity"].astype(np.float64)
-        x = s["position"].astype(np.float64)
-        inertia = 0.4 * self.mass * self.radius ** 2
-        speed = np.linalg.norm(v, axis=1) if self.count else np.zeros(0)
+        bodies (rotation included), ``body_kinetic_energy`` the bodies alone. The particle sums
+        are reduced on the device (particle_sums.py): one small copy, whatever the count."""
+        sums = self._sums.eval(self._a.x, self._a.v, self._a.w, self._inv_mass, self._inv_inertia,
+                               self._a.ncontact, self._penetration, self.gravity, self.count,
+                               self._n_all, int(COUNT_MASK))
         body_ke = body_pe = 0.0
         if self.bodies is not None:
             body_ke = sum(self.bodies.kinetic_energy())
@@ -993,12 +993,11 @@ class World:
             "device": self.device,
             "dropped_particles": self._dropped,
             "neighbour_rebuilds": self._neighbours.rebuilds() if self._neighbours else None,
-            "max_penetration": float(self._penetration.numpy()[: self._n_all].max()) if self._n_all else 0.0,
-            "contacts": int((self._a.ncontact.numpy() & int(COUNT_MASK)).sum()) if self._n_all else 0,
-            "kinetic_energy": float(0.5 * np.sum(self.mass * np.sum(v * v, axis=1))
-                                    + 0.5 * np.sum(inertia * np.sum(w * w, axis=1))) + body_ke,
-            "potential_energy": float(-np.sum(self.mass * (x @ self.gravity))) + body_pe,
-            "max_speed": float(speed.max()) if self.count else 0.0,
+            "max_penetration": sums["max_penetration"],
+            "contacts": sums["contacts"],
+            "kinetic_energy": sums["kinetic_energy"] + body_ke,
+            "potential_energy": sums["potential_energy"] + body_pe,
+            "max_speed": sums["max_speed"],
             "bodies": self.body_count,
             "body_kinetic_energy": body_ke,
         }
