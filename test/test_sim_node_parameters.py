@@ -86,8 +86,9 @@ def sim_node_process(*params, scene=SCENE):
             "-p", "device:=cpu"]
     for p in params:
         args += ["-p", p]
+    env = {k: v for k, v in os.environ.items() if k != "RMW_FASTRTPS_PUBLICATION_MODE"}
     return subprocess.Popen(args, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True,
-                            env=dict(os.environ))
+                            env=env)
 
 
 def test_startup_refusals_as_a_process_are_one_line_and_exit_2(fixed_substeps_scene):
@@ -135,6 +136,8 @@ def test_startup_values_as_a_process_reach_the_physics():
     assert float(values["dt"]) == 2.5e-4
     assert float(values["friction"]) == 0.0 and float(values["restitution"]) == 0.6
     assert [float(g) for g in values["gravity"].split()] == [0.0, 0.0, -1.62]
+    # the process chose asynchronous publishing for itself, as nobody set a mode
+    assert values["publication_mode"] == "ASYNCHRONOUS"
 
 
 # ---- runtime ------------------------------------------------------------------------------------

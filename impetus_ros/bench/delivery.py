@@ -28,9 +28,14 @@ SETTINGS = {
     "FASTDDS_BUILTIN_TRANSPORTS=LARGE_DATA": {"FASTDDS_BUILTIN_TRANSPORTS": "LARGE_DATA"},
     "config/fastdds_large_data.xml": {"FASTRTPS_DEFAULT_PROFILES_FILE": str(PROFILE),
                                       "RMW_FASTRTPS_USE_QOS_FROM_XML": "0"},
+    # what sim_node runs with by default (impetus_ros/ros/transport.py)
+    "config/fastdds_large_data.xml + asynchronous publishing": {
+        "FASTRTPS_DEFAULT_PROFILES_FILE": str(PROFILE), "RMW_FASTRTPS_USE_QOS_FROM_XML": "0",
+        "RMW_FASTRTPS_PUBLICATION_MODE": "ASYNCHRONOUS"},
 }
 FASTDDS_KEYS = ("FASTDDS_BUILTIN_TRANSPORTS", "FASTRTPS_DEFAULT_PROFILES_FILE",
-                "FASTDDS_DEFAULT_PROFILES_FILE", "RMW_FASTRTPS_USE_QOS_FROM_XML")
+                "FASTDDS_DEFAULT_PROFILES_FILE", "RMW_FASTRTPS_USE_QOS_FROM_XML",
+                "RMW_FASTRTPS_PUBLICATION_MODE")
 
 
 def _message(kind: str, n: int):

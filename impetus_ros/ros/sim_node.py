@@ -38,6 +38,7 @@ from .outputs import MARKERS_DEFAULT_MAX_PARTICLES, Outputs
 from .pacing import Pacer
 from .parameters import StartupRefused
 from .throttle import KindThrottle
+from .transport import prefer_asynchronous_publishing, publication_mode
 
 # Stepping may use up to one timer period per tick. A node that cannot keep up then ticks back to
 # back, and the executor still runs every other ready callback (publishing, services, parameters)
@@ -264,6 +265,7 @@ class SimNode(Node):
             "stages": " -> ".join(w.stages),
             "rejected_poses": ", ".join(f"{k}: {n}" for k, n in sorted(self.reject.counts.items())),
             **self.outputs.diagnostics(),
+            "publication_mode": publication_mode(),
         }
         status.values = [KeyValue(key=k, value=str(v)) for k, v in values.items()]
         msg = DiagnosticArray(status=[status])
@@ -303,6 +305,7 @@ class SimNode(Node):
 
 
 def main(args=None) -> int:
+    prefer_asynchronous_publishing()  # before Fast DDS starts (transport.py says why)
     try:
         rclpy.init(args=args)
     except RCLError as exc:  # malformed --ros-args
