@@ -9,7 +9,9 @@ subscriber in another process, and sim_node's real-time factor against the bare 
         [--seconds 10] [--no-publish]
 
 --transport sets Fast DDS for this process and its subscriber (default: Fast DDS's defaults;
-profile: config/fastdds_large_data.xml; large_data: FASTDDS_BUILTIN_TRANSPORTS=LARGE_DATA).
+profile: config/fastdds_large_data.xml with asynchronous publishing, as sim_node runs;
+profile_synchronous: the profile with rmw's default publication mode; large_data:
+FASTDDS_BUILTIN_TRANSPORTS=LARGE_DATA).
 Results: impetus_ros/bench/results/ros_publish_<card>.md, the card named in the file.
 """
 from __future__ import annotations
@@ -28,7 +30,8 @@ from .results_files import bench_device, device_tag
 
 RESULTS = Path(__file__).parent / "results"
 TRANSPORTS = {"default": {},
-              "profile": delivery.SETTINGS["config/fastdds_large_data.xml"],
+              "profile": delivery.SETTINGS["config/fastdds_large_data.xml + asynchronous publishing"],
+              "profile_synchronous": delivery.SETTINGS["config/fastdds_large_data.xml"],
               "large_data": delivery.SETTINGS["FASTDDS_BUILTIN_TRANSPORTS=LARGE_DATA"]}
 
 
@@ -152,7 +155,7 @@ def encode_handoff(sizes, device: str, repeats: int = 20):
 
 
 def bare_physics_rtf(scene: str, device: str, seconds: float) -> dict:
-    """Simulated seconds per wall second of World.step alone (chunks of 0.1 simulated s)."""
+    """Simulated seconds per wall second of World.step alone (calls of 0.02 simulated s)."""
     from impetus_ros.physics import World
     w = World.from_scene(scene, device=device)
     k = max(1, round(0.02 / w.dt))
@@ -160,12 +163,25 @@ def bare_physics_rtf(scene: str, device: str, seconds: float) -> dict:
     t0, s0 = time.perf_counter(), w.time
     while time.perf_counter() - t0 < seconds:
         w.step(k)
-    return {"rtf": (w.time - s0) / (time.perf_counter() - t0), "particles": w.count, "dt": w.dt}
+    return {"rtf": (w.time - s0) / (time.perf_counter() - t0), "particles": w.count, "dt": w.dt,
+            "steps_per_call": k}
+
+
+def _timed(spent: dict, key: str, fn):
+    """fn, adding its wall seconds to spent[key] and its calls to spent[key + '_calls']."""
+    def run(*args, **kwargs):
+        t0 = time.perf_counter()
+        try:
+            return fn(*args, **kwargs)
+        finally:
+            spent[key] += time.perf_counter() - t0
+            spent[key + "_calls"] += 1
+    return run
 
 
 def node_rtf(scene: str, device: str | None, seconds: float):
     """sim_node's real-time factor with particles/cloud and particles/poses subscribed (30 Hz) by
-    a subscriber in another process."""
+    a subscriber in another process, and where the main thread's wall time went."""
     import rclpy
     from rclpy.executors import SingleThreadedExecutor
     from rclpy.parameter import Parameter
@@ -181,19 +197,31 @@ def node_rtf(scene: str, device: str | None, seconds: float):
     end = time.monotonic() + 3.0  # warm-up: kernels compiled, discovery done
     while time.monotonic() < end:
         ex.spin_once(timeout_sec=0.01)
-    t_sim0, t0 = node.sim_time, time.perf_counter()
+    # the main thread's time: stepping (World.step), starting messages (encode), /diagnostics'
+    # sums (World.stats); the rest is the executor, /clock, polling and waiting for timers
+    keys = ("step", "publish", "stats")
+    spent = {k: 0.0 for k in keys} | {k + "_calls": 0 for k in keys}
+    w = node.world
+    w.step = _timed(spent, "step", w.step)
+    w.stats = _timed(spent, "stats", w.stats)
+    node.outputs.publish = _timed(spent, "publish", node.outputs.publish)
+    steps0, t_sim0, t0 = w.steps, node.sim_time, time.perf_counter()
     while time.perf_counter() - t0 < seconds + 1.0:
         ex.spin_once(timeout_sec=0.01)
     wall = time.perf_counter() - t0
     rtf = (node.sim_time - t_sim0) / wall
     got = _result(sub)
-    w = node.world
+    share = {k: spent[k] / wall for k in keys}
+    share["other"] = 1.0 - sum(share.values())
     out = {"scene": scene, "particles": w.count, "device": w.device, "dt": w.dt, "rtf": rtf,
            "cloud_hz": got["received_hz"], "poses_hz": got["also_hz"].get("particles/poses", 0.0),
-           "step_ms": 1e3 * node.pacer.step_seconds, "diag": node.outputs.diagnostics()}
+           "step_ms": 1e3 * node.pacer.step_seconds, "share": share,
+           "steps_per_call": (w.steps - steps0) / max(spent["step_calls"], 1),
+           "diag": node.outputs.diagnostics()}
     print(f"{scene}: {w.count} particles on {w.device}: node real-time factor {rtf:.3f}, cloud "
           f"{out['cloud_hz']:.1f} Hz, poses {out['poses_hz']:.1f} Hz received in another process; "
-          f"{out['diag']}", flush=True)
+          f"main thread: " + ", ".join(f"{k} {100 * v:.1f}%" for k, v in share.items()) +
+          f"; {out['steps_per_call']:.1f} steps a World.step call; {out['diag']}", flush=True)
     ex.shutdown()
     node.destroy_node()
     rclpy.try_shutdown()
@@ -256,13 +284,16 @@ def main(argv=None):
         lines += ["", "Node real-time factor, particles/cloud + particles/poses subscribed at 30 Hz "
                       "by another process, against World.step alone on the same scene:", "",
                   "| scene | particles | dt | bare physics RTF | node RTF | node / min(bare, 1) | "
-                  "cloud Hz | poses Hz |", "|---|---:|---:|---:|---:|---:|---:|---:|"]
+                  "cloud Hz | poses Hz | main thread: stepping / encode / stats / other | "
+                  "steps a call (bare, node) |", "|---|---:|---:|---:|---:|---:|---:|---:|---|---:|"]
         for scene in args.rtf:
             bare = bare_physics_rtf(scene, device, args.seconds)
             r = node_rtf(scene, device, args.seconds)
             lines.append(f"| {Path(scene).name} | {r['particles']} | {r['dt']:g} | {bare['rtf']:.3f} | "
                          f"{r['rtf']:.3f} | {r['rtf'] / min(bare['rtf'], 1.0):.2f} | "
-                         f"{r['cloud_hz']:.1f} | {r['poses_hz']:.1f} |")
+                         f"{r['cloud_hz']:.1f} | {r['poses_hz']:.1f} | "
+                         + " / ".join(f"{100 * r['share'][k]:.0f}%" for k in ("step", "publish", "stats", "other"))
+                         + f" | {bare['steps_per_call']}, {r['steps_per_call']:.1f} |")
     tag = device_tag(device, card)
     args.out.mkdir(parents=True, exist_ok=True)
     path = args.out / f"ros_publish_{tag}.md"
