@@ -6,21 +6,30 @@ skin, so every pair in contact is in the list: the step walks the list (a few ca
 of the 27 cells around it. Every substep:
 
 1. ``flag_moved``: a particle more than half the skin from where the list saw it raises the
-   source buffer's ``stale`` flag;
-2. ``refresh_neighbours``: if the flag is up, every particle rebuilds its list from the grid (which
-   is current: it is built every substep) and records its position; the flag of the buffer the
-   step writes is lowered for the next substep's check.
+   source buffer's ``stale`` flag (and the flag of the buffer the step writes is lowered);
+2. only if the flag is up: the bucket grid is rebuilt from the current positions
+   (bucket_grid.py) and every particle rebuilds its list from it and records its position.
 
-Nothing is read back on the host, so a recorded graph of many steps refreshes by itself. A particle
-with more than ``capacity`` candidates (a dense overlap, a big sphere among small ones) is marked
-and walks the grid in the step instead: no contact is ever left out.
+Step 2 is a conditional node in a recorded CUDA graph (skipped whole while the list holds) and
+kernels that return at once elsewhere; nothing is read back on the host, so a recorded graph of
+many steps refreshes by itself. The list is sorted by slot, so the step sums a particle's contacts
+in the same order on every run whatever order the grid's atomics left. A particle with more than
+``capacity`` candidates (a dense overlap, a big sphere among small ones) is marked and walks the
+bucket grid in the step instead: no contact is ever left out. That grid is as old as the list,
+which is enough: every particle is within half a skin of where the grid saw it, so a partner in
+contact is still within one cell (2 r_max + skin) of it.
 """
 
 import functools
+import logging
 
 import warp as wp
 
+from .bucket_grid import EMPTY, BucketGrid, make_bucket_funcs
+from .grids import hash_dim_for
 from .kernel_args import arg_structs, fill, scalar_type
+
+log = logging.getLogger("impetus_ros.physics")
 
 CAPACITY = 32  # list entries a particle; more candidates: it walks the grid that step
 SKIN_FRACTION = 0.2  # skin, in radii of the smallest particle
@@ -35,29 +44,29 @@ def make_list_kernels(precision: str, bodies: bool):
     vec3 = wp.types.vector(3, scalar)
     BodyArgs = arg_structs(precision).bodies
     BODIES = bodies
+    cell_of, bucket_of = make_bucket_funcs(precision)
 
     @wp.kernel(module="unique")
     def flag_moved(x: wp.array(dtype=vec3), x_built: wp.array(dtype=vec3), half_skin: scalar,
-                   stale: wp.array(dtype=wp.int32)):
+                   stale: wp.array(dtype=wp.int32), stale_next: wp.array(dtype=wp.int32)):
         i = wp.tid()
+        if i == 0:
+            stale_next[0] = 0  # read by the next substep's flag_moved only
         if wp.length(x[i] - x_built[i]) > half_skin:
             stale[0] = 1  # every writer writes the same: no race matters
 
     @wp.kernel(module="unique")
-    def refresh_neighbours(grid: wp.uint64, x: wp.array(dtype=vec3), radius: wp.array(dtype=scalar),
-                           r_max: scalar, skin: scalar, stale: wp.array(dtype=wp.int32),
-                           stale_next: wp.array(dtype=wp.int32), bod: BodyArgs,
-                           capacity: int, x_built: wp.array(dtype=vec3),
+    def refresh_neighbours(stale: wp.array(dtype=wp.int32), x: wp.array(dtype=vec3),
+                           radius: wp.array(dtype=scalar), skin: scalar, head: wp.array(dtype=wp.int32),
+                           next_of: wp.array(dtype=wp.int32), inv_cell: scalar, mask: int,
+                           bod: BodyArgs, capacity: int, x_built: wp.array(dtype=vec3),
                            count: wp.array(dtype=wp.int32), items: wp.array(dtype=wp.int32),
                            builds: wp.array(dtype=wp.int32)):
-        tid = wp.tid()
-        if tid == 0:
-            stale_next[0] = 0
-            if stale[0] != 0:
-                builds[0] = builds[0] + 1
         if stale[0] == 0:
             return
-        i = wp.hash_grid_point_id(grid, tid)  # cell order: coherent reads
+        i = wp.tid()  # slot i: the state is kept in cell order, so neighbouring threads read nearby
+        if i == 0:
+            builds[0] = builds[0] + 1
         xi = x[i]
         ri = radius[i]
         x_built[i] = xi
@@ -65,20 +74,33 @@ def make_list_kernels(precision: str, bodies: bool):
         if wp.static(BODIES):
             if i >= bod.first_sphere:
                 bi = bod.sphere_body[i - bod.first_sphere]
+        c = cell_of(xi, inv_cell)
+        first = i * capacity
         n = int(0)
-        for j in wp.hash_grid_query(grid, xi, (ri + r_max + skin) * scalar(1.0001)):
-            if j != i:
-                same = False
-                if wp.static(BODIES):
-                    if bi >= 0 and j >= bod.first_sphere:
-                        same = bod.sphere_body[j - bod.first_sphere] == bi
-                reach = (ri + radius[j] + skin) * scalar(1.0 + REACH_SLACK)
-                d = xi - x[j]
-                if not same and wp.dot(d, d) < reach * reach:
-                    if n < capacity:
-                        items[i * capacity + n] = j
-                    n += 1
+        for k in range(27):  # a flat loop: 27 copies of the body would be unrolled otherwise
+            j = head[bucket_of(c + wp.vec3i(k % 3 - 1, (k // 3) % 3 - 1, k // 9 - 1), mask)]
+            while j != EMPTY:
+                if j != i:
+                    same = False
+                    if wp.static(BODIES):
+                        if bi >= 0 and j >= bod.first_sphere:
+                            same = bod.sphere_body[j - bod.first_sphere] == bi
+                    reach = (ri + radius[j] + skin) * scalar(1.0 + REACH_SLACK)
+                    d = xi - x[j]
+                    if not same and wp.dot(d, d) < reach * reach:
+                        if n < capacity:
+                            items[first + n] = j
+                        n += 1
+                j = next_of[j]
         count[i] = n  # > capacity: the step walks the grid for i
+        # insertion sort by slot: the same list whatever order the buckets were filled in
+        for a in range(1, wp.min(n, capacity)):
+            v = items[first + a]
+            b = a - 1
+            while b >= 0 and items[first + b] > v:
+                items[first + b + 1] = items[first + b]
+                b -= 1
+            items[first + b + 1] = v
 
     return flag_moved, refresh_neighbours
 
@@ -86,7 +108,7 @@ def make_list_kernels(precision: str, bodies: bool):
 class NeighbourList:
     name = "neighbour_list"
 
-    def __init__(self, count: int, skin: float, precision: str, device, bodies: bool,
+    def __init__(self, count: int, skin: float, r_max: float, precision: str, device, bodies: bool,
                  capacity: int = CAPACITY):
         self.skin = float(skin)
         self.bodies = bool(bodies)  # a body's spheres are not each other's neighbours
@@ -97,14 +119,21 @@ class NeighbourList:
         vec3 = wp.types.vector(3, scalar)
         self._skin = scalar(self.skin)
         self._half_skin = scalar(0.5 * self.skin)
+        # A cell holds the longest reach of the list (r_i + r_j + skin, with the slack) and of the
+        # overflow walk (r_i + r_j + half a skin from where the grid saw the partner).
+        cell = (2.0 * r_max + self.skin) * (1.0 + 4.0 * REACH_SLACK)
+        self.grid = BucketGrid(count, cell, hash_dim_for(count), precision, device)
         self.x_built = wp.zeros(count, dtype=vec3, device=device)
         self.count = wp.zeros(count, dtype=wp.int32, device=device)
         self.items = wp.zeros(count * self.capacity, dtype=wp.int32, device=device)
         self.builds = wp.zeros(1, dtype=wp.int32, device=device)
+        # Conditional graph nodes for the rebuild (CUDA); off once a graph holding one failed to
+        # instantiate (the rebuild kernels then return at once when nothing moved enough).
+        self.conditional = wp.get_device(device).is_cuda
         self._launches = {}  # recorded launches per (positions, flag, next flag) arrays
 
-    def refresh(self, grid_id, x: wp.array, radius: wp.array, r_max: float, stale: wp.array,
-                stale_next: wp.array, body_args, cache: bool = True):
+    def refresh(self, x: wp.array, radius: wp.array, stale: wp.array, stale_next: wp.array,
+                body_args, cache: bool = True):
         """Flag and, where flagged, rebuild (see the module docstring). ``stale``: the flag of the
         buffer ``x`` is in; ``stale_next``: that of the buffer the step writes. ``cache``: keep the
         recorded launches (for the world's own buffers, not a one-off one)."""
@@ -113,19 +142,36 @@ class NeighbourList:
         if cmds is None:  # recorded once per buffer pair: replaying skips packing the arguments
             flag_moved, refresh = make_list_kernels(self.precision, self.bodies)
             n = len(x)
-            cmds = (wp.launch(flag_moved, dim=n, inputs=[x, self.x_built, self._half_skin, stale],
-                              device=self.device, record_cmd=True),
-                    wp.launch(refresh, dim=n, inputs=[
-                        grid_id, x, radius, scalar_type(self.precision)(r_max), self._skin, stale,
-                        stale_next, body_args, self.capacity, self.x_built, self.count, self.items,
-                        self.builds], device=self.device, record_cmd=True))
+            g = self.grid
+            flag = wp.launch(flag_moved, dim=n, inputs=[x, self.x_built, self._half_skin, stale,
+                                                        stale_next],
+                             device=self.device, record_cmd=True)
+            rebuild = g.launches(x, stale) + [wp.launch(refresh, dim=n, inputs=[
+                stale, x, radius, self._skin, g.head, g.next_of, g.inv_cell, g.mask, body_args,
+                self.capacity, self.x_built, self.count, self.items, self.builds],
+                device=self.device, record_cmd=True)]
+            cmds = (flag, rebuild)
             if cache:
                 self._launches[key] = cmds
-        for cmd in cmds:
-            cmd.launch()
+        flag, rebuild = cmds
+        flag.launch()
+        if self.conditional and wp.get_device(self.device).is_capturing:
+            wp.capture_if(stale, on_true=lambda: [cmd.launch() for cmd in rebuild])
+        else:
+            for cmd in rebuild:
+                cmd.launch()
+
+    def no_conditional(self, why: str):
+        """A graph with the conditional rebuild failed to instantiate: record plain ones from now."""
+        if self.conditional:
+            log.warning("neighbour list: conditional graph nodes unavailable (%s); the rebuild "
+                        "kernels run every substep and return at once when nothing moved", why)
+        self.conditional = False
 
     def kernel_args(self, struct_type):
-        return fill(struct_type, count=self.count, items=self.items, capacity=self.capacity)
+        g = self.grid
+        return fill(struct_type, count=self.count, items=self.items, capacity=self.capacity,
+                    head=g.head, next_of=g.next_of, inv_cell=g.inv_cell, mask=g.mask)
 
     def rebuilds(self) -> int:
         """Times the list was rebuilt since the world was made or reset."""

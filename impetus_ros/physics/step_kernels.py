@@ -15,6 +15,7 @@ from dataclasses import dataclass
 
 import warp as wp
 
+from .bucket_grid import EMPTY, make_bucket_funcs
 from .contact_law import BOUNCE_TABLE_SIZE
 from .kernel_args import arg_structs
 from .kernel_args import scalar_type as scalar_type
@@ -94,6 +95,7 @@ def make_step_kernel(var: Variant, max_registers: int | None = MAX_REGISTERS):
     structs = arg_structs(var.precision)
     ColliderArgs, BodyArgs, SlotArgs = structs.colliders, structs.bodies, structs.slots
     NeighbourArgs = structs.neighbours
+    cell_of, bucket_of = make_bucket_funcs(var.precision)
 
     @wp.func
     def coincident_normal(i: int, j: int):
@@ -437,19 +439,28 @@ def make_step_kernel(var: Variant, max_registers: int | None = MAX_REGISTERS):
 
         if wp.static(PAIRS):
             if wp.static(SORTED):
-                listed = int(-1)  # i's listed candidates; -1: walk the grid's cells
                 if wp.static(LIST):
                     listed = nbr.count[i]
-                    if listed > nbr.capacity:
-                        listed = -1  # more than the list holds: walk
-                if listed >= 0:
-                    if wp.static(LIST):  # the list holds no pair of one body's spheres
+                    if listed <= nbr.capacity:  # the list holds no pair of one body's spheres
                         for s in range(listed):
                             f, tau, pen, count, flags = add_neighbour(
                                 i, nbr.items[i * nbr.capacity + s], xi, vi, wi, ri, im, imt, x, v,
                                 w, radius, inv_mass, inv_mass_t, ncontact, k, zeta, e, mu,
                                 gravity, dt, v_cap, v_rest, bounce, friction, mu_i, pairs,
                                 pair_count, f, tau, pen, count, flags)
+                    else:  # more than the list holds: walk the buckets the list was built from
+                        home = cell_of(xi, nbr.inv_cell)
+                        for nb in range(27):  # a flat loop, as below: no 27 inlined copies
+                            j = nbr.head[bucket_of(
+                                home + wp.vec3i(nb % 3 - 1, (nb // 3) % 3 - 1, nb // 9 - 1), nbr.mask)]
+                            while j != EMPTY:
+                                if j != i and not same_body(j, bi, bod):
+                                    f, tau, pen, count, flags = add_neighbour(
+                                        i, j, xi, vi, wi, ri, im, imt, x, v, w, radius, inv_mass,
+                                        inv_mass_t, ncontact, k, zeta, e, mu, gravity, dt, v_cap,
+                                        v_rest, bounce, friction, mu_i, pairs, pair_count, f, tau,
+                                        pen, count, flags)
+                                j = nbr.next_of[j]
                 else:
                     # the grid holds points of the world's precision (grids.py)
                     query = wp.hash_grid_query(grid, xi, (ri + r_max) * scalar(1.0001))

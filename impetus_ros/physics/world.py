@@ -195,8 +195,8 @@ class World:
                 skin = 0.0
                 if self.launch.neighbour_list:
                     skin = SKIN_FRACTION * float(self._radius_all.min())
-                    self._neighbours = NeighbourList(self._n_all, skin, self.precision, dev,
-                                                     bodies=self.bodies is not None)
+                    self._neighbours = NeighbourList(self._n_all, skin, self.r_max, self.precision,
+                                                     dev, bodies=self.bodies is not None)
                 self._grid = SortedGrid(self._n_all, 2.0 * self.r_max + skin, self.precision, dev)
             else:
                 self._grid = self._make_slots_grid(scene)
@@ -707,16 +707,29 @@ class World:
                 self._one_step(var, moving)
             return
         if graph is None:
-            with wp.ScopedCapture(device=self.device, force_module_load=False) as capture:
-                for _ in range(steps):
-                    self._one_step(var, moving)  # swaps the buffers as the replay will
-            graph = capture.graph
+            graph = self._record(var, moving, steps)
         elif steps * self.substeps % 2:
             self._a, self._b = self._b, self._a
         wp.capture_launch(graph)
         self._graphs[key] = graph
         while len(self._graphs) > GRAPH_CACHE:
             self._graphs.pop(next(iter(self._graphs)))
+
+    def _record(self, var: Variant, moving: bool, steps: int):
+        """Record ``steps`` steps as a graph (recording runs nothing)."""
+        a, b = self._a, self._b
+        try:
+            with wp.ScopedCapture(device=self.device, force_module_load=False) as capture:
+                for _ in range(steps):
+                    self._one_step(var, moving)  # swaps the buffers as the replay will
+        except RuntimeError as exc:
+            if self._neighbours is None or not self._neighbours.conditional:
+                raise
+            # a driver that cannot instantiate the conditional rebuild node: record without it
+            self._neighbours.no_conditional(str(exc).splitlines()[0][:200])
+            self._a, self._b = a, b
+            return self._record(var, moving, steps)
+        return capture.graph
 
     @property
     def recorded_graphs(self) -> int:
@@ -746,11 +759,10 @@ class World:
         self._a.stale.fill_(1)
 
     def _launch(self, var: Variant, src: _State, dst: _State, dt: float, cache: bool = True):
-        if self._grid is not None:
+        if self._neighbours is not None:  # builds its own grid, only when the list is rebuilt
+            self._neighbours.refresh(src.x, self._radius, src.stale, dst.stale, self._bod, cache=cache)
+        elif self._grid is not None:
             self._grid.build(src.x)
-        if self._neighbours is not None:
-            self._neighbours.refresh(self._grid.id, src.x, self._radius, self.r_max, src.stale,
-                                     dst.stale, self._bod, cache=cache)
         varying = self._varying_args(dt)
         key = (var, id(src), id(dst))
         cmd = self._launches.get(key) if cache else None
@@ -796,7 +808,8 @@ class World:
             "travel": self._travel, "pairs": self._pairs, "pair_count": self._pair_count,
             "bod": self._bod,
             "nbr": (self._neighbours.kernel_args(structs.neighbours) if self._neighbours else fill(
-                structs.neighbours, count=self._dummy_i32, items=self._dummy_i32, capacity=0)),
+                structs.neighbours, count=self._dummy_i32, items=self._dummy_i32, capacity=0,
+                head=self._dummy_i32, next_of=self._dummy_i32, inv_cell=S(1.0), mask=0)),
             "friction": self._friction_of,
         }
 

@@ -1,0 +1,85 @@
+"""The grid the neighbour list is built from: cell buckets as linked lists, in two launches.
+
+A cell of side ``cell_size`` maps onto a bucket of a dims^3 table by wrapping each of its three
+indices (as Warp's HashGrid does), so the 27 cells around any cell are 27 distinct buckets
+(dims >= 3). Each particle pushes itself onto its bucket with an atomic exchange: head[bucket]
+becomes i and next[i] the previous head. No sort and no scan, so no temporary allocation: the
+build can sit in a conditional graph node and run only when the list is rebuilt
+(neighbour_list.py), which Warp's HashGrid cannot (its sort allocates inside the graph). The order
+inside a bucket is the atomics' order; the neighbour list sorts what it gathers.
+"""
+
+import functools
+
+import warp as wp
+
+from .kernel_args import scalar_type
+
+EMPTY = wp.constant(-1)
+# Cell indices are clamped here before the cast to int: a wild coordinate lands in a far cell
+# instead of overflowing (its bucket is then shared with others: slower, never wrong).
+CELL_LIMIT = 1 << 30
+
+
+@functools.lru_cache(maxsize=None)
+def make_bucket_funcs(precision: str):
+    scalar = scalar_type(precision)
+    vec3 = wp.types.vector(3, scalar)
+    limit = scalar(CELL_LIMIT)
+
+    @wp.func
+    def cell_of(x: vec3, inv_cell: scalar):
+        c = x * inv_cell
+        return wp.vec3i(int(wp.clamp(wp.floor(c[0]), -limit, limit)),
+                        int(wp.clamp(wp.floor(c[1]), -limit, limit)),
+                        int(wp.clamp(wp.floor(c[2]), -limit, limit)))
+
+    @wp.func
+    def bucket_of(c: wp.vec3i, mask: int):
+        dims = mask + 1  # a power of two: & wraps negative indices too
+        return ((c[2] & mask) * dims + (c[1] & mask)) * dims + (c[0] & mask)
+
+    return cell_of, bucket_of
+
+
+@functools.lru_cache(maxsize=None)
+def make_bucket_kernels(precision: str):
+    scalar = scalar_type(precision)
+    vec3 = wp.types.vector(3, scalar)
+    cell_of, bucket_of = make_bucket_funcs(precision)
+
+    @wp.kernel(module="unique")
+    def clear_buckets(stale: wp.array(dtype=wp.int32), head: wp.array(dtype=wp.int32)):
+        if stale[0] != 0:
+            head[wp.tid()] = EMPTY
+
+    @wp.kernel(module="unique")
+    def push_particles(stale: wp.array(dtype=wp.int32), x: wp.array(dtype=vec3), inv_cell: scalar,
+                       mask: int, head: wp.array(dtype=wp.int32), next_of: wp.array(dtype=wp.int32)):
+        if stale[0] != 0:
+            i = wp.tid()
+            next_of[i] = wp.atomic_exch(head, bucket_of(cell_of(x[i], inv_cell), mask), i)
+
+    return clear_buckets, push_particles
+
+
+class BucketGrid:
+    def __init__(self, count: int, cell_size: float, dims: int, precision: str, device):
+        if dims < 3 or dims & (dims - 1):
+            raise ValueError(f"bucket grid dims must be a power of two >= 3, got {dims}")
+        self.cell_size = float(cell_size)
+        self.mask = int(dims - 1)
+        self.inv_cell = scalar_type(precision)(1.0 / self.cell_size)
+        self.precision = precision
+        self.device = device
+        self.head = wp.full(dims ** 3, -1, dtype=wp.int32, device=device)
+        self.next_of = wp.full(max(count, 1), -1, dtype=wp.int32, device=device)
+
+    def launches(self, x: wp.array, stale: wp.array) -> list:
+        """The build, as recorded launches (run when ``stale[0]`` is set; else they do nothing)."""
+        clear, push = make_bucket_kernels(self.precision)
+        return [wp.launch(clear, dim=self.head.shape[0], inputs=[stale, self.head],
+                          device=self.device, record_cmd=True),
+                wp.launch(push, dim=x.shape[0], inputs=[stale, x, self.inv_cell, self.mask,
+                                                        self.head, self.next_of],
+                          device=self.device, record_cmd=True)]
