@@ -111,3 +111,28 @@ def test_a_float64_world_far_from_the_origin_loses_no_contact(launch):
     for _ in range(14):
         w.step(3)
         assert w.contact_pairs() == brute_force_pairs(w.positions(), w.radius)
+
+
+def test_a_body_flying_into_resting_grains_rebuilds_the_list_itself():
+    # Nothing but the body moves: its spheres alone must raise the flag (the body pass places
+    # them after the step kernel), or the grains ahead of it would never enter its list.
+    from test_rigid_bodies import brute_force_pairs as body_pairs
+    g = np.stack(np.meshgrid(np.arange(0.0, 0.1, 0.025), np.arange(-0.04, 0.041, 0.025),
+                             np.arange(-0.04, 0.041, 0.025), indexing="ij"), -1).reshape(-1, 3)
+    scene = {"world": {"device": "cpu", "dt": 2e-4, "gravity": [0, 0, 0]},
+             "material": {"restitution": 0.3, "friction": 0.4, "stiffness": 3e3},
+             "particles": [{"position": p.tolist(), "radius": R} for p in g],
+             "bodies": [{"box": {"size": [0.04, 0.04, 0.04], "sphere_radius": 0.01},
+                         "position": [-0.06, 0.0, 0.0], "velocity": [2.0, 0.0, 0.0]}]}
+    w = World.from_scene(scene, launch=LIST)
+    touched, before = 0, w.stats()["neighbour_rebuilds"]
+    for _ in range(12):
+        w.step(10)
+        s, b = w.state(), w.body_spheres()
+        x = np.concatenate([s["position"], b["position"]]).astype(np.float64)
+        r = np.concatenate([s["radius"], b["radius"]])
+        expected, _ = body_pairs(x, r, np.concatenate([np.full(w.count, -1), b["body"]]))
+        touched = max(touched, sum(1 for i, j in expected if j >= w.count))
+        assert w.contact_pairs() == expected
+    assert touched > 0  # it did reach the grains
+    assert w.stats()["neighbour_rebuilds"] - before > 3  # and its travel rebuilt the list

@@ -72,6 +72,8 @@ def arg_structs(precision: str) -> ArgStructs:
         next_of: wp.array(dtype=wp.int32)
         inv_cell: scalar
         mask: int
+        x_built: wp.array(dtype=vec3)  # where the list saw each particle
+        half_skin: scalar
 
     return ArgStructs(ColliderArgs, BodyArgs, SlotArgs, NeighbourArgs)
 

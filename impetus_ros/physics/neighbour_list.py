@@ -5,12 +5,14 @@ particle has moved more than half the skin since then, no two have closed in by 
 skin, so every pair in contact is in the list: the step walks the list (a few candidates) instead
 of the 27 cells around it. Every substep:
 
-1. ``flag_moved``: a particle more than half the skin from where the list saw it raises the
-   source buffer's ``stale`` flag (and the flag of the buffer the step writes is lowered);
-2. only if the flag is up: the bucket grid is rebuilt from the current positions
-   (bucket_grid.py) and every particle rebuilds its list from it and records its position.
+1. only if the source buffer's ``stale`` flag is up: the bucket grid is rebuilt from the current
+   positions (bucket_grid.py), every particle rebuilds its list from it and records its position,
+   and both buffers' flags are lowered;
+2. the step kernel raises the flag of the buffer it writes for any particle it moves more than
+   half the skin from where the list saw it (``flag_spheres`` does so for bodies' spheres, which
+   the body pass places after the step).
 
-Step 2 is a conditional node in a recorded CUDA graph (skipped whole while the list holds) and
+Step 1 is a conditional node in a recorded CUDA graph (skipped whole while the list holds) and
 kernels that return at once elsewhere; nothing is read back on the host, so a recorded graph of
 many steps refreshes by itself. The list is sorted by slot, so the step sums a particle's contacts
 in the same order on every run whatever order the grid's atomics left. A particle with more than
@@ -47,13 +49,17 @@ def make_list_kernels(precision: str, bodies: bool):
     cell_of, bucket_of = make_bucket_funcs(precision)
 
     @wp.kernel(module="unique")
-    def flag_moved(x: wp.array(dtype=vec3), x_built: wp.array(dtype=vec3), half_skin: scalar,
-                   stale: wp.array(dtype=wp.int32), stale_next: wp.array(dtype=wp.int32)):
-        i = wp.tid()
-        if i == 0:
-            stale_next[0] = 0  # read by the next substep's flag_moved only
+    def flag_spheres(x: wp.array(dtype=vec3), x_built: wp.array(dtype=vec3), first: int,
+                     half_skin: scalar, stale: wp.array(dtype=wp.int32)):
+        i = first + wp.tid()
         if wp.length(x[i] - x_built[i]) > half_skin:
             stale[0] = 1  # every writer writes the same: no race matters
+
+    @wp.kernel(module="unique")
+    def lower_flags(stale: wp.array(dtype=wp.int32), stale_next: wp.array(dtype=wp.int32)):
+        # after the rebuild's last read of stale: the list now holds for both buffers
+        stale[0] = 0
+        stale_next[0] = 0
 
     @wp.kernel(module="unique")
     def refresh_neighbours(stale: wp.array(dtype=wp.int32), x: wp.array(dtype=vec3),
@@ -102,7 +108,7 @@ def make_list_kernels(precision: str, bodies: bool):
                 b -= 1
             items[first + b + 1] = v
 
-    return flag_moved, refresh_neighbours
+    return flag_spheres, lower_flags, refresh_neighbours
 
 
 class NeighbourList:
@@ -134,32 +140,34 @@ class NeighbourList:
 
     def refresh(self, x: wp.array, radius: wp.array, stale: wp.array, stale_next: wp.array,
                 body_args, cache: bool = True):
-        """Flag and, where flagged, rebuild (see the module docstring). ``stale``: the flag of the
-        buffer ``x`` is in; ``stale_next``: that of the buffer the step writes. ``cache``: keep the
-        recorded launches (for the world's own buffers, not a one-off one)."""
+        """Rebuild where flagged (see the module docstring). ``stale``: the flag of the buffer ``x``
+        is in; ``stale_next``: that of the buffer the step writes. ``cache``: keep the recorded
+        launches (for the world's own buffers, not a one-off one)."""
         key = (id(x), id(stale), id(stale_next))
-        cmds = self._launches.get(key) if cache else None
-        if cmds is None:  # recorded once per buffer pair: replaying skips packing the arguments
-            flag_moved, refresh = make_list_kernels(self.precision, self.bodies)
-            n = len(x)
+        rebuild = self._launches.get(key) if cache else None
+        if rebuild is None:  # recorded once per buffer pair: replaying skips packing the arguments
+            _, lower, refresh = make_list_kernels(self.precision, self.bodies)
             g = self.grid
-            flag = wp.launch(flag_moved, dim=n, inputs=[x, self.x_built, self._half_skin, stale,
-                                                        stale_next],
-                             device=self.device, record_cmd=True)
-            rebuild = g.launches(x, stale) + [wp.launch(refresh, dim=n, inputs=[
-                stale, x, radius, self._skin, g.head, g.next_of, g.inv_cell, g.mask, body_args,
-                self.capacity, self.x_built, self.count, self.items, self.builds],
-                device=self.device, record_cmd=True)]
-            cmds = (flag, rebuild)
+            rebuild = g.launches(x, stale) + [
+                wp.launch(refresh, dim=len(x), inputs=[
+                    stale, x, radius, self._skin, g.head, g.next_of, g.inv_cell, g.mask, body_args,
+                    self.capacity, self.x_built, self.count, self.items, self.builds],
+                    device=self.device, record_cmd=True),
+                wp.launch(lower, dim=1, inputs=[stale, stale_next], device=self.device, record_cmd=True)]
             if cache:
-                self._launches[key] = cmds
-        flag, rebuild = cmds
-        flag.launch()
+                self._launches[key] = rebuild
         if self.conditional and wp.get_device(self.device).is_capturing:
             wp.capture_if(stale, on_true=lambda: [cmd.launch() for cmd in rebuild])
         else:
             for cmd in rebuild:
                 cmd.launch()
+
+    def flag_spheres(self, x: wp.array, first: int, stale: wp.array):
+        """Raise ``stale`` if a body's sphere (slots ``first`` on, as placed in ``x``) moved half the skin."""
+        if len(x) > first:
+            flag, _, _ = make_list_kernels(self.precision, self.bodies)
+            wp.launch(flag, dim=len(x) - first, inputs=[x, self.x_built, int(first), self._half_skin,
+                                                        stale], device=self.device)
 
     def no_conditional(self, why: str):
         """A graph with the conditional rebuild failed to instantiate: record plain ones from now."""
@@ -171,7 +179,8 @@ class NeighbourList:
     def kernel_args(self, struct_type):
         g = self.grid
         return fill(struct_type, count=self.count, items=self.items, capacity=self.capacity,
-                    head=g.head, next_of=g.next_of, inv_cell=g.inv_cell, mask=g.mask)
+                    head=g.head, next_of=g.next_of, inv_cell=g.inv_cell, mask=g.mask,
+                    x_built=self.x_built, half_skin=self._half_skin)
 
     def rebuilds(self) -> int:
         """Times the list was rebuilt since the world was made or reset."""

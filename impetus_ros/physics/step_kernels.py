@@ -388,6 +388,7 @@ def make_step_kernel(var: Variant, max_registers: int | None = MAX_REGISTERS):
         penetration: wp.array(dtype=scalar), bad: wp.array(dtype=wp.int32),
         travel: wp.array(dtype=scalar),
         pairs: wp.array(dtype=wp.vec2i), pair_count: wp.array(dtype=wp.int32),
+        stale_out: wp.array(dtype=wp.int32),
     ):
         tid = wp.tid()
         i = tid
@@ -626,6 +627,10 @@ def make_step_kernel(var: Variant, max_registers: int | None = MAX_REGISTERS):
         ncontact_out[i] = count | (released * RELEASE_BIT)  # one int: a neighbour reads both
         penetration[i] = pen
         wp.atomic_max(travel, 0, wp.length(v_new) * dt)  # fastest particle's step length
+        if wp.static(LIST):  # moved half the skin since the list was built: rebuild it first
+            if not wp.static(BODIES) or i < bod.first_sphere:  # (bodies place their own spheres)
+                if wp.length(x_new - nbr.x_built[i]) > nbr.half_skin:
+                    stale_out[0] = 1  # every writer writes the same: no race matters
 
     return step
 

@@ -747,6 +747,8 @@ class World:
         if self.bodies is not None:
             self.bodies.integrate(self.gravity, dt, self._clock, self._bad, self._travel)
             self.bodies.place(self._b, self._inv_mass, self._inv_mass_t)
+            if self._neighbours is not None:
+                self._neighbours.flag_spheres(self._b.x, self.count, self._b.stale)
         self._a, self._b = self._b, self._a
         if moving:
             self.colliders.advance_device(dt)
@@ -806,10 +808,11 @@ class World:
             "x_out": dst.x, "v_out": dst.v, "w_out": dst.w, "q_out": dst.q,
             "ncontact_out": dst.ncontact, "penetration": self._penetration, "bad": self._bad,
             "travel": self._travel, "pairs": self._pairs, "pair_count": self._pair_count,
-            "bod": self._bod,
+            "stale_out": dst.stale, "bod": self._bod,
             "nbr": (self._neighbours.kernel_args(structs.neighbours) if self._neighbours else fill(
                 structs.neighbours, count=self._dummy_i32, items=self._dummy_i32, capacity=0,
-                head=self._dummy_i32, next_of=self._dummy_i32, inv_cell=S(1.0), mask=0)),
+                head=self._dummy_i32, next_of=self._dummy_i32, inv_cell=S(1.0), mask=0,
+                x_built=self._dummy_vec3, half_skin=S(0.0))),
             "friction": self._friction_of,
         }
 
