@@ -32,7 +32,7 @@ def test_float32_and_float64_agree():
 
 # A line of each pass's Python source, as Warp's code generator copies it into the kernel's C++.
 PASS_SOURCE = {"planes": "pl = planes[p]", "sphere_colliders": "xc = col.x[c]",
-               "particles": "wp.hash_grid_query(grid", "friction": "vt = vcp - n * wp.dot(vcp, n)"}
+               "particles": "listed = nbr.count[i]", "friction": "vt = vcp - n * wp.dot(vcp, n)"}
 
 
 def generated_source(world) -> str:
@@ -71,7 +71,7 @@ def test_each_pass_runs_when_the_scene_needs_it_and_is_not_even_compiled_otherwi
     friction = friction and (planes or ball or pairs)  # friction needs a contact pass to act in
     on = [n for n, flag in (("planes", planes), ("sphere_colliders", ball), ("particles", pairs),
                             ("friction", friction)) if flag]
-    expected = (["grid_build[sorted]", "neighbour_list"] if pairs else []) + [f"{solver}_step[{'+'.join(on) or 'free'}]"]
+    expected = (["neighbour_list"] if pairs else []) + [f"{solver}_step[{'+'.join(on) or 'free'}]"]
     assert world.stages == expected
     world.step(150)
     s = world.state()

@@ -51,7 +51,7 @@ def pair_scene(v0, m1, m2, e, solver, r1=0.05, r2=0.05):
 def test_pair_rebound_and_momentum(solver, v0, m1, m2):
     e = 0.6
     world = World.from_scene(pair_scene(v0, m1, m2, e, solver))
-    assert world.stages == ["grid_build[sorted]", "neighbour_list", f"{solver}_step[particles]"]
+    assert world.stages == ["neighbour_list", f"{solver}_step[particles]"]
     world.step(int(0.03 / DT[solver]))
     v = world.state()["velocity"]
     separation = v[1, 0] - v[0, 0]

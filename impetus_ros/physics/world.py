@@ -462,9 +462,10 @@ class World:
         """Names of the passes one step runs, in order."""
         if self._n_all == 0:
             return []
-        stages = [self._grid.name] if self._grid is not None else []
-        if self._neighbours is not None:
-            stages.append(self._neighbours.name)
+        if self._neighbours is not None:  # it builds its own grid, when it rebuilds
+            stages = [self._neighbours.name]
+        else:
+            stages = [self._grid.name] if self._grid is not None else []
         stages.append(self.variant().name)
         if self.bodies is not None:
             stages += ["integrate_bodies", "place_body_spheres"]
