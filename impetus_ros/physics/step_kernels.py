@@ -388,9 +388,14 @@ def make_step_kernel(var: Variant, max_registers: int | None = MAX_REGISTERS):
         penetration: wp.array(dtype=scalar), bad: wp.array(dtype=wp.int32),
         travel: wp.array(dtype=scalar),
         pairs: wp.array(dtype=wp.vec2i), pair_count: wp.array(dtype=wp.int32),
-        stale_out: wp.array(dtype=wp.int32),
+        stale_out: wp.array(dtype=wp.int32), clock_out: wp.array(dtype=wp.int32), tick: int,
     ):
         tid = wp.tid()
+        if tid == 0:
+            # The steps done, counted on the device with the state (so a recorded graph of steps
+            # needs no step number from the host): the source's count names a fault's step;
+            # the last substep of a step adds one.
+            clock_out[0] = clock[0] + tick
         i = tid
         if wp.static(PAIRS and SORTED and not LIST):
             i = wp.hash_grid_point_id(grid, tid)  # walk particles in cell order: coherent reads
@@ -633,13 +638,6 @@ def make_step_kernel(var: Variant, max_registers: int | None = MAX_REGISTERS):
                     stale_out[0] = 1  # every writer writes the same: no race matters
 
     return step
-
-
-@wp.kernel
-def tick_clock(clock: wp.array(dtype=wp.int32)):
-    """One step done: the device's step count, which names the step of a fault (so a recorded
-    graph of steps needs no step number from the host)."""
-    clock[0] = clock[0] + 1
 
 
 @functools.lru_cache(maxsize=None)

@@ -26,8 +26,7 @@ from .rigid_bodies import RigidBodies
 from .scene import Scene, SceneError, load_scene
 from .scene_colliders import ColliderSpec
 from .step_kernels import (BLOCK_DIM, COUNT_MASK, FAULT_NON_FINITE, INT_MAX, MAX_REGISTERS,
-                           RELEASE_BIT, Variant, make_status_kernel, make_step_kernel, scalar_type,
-                           tick_clock)
+                           RELEASE_BIT, Variant, make_status_kernel, make_step_kernel, scalar_type)
 
 log = logging.getLogger("impetus_ros.physics")
 
@@ -97,6 +96,7 @@ class _State:
         self.q = wp.zeros(n, dtype=wp.types.quaternion(scalar), device=device)
         self.ncontact = wp.zeros(n, dtype=wp.int32, device=device)
         self.stale = wp.ones(1, dtype=wp.int32, device=device)  # neighbour_list.py: rebuild first
+        self.clock = wp.zeros(1, dtype=wp.int32, device=device)  # steps done (the step kernel counts)
 
 
 @dataclass(frozen=True)
@@ -232,7 +232,6 @@ class World:
         self._state_version = 0  # counts the changes of the state (steps, resets)
         self._gathered = None  # (state version, device_arrays in particle order)
         self._launches = {}  # recorded step launches, per (variant, source, destination buffer)
-        self._clock = wp.zeros(1, dtype=wp.int32, device=dev)  # steps done, counted on the device
         self._graphs = {}  # recorded graphs of steps (see _replay), oldest first
         self._runs = {}  # how often each chunk of steps ran before it was recorded
         self._loaded = set()  # (variant, moving) run once without a graph: its kernels are loaded
@@ -498,7 +497,8 @@ class World:
         self._fault = (INT_MAX, INT_MAX, 0)
         self._penetration.zero_()
         self.steps = 0
-        self._clock.zero_()
+        self._a.clock.zero_()
+        self._b.clock.zero_()
         self.time = 0.0
         speeds = np.linalg.norm(s.velocity, axis=1) if self.count else np.zeros(1)
         self._max_speed = max(float(speeds.max()), self.bodies.max_speed() if self.bodies else 0.0)
@@ -688,10 +688,9 @@ class World:
         return int(self._cell_order.ids.numpy()[i])
 
     def _one_step(self, var: Variant, moving: bool):
-        """One step's launches: its substeps, then the device's step count."""
-        for _ in range(self.substeps):
-            self._substep(var, moving)
-        wp.launch(tick_clock, dim=1, inputs=[self._clock], device=self.device)
+        """One step's launches: its substeps (the last one counts the step on the device)."""
+        for k in range(self.substeps):
+            self._substep(var, moving, last=k == self.substeps - 1)
 
     def _replay(self, var: Variant, moving: bool, steps: int):
         """``steps`` steps from a recorded graph: run plainly the first RECORD_AFTER times, then
@@ -741,12 +740,12 @@ class World:
         return (self.stiffness, self._zeta(), self.restitution, self.friction,
                 tuple(self.gravity.tolist()), self.dt_sub, self.v_cap)
 
-    def _substep(self, var: Variant, moving: bool = False):
+    def _substep(self, var: Variant, moving: bool = False, last: bool = True):
         dt = self.dt_sub
         if self._n_all:
-            self._launch(var, self._a, self._b, dt)
+            self._launch(var, self._a, self._b, dt, tick=int(last))
         if self.bodies is not None:
-            self.bodies.integrate(self.gravity, dt, self._clock, self._bad, self._travel)
+            self.bodies.integrate(self.gravity, dt, self._a.clock, self._bad, self._travel)
             self.bodies.place(self._b, self._inv_mass, self._inv_mass_t)
             if self._neighbours is not None:
                 self._neighbours.flag_spheres(self._b.x, self.count, self._b.stale)
@@ -755,18 +754,20 @@ class World:
             self.colliders.advance_device(dt)
 
     # Step-kernel arguments that can change between launches; the rest are fixed per buffer pair.
-    _VARYING = ("k", "zeta", "e", "mu", "gravity", "dt", "v_cap", "v_rest")
+    _VARYING = ("k", "zeta", "e", "mu", "gravity", "dt", "v_cap", "v_rest", "tick")
 
     def _moved(self):
         """The host moved particles: the next step rebuilds the neighbour list."""
         self._a.stale.fill_(1)
 
-    def _launch(self, var: Variant, src: _State, dst: _State, dt: float, cache: bool = True):
+    def _launch(self, var: Variant, src: _State, dst: _State, dt: float, cache: bool = True,
+                tick: int = 0):
         if self._neighbours is not None:  # builds its own grid, only when the list is rebuilt
             self._neighbours.refresh(src.x, self._radius, src.stale, dst.stale, self._bod, cache=cache)
         elif self._grid is not None:
             self._grid.build(src.x)
         varying = self._varying_args(dt)
+        varying["tick"] = int(tick)
         key = (var, id(src), id(dst))
         cmd = self._launches.get(key) if cache else None
         if cmd is None:
@@ -798,7 +799,7 @@ class World:
         structs = arg_structs(self.precision)
         return {
             "x": src.x, "v": src.v, "w": src.w, "q": src.q, "ncontact": src.ncontact,
-            "bounce": self._bounce, "clock": self._clock,
+            "bounce": self._bounce, "clock": src.clock, "clock_out": dst.clock,
             "radius": self._radius, "inv_mass": self._inv_mass, "inv_inertia": self._inv_inertia,
             "inv_mass_t": self._inv_mass_t,
             "planes": self._planes, "num_planes": len(self.scene.planes),
