@@ -707,28 +707,32 @@ class World:
                 self._one_step(var, moving)
             return
         if graph is None:
-            graph = self._record(var, moving, steps)
-        elif steps * self.substeps % 2:
-            self._a, self._b = self._b, self._a
-        wp.capture_launch(graph)
+            graph = self._record_and_launch(var, moving, steps)
+        else:
+            if steps * self.substeps % 2:
+                self._a, self._b = self._b, self._a
+            wp.capture_launch(graph)
         self._graphs[key] = graph
         while len(self._graphs) > GRAPH_CACHE:
             self._graphs.pop(next(iter(self._graphs)))
 
-    def _record(self, var: Variant, moving: bool, steps: int):
-        """Record ``steps`` steps as a graph (recording runs nothing)."""
+    def _record_and_launch(self, var: Variant, moving: bool, steps: int):
+        """Record ``steps`` steps as a graph (recording runs nothing), then launch it (the first
+        launch instantiates it)."""
         a, b = self._a, self._b
         try:
             with wp.ScopedCapture(device=self.device, force_module_load=False) as capture:
                 for _ in range(steps):
                     self._one_step(var, moving)  # swaps the buffers as the replay will
+            wp.capture_launch(capture.graph)
         except RuntimeError as exc:
             if self._neighbours is None or not self._neighbours.conditional:
                 raise
-            # a driver that cannot instantiate the conditional rebuild node: record without it
+            # a driver that cannot make the conditional rebuild node: record without it (the
+            # failed launch ran nothing)
             self._neighbours.no_conditional(str(exc).splitlines()[0][:200])
             self._a, self._b = a, b
-            return self._record(var, moving, steps)
+            return self._record_and_launch(var, moving, steps)
         return capture.graph
 
     @property
