@@ -86,3 +86,26 @@ def test_a_fault_inside_a_replayed_graph_names_its_step():
         with pytest.raises(RunawayStateError, match=r"at step 10 \(particle 1,"):
             world.step(2)  # steps 9-10: a replay
         world.reset()
+
+
+@pytest.mark.parametrize("substeps", [None, 3])
+def test_a_fault_names_its_step_across_many_reorders(substeps):
+    # Colliding and falling fast, the pair rebuilds its list every substep, so the state is put
+    # in cell order (a buffer swap outside the step kernel) every few steps: the step count must
+    # travel with it. The walk of the grid (no list, no reorder) names the step to expect.
+    named = []
+    for launch in (LaunchSettings(neighbour_list=True), LaunchSettings(neighbour_list=False)):
+        w = {"device": "cpu", "dt": 0.01, "gravity": [0, 0, -1000.0]}
+        if substeps:
+            w["substeps"] = substeps
+        base = load_scene({"world": w,
+                           "particles": [{"position": [0, 0, 0], "radius": 1000.0, "mass": 1.0},
+                                         {"position": [5000.0, 0, 0], "radius": 1000.0, "mass": 1.0}]})
+        world = World(replace(base, velocity=np.array([[0.0, 0.0, 0.0], [0.0, 0.0, -99_500.0]])),
+                      launch=launch)
+        with pytest.raises(RunawayStateError) as err:
+            for _ in range(200):
+                world.step(1)
+        named.append(str(err.value).split(";")[0])
+    assert "at step 50 (particle 1," in named[1]
+    assert named[0] == named[1]

@@ -664,6 +664,7 @@ class World:
         self._cell_order.apply(self._grid.grid, self._a, self._b,
                                [self._radius, self._inv_mass, self._inv_inertia, self._inv_mass_t,
                                 self._friction_of])
+        wp.copy(self._b.clock, self._a.clock)  # the step count travels with the state
         self._a, self._b = self._b, self._a
         self._moved()  # the list holds slots: rebuild it
         self._reorder_due = False
