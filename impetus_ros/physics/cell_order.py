@@ -3,8 +3,9 @@
 The step gathers every neighbour's state. In scene order (or once a flow has mixed the grains)
 the 32 threads of a warp read 32 scattered places, each costing a whole memory sector (on an
 H100 86% of the step's sectors were such excess). Permuting the loose particles' state into the
-order of the sorted hash grid puts neighbours next to each other in memory: thread i handles the
-particle in slot i, its own reads are contiguous with its warp's, and its neighbours' are nearby.
+order of the neighbour list's grid buckets (a stable sort by bucket) puts neighbours next to each
+other in memory: thread i handles the particle in slot i, its own reads are contiguous with its
+warp's, and its neighbours' are nearby.
 
 ``ids[slot]`` names the particle each slot holds; the World answers every question in particle
 order through it, so the permutation never shows outside. The bodies' spheres stay where they are
@@ -15,6 +16,7 @@ import functools
 import numpy as np
 import warp as wp
 
+from .bucket_grid import make_bucket_funcs
 from .kernel_args import scalar_type
 
 
@@ -23,15 +25,14 @@ def make_order_kernels(precision: str):
     scalar = scalar_type(precision)
     vec3 = wp.types.vector(3, scalar)
     quat = wp.types.quaternion(scalar)
+    cell_of, bucket_of = make_bucket_funcs(precision)
 
     @wp.kernel(module="unique")
-    def rank_in_grid(grid: wp.uint64, count: int, rank: wp.array(dtype=wp.int32),
-                     slot: wp.array(dtype=wp.int32)):
-        tid = wp.tid()
-        i = wp.hash_grid_point_id(grid, tid)
-        if i < count:  # a loose particle: its place in cell order (the spheres keep theirs)
-            rank[i] = tid
-            slot[i] = i
+    def bucket_keys(x: wp.array(dtype=vec3), inv_cell: scalar, mask: int,
+                    key: wp.array(dtype=wp.int32), slot: wp.array(dtype=wp.int32)):
+        i = wp.tid()  # a loose particle (the spheres keep their slots)
+        key[i] = bucket_of(cell_of(x[i], inv_cell), mask)
+        slot[i] = i
 
     @wp.kernel(module="unique")
     def gather_state(order: wp.array(dtype=wp.int32), count: int,
@@ -78,7 +79,7 @@ def make_order_kernels(precision: str):
         q_out[k] = q[s]
         r_out[k] = r[s]
 
-    return rank_in_grid, gather_state, gather_scalars, gather_ids, to_particle_order
+    return bucket_keys, gather_state, gather_scalars, gather_ids, to_particle_order
 
 
 class CellOrder:
@@ -87,7 +88,7 @@ class CellOrder:
     def __init__(self, count: int, total: int, precision: str, device):
         self.count, self.total = int(count), int(total)
         self.precision, self.device = precision, device
-        (self._rank, self._gather_state, self._gather_scalars, self._gather_ids,
+        (self._keys_of, self._gather_state, self._gather_scalars, self._gather_ids,
          self._to_particle_order) = make_order_kernels(precision)
         self._keys = wp.zeros(2 * self.count, dtype=wp.int32, device=device)
         self._order = wp.zeros(2 * self.count, dtype=wp.int32, device=device)
@@ -116,10 +117,11 @@ class CellOrder:
         return self._slot_of_id
 
     def apply(self, grid, src, dst, scalars: list):
-        """Permute state ``src`` into ``dst`` in the cell order of ``grid`` (built from src.x),
-        and each per-particle array of ``scalars`` in place."""
+        """Permute state ``src`` into ``dst`` in the bucket order of ``grid`` (a BucketGrid; ties
+        keep their slot order), and each per-particle array of ``scalars`` in place."""
         n, dev = self.count, self.device
-        wp.launch(self._rank, dim=self.total, inputs=[grid.id, n, self._keys, self._order], device=dev)
+        wp.launch(self._keys_of, dim=n, inputs=[src.x, grid.inv_cell, grid.mask, self._keys,
+                                                self._order], device=dev)
         wp.utils.radix_sort_pairs(self._keys, self._order, n)
         wp.launch(self._gather_state, dim=self.total, inputs=[
             self._order, n, src.x, src.v, src.w, src.q, src.ncontact,

@@ -67,10 +67,14 @@ RUNAWAY_SPEED = 10.0 * SPEED.hi
 # Device names: the scene's world.device, World(device=...) and sim_node's device parameter
 DEVICE_NAME = re.compile(r"auto|cpu|cuda(:[0-9]{1,3})?")
 
-MAX_PARTICLES = 1 << 24  # 16.7 M: ~3.5 GB of device state and model
+MAX_PARTICLES = 1 << 24  # 16.7 M: ~10 GB of device state, model and neighbour list
 MAX_SLOTS = 1 << 28  # slots-grid cells x slots per cell (1 GiB of int32; the memory check applies too)
 MAX_SUBSTEPS = 10000  # per step, automatic or explicit: beyond it a step never ends in practice
-BYTES_PER_PARTICLE = 240  # device arrays a particle needs (both state buffers, model, grid)
+# Device arrays a particle needs: both state buffers (~112 B in float32), the model (~24 B), the
+# neighbour list (~150 B: 32 entries, where it was built, the bucket chain), the cell order and
+# the outputs' particle-order copies (~70 B), and the bucket table (32-256 B a particle, by how the
+# count rounds to a power-of-two table; float64 adds ~90 B).
+BYTES_PER_PARTICLE = 600
 
 # ---- scene files (read by the scene loader only) ----------------------------------------------
 SPACING = Range(RADIUS.lo, 2.0 * COORDINATE.hi, "m")  # of a block lattice (below r: deep overlaps, allowed)

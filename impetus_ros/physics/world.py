@@ -191,13 +191,12 @@ class World:
         self._grid = None
         self._neighbours = None
         if self._has_pairs:
-            if scene.grid == "sorted":
-                skin = 0.0
-                if self.launch.neighbour_list:
-                    skin = SKIN_FRACTION * float(self._radius_all.min())
-                    self._neighbours = NeighbourList(self._n_all, skin, self.r_max, self.precision,
-                                                     dev, bodies=self.bodies is not None)
-                self._grid = SortedGrid(self._n_all, 2.0 * self.r_max + skin, self.precision, dev)
+            if scene.grid == "sorted" and self.launch.neighbour_list:  # it builds its own grid
+                skin = SKIN_FRACTION * float(self._radius_all.min())
+                self._neighbours = NeighbourList(self._n_all, skin, self.r_max, self.precision,
+                                                 dev, bodies=self.bodies is not None)
+            elif scene.grid == "sorted":
+                self._grid = SortedGrid(self._n_all, 2.0 * self.r_max, self.precision, dev)
             else:
                 self._grid = self._make_slots_grid(scene)
         self._cell_order = None
@@ -660,8 +659,7 @@ class World:
 
     def _reorder(self):
         """Put the loose particles' state (and their constants) in the grid's cell order."""
-        self._grid.build(self._a.x)
-        self._cell_order.apply(self._grid.grid, self._a, self._b,
+        self._cell_order.apply(self._neighbours.grid, self._a, self._b,
                                [self._radius, self._inv_mass, self._inv_inertia, self._inv_mass_t,
                                 self._friction_of])
         wp.copy(self._b.clock, self._a.clock)  # the step count travels with the state
@@ -870,7 +868,7 @@ class World:
             found = ids[found]
         seen = {tuple(map(int, p)) for p in found}
         one_sided = sorted(p for p in seen if p[::-1] not in seen)
-        if one_sided and isinstance(self._grid, SortedGrid):  # the slots grid drops by design
+        if one_sided and not isinstance(self._grid, SlotsGrid):  # the slots grid drops by design
             raise RuntimeError(f"contacts seen from one side only (i sees j, j not i): {one_sided[:5]}")
         return {p for p in seen if p[0] < p[1]}
 
