@@ -104,7 +104,7 @@ class SimNode(Node):
         self.diag_timer = self._timer(1.0, self.publish_diagnostics, "diagnostics")
         self.get_logger().info(
             f"{w.count} particles on {w.device}, dt {w.dt:g} s x {w.substeps} substep(s); "
-            f"stages: {' -> '.join(w.stages) or 'none'}")
+            f"stages: {' -> '.join(w.stages) or 'none'}; Fast DDS publication: {publication_mode()}")
         if w.count > MARKERS_DEFAULT_MAX_PARTICLES and not self._p("publish_markers"):
             self.get_logger().info(
                 f"particles/markers off: {w.count} particles exceed {MARKERS_DEFAULT_MAX_PARTICLES}, "
