@@ -39,14 +39,19 @@ def make_bucket_funcs(precision: str):
         dims = mask + 1  # a power of two: & wraps negative indices too
         return ((c[2] & mask) * dims + (c[1] & mask)) * dims + (c[0] & mask)
 
-    return cell_of, bucket_of
+    @wp.func
+    def bucket_around(c: wp.vec3i, k: int, mask: int):
+        """The bucket of the k-th (0..26) of the 27 cells around and including cell c."""
+        return bucket_of(c + wp.vec3i(k % 3 - 1, (k // 3) % 3 - 1, k // 9 - 1), mask)
+
+    return cell_of, bucket_of, bucket_around
 
 
 @functools.lru_cache(maxsize=None)
 def make_bucket_kernels(precision: str):
     scalar = scalar_type(precision)
     vec3 = wp.types.vector(3, scalar)
-    cell_of, bucket_of = make_bucket_funcs(precision)
+    cell_of, bucket_of, _ = make_bucket_funcs(precision)
 
     @wp.kernel(module="unique")
     def clear_buckets(stale: wp.array(dtype=wp.int32), head: wp.array(dtype=wp.int32)):

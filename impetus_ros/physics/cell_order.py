@@ -25,7 +25,7 @@ def make_order_kernels(precision: str):
     scalar = scalar_type(precision)
     vec3 = wp.types.vector(3, scalar)
     quat = wp.types.quaternion(scalar)
-    cell_of, bucket_of = make_bucket_funcs(precision)
+    cell_of, bucket_of, _ = make_bucket_funcs(precision)
 
     @wp.kernel(module="unique")
     def bucket_keys(x: wp.array(dtype=vec3), inv_cell: scalar, mask: int,

@@ -46,7 +46,7 @@ def make_list_kernels(precision: str, bodies: bool):
     vec3 = wp.types.vector(3, scalar)
     BodyArgs = arg_structs(precision).bodies
     BODIES = bodies
-    cell_of, bucket_of = make_bucket_funcs(precision)
+    cell_of, _, bucket_around = make_bucket_funcs(precision)
 
     @wp.kernel(module="unique")
     def flag_spheres(x: wp.array(dtype=vec3), x_built: wp.array(dtype=vec3), first: int,
@@ -84,7 +84,7 @@ def make_list_kernels(precision: str, bodies: bool):
         first = i * capacity
         n = int(0)
         for k in range(27):  # a flat loop: 27 copies of the body would be unrolled otherwise
-            j = head[bucket_of(c + wp.vec3i(k % 3 - 1, (k // 3) % 3 - 1, k // 9 - 1), mask)]
+            j = head[bucket_around(c, k, mask)]
             while j != EMPTY:
                 if j != i:
                     same = False
@@ -121,6 +121,7 @@ class NeighbourList:
         self.capacity = int(capacity)
         self.precision = precision
         self.device = device
+        self._device = wp.get_device(device)  # asked every substep whether it is capturing
         scalar = scalar_type(precision)
         vec3 = wp.types.vector(3, scalar)
         self._skin = scalar(self.skin)
@@ -135,7 +136,7 @@ class NeighbourList:
         self.builds = wp.zeros(1, dtype=wp.int32, device=device)
         # Conditional graph nodes for the rebuild (CUDA); off once a graph holding one failed to
         # instantiate (the rebuild kernels then return at once when nothing moved enough).
-        self.conditional = wp.get_device(device).is_cuda
+        self.conditional = self._device.is_cuda
         self._launches = {}  # recorded launches per (positions, flag, next flag) arrays
 
     def refresh(self, x: wp.array, radius: wp.array, stale: wp.array, stale_next: wp.array,
@@ -156,7 +157,7 @@ class NeighbourList:
                 wp.launch(lower, dim=1, inputs=[stale, stale_next], device=self.device, record_cmd=True)]
             if cache:
                 self._launches[key] = rebuild
-        if self.conditional and wp.get_device(self.device).is_capturing:
+        if self.conditional and self._device.is_capturing:
             wp.capture_if(stale, on_true=lambda: [cmd.launch() for cmd in rebuild])
         else:
             for cmd in rebuild:

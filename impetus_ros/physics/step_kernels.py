@@ -95,7 +95,7 @@ def make_step_kernel(var: Variant, max_registers: int | None = MAX_REGISTERS):
     structs = arg_structs(var.precision)
     ColliderArgs, BodyArgs, SlotArgs = structs.colliders, structs.bodies, structs.slots
     NeighbourArgs = structs.neighbours
-    cell_of, bucket_of = make_bucket_funcs(var.precision)
+    cell_of, _, bucket_around = make_bucket_funcs(var.precision)
 
     @wp.func
     def coincident_normal(i: int, j: int):
@@ -457,8 +457,7 @@ def make_step_kernel(var: Variant, max_registers: int | None = MAX_REGISTERS):
                     else:  # more than the list holds: walk the buckets the list was built from
                         home = cell_of(xi, nbr.inv_cell)
                         for nb in range(27):  # a flat loop, as below: no 27 inlined copies
-                            j = nbr.head[bucket_of(
-                                home + wp.vec3i(nb % 3 - 1, (nb // 3) % 3 - 1, nb // 9 - 1), nbr.mask)]
+                            j = nbr.head[bucket_around(home, nb, nbr.mask)]
                             while j != EMPTY:
                                 if j != i and not same_body(j, bi, bod):
                                     f, tau, pen, count, flags = add_neighbour(
