@@ -20,22 +20,23 @@ from pathlib import Path
 
 import numpy as np
 
+from impetus_ros.ros import transport
+
 REPO = Path(__file__).resolve().parents[2]
 PROFILE = REPO / "config" / "fastdds_large_data.xml"
+_PROFILE_ENV = {"FASTRTPS_DEFAULT_PROFILES_FILE": str(PROFILE), "RMW_FASTRTPS_USE_QOS_FROM_XML": "0"}
 # name: environment for both processes (unset keys are removed)
 SETTINGS = {
     "default (UDPv4 + SHM, builtin)": {},
     "FASTDDS_BUILTIN_TRANSPORTS=LARGE_DATA": {"FASTDDS_BUILTIN_TRANSPORTS": "LARGE_DATA"},
-    "config/fastdds_large_data.xml": {"FASTRTPS_DEFAULT_PROFILES_FILE": str(PROFILE),
-                                      "RMW_FASTRTPS_USE_QOS_FROM_XML": "0"},
-    # what sim_node runs with by default (impetus_ros/ros/transport.py)
+    "config/fastdds_large_data.xml": _PROFILE_ENV,
+    # what sim_node runs with by default
     "config/fastdds_large_data.xml + asynchronous publishing": {
-        "FASTRTPS_DEFAULT_PROFILES_FILE": str(PROFILE), "RMW_FASTRTPS_USE_QOS_FROM_XML": "0",
-        "RMW_FASTRTPS_PUBLICATION_MODE": "ASYNCHRONOUS"},
+        **_PROFILE_ENV, transport.PUBLICATION_MODE: transport.PREFERRED},
 }
 FASTDDS_KEYS = ("FASTDDS_BUILTIN_TRANSPORTS", "FASTRTPS_DEFAULT_PROFILES_FILE",
                 "FASTDDS_DEFAULT_PROFILES_FILE", "RMW_FASTRTPS_USE_QOS_FROM_XML",
-                "RMW_FASTRTPS_PUBLICATION_MODE")
+                transport.PUBLICATION_MODE)
 
 
 def _message(kind: str, n: int):
