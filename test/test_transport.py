@@ -16,3 +16,9 @@ def test_a_mode_the_user_set_is_kept():
 
 def test_unset_reports_rmw_default():
     assert publication_mode({}).startswith("SYNCHRONOUS")
+
+
+def test_a_mode_rmw_does_not_know_is_reported_as_the_default_it_falls_back_to():
+    env = {PUBLICATION_MODE: "BOGUS"}
+    assert prefer_asynchronous_publishing(env) == "BOGUS"  # the user's, left for rmw to refuse
+    assert publication_mode(env).startswith("SYNCHRONOUS") and "'BOGUS'" in publication_mode(env)

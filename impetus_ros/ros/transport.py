@@ -23,6 +23,15 @@ def prefer_asynchronous_publishing(environ=os.environ) -> str:
     return environ[PUBLICATION_MODE]
 
 
+MODES = ("ASYNCHRONOUS", "SYNCHRONOUS", "AUTO")  # what rmw_fastrtps accepts
+
+
 def publication_mode(environ=os.environ) -> str:
-    """The mode this process's Fast DDS participant was made with (rmw's default: SYNCHRONOUS)."""
-    return environ.get(PUBLICATION_MODE) or "SYNCHRONOUS (rmw_fastrtps default)"
+    """The mode this process's Fast DDS participant was made with (rmw warns about a value it does
+    not know and falls back to its default, SYNCHRONOUS)."""
+    mode = environ.get(PUBLICATION_MODE)
+    if not mode:
+        return "SYNCHRONOUS (rmw_fastrtps default)"
+    if mode not in MODES:
+        return f"SYNCHRONOUS (rmw_fastrtps default: {mode!r} is not one of {', '.join(MODES)})"
+    return mode
