@@ -11,7 +11,7 @@ from sensor_msgs.msg import PointCloud2
 
 from impetus_ros.physics import World
 from impetus_ros.ros import cdr
-from impetus_ros.wire import cloud
+from impetus_ros.wire import cloud, kernels
 from impetus_ros.wire.device_encoder import DeviceEncoder, cloud_layout, marker_points, pose_layout
 
 DEVICE = os.environ.get("IMPETUS_TEST_DEVICE", "cpu")
@@ -65,6 +65,31 @@ def test_device_poses_equal_numpy_poses(precision, frame_id):
     assert ours == ref  # exact: float -> double is exact, padding is zero in both
     back = deserialize_message(ours, PoseArray)
     assert len(back.poses) == w.count and back.header.frame_id == frame_id
+
+
+@pytest.mark.parametrize("precision", ["float32", "float64"])
+def test_rows_across_thread_chunks(precision):
+    """More rows than one CPU thread writes, the last chunk partial: every row is written once."""
+    import warp as wp
+    n = 2 * kernels.CPU_CHUNK + 7
+    rng = np.random.default_rng(3)
+    vec, quat = (wp.vec3f, wp.quatf) if precision == "float32" else (wp.vec3d, wp.quatd)
+    x, v = rng.normal(size=(n, 3)), rng.normal(size=(n, 3))
+    q = rng.normal(size=(n, 4))
+    q /= np.linalg.norm(q, axis=1, keepdims=True)
+    r = rng.uniform(0.01, 0.02, n)
+    scalar = wp.float32 if precision == "float32" else wp.float64
+    arrays = {"position": wp.array(x, dtype=vec, device=DEVICE), "velocity": wp.array(v, dtype=vec, device=DEVICE),
+              "orientation": wp.array(q, dtype=quat, device=DEVICE), "radius": wp.array(r, dtype=scalar, device=DEVICE)}
+    xs, vs, qs, rs = (arrays[k].numpy() for k in ("position", "velocity", "orientation", "radius"))
+    ours = wait(DeviceEncoder(cloud_layout(with_radius=True), DEVICE).encode((1, 1), "w", arrays, n))
+    _, _, cols = cloud.decode(ours)
+    for k, c in enumerate("xyz"):
+        np.testing.assert_array_equal(cols[c], xs[:, k].astype(np.float32))
+    np.testing.assert_allclose(cols["speed"], np.linalg.norm(vs.astype(np.float64), axis=1), rtol=3e-7)
+    np.testing.assert_array_equal(cols["radius"], rs.astype(np.float32))
+    poses = wait(DeviceEncoder(pose_layout(), DEVICE).encode((1, 1), "w", arrays, n))
+    assert poses == cdr.pose_array((1, 1), "w", xs, qs)
 
 
 def test_two_slots_then_skip_until_released():
