@@ -90,7 +90,8 @@ def _result(p: subprocess.Popen) -> dict:
 
 def encode_handoff(sizes, device: str, repeats: int = 20):
     """Per size and message kind: device encode (main thread), until the bytes are in host memory,
-    the hand-off to Fast DDS (subscriber in another process), and a memcpy of the same bytes."""
+    the hand-off to Fast DDS (subscriber in another process), and a memcpy of the same bytes
+    (host to host, in the same loop as the encodes)."""
     import rclpy
     import warp as wp
     from geometry_msgs.msg import PoseArray
@@ -107,7 +108,7 @@ def encode_handoff(sizes, device: str, repeats: int = 20):
     rows = []
     for kind, msg_type, layout in (("cloud", PointCloud2, cloud_layout()), ("poses", PoseArray, pose_layout())):
         pub = node.create_publisher(msg_type, f"bench/{kind}", qos)
-        sub = _subscriber(f"bench/{kind}", kind, 3.0)
+        sub = _subscriber(f"bench/{kind}", kind, 5.0)
         end = time.monotonic() + 20
         while pub.get_subscription_count() == 0 and time.monotonic() < end:
             time.sleep(0.05)
@@ -118,8 +119,16 @@ def encode_handoff(sizes, device: str, repeats: int = 20):
                       "orientation": wp.array(np.tile([0, 0, 0, 1.0], (n, 1)), dtype=wp.quatf, device=device),
                       "radius": wp.full(n, 0.01, dtype=wp.float32, device=device)}
             enc = DeviceEncoder(layout, device)
-            t_enc, t_ready, t_hand = [], [], []
+            t_enc, t_ready, t_hand, t_copy = [], [], [], []
+            src = dst = None
             for _ in range(repeats + 2):  # the first two fill both slots' allocations
+                # the subscriber takes the last message before the next is made, as it would at
+                # 30 Hz: on a 2-core host its copy would otherwise slow whatever runs beside it
+                time.sleep(0.03)
+                if src is not None:  # the memcpy in the same conditions, just before the encode
+                    t0 = time.perf_counter()
+                    np.copyto(dst, src)
+                    t_copy.append(time.perf_counter() - t0)
                 wp.synchronize_device(device)
                 t0 = time.perf_counter()
                 slot = enc.encode((1, 2), "world", arrays, n)
@@ -127,19 +136,15 @@ def encode_handoff(sizes, device: str, repeats: int = 20):
                 while not slot.ready:
                     pass
                 t2 = time.perf_counter()
+                if src is None:
+                    src = np.frombuffer(bytes(slot.view), np.uint8)
+                    dst = np.empty_like(src)
                 handoff.submit(kind, pub, slot.view, slot.release)
                 handoff.wait()
                 t_enc.append(t1 - t0)
                 t_ready.append(t2 - t0)
                 t_hand.append(handoff.seconds[kind])
             nbytes = slot.view.nbytes
-            src = np.frombuffer(bytes(slot.view), np.uint8)
-            dst = np.empty_like(src)
-            t_copy = []
-            for _ in range(repeats):
-                t0 = time.perf_counter()
-                np.copyto(dst, src)
-                t_copy.append(time.perf_counter() - t0)
             med = lambda v: float(np.median(v[2:] if len(v) > 2 else v))  # noqa: E731
             row = (kind, n, nbytes, med(t_enc), med(t_ready), med(t_hand), float(np.median(t_copy)))
             rows.append(row)
