@@ -68,9 +68,11 @@ def test_device_poses_equal_numpy_poses(precision, frame_id):
 
 
 @pytest.mark.parametrize("precision", ["float32", "float64"])
-def test_rows_across_thread_chunks(precision):
-    """More rows than one CPU thread writes, the last chunk partial: every row is written once."""
+@pytest.mark.parametrize("chunk", [kernels.CPU_CHUNK, 1, 7])  # 1: the rows a CUDA thread writes
+def test_rows_across_thread_chunks(precision, chunk, monkeypatch):
+    """More rows than one thread writes, the last chunk partial: every row is written once."""
     import warp as wp
+    monkeypatch.setattr(kernels, "rows_chunk", lambda device: chunk)
     n = 2 * kernels.CPU_CHUNK + 7
     rng = np.random.default_rng(3)
     vec, quat = (wp.vec3f, wp.quatf) if precision == "float32" else (wp.vec3d, wp.quatd)

@@ -108,7 +108,11 @@ def encode_handoff(sizes, device: str, repeats: int = 20):
     rows = []
     for kind, msg_type, layout in (("cloud", PointCloud2, cloud_layout()), ("poses", PoseArray, pose_layout())):
         pub = node.create_publisher(msg_type, f"bench/{kind}", qos)
-        sub = _subscriber(f"bench/{kind}", kind, 5.0)
+        # between two messages the subscriber takes the last one (as it would at 30 Hz; on a
+        # 2-core host its copy would otherwise slow whatever runs beside it): ~0.5 GB/s in Python
+        pauses = {n: 0.03 + n * layout.row_bytes / 0.5e9 for n in sizes}
+        sub = _subscriber(f"bench/{kind}", kind, 3.0 + sum((repeats + 2) * (p + 0.05) for p in pauses.values()))
+        sent = 0
         end = time.monotonic() + 20
         while pub.get_subscription_count() == 0 and time.monotonic() < end:
             time.sleep(0.05)
@@ -121,10 +125,8 @@ def encode_handoff(sizes, device: str, repeats: int = 20):
             enc = DeviceEncoder(layout, device)
             t_enc, t_ready, t_hand, t_copy = [], [], [], []
             src = dst = None
-            for _ in range(repeats + 2):  # the first two fill both slots' allocations
-                # the subscriber takes the last message before the next is made, as it would at
-                # 30 Hz: on a 2-core host its copy would otherwise slow whatever runs beside it
-                time.sleep(0.03)
+            for _ in range(repeats + 2):  # the first two are not counted (allocations, page faults)
+                time.sleep(pauses[n])
                 if src is not None:  # the memcpy in the same conditions, just before the encode
                     t0 = time.perf_counter()
                     np.copyto(dst, src)
@@ -140,18 +142,23 @@ def encode_handoff(sizes, device: str, repeats: int = 20):
                     src = np.frombuffer(bytes(slot.view), np.uint8)
                     dst = np.empty_like(src)
                 handoff.submit(kind, pub, slot.view, slot.release)
-                handoff.wait()
+                if not handoff.wait(30.0):
+                    raise RuntimeError(f"{kind} N={n}: the hand-off did not return in 30 s")
+                sent += 1
                 t_enc.append(t1 - t0)
                 t_ready.append(t2 - t0)
                 t_hand.append(handoff.seconds[kind])
             nbytes = slot.view.nbytes
             med = lambda v: float(np.median(v[2:] if len(v) > 2 else v))  # noqa: E731
-            row = (kind, n, nbytes, med(t_enc), med(t_ready), med(t_hand), float(np.median(t_copy)))
+            row = (kind, n, nbytes, med(t_enc), med(t_ready), med(t_hand), med(t_copy))
             rows.append(row)
             print(f"{kind} N={n}: {nbytes / 1e6:.1f} MB, encode {row[3] * 1e3:.2f} ms, bytes in host "
                   f"memory {row[4] * 1e3:.2f} ms, hand-off {row[5] * 1e3:.2f} ms (zero-copy: "
                   f"{handoff.zero_copy}); memcpy {row[6] * 1e3:.2f} ms", flush=True)
-        _result(sub)
+        got = _result(sub)["messages"]  # counted from its first message on
+        print(f"{kind}: the subscriber received {got} of {sent} messages", flush=True)
+        if got < sent // 2:
+            print(f"WARNING {kind}: most messages were handed off with nobody taking them", flush=True)
         node.destroy_publisher(pub)
     handoff.close()
     node.destroy_node()
