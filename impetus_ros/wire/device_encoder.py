@@ -48,18 +48,15 @@ class Layout:
 
 def cloud_layout(with_radius: bool = False) -> Layout:
     def fill(a, rows, device):
-        chunk = kernels.rows_chunk(device)
-        wp.launch(kernels.cloud_rows, dim=kernels.threads_for(rows.shape[0], chunk), device=device,
-                  inputs=[a["position"], a["velocity"], a["radius"], int(with_radius), chunk, rows])
+        kernels.eval_rows(kernels.cloud_rows, [a["position"], a["velocity"], a["radius"], int(with_radius)],
+                          rows, device)
     return Layout("cloud", lambda stamp, frame, n: cloud.prefix(stamp, frame, n, with_radius),
                   cloud.point_step(with_radius) // 4, wp.float32, cloud.SUFFIX, fill)
 
 
 def pose_layout() -> Layout:
     def fill(a, rows, device):
-        chunk = kernels.rows_chunk(device)
-        wp.launch(kernels.pose_rows, dim=kernels.threads_for(rows.shape[0], chunk), device=device,
-                  inputs=[a["position"], a["orientation"], chunk, rows])
+        kernels.eval_rows(kernels.pose_rows, [a["position"], a["orientation"]], rows, device)
     return Layout("poses", pose_array.prefix, pose_array.COLUMNS, wp.float64, pose_array.SUFFIX, fill)
 
 

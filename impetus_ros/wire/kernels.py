@@ -18,8 +18,11 @@ def rows_chunk(device) -> int:
     return 1 if wp.get_device(device).is_cuda else CPU_CHUNK
 
 
-def threads_for(n: int, chunk: int) -> int:
-    return (n + chunk - 1) // chunk
+def eval_rows(kernel, inputs: list, rows: wp.array, device):
+    """Launch a row kernel (its inputs, then chunk and rows) over ``rows``, chunk rows a thread."""
+    chunk = rows_chunk(device)
+    wp.launch(kernel, dim=(rows.shape[0] + chunk - 1) // chunk, device=device,
+              inputs=[*inputs, chunk, rows])
 
 
 @wp.func
