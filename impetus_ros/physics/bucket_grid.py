@@ -7,6 +7,10 @@ becomes i and next[i] the previous head. No sort and no scan, so no temporary al
 build can sit in a conditional graph node and run only when the list is rebuilt
 (neighbour_list.py), which Warp's HashGrid cannot (its sort allocates inside the graph). The order
 inside a bucket is the atomics' order; the neighbour list sorts what it gathers.
+
+A build empties only the buckets the previous build filled (each particle remembers its bucket),
+not the whole table: N writes instead of dims^3 (16.7M entries, 67 MB, at 1M particles), so the
+table's size costs memory but no time.
 """
 
 import functools
@@ -54,16 +58,22 @@ def make_bucket_kernels(precision: str):
     cell_of, bucket_of, _ = make_bucket_funcs(precision)
 
     @wp.kernel(module="unique")
-    def clear_buckets(stale: wp.array(dtype=wp.int32), head: wp.array(dtype=wp.int32)):
+    def clear_buckets(stale: wp.array(dtype=wp.int32), bucket_at: wp.array(dtype=wp.int32),
+                      head: wp.array(dtype=wp.int32)):
+        # Only filled buckets hold anything: emptying those leaves the whole table empty. Slots
+        # permuted since (cell order) still name the same set of buckets.
         if stale[0] != 0:
-            head[wp.tid()] = EMPTY
+            head[bucket_at[wp.tid()]] = EMPTY
 
     @wp.kernel(module="unique")
     def push_particles(stale: wp.array(dtype=wp.int32), x: wp.array(dtype=vec3), inv_cell: scalar,
-                       mask: int, head: wp.array(dtype=wp.int32), next_of: wp.array(dtype=wp.int32)):
+                       mask: int, head: wp.array(dtype=wp.int32), next_of: wp.array(dtype=wp.int32),
+                       bucket_at: wp.array(dtype=wp.int32)):
         if stale[0] != 0:
             i = wp.tid()
-            next_of[i] = wp.atomic_exch(head, bucket_of(cell_of(x[i], inv_cell), mask), i)
+            b = bucket_of(cell_of(x[i], inv_cell), mask)
+            bucket_at[i] = b
+            next_of[i] = wp.atomic_exch(head, b, i)
 
     return clear_buckets, push_particles
 
@@ -79,12 +89,15 @@ class BucketGrid:
         self.device = device
         self.head = wp.full(dims ** 3, -1, dtype=wp.int32, device=device)
         self.next_of = wp.full(max(count, 1), -1, dtype=wp.int32, device=device)
+        self.bucket_at = wp.zeros(max(count, 1), dtype=wp.int32, device=device)  # bucket 0: already empty
 
     def launches(self, x: wp.array, stale: wp.array) -> list:
         """The build, as recorded launches (run when ``stale[0]`` is set; else they do nothing)."""
         clear, push = make_bucket_kernels(self.precision)
-        return [wp.launch(clear, dim=self.head.shape[0], inputs=[stale, self.head],
+        if x.shape[0] > self.bucket_at.shape[0]:
+            raise ValueError(f"bucket grid holds {self.bucket_at.shape[0]} particles, not {x.shape[0]}")
+        return [wp.launch(clear, dim=self.bucket_at.shape[0], inputs=[stale, self.bucket_at, self.head],
                           device=self.device, record_cmd=True),
                 wp.launch(push, dim=x.shape[0], inputs=[stale, x, self.inv_cell, self.mask,
-                                                        self.head, self.next_of],
+                                                        self.head, self.next_of, self.bucket_at],
                           device=self.device, record_cmd=True)]
