@@ -8,7 +8,7 @@ from rosbags.typesys import Stores, get_typestore
 
 from impetus_ros.bag import inspect
 from impetus_ros.bag.recorder import DEFAULT_TOPICS
-from impetus_ros.ros import cdr
+from impetus_ros.wire.pose_array import pose_array
 
 TYPESTORE = get_typestore(Stores.ROS2_JAZZY)
 POSE_ARRAY = "geometry_msgs/msg/PoseArray"
@@ -25,9 +25,9 @@ def write(path: Path, bodies: bool):
         body = w.add_connection("/bodies/poses", POSE_ARRAY, typestore=TYPESTORE) if bodies else None
         for k in range(5):
             t = (k * 10**8) // 10**9, (k * 10**8) % 10**9
-            w.write(particles, k * 10**8, cdr.pose_array(t, "world", grains, q))
+            w.write(particles, k * 10**8, pose_array(t, "world", grains, q))
             if body is not None:
-                w.write(body, k * 10**8, cdr.pose_array(t, "world", boxes + 0.01 * k, q[:2]))
+                w.write(body, k * 10**8, pose_array(t, "world", boxes + 0.01 * k, q[:2]))
 
 
 def red_pixels(png: Path) -> int:

@@ -148,7 +148,7 @@ def test_plot_refuses_times_no_pose_is_near_and_an_out_that_is_a_file(tmp_path, 
     from rosbags.rosbag2 import StoragePlugin, Writer
     from rosbags.typesys import Stores, get_typestore
 
-    from impetus_ros.ros import cdr
+    from impetus_ros.wire.pose_array import pose_array
     bag = tmp_path / "poses"
     store = get_typestore(Stores.ROS2_JAZZY)
     with Writer(bag, version=9, storage_plugin=StoragePlugin.MCAP) as w:
@@ -156,7 +156,7 @@ def test_plot_refuses_times_no_pose_is_near_and_an_out_that_is_a_file(tmp_path, 
         for i in range(3):
             x = np.zeros((4, 3)) + i
             q = np.tile([0.0, 0.0, 0.0, 1.0], (4, 1))
-            w.write(c, i * 10**8, bytes(cdr.pose_array((0, i * 10**8), "world", x, q)))
+            w.write(c, i * 10**8, bytes(pose_array((0, i * 10**8), "world", x, q)))
     rc, _, err = run_cli(main, ["plot", bag, "--out", str(tmp_path), "--times", "nan", "1e300"], capsys)
     one_error_line(rc, err, "--times nan 1e+300 outside the recording")
     (tmp_path / "file").write_text("")

@@ -6,7 +6,10 @@ from rclpy.serialization import deserialize_message, serialize_message
 from std_msgs.msg import ColorRGBA
 from visualization_msgs.msg import Marker, MarkerArray
 
-from impetus_ros.ros import cdr
+from impetus_ros.wire.collider_markers import CONTROL_SPHERE_COLOUR
+from impetus_ros.wire.marker_types import SPHERE, MarkerAction, MarkerType
+from impetus_ros.wire.markers import ShapeMarker, marker_array_writer, plane_markers, quat_z_to, speed_colors
+from impetus_ros.wire.pose_array import decode_pose_array, pose_array_writer
 
 
 def assert_same_wire_bytes(writer, reference: bytes):
@@ -41,13 +44,16 @@ def test_pose_array_bytes_equal_rclpy(n, frame_id):
     msg.poses = [Pose(position=Point(x=a[0], y=a[1], z=a[2]),
                       orientation=Quaternion(x=b[0], y=b[1], z=b[2], w=b[3]))
                  for a, b in zip(x.tolist(), q.tolist())]
-    writer = cdr.pose_array_writer((12, 345_678_901), frame_id, x, q)
+    writer = pose_array_writer((12, 345_678_901), frame_id, x, q)
     assert_same_wire_bytes(writer, serialize_message(msg))
     ours = writer.getvalue()
     back = deserialize_message(ours, PoseArray)
     assert len(back.poses) == n and back.header.frame_id == frame_id
     if n:
         assert back.poses[-1].position.z == x[-1, 2] and back.poses[0].orientation.w == q[0, 3]
+    stamp, frame, positions, orientations = decode_pose_array(ours)
+    assert stamp == (12, 345_678_901) and frame == frame_id
+    assert np.array_equal(positions, x) and np.array_equal(orientations, q)
 
 
 def reference_markers(stamp, frame_id, x, diameter, colors, ball, planes):
@@ -74,7 +80,7 @@ def reference_markers(stamp, frame_id, x, diameter, colors, ball, planes):
         m = base("planes", i, Marker.CUBE, Marker.ADD)
         c = -p[3] * p[:3]
         m.pose.position.x, m.pose.position.y, m.pose.position.z = c.tolist()
-        qx, qy, qz, qw = cdr.quat_z_to(p[:3])
+        qx, qy, qz, qw = quat_z_to(p[:3])
         m.pose.orientation = Quaternion(x=qx, y=qy, z=qz, w=qw)
         m.scale.x, m.scale.y, m.scale.z = 2.0, 2.0, 0.002
         m.color = ColorRGBA(r=0.6, g=0.6, b=0.65, a=0.25)
@@ -87,10 +93,12 @@ def reference_markers(stamp, frame_id, x, diameter, colors, ball, planes):
 @pytest.mark.parametrize("with_ball", [False, True])
 def test_marker_array_bytes_equal_rclpy(n, frame_id, with_ball):
     x, _ = random_poses(n, seed=n)
-    colors = cdr.speed_colors(np.linspace(0, 2, n))
+    colors = speed_colors(np.linspace(0, 2, n))
     ball = (np.array([0.1, -0.2, 0.3]), 0.06) if with_ball else None
     planes = np.array([[0, 0, 1, 0.0], [1, 0, 0, 0.3], [0, -1, 0, 0.3], [0, 0, -1, 2.0]])
-    writer = cdr.marker_array_writer((3, 5), frame_id, x, 0.03, colors, ball, planes)
+    shapes = [ShapeMarker("control_sphere", 0, SPHERE, (*ball[0], 0, 0, 0, 1), (0.12, 0.12, 0.12),
+                          CONTROL_SPHERE_COLOUR)] if with_ball else []
+    writer = marker_array_writer((3, 5), frame_id, x, 0.03, colors, shapes + plane_markers(planes))
     ref = reference_markers((3, 5), frame_id, x, 0.03, colors, ball, planes)
     assert_same_wire_bytes(writer, serialize_message(ref))
     ours = writer.getvalue()
@@ -101,7 +109,14 @@ def test_marker_array_bytes_equal_rclpy(n, frame_id, with_ball):
 
 def test_quat_z_to_rotates_z_onto_normal():
     for n in ([0, 0, 1], [0, 0, -1], [1, 0, 0], [0.6, 0, 0.8]):
-        x, y, z, w = cdr.quat_z_to(np.array(n, float))
+        x, y, z, w = quat_z_to(np.array(n, float))
         # rotate (0,0,1) by q: third column of the rotation matrix
         col = [2 * (x * z + w * y), 2 * (y * z - w * x), 1 - 2 * (x * x + y * y)]
         np.testing.assert_allclose(col, n, atol=1e-12)
+
+
+def test_the_marker_type_table_is_visualization_msgs_own():
+    for t in MarkerType:
+        assert int(t) == getattr(Marker, t.name), t
+    for a in MarkerAction:
+        assert int(a) == getattr(Marker, a.name), a

@@ -10,9 +10,10 @@ from rclpy.serialization import deserialize_message
 from sensor_msgs.msg import PointCloud2
 
 from impetus_ros.physics import World
-from impetus_ros.ros import cdr
 from impetus_ros.wire import cloud, kernels
 from impetus_ros.wire.device_encoder import DeviceEncoder, cloud_layout, marker_points, pose_layout
+from impetus_ros.wire.markers import speed_colors
+from impetus_ros.wire.pose_array import pose_array
 
 DEVICE = os.environ.get("IMPETUS_TEST_DEVICE", "cpu")
 
@@ -61,7 +62,7 @@ def test_device_poses_equal_numpy_poses(precision, frame_id):
     w.step(5)
     enc = DeviceEncoder(pose_layout(), w.device)
     ours = wait(enc.encode((3, 999), frame_id, w.device_arrays(), w.count))
-    ref = cdr.pose_array((3, 999), frame_id, w.positions(), w.orientations())
+    ref = pose_array((3, 999), frame_id, w.positions(), w.orientations())
     assert ours == ref  # exact: float -> double is exact, padding is zero in both
     back = deserialize_message(ours, PoseArray)
     assert len(back.poses) == w.count and back.header.frame_id == frame_id
@@ -91,7 +92,7 @@ def test_rows_across_thread_chunks(precision, chunk, monkeypatch):
     np.testing.assert_allclose(cols["speed"], np.linalg.norm(vs.astype(np.float64), axis=1), rtol=3e-7)
     np.testing.assert_array_equal(cols["radius"], rs.astype(np.float32))
     poses = wait(DeviceEncoder(pose_layout(), DEVICE).encode((1, 1), "w", arrays, n))
-    assert poses == cdr.pose_array((1, 1), "w", xs, qs)
+    assert poses == pose_array((1, 1), "w", xs, qs)
 
 
 def test_two_slots_then_skip_until_released():
@@ -115,12 +116,12 @@ def test_two_slots_then_skip_until_released():
 def test_empty_world_and_growing_frame_id():
     enc = DeviceEncoder(pose_layout(), DEVICE)
     ours = wait(enc.encode((1, 2), "world", {}, 0))  # no rows: the arrays are not read
-    assert ours == cdr.pose_array((1, 2), "world", np.zeros((0, 3)), np.zeros((0, 4)))
+    assert ours == pose_array((1, 2), "world", np.zeros((0, 3)), np.zeros((0, 4)))
     w2 = moving_world(count=5)
     enc = DeviceEncoder(pose_layout(), w2.device)
     for frame in ("a", "a" * 100):  # a longer prefix moves the rows within the same slot
         slot = enc.encode((1, 2), frame, w2.device_arrays(), w2.count)
-        assert wait(slot) == cdr.pose_array((1, 2), frame, w2.positions(), w2.orientations())
+        assert wait(slot) == pose_array((1, 2), frame, w2.positions(), w2.orientations())
         slot.release()
 
 
@@ -130,5 +131,5 @@ def test_marker_points_strided_with_speed_colours():
     points, colors = marker_points(w.device_arrays(), w.count, 10, 1.0, w.device)
     assert points.shape == (11, 3) and colors.shape == (11, 4)
     np.testing.assert_array_equal(points, w.positions()[::10].astype(np.float64))
-    ref = cdr.speed_colors(np.linalg.norm(w.velocities()[::10], axis=1))
+    ref = speed_colors(np.linalg.norm(w.velocities()[::10], axis=1))
     np.testing.assert_allclose(colors, ref, atol=1e-6)

@@ -224,7 +224,7 @@ def test_a_scene_with_colliders_draws_them_in_the_markers():
     keeps its own marker."""
     from impetus_ros.foxglove.live import LiveView
     from impetus_ros.physics import World
-    from impetus_ros.ros.collider_markers import KINEMATIC_COLOUR, STATIC_COLOUR
+    from impetus_ros.wire.collider_markers import KINEMATIC_COLOUR, STATIC_COLOUR
     world = World.from_scene(str(REPO / "test" / "scenes" / "colliders_small.yaml"), device="cpu")
     names = world.collider_names
     with LiveView(world, port=0, publish_hz=30.0) as view:

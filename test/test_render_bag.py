@@ -6,17 +6,24 @@ from rosbags.rosbag2 import StoragePlugin, Writer
 
 from impetus_ros.bag import render as bag_render
 from impetus_ros.bag.inspect import main
-from impetus_ros.bag.markers import decode_marker_array, marker_array_stamp
 from impetus_ros.bag.recorder import TYPESTORE
 from impetus_ros.render.renderer import Renderer
 from impetus_ros.render.scene import SceneFrame
-from impetus_ros.ros import cdr
 from impetus_ros.wire.cloud import point_cloud2
+from impetus_ros.wire.collider_markers import CONTROL_SPHERE_COLOUR
+from impetus_ros.wire.marker_decode import decode_marker_array, marker_array_stamp
+from impetus_ros.wire.marker_types import SPHERE
+from impetus_ros.wire.markers import ShapeMarker, marker_array, plane_markers, speed_colors
+from impetus_ros.wire.pose_array import pose_array
+from impetus_ros.wire.stamp import split_stamp
 
 R = 0.03
 PLANES = np.array([[0, 0, 1, 0.0], [1, 0, 0, 0.4], [0, 1, 0, 0.4]])
 BALL = (np.array([0.25, 0.25, 0.08]), 0.06)
 RATE = 20.0  # messages per simulated second
+# the control ball's marker, as sim_node draws it
+BALL_MARKER = ShapeMarker("control_sphere", 0, SPHERE, (*BALL[0], 0, 0, 0, 1), (2 * BALL[1],) * 3,
+                          CONTROL_SPHERE_COLOUR)
 
 
 def positions_at(t):
@@ -39,19 +46,19 @@ def write_run(path, seconds=1.0, poses=True, markers=True, cloud=None, shift=(0,
                 conns[topic] = w.add_connection(topic, msgtype, typestore=TYPESTORE)
         for i in range(int(round(seconds * RATE)) + 1):
             t = i / RATE
-            stamp = cdr.split_stamp(t)
+            stamp = split_stamp(t)
             log = 1_700_000_000_000_000_000 + i * 50_000_000
             x = positions_at(t)
             if poses:
-                w.write(conns["/particles/poses"], log, cdr.pose_array(stamp, "world", x, quats))
+                w.write(conns["/particles/poses"], log, pose_array(stamp, "world", x, quats))
             if cloud:
                 radius = np.full(3, 2 * R, np.float32) if cloud == "with_radius" else None
                 w.write(conns["/particles/cloud"], log + 1,
                         point_cloud2(stamp, "world", x + shift, np.full(3, 0.5), radius))
             if markers:
                 w.write(conns["/particles/markers"], log + 2,
-                        cdr.marker_array(stamp, "world", x, 2 * R, cdr.speed_colors(np.zeros(3)),
-                                         BALL, PLANES, plane_size=0.8))
+                        marker_array(stamp, "world", x, 2 * R, speed_colors(np.zeros(3)),
+                                     [BALL_MARKER, *plane_markers(PLANES, 0.8)]))
     return path
 
 
@@ -223,7 +230,7 @@ def test_a_damaged_marker_message_is_one_line(tmp_path, capsys):
         p = w.add_connection("/particles/poses", "geometry_msgs/msg/PoseArray", typestore=TYPESTORE)
         m = w.add_connection("/particles/markers", "visualization_msgs/msg/MarkerArray",
                              typestore=TYPESTORE)
-        w.write(p, 1, cdr.pose_array((0, 0), "world", positions_at(0), np.tile([0, 0, 0, 1.0], (3, 1))))
+        w.write(p, 1, pose_array((0, 0), "world", positions_at(0), np.tile([0, 0, 0, 1.0], (3, 1))))
         w.write(m, 2, b"\x00\x01\x00\x00\x05\x00\x00\x00")
     assert main(["render", str(bag), "-o", str(tmp_path / "x.gif"), "--quiet"]) == 2
     err = capsys.readouterr().err.strip()

@@ -13,8 +13,10 @@ from impetus_ros.bag import render as bag_render
 from impetus_ros.bag.recorder import TYPESTORE
 from impetus_ros.render.camera import Camera
 from impetus_ros.render.renderer import LIGHT, Renderer
-from impetus_ros.ros import cdr
-from impetus_ros.ros.body_markers import CUBE, CYLINDER, BodyMarker
+from impetus_ros.wire.marker_types import CUBE, CYLINDER
+from impetus_ros.wire.markers import ShapeMarker, marker_array, plane_markers, speed_colors
+from impetus_ros.wire.pose_array import pose_array
+from impetus_ros.wire.stamp import split_stamp
 
 W, H = 240, 160
 CAM = Camera(eye=(0.0, -0.9, 0.45), target=(0.0, 0.0, 0.08), width=W, height=H, fov_deg=40.0)
@@ -22,9 +24,9 @@ R = 0.02
 GRAINS = np.array([[0.30, 0.30, R], [0.26, 0.30, R], [0.30, 0.26, R]])  # out of the bodies' way
 FLOOR = np.array([[0.0, 0.0, 1.0, 0.0]])
 BOX_Q = np.array([0.2, 0.1, 0.3, 0.9]) / np.linalg.norm([0.2, 0.1, 0.3, 0.9])
-BOX = BodyMarker(CUBE, (-0.12, 0.0, 0.12, *BOX_Q), (0.16, 0.10, 0.08), (0.95, 0.45, 0.10, 1.0))
+BOX = ShapeMarker("bodies", 0, CUBE, (-0.12, 0.0, 0.12, *BOX_Q), (0.16, 0.10, 0.08), (0.95, 0.45, 0.10, 1.0))
 CYL_Q = np.array([np.sin(0.35), 0.0, 0.0, np.cos(0.35)])  # 40 degrees about x
-CYL = BodyMarker(CYLINDER, (0.14, 0.02, 0.10, *CYL_Q), (0.10, 0.10, 0.12), (0.25, 0.85, 0.30, 1.0))
+CYL = ShapeMarker("bodies", 1, CYLINDER, (0.14, 0.02, 0.10, *CYL_Q), (0.10, 0.10, 0.12), (0.25, 0.85, 0.30, 1.0))
 
 
 def rotate(q, v):
@@ -42,11 +44,11 @@ def write_bag(path, steps):
         markers = w.add_connection("/particles/markers", "visualization_msgs/msg/MarkerArray",
                                    typestore=TYPESTORE)
         for i, (t, bodies) in enumerate(steps):
-            stamp, log = cdr.split_stamp(t), 1_700_000_000_000_000_000 + i * 10_000_000
-            w.write(markers, log, cdr.marker_array(stamp, "world", GRAINS, 2 * R,
-                                                  cdr.speed_colors(np.zeros(len(GRAINS))), None,
-                                                  FLOOR, plane_size=1.0, bodies=bodies))
-            w.write(poses, log + 1, cdr.pose_array(stamp, "world", GRAINS, quats))
+            stamp, log = split_stamp(t), 1_700_000_000_000_000_000 + i * 10_000_000
+            w.write(markers, log, marker_array(stamp, "world", GRAINS, 2 * R,
+                                               speed_colors(np.zeros(len(GRAINS))),
+                                               [*bodies, *plane_markers(FLOOR, 1.0)]))
+            w.write(poses, log + 1, pose_array(stamp, "world", GRAINS, quats))
     return path
 
 
@@ -277,7 +279,8 @@ def test_a_world_sphere_cluster_body_is_drawn_as_its_spheres_in_its_colour(tmp_p
     wp.config.log_level = wp.LOG_WARNING
     from impetus_ros.physics.world import World
     from impetus_ros.render.colors import by_body, by_speed
-    from impetus_ros.ros.body_markers import SPHERE_LIST, body_color, body_markers
+    from impetus_ros.wire.body_markers import body_color, body_markers
+    from impetus_ros.wire.marker_types import SPHERE_LIST
     world = World.from_scene({
         "world": {"device": "cpu", "dt": 1e-3, "solver": "dem", "gravity": [0, 0, 0]},
         "particles": [{"block": {"lower": [0.26, 0.26, 0.0], "upper": [0.34, 0.34, 0.04],
@@ -299,10 +302,10 @@ def test_a_world_sphere_cluster_body_is_drawn_as_its_spheres_in_its_colour(tmp_p
                                    typestore=TYPESTORE)
         for i, t in enumerate((0.0, 0.1)):
             grains_t = grains + [0.0, 0.0, 0.0] if i == 0 else grains + [0.0, 0.01, 0.0]
-            w.write(poses, 10 * i + 1, cdr.pose_array(cdr.split_stamp(t), "world", grains_t, quats))
-            w.write(markers, 10 * i + 2, cdr.marker_array(
-                cdr.split_stamp(t), "world", grains_t, 2 * R, cdr.speed_colors(np.zeros(len(grains))),
-                None, FLOOR, plane_size=1.0, bodies=bodies))
+            w.write(poses, 10 * i + 1, pose_array(split_stamp(t), "world", grains_t, quats))
+            w.write(markers, 10 * i + 2, marker_array(
+                split_stamp(t), "world", grains_t, 2 * R, speed_colors(np.zeros(len(grains))),
+                [*bodies, *plane_markers(FLOOR, 1.0)]))
     s = bag_render.survey(bag)
     spheres = world.body_spheres()
     mine = spheres["body"] == 1

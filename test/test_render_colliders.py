@@ -17,8 +17,10 @@ from impetus_ros.render import kernels
 from impetus_ros.render.camera import Camera
 from impetus_ros.render.renderer import LIGHT, Renderer
 from impetus_ros.render.scene import Solid
-from impetus_ros.ros import cdr
-from impetus_ros.ros.collider_markers import KINEMATIC_COLOUR, STATIC_COLOUR, collider_markers
+from impetus_ros.wire.collider_markers import KINEMATIC_COLOUR, STATIC_COLOUR, collider_markers
+from impetus_ros.wire.markers import marker_array, plane_markers, speed_colors
+from impetus_ros.wire.pose_array import pose_array
+from impetus_ros.wire.stamp import split_stamp
 from test_render_bodies import at, convex_hull, is_colour, rotate, shows_none_of
 
 W, H = 240, 160
@@ -63,11 +65,11 @@ def write_bag(path, world, steps):
                 world.set_collider_pose(name, position)
             colliders = collider_markers(world.collider_specs,
                                          [world.collider_pose(n) for n in world.collider_names])
-            stamp, log = cdr.split_stamp(t), 1_700_000_000_000_000_000 + i * 10_000_000
-            w.write(markers, log, cdr.marker_array(stamp, "world", grains, 2 * R,
-                                                  cdr.speed_colors(np.zeros(len(grains))), None,
-                                                  FLOOR, plane_size=1.0, colliders=colliders))
-            w.write(poses, log + 1, cdr.pose_array(stamp, "world", grains, quats))
+            stamp, log = split_stamp(t), 1_700_000_000_000_000_000 + i * 10_000_000
+            w.write(markers, log, marker_array(stamp, "world", grains, 2 * R,
+                                               speed_colors(np.zeros(len(grains))),
+                                               [*plane_markers(FLOOR, 1.0), *colliders]))
+            w.write(poses, log + 1, pose_array(stamp, "world", grains, quats))
     return path
 
 

@@ -7,7 +7,7 @@ from geometry_msgs.msg import PoseArray
 from rclpy.serialization import deserialize_message
 from visualization_msgs.msg import Marker, MarkerArray
 
-from impetus_ros.ros import cdr
+from impetus_ros.wire.pose_array import pose_array
 
 SCENE = str(Path(__file__).parent / "scenes" / "bodies_box.yaml")
 
@@ -31,7 +31,7 @@ def test_body_poses_are_the_world_s_bodies(ros_node):
     np.testing.assert_array_equal(x, b["position"].astype(np.float64))
     np.testing.assert_array_equal(q, b["orientation"].astype(np.float64))
     stamp = (msg.header.stamp.sec, msg.header.stamp.nanosec)
-    assert got[-1] == cdr.pose_array(stamp, "world", b["position"], b["orientation"])
+    assert got[-1] == pose_array(stamp, "world", b["position"], b["orientation"])
 
 
 def test_nobody_subscribed_means_no_body_poses(ros_node):

@@ -10,9 +10,9 @@ from rclpy.serialization import deserialize_message
 from sensor_msgs.msg import PointCloud2
 from visualization_msgs.msg import MarkerArray
 
-from impetus_ros.ros import cdr
 from impetus_ros.ros.parameters import StartupRefused
 from impetus_ros.wire import cloud
+from impetus_ros.wire.pose_array import pose_array
 
 
 def raw(peer, msg_type, topic):
@@ -38,7 +38,7 @@ def test_cloud_is_the_world_state_and_matches_the_poses(ros_node):
     # same stamp and state as the PoseArray: what a node-side numpy encoder gives
     assert clouds[-1] == cloud.point_cloud2(stamp, frame, w.positions(),
                                             np.linalg.norm(w.velocities().astype(np.float64), axis=1))
-    assert poses[-1] == cdr.pose_array(stamp, frame, w.positions(), w.orientations())
+    assert poses[-1] == pose_array(stamp, frame, w.positions(), w.orientations())
 
 
 def test_cloud_follows_the_moving_world(ros):

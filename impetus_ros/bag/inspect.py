@@ -20,8 +20,8 @@ from pathlib import Path
 import numpy as np
 from rosbags.rosbag2 import Reader, ReaderError
 
-from impetus_ros.ros.cdr import decode_pose_array
 from impetus_ros.wire import cloud
+from impetus_ros.wire.pose_array import decode_pose_array
 
 from . import BagError
 from .recorder import TYPESTORE

@@ -29,14 +29,13 @@ import numpy as np
 from impetus_ros.render import colors
 from impetus_ros.render.camera import Camera, framing
 from impetus_ros.render.scene import Ball, Plane, SceneFrame, Solid, TriangleMesh
-from impetus_ros.ros.body_markers import CYLINDER
-from impetus_ros.ros.collider_markers import TRIANGLE_LIST
-from impetus_ros.ros.cdr import CUBE, DELETEALL, SPHERE, SPHERE_LIST, decode_pose_array
 from impetus_ros.wire import cloud as wire_cloud
+from impetus_ros.wire.marker_decode import decode_marker_array, marker_array_stamp
+from impetus_ros.wire.marker_types import CUBE, CYLINDER, DELETEALL, SPHERE, SPHERE_LIST, TRIANGLE_LIST
+from impetus_ros.wire.pose_array import decode_pose_array
 
 from . import BagError
 from .inspect import opened
-from .markers import decode_marker_array, marker_array_stamp
 
 POSES = "/particles/poses"
 CLOUD = "/particles/cloud"

@@ -40,14 +40,14 @@ FASTDDS_KEYS = ("FASTDDS_BUILTIN_TRANSPORTS", "FASTRTPS_DEFAULT_PROFILES_FILE",
 
 
 def _message(kind: str, n: int):
-    from impetus_ros.ros import cdr
     from impetus_ros.wire import cloud
+    from impetus_ros.wire.pose_array import pose_array
     rng = np.random.default_rng(0)
     x = rng.normal(size=(n, 3))
     if kind == "cloud":
         return cloud.point_cloud2((0, 0), "world", x, np.abs(x[:, 0]))
     q = np.tile([0.0, 0.0, 0.0, 1.0], (n, 1))
-    return cdr.pose_array((0, 0), "world", x, q)
+    return pose_array((0, 0), "world", x, q)
 
 
 def _msg_type(kind: str):

@@ -39,7 +39,7 @@ def publish_cost(sizes, repeats=3):
     import rclpy
     from geometry_msgs.msg import Point, Pose, PoseArray, Quaternion
 
-    from impetus_ros.ros import cdr
+    from impetus_ros.wire.pose_array import pose_array
 
     rclpy.init()
     node = rclpy.create_node("bench_publisher")
@@ -60,7 +60,7 @@ def publish_cost(sizes, repeats=3):
             pub.publish(msg)
             t_usual.append(time.perf_counter() - t0)
             t0 = time.perf_counter()
-            pub.publish(cdr.pose_array((0, 0), "world", x, q))
+            pub.publish(pose_array((0, 0), "world", x, q))
             t_numpy.append(time.perf_counter() - t0)
         rclpy.spin_once(node, timeout_sec=0.1)
         rows.append((n, min(t_usual), min(t_numpy)))

@@ -17,11 +17,12 @@ import numpy as np
 from foxglove.websocket import ServerListener
 
 from impetus_ros.physics import limits
-from impetus_ros.ros import cdr
 from impetus_ros.ros.ball_input import BallInput, PoseRefused
-from impetus_ros.ros.body_markers import body_markers
-from impetus_ros.ros.collider_markers import collider_markers
+from impetus_ros.runtime.scene_markers import SPEED_COLOUR_MAX, marker_diameter, scene_shapes
 from impetus_ros.wire.cloud import point_cloud2
+from impetus_ros.wire.markers import marker_array, speed_colors
+from impetus_ros.wire.pose_array import pose_array
+from impetus_ros.wire.stamp import split_stamp
 
 from . import schemas
 from .diagnostics import ERROR, OK, WARN, Status, diagnostic_array
@@ -29,7 +30,6 @@ from .pose_input import decode_pose_stamped
 
 CONTROL_TOPIC = "/control_sphere/pose"
 WALL_BUDGET = 0.25  # s of stepping per tick at most, as sim_node: a slow scene falls behind
-SPEED_COLOUR_MAX = 1.0  # m/s, red from here on (as the node's markers)
 
 
 def stamp_ns(t: float) -> int:
@@ -48,7 +48,7 @@ class LiveView:
         self.frame_id = frame_id
         self.ball = BallInput(world.time)
         self.radius = world.state()["radius"].astype(np.float32)
-        self.marker_diameter = 2.0 * float(np.median(self.radius)) if len(self.radius) else 0.0
+        self.marker_diameter = marker_diameter(self.radius)
         self.server = None
         self.fault: str | None = None
         self.counts = {"steps": 0, "skipped": 0, "published": 0, "poses_accepted": 0,
@@ -214,7 +214,7 @@ class LiveView:
     # ---- publishing ---------------------------------------------------------------------------
     def publish(self) -> None:
         w = self.world
-        stamp = cdr.split_stamp(w.time)
+        stamp = split_stamp(w.time)
         log_time = stamp_ns(w.time)
         x = w.positions()
         ch = self.channels
@@ -225,23 +225,17 @@ class LiveView:
                             log_time=log_time)
         if ch["poses"].has_sinks():
             q = w.state()["orientation"]
-            ch["poses"].log(cdr.pose_array(stamp, self.frame_id, x, q), log_time=log_time)
+            ch["poses"].log(pose_array(stamp, self.frame_id, x, q), log_time=log_time)
         bodies = ch.get("bodies")
         body_state = w.body_state() if w.body_count and (
             ch["markers"].has_sinks() or bodies.has_sinks()) else None
         if bodies is not None and bodies.has_sinks():
-            bodies.log(cdr.pose_array(stamp, self.frame_id, body_state["position"],
+            bodies.log(pose_array(stamp, self.frame_id, body_state["position"],
                                       body_state["orientation"]), log_time=log_time)
         if ch["markers"].has_sinks():
-            ball = (w.ball_position, w.control_sphere_radius) if w.has_control_sphere else None
-            shapes = (body_markers(w.body_shapes, body_state, w.body_spheres())
-                      if body_state is not None else ())
-            colliders = collider_markers(w.collider_specs,
-                                         [w.collider_pose(n) for n in w.collider_names])
-            ch["markers"].log(cdr.marker_array(stamp, self.frame_id, x, self.marker_diameter,
-                                               cdr.speed_colors(speed, SPEED_COLOUR_MAX), ball,
-                                               w.planes, bodies=shapes, colliders=colliders),
-                              log_time=log_time)
+            ch["markers"].log(marker_array(stamp, self.frame_id, x, self.marker_diameter,
+                                           speed_colors(speed, SPEED_COLOUR_MAX),
+                                           scene_shapes(w, body_state)), log_time=log_time)
         self.counts["published"] += 1
 
     def status(self) -> Status:
@@ -266,7 +260,7 @@ class LiveView:
 
     def publish_diagnostics(self) -> None:
         t = self.world.time
-        self.channels["diagnostics"].log(diagnostic_array(cdr.split_stamp(t), [self.status()]),
+        self.channels["diagnostics"].log(diagnostic_array(split_stamp(t), [self.status()]),
                                          log_time=stamp_ns(t))
 
 

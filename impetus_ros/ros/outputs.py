@@ -27,19 +27,17 @@ from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import PointCloud2
 from visualization_msgs.msg import MarkerArray
 
+from impetus_ros.runtime.scene_markers import SPEED_COLOUR_MAX, marker_diameter, scene_shapes
 from impetus_ros.wire.device_encoder import (DeviceEncoder, Layout, Slot, cloud_layout,
                                              marker_points, pose_layout)
+from impetus_ros.wire.markers import marker_array
 
-from . import cdr
-from .body_markers import body_markers
-from .collider_markers import collider_markers
 from .handoff import HandOff
 
 # Above this many particles markers are off unless asked for: RViz draws a SPHERE_LIST of tens of
 # thousands slowly; particles/cloud (PointCloud2) carries every particle for viewers and stacks.
 MARKERS_DEFAULT_MAX_PARTICLES = 20_000
 RELIABILITY = {"reliable": ReliabilityPolicy.RELIABLE, "best_effort": ReliabilityPolicy.BEST_EFFORT}
-SPEED_COLOUR_MAX = 1.0  # m/s: red from here on
 
 
 def big_topic_qos(reliability: str) -> QoSProfile:
@@ -76,8 +74,7 @@ class Outputs:
         if world.body_count:  # centre-of-mass poses of the rigid bodies, x y z w in frame_id
             self.add_stream("bodies", PoseArray, "bodies/poses", pose_layout(), self._bodies)
         self.pub_markers = node.create_publisher(MarkerArray, "particles/markers", self.qos)
-        # Fixed per scene: SPHERE_LIST has one scale for all (the median diameter), and the planes.
-        self.marker_diameter = 2.0 * float(np.median(world.radius)) if world.count else 0.0
+        self.marker_diameter = marker_diameter(world.radius)  # fixed per scene
         self.marker_stride = 1
         self._error_logged = False
         # colliders/<name>/wrench: what the grains push each collider with, averaged over the
@@ -92,8 +89,8 @@ class Outputs:
         self.published.setdefault(key, 0)
 
     def _particles(self):
-        w = self.world
-        return (w.device_arrays() if w.count else {}), w.count
+        world = self.world
+        return (world.device_arrays() if world.count else {}), world.count
 
     def _bodies(self):
         return self.world.body_device_arrays(), self.world.body_count
@@ -153,18 +150,15 @@ class Outputs:
         return done
 
     def _markers(self, stamp, frame_id: str, max_markers: int) -> bytes:
-        w = self.world
-        self.marker_stride = max(1, math.ceil(w.count / max_markers))
-        if w.count:
-            points, colors = marker_points(w.device_arrays(), w.count, self.marker_stride,
-                                           SPEED_COLOUR_MAX, w.device)
+        world = self.world
+        self.marker_stride = max(1, math.ceil(world.count / max_markers))
+        if world.count:
+            points, colors = marker_points(world.device_arrays(), world.count, self.marker_stride,
+                                           SPEED_COLOUR_MAX, world.device)
         else:
             points, colors = np.zeros((0, 3)), np.zeros((0, 4), np.float32)
-        ball = (w.ball_position, w.control_sphere_radius) if w.has_control_sphere else None
-        bodies = body_markers(w.body_shapes, w.body_state(), w.body_spheres()) if w.body_count else ()
-        colliders = collider_markers(w.collider_specs, [w.collider_pose(n) for n in w.collider_names])
-        return cdr.marker_array(stamp, frame_id, points, self.marker_diameter, colors, ball,
-                                w.planes, bodies=bodies, colliders=colliders)
+        return marker_array(stamp, frame_id, points, self.marker_diameter, colors,
+                            scene_shapes(world))
 
     def diagnostics(self) -> dict:
         """For /diagnostics: how the big messages go out and what each last cost."""

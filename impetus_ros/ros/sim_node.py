@@ -30,8 +30,9 @@ from rosgraph_msgs.msg import Clock
 from std_srvs.srv import SetBool, Trigger
 
 from impetus_ros.physics import SimulationFault, World
+from impetus_ros.wire.stamp import split_stamp
 
-from . import cdr, parameters
+from . import parameters
 from .collider_inputs import ColliderInputs
 from .guards import guarded, guarded_service, guarded_validator
 from .outputs import MARKERS_DEFAULT_MAX_PARTICLES, Outputs
@@ -214,7 +215,7 @@ class SimNode(Node):
         return k
 
     def _stamp(self):
-        return cdr.split_stamp(self.sim_time)
+        return split_stamp(self.sim_time)
 
     def _stamp_msg(self):
         sec, nsec = self._stamp()

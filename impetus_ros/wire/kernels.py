@@ -66,7 +66,7 @@ def pose_rows(x: wp.array(dtype=Any), q: wp.array(dtype=Any), chunk: int,
 def marker_rows(x: wp.array(dtype=Any), v: wp.array(dtype=Any), stride: int, vmax: float,
                 points: wp.array2d(dtype=wp.float64), colors: wp.array2d(dtype=wp.float32)):
     """Every stride-th particle as a SPHERE_LIST point and its colour: blue at rest to red at
-    >= vmax (the same ramp as impetus_ros.ros.cdr.speed_colors)."""
+    >= vmax (the same ramp as markers.speed_colors)."""
     j = wp.tid()
     i = j * stride
     p = x[i]
