@@ -11,6 +11,41 @@ os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
 os.environ.setdefault("ROS_DOMAIN_ID", str(100 + os.getpid() % 100))
 
 
+# `--device cuda:0` (or IMPETUS_TEST_DEVICE=cuda:0) runs the physics tests on a GPU: they build
+# their Worlds through `make_world`, which puts each one on this device whatever its scene says.
+def pytest_addoption(parser):
+    parser.addoption("--device", default=os.environ.get("IMPETUS_TEST_DEVICE") or "cpu",
+                     help="Warp device the physics tests run on: cpu (default), cuda or cuda:N")
+
+
+def pytest_configure(config):
+    name = config.getoption("--device")
+    if name == "cpu":  # the default run never starts Warp here
+        config.test_device = name
+        return
+    try:  # a device that is not there fails the run once, not every test
+        config.test_device = wp.get_device(name).alias
+    except (RuntimeError, ValueError) as e:
+        raise pytest.UsageError(f"--device {name}: {e}") from None
+
+
+@pytest.fixture(scope="session")
+def device(pytestconfig) -> str:
+    """The Warp device the physics tests run on (--device)."""
+    return pytestconfig.test_device
+
+
+@pytest.fixture
+def make_world(device):
+    """make_world(scene, **kw) -> World.from_scene(scene, device=<the test device>, **kw)."""
+    from impetus_ros.physics import World
+
+    def make(scene, **kw):
+        kw.setdefault("device", device)
+        return World.from_scene(scene, **kw)
+    return make
+
+
 @pytest.fixture
 def sphere_on_plane():
     """Scene dict factory: one sphere above the floor z = 0."""
@@ -78,15 +113,3 @@ def ros(ros_node):
     return ros_node()
 
 
-# IMPETUS_TEST_DEVICE=cuda:0 runs the physics tests on a GPU: every World whose caller does not
-# name a device gets this one (the scenes' own "device: cpu" is overridden).
-_test_device = os.environ.get("IMPETUS_TEST_DEVICE")
-if _test_device:
-    from impetus_ros.physics import World
-
-    _init = World.__init__
-
-    def _init_on_test_device(self, scene, device=None, **settings):
-        _init(self, scene, device=device or _test_device, **settings)
-
-    World.__init__ = _init_on_test_device

@@ -1,14 +1,11 @@
 """The bucket grid's table after any sequence of builds holds exactly the particles of the last
 build, bucket by bucket, as a grouping in numpy says (wrapped indices, negative coordinates,
 slots permuted between builds), although a build empties only the buckets the one before filled."""
-import os
-
 import numpy as np
 import warp as wp
 
 from impetus_ros.physics.bucket_grid import BucketGrid
 
-DEVICE = os.environ.get("IMPETUS_TEST_DEVICE", "cpu")
 CELL = 0.05
 DIMS = 16
 
@@ -36,16 +33,16 @@ def expected(x: np.ndarray) -> dict[int, list[int]]:
 
 
 def build(grid, x: np.ndarray, stale: int = 1):
-    xs = wp.array(x, dtype=wp.vec3, device=DEVICE)
-    flag = wp.array([stale], dtype=wp.int32, device=DEVICE)
+    xs = wp.array(x, dtype=wp.vec3, device=grid.device)
+    flag = wp.array([stale], dtype=wp.int32, device=grid.device)
     for cmd in grid.launches(xs, flag):
         cmd.launch()
 
 
-def test_every_build_leaves_exactly_its_own_particles_in_the_table():
+def test_every_build_leaves_exactly_its_own_particles_in_the_table(device):
     rng = np.random.default_rng(7)
     n = 2000
-    grid = BucketGrid(n, CELL, DIMS, "float32", DEVICE)
+    grid = BucketGrid(n, CELL, DIMS, "float32", device)
     spread = rng.uniform(-2.0, 2.0, (n, 3)).astype(np.float32)  # wraps the 16^3 table several times
     clumped = rng.uniform(0.0, 0.12, (n, 3)).astype(np.float32)  # a few buckets: the rest must empty
     moved = (spread[rng.permutation(n)] + np.float32(0.37)).astype(np.float32)  # slots permuted

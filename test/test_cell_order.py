@@ -11,7 +11,7 @@ from impetus_ros.physics.world import RunawayStateError
 R = 0.01
 
 
-def scattered(n=300, seed=3, gravity=(0.0, 0.0, -9.81), dt=1e-3) -> World:
+def scattered(make_world, n=300, seed=3, gravity=(0.0, 0.0, -9.81), dt=1e-3) -> World:
     """Particles far apart (no contacts: each flies its own parabola) listed in random order."""
     rng = np.random.default_rng(seed)
     cells = rng.permutation(np.indices((10, 10, 10)).reshape(3, -1).T)[:n]
@@ -19,11 +19,11 @@ def scattered(n=300, seed=3, gravity=(0.0, 0.0, -9.81), dt=1e-3) -> World:
     v = rng.uniform(-1.0, 1.0, (n, 3))
     base = load_scene({"world": {"device": "cpu", "dt": dt, "gravity": list(gravity)},
                        "material": {"friction": 0.0}, "particles": []})
-    return World(base.with_particles(x, R, velocity=v))
+    return make_world(base.with_particles(x, R, velocity=v))
 
 
-def test_particles_keep_their_identity_in_cell_order():
-    w = scattered()
+def test_particles_keep_their_identity_in_cell_order(make_world):
+    w = scattered(make_world)
     x0, v0 = w.positions().astype(np.float64).copy(), w.velocities().astype(np.float64).copy()
     w.step(20)
     order = w.storage_order
@@ -44,13 +44,13 @@ def test_particles_keep_their_identity_in_cell_order():
     np.testing.assert_array_equal(w.positions(), x0.astype(np.float32))
 
 
-def test_the_order_follows_the_flow():
+def test_the_order_follows_the_flow(make_world):
     # grains poured onto a floor: as they move, their slots are sorted again
-    w = World.from_scene({"world": {"device": "cpu", "dt": 2e-4},
-                          "material": {"restitution": 0.3, "friction": 0.3, "stiffness": 3e3},
-                          "particles": [{"block": {"lower": [-0.05, -0.05, 0.05], "upper": [0.05, 0.05, 0.2],
-                                                   "radius": R, "spacing": 0.025, "jitter": 0.3}}],
-                          "planes": [{"normal": [0, 0, 1]}]})
+    w = make_world({"world": {"device": "cpu", "dt": 2e-4},
+                    "material": {"restitution": 0.3, "friction": 0.3, "stiffness": 3e3},
+                    "particles": [{"block": {"lower": [-0.05, -0.05, 0.05], "upper": [0.05, 0.05, 0.2],
+                                             "radius": R, "spacing": 0.025, "jitter": 0.3}}],
+                    "planes": [{"normal": [0, 0, 1]}]})
     w.step(1)
     orders = [w.storage_order]
     for _ in range(6):
@@ -60,11 +60,11 @@ def test_the_order_follows_the_flow():
     assert changed >= 2
 
 
-def test_a_fault_names_the_particle_not_its_slot():
-    scene = scattered(n=200, gravity=(0.0, 0.0, 0.0), dt=0.1).scene
+def test_a_fault_names_the_particle_not_its_slot(make_world):
+    scene = scattered(make_world, n=200, gravity=(0.0, 0.0, 0.0), dt=0.1).scene
     v = scene.velocity.copy()
     v[77] = [0.0, 0.0, 2.0e5]  # past the runaway speed from the start
-    w = World(replace(scene, velocity=v))
+    w = make_world(replace(scene, velocity=v))
     with pytest.raises(RunawayStateError, match=r"at step 0 \(particle 77,"):
         w.step(1)  # the first step call sorts the slots, then steps
     assert not np.array_equal(w.storage_order, np.arange(w.count))

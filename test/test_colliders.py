@@ -8,18 +8,21 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from impetus_ros.physics.world import World
+from impetus_ros.physics import World
 
 REPO = Path(__file__).resolve().parents[1]
-DEVICE = "cpu"
 CUBE_MESH = str(REPO / "test" / "data" / "cube_mesh.stl")  # a 10 cm cube about its centre
 H = 0.05  # its half edge
 R = 0.01
 
 
-def world(**parts) -> World:
-    w = parts.pop("world", {})
-    return World.from_scene({"world": {"device": DEVICE, "dt": 1e-4, **w}, **parts})
+@pytest.fixture
+def world(make_world):
+    """world(world={...}, **scene parts) -> a World on the test device, dt 1e-4 unless given."""
+    def build(**parts) -> World:
+        w = parts.pop("world", {})
+        return make_world({"world": {"dt": 1e-4, **w}, **parts})
+    return build
 
 
 def cube(shape: str, **extra) -> dict:
@@ -31,7 +34,7 @@ DIRECTIONS = {"face": [0, 0, 1], "edge": [1, 0, 1], "corner": [1, 1, 1]}
 
 
 @pytest.mark.parametrize("where", list(DIRECTIONS))
-def test_a_mesh_cube_rebounds_like_the_analytic_box(where):
+def test_a_mesh_cube_rebounds_like_the_analytic_box(world, where):
     """Face, edge and corner impacts at 1 m/s, no gravity or friction: the rebound along the
     contact normal is the material's restitution for both shapes, and the two agree."""
     n = np.array(DIRECTIONS[where], dtype=float)
@@ -51,7 +54,7 @@ def test_a_mesh_cube_rebounds_like_the_analytic_box(where):
     np.testing.assert_allclose(rebounds["mesh"], rebounds["box"], atol=2e-3)
 
 
-def test_the_mesh_and_the_box_touch_the_same_particles():
+def test_the_mesh_and_the_box_touch_the_same_particles(world):
     """A shell of particles around the cube, some overlapping its faces, edges and corners and
     some just clear of them: after one step exactly the same particles were pushed."""
     rng = np.random.default_rng(5)
@@ -72,7 +75,7 @@ def test_the_mesh_and_the_box_touch_the_same_particles():
     np.testing.assert_array_equal(moved["mesh"], moved["box"])
 
 
-def test_a_particle_inside_a_closed_mesh_is_pushed_out_through_the_nearest_face():
+def test_a_particle_inside_a_closed_mesh_is_pushed_out_through_the_nearest_face(world):
     w = world(world={"gravity": [0, 0, 0]}, material={"friction": 0.0, "stiffness": 1e4},
               particles=[{"position": [H - 0.3 * R, 0.01, -0.005], "radius": R}], colliders=[cube("mesh")])
     w.step(2000)
@@ -81,7 +84,7 @@ def test_a_particle_inside_a_closed_mesh_is_pushed_out_through_the_nearest_face(
     assert abs(v[1]) < 1e-3 * abs(v[0]) and abs(v[2]) < 1e-3 * abs(v[0])  # along its normal
 
 
-def test_a_bowl_holds_the_grains_poured_into_it():
+def test_a_bowl_holds_the_grains_poured_into_it(world):
     """config/meshes/bowl.stl, static, no floor under it: grains dropped in stay in it."""
     grains = {"block": {"lower": [-0.03, -0.03, 0.06], "upper": [0.03, 0.03, 0.12], "radius": 0.006,
                         "spacing": 0.0125}}
@@ -97,7 +100,7 @@ def test_a_bowl_holds_the_grains_poured_into_it():
     assert w.stats()["kinetic_energy"] < 1e-3
 
 
-def test_a_spinning_paddle_moves_a_grain_with_its_surface():
+def test_a_spinning_paddle_moves_a_grain_with_its_surface(world):
     """A kinematic paddle turning at w about z sweeps a resting grain: while the grain rides on
     it (restitution 0), its speed along the paddle's normal is w r at the contact (within 5%)."""
     omega = 10.0
@@ -122,7 +125,7 @@ def test_a_spinning_paddle_moves_a_grain_with_its_surface():
     assert checked >= 5
 
 
-def test_a_pile_on_a_static_box_weighs_on_it():
+def test_a_pile_on_a_static_box_weighs_on_it(world):
     """No floor: a pile rests on a plate collider inside four frictionless walls (they carry no
     weight), and the plate feels the pile's weight m g (within 1%) and no net torque about the
     pile's centre line."""
@@ -131,8 +134,10 @@ def test_a_pile_on_a_static_box_weighs_on_it():
     slick = {"friction": 0.0}
     walls = [{"name": f"wall{i}", "shape": {"box": {"size": size}}, "position": pos, "mode": "static",
               "material": slick}
-             for i, (size, pos) in enumerate([([0.02, 0.16, 0.12], [0.07, 0, 0.06]), ([0.02, 0.16, 0.12], [-0.07, 0, 0.06]),
-                                              ([0.16, 0.02, 0.12], [0, 0.07, 0.06]), ([0.16, 0.02, 0.12], [0, -0.07, 0.06])])]
+             for i, (size, pos) in enumerate([([0.02, 0.16, 0.12], [0.07, 0, 0.06]),
+                                              ([0.02, 0.16, 0.12], [-0.07, 0, 0.06]),
+                                              ([0.16, 0.02, 0.12], [0, 0.07, 0.06]),
+                                              ([0.16, 0.02, 0.12], [0, -0.07, 0.06])])]
     w = world(world={"dt": 5e-4}, material={"stiffness": 2e4, "friction": 0.6, "restitution": 0.2},
               particles=[grains],
               colliders=[{"name": "plate", "shape": {"box": {"size": [0.3, 0.3, 0.02]}},
@@ -150,7 +155,7 @@ def test_a_pile_on_a_static_box_weighs_on_it():
     assert np.hypot(about_centre[0], about_centre[1]) < 0.01 * mg * 0.05  # vs weight x pile half-width
 
 
-def test_a_sphere_dragged_through_grains_feels_drag():
+def test_a_sphere_dragged_through_grains_feels_drag(world):
     grains = {"block": {"lower": [-0.1, -0.06, 0.0], "upper": [0.1, 0.06, 0.05], "radius": R, "spacing": 0.021}}
     w = world(world={"dt": 5e-4}, material={"stiffness": 2e3, "friction": 0.4, "restitution": 0.3},
               particles=[grains], planes=[{"normal": [0, 0, 1]}],
@@ -165,7 +170,7 @@ def test_a_sphere_dragged_through_grains_feels_drag():
     assert abs(force[1]) < abs(force[0])
 
 
-def test_a_wall_swept_at_100_m_s_lets_no_grain_through():
+def test_a_wall_swept_at_100_m_s_lets_no_grain_through(world):
     grains = {"block": {"lower": [-0.05, -0.05, 0.0], "upper": [0.05, 0.05, 0.04], "radius": R, "spacing": 0.021}}
     w = world(world={"dt": 1e-4, "gravity": [0, 0, 0]}, material={"stiffness": 2e3, "friction": 0.3},
               particles=[grains],
@@ -182,7 +187,7 @@ def test_a_wall_swept_at_100_m_s_lets_no_grain_through():
     assert np.all(x > wall_x + 0.005 + R * 0.5 - 1e-5), np.sort(x)[:5]
 
 
-def test_a_collider_s_own_restitution_and_the_stages():
+def test_a_collider_s_own_restitution_and_the_stages(world):
     w = world(world={"gravity": [0, 0, 0]}, material={"restitution": 0.3, "friction": 0.0, "stiffness": 1e4},
               particles=[{"position": [0, 0, H + R + 0.002], "velocity": [0, 0, -1.0], "radius": R}],
               colliders=[cube("box", material={"restitution": 0.9})])
@@ -190,8 +195,10 @@ def test_a_collider_s_own_restitution_and_the_stages():
     assert w.state()["velocity"][0][2] == pytest.approx(0.9, rel=0.02)
     assert w.stages == ["dem_step[box_colliders]"]
     kinds = world(particles=[{"position": [0, 0, 1], "radius": R}],
-                  colliders=[{"name": "a", "shape": {"capsule": {"radius": 0.02, "length": 0.1}}, "position": [0, 0, 0]},
-                             {"name": "b", "shape": {"cylinder": {"radius": 0.02, "length": 0.1}}, "position": [1, 0, 0]}])
+                  colliders=[{"name": "a", "shape": {"capsule": {"radius": 0.02, "length": 0.1}},
+                              "position": [0, 0, 0]},
+                             {"name": "b", "shape": {"cylinder": {"radius": 0.02, "length": 0.1}},
+                              "position": [1, 0, 0]}])
     assert kinds.stages == ["dem_step[capsule_colliders+cylinder_colliders+friction]"]
 
 
@@ -201,7 +208,7 @@ def test_a_collider_s_own_restitution_and_the_stages():
     ({"cylinder": {"radius": 0.03, "length": 0.1}}, 0.05),
     ({"box": {"size": [0.2, 0.2, 0.1]}}, 0.05),
 ])
-def test_each_shape_s_top_is_where_its_geometry_says(shape, expected):
+def test_each_shape_s_top_is_where_its_geometry_says(world, shape, expected):
     """A grain resting on top of each shape under gravity: its centre at the surface + r
     (the spring's sag under its weight aside)."""
     w = world(world={"dt": 2e-4}, material={"stiffness": 1e4, "friction": 0.5, "restitution": 0.2},
@@ -212,7 +219,7 @@ def test_each_shape_s_top_is_where_its_geometry_says(shape, expected):
     assert w.state()["position"][0][2] == pytest.approx(expected + R - sag, abs=2e-4)
 
 
-def test_the_control_sphere_is_the_collider_control_sphere():
+def test_the_control_sphere_is_the_collider_control_sphere(world):
     w = world(particles=[], control_sphere={"position": [0, 0, 1], "radius": 0.1})
     assert w.collider_names == ["control_sphere"]
     w.set_collider_pose("control_sphere", [0.5, 0, 1], velocity=[1.0, 0, 0])
@@ -226,13 +233,14 @@ def test_the_control_sphere_is_the_collider_control_sphere():
         static.set_collider_pose("cube", [0, 0, 0])
 
 
-def test_a_kinematic_collider_placed_in_a_bed_releases_it_like_a_static_one():
+def test_a_kinematic_collider_placed_in_a_bed_releases_it_like_a_static_one(world):
     """An overlap at load is released at max_separation_speed (10 m/s) whatever the collider's
     mode: the hard stop never pulls a particle out faster than the collider moves."""
     grains = {"block": {"lower": [-0.05, -0.05, 0.01], "upper": [0.05, 0.05, 0.06], "radius": R, "spacing": 0.021}}
     for mode in ("static", "kinematic"):
         w = world(world={"dt": 5e-4}, material={"stiffness": 2e3}, particles=[grains], planes=[{"normal": [0, 0, 1]}],
-                  colliders=[{"name": "c", "shape": {"sphere": {"radius": 0.05}}, "position": [0, 0, 0.04], "mode": mode}])
+                  colliders=[{"name": "c", "shape": {"sphere": {"radius": 0.05}}, "position": [0, 0, 0.04],
+                              "mode": mode}])
         top = 0.0
         for _ in range(10):
             w.step(5)
@@ -240,7 +248,7 @@ def test_a_kinematic_collider_placed_in_a_bed_releases_it_like_a_static_one():
         assert 5.0 < top <= 1.2 * 10.0, (mode, top)
 
 
-def test_grains_pinched_between_two_kinematic_plates_stay_bounded():
+def test_grains_pinched_between_two_kinematic_plates_stay_bounded(world):
     grains = {"block": {"lower": [-0.03, -0.03, -0.03], "upper": [0.03, 0.03, 0.03], "radius": R, "spacing": 0.021}}
     plate = {"box": {"size": [0.3, 0.3, 0.02]}}
     w = world(world={"dt": 2e-4, "gravity": [0, 0, 0]}, material={"stiffness": 2e3}, particles=[grains],
@@ -256,7 +264,7 @@ def test_grains_pinched_between_two_kinematic_plates_stay_bounded():
     assert top < 20.0  # squeezed out sideways, not fired: 2 m/s of closing
 
 
-def test_setters_take_numbers_only_and_scale_quaternions_before_normalising():
+def test_setters_take_numbers_only_and_scale_quaternions_before_normalising(world):
     w = world(particles=[], colliders=[{"name": "k", "shape": {"sphere": {"radius": 0.05}},
                                         "position": [0, 0, 1], "mode": "kinematic"}],
               bodies=[{"box": {"size": [0.06, 0.06, 0.06], "sphere_radius": 0.01}, "position": [1, 0, 1]}])
@@ -270,10 +278,11 @@ def test_setters_take_numbers_only_and_scale_quaternions_before_normalising():
     w.set_collider_pose("k", [0, 0, 1], [0, 0, 1e-300, 1e-300])  # a direction, however small
     np.testing.assert_allclose(w.collider_pose("k")[1], [0, 0, math.sqrt(0.5), math.sqrt(0.5)])
     w.set_body_pose(0, [1, 0, 1], [1e300, 1e300, 0, 0])
-    np.testing.assert_allclose(np.abs(w.body_state()["orientation"][0]), [math.sqrt(0.5), math.sqrt(0.5), 0, 0], atol=1e-6)
+    np.testing.assert_allclose(np.abs(w.body_state()["orientation"][0]), [math.sqrt(0.5), math.sqrt(0.5), 0, 0],
+                               atol=1e-6)
 
 
-def test_the_wrench_while_paused_is_the_last_average():
+def test_the_wrench_while_paused_is_the_last_average(world):
     grains = {"block": {"lower": [-0.05, -0.05, 0.0], "upper": [0.05, 0.05, 0.03], "radius": R, "spacing": 0.021}}
     w = world(world={"dt": 5e-4}, material={"stiffness": 2e4}, particles=[grains],
               colliders=[{"name": "plate", "shape": {"box": {"size": [0.3, 0.3, 0.02]}}, "position": [0, 0, -0.01]}])
@@ -285,7 +294,7 @@ def test_the_wrench_while_paused_is_the_last_average():
     np.testing.assert_array_equal(t1, t2)
 
 
-def test_an_ascii_stl_that_is_not_utf8_loads(tmp_path):
+def test_an_ascii_stl_that_is_not_utf8_loads(world, tmp_path):
     """trimesh decodes text meshes through charset_normalizer (a pinned requirement)."""
     import trimesh
     text = trimesh.creation.box(extents=[0.1, 0.1, 0.1]).export(file_type="stl_ascii")

@@ -2,8 +2,6 @@
 import numpy as np
 import pytest
 
-from impetus_ros.physics import World
-
 
 def pile(solver, grid="sorted", n_side=8, gravity=(0, 0, -9.81), planes=True, spin=False):
     scene = {
@@ -22,8 +20,8 @@ def pile(solver, grid="sorted", n_side=8, gravity=(0, 0, -9.81), planes=True, sp
 
 @pytest.mark.parametrize("solver,grid", [("dem", "sorted"), ("dem", "slots"),
                                          ("impulse", "sorted")])
-def test_energy_never_grows(solver, grid):
-    world = World.from_scene(pile(solver, grid))
+def test_energy_never_grows(make_world, solver, grid):
+    world = make_world(pile(solver, grid))
     e0 = world.stats()
     total0 = e0["kinetic_energy"] + e0["potential_energy"]
     worst = -np.inf
@@ -40,12 +38,12 @@ def test_energy_never_grows(solver, grid):
 
 
 @pytest.mark.parametrize("solver", ["dem", "impulse"])
-def test_momentum_conserved_in_free_cloud(solver):
+def test_momentum_conserved_in_free_cloud(make_world, solver):
     scene = pile(solver, gravity=(0, 0, 0), planes=False)
     scene["particles"][0]["block"]["spacing"] = 0.0205  # dense: many simultaneous contacts
     scene["particles"].append({"position": [-0.3, 0, 0.15], "velocity": [4, 0, 0], "radius": 0.03,
                                "mass": 0.5})  # a heavy projectile into the block
-    world = World.from_scene(scene)
+    world = make_world(scene)
     m = world.state()["mass"][:, None]
     p0 = (m * world.state()["velocity"]).sum(axis=0)
     contacts = 0

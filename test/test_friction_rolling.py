@@ -3,16 +3,14 @@ after t = 2 v0 / (7 mu g) (solid sphere, I = 2/5 m r^2; Coulomb friction on a pl
 import numpy as np
 import pytest
 
-from impetus_ros.physics import World
-
 G, MU, V0, R, M, K = 9.81, 0.3, 2.0, 0.05, 0.1, 1.0e5
 
 
 @pytest.mark.parametrize("solver", ["dem", "impulse"])
-def test_slide_to_roll(sphere_on_plane, solver):
+def test_slide_to_roll(make_world, sphere_on_plane, solver):
     z0 = R - M * G / K if solver == "dem" else R  # start at the resting overlap: no bounce
-    world = World.from_scene(sphere_on_plane([0, 0, z0], [V0, 0, 0], friction=MU, solver=solver,
-                                             gravity=(0, 0, -G), dt=1e-4, restitution=0.3))
+    world = make_world(sphere_on_plane([0, 0, z0], [V0, 0, 0], friction=MU, solver=solver,
+                                       gravity=(0, 0, -G), dt=1e-4, restitution=0.3))
     t_roll = 2 * V0 / (7 * MU * G)
     speeds = []
     for _ in range(int(1.5 * t_roll / 1e-3)):
@@ -30,10 +28,10 @@ def test_slide_to_roll(sphere_on_plane, solver):
     assert t_hit == pytest.approx(t_roll, abs=0.02 * t_roll + 2e-3)
 
 
-def test_friction_zero_leaves_spin_untouched(sphere_on_plane):
+def test_friction_zero_leaves_spin_untouched(make_world, sphere_on_plane):
     spin = (3.0, -7.0, 11.0)
-    world = World.from_scene(sphere_on_plane([0, 0, R - M * G / K], [1.0, 0, 0], friction=0.0,
-                                             gravity=(0, 0, -G), angular_velocity=spin))
+    world = make_world(sphere_on_plane([0, 0, R - M * G / K], [1.0, 0, 0], friction=0.0,
+                                       gravity=(0, 0, -G), angular_velocity=spin))
     assert world.stages == ["dem_step[planes]"]  # no tangential/torque code at all
     world.step(500)
     s = world.state()
@@ -41,8 +39,8 @@ def test_friction_zero_leaves_spin_untouched(sphere_on_plane):
     assert s["velocity"][0, 0] == pytest.approx(1.0, abs=1e-12)  # and no drag either
 
 
-def test_set_material_friction_switches_variant(sphere_on_plane):
-    world = World.from_scene(sphere_on_plane([0, 0, R], [1.0, 0, 0], friction=0.3))
+def test_set_material_friction_switches_variant(make_world, sphere_on_plane):
+    world = make_world(sphere_on_plane([0, 0, R], [1.0, 0, 0], friction=0.3))
     assert world.stages == ["dem_step[planes+friction]"]
     world.set_material(friction=0.0)
     assert world.stages == ["dem_step[planes]"]

@@ -3,8 +3,6 @@ state copied to the host, and the contact count against the pair set."""
 import numpy as np
 import pytest
 
-from impetus_ros.physics import World
-
 from test_energy_momentum import pile
 
 
@@ -17,10 +15,10 @@ def host_sums(world):
 
 
 @pytest.mark.parametrize("precision,rel", [("float32", 1e-6), ("float64", 1e-12)])
-def test_energies_and_speed_match_numpy(precision, rel):
+def test_energies_and_speed_match_numpy(make_world, precision, rel):
     scene = pile("dem", spin=True)
     scene["world"]["precision"] = precision
-    world = World.from_scene(scene)
+    world = make_world(scene)
     world.step(200)  # a moving, colliding pile, its state kept in cell order by now
     assert not np.array_equal(world.storage_order, np.arange(world.count))
     st = world.stats()
@@ -31,20 +29,20 @@ def test_energies_and_speed_match_numpy(precision, rel):
     assert 0.0 < st["max_penetration"] < 0.5 * 0.01  # in contact, and less than the hard core
 
 
-def test_contacts_count_both_sides_of_every_pair():
+def test_contacts_count_both_sides_of_every_pair(make_world):
     # a slightly squeezed lattice at rest without gravity: the same pairs before and after a step
     scene = pile("dem", gravity=(0, 0, 0), planes=False)
     block = scene["particles"][0]["block"]
     block.update(spacing=0.0199, jitter=0.0, velocity=[0.0, 0.0, 0.0])
-    world = World.from_scene(scene)
+    world = make_world(scene)
     world.step(1)
     pairs = world.contact_pairs()
     assert len(pairs) > 100
     assert world.stats()["contacts"] == 2 * len(pairs)
 
 
-def test_empty_world():
+def test_empty_world(make_world):
     scene = pile("dem")
     scene["particles"] = []
-    st = World.from_scene(scene).stats()
+    st = make_world(scene).stats()
     assert (st["kinetic_energy"], st["contacts"], st["max_speed"], st["max_penetration"]) == (0, 0, 0, 0)

@@ -6,14 +6,12 @@ the one below: this 10-layer pile ended 2 layers high with overlaps of a whole r
 import numpy as np
 import pytest
 
-from impetus_ros.physics import World
-
 R = 0.01
 
 
-def settled(solver):
+def settled(make_world, solver):
     walls = [{"normal": n, "offset": 0.07} for n in ([1, 0, 0], [-1, 0, 0], [0, 1, 0], [0, -1, 0])]
-    w = World.from_scene({
+    w = make_world({
         "world": {"dt": 4e-4, "solver": solver, "device": "cpu"},
         "material": {"restitution": 0.3, "friction": 0.5, "stiffness": 2e3},
         "particles": [{"block": {"lower": [-0.06, -0.06, 0.0], "upper": [0.06, 0.06, 0.2], "radius": R,
@@ -24,8 +22,8 @@ def settled(solver):
 
 
 @pytest.mark.parametrize("solver", ["dem", "impulse"])
-def test_pile_stands(solver):
-    w = settled(solver)
+def test_pile_stands(make_world, solver):
+    w = settled(make_world, solver)
     st, z = w.stats(), w.state()["position"][:, 2]
     # 225 spheres in a 0.14 m square box: a random packing (fraction ~0.6) is ~0.08 m deep
     volume = w.count * 4 / 3 * np.pi * R ** 3
@@ -36,6 +34,6 @@ def test_pile_stands(solver):
     assert st["kinetic_energy"] < 1e-3
 
 
-def test_solvers_agree_on_the_pile():
-    heights = [np.percentile(settled(s).state()["position"][:, 2], 90) for s in ("dem", "impulse")]
+def test_solvers_agree_on_the_pile(make_world):
+    heights = [np.percentile(settled(make_world, s).state()["position"][:, 2], 90) for s in ("dem", "impulse")]
     assert heights[1] == pytest.approx(heights[0], rel=0.1)

@@ -6,7 +6,6 @@ import numpy as np
 import pytest
 import warp as wp
 
-from impetus_ros.physics import World
 from impetus_ros.physics.step_kernels import make_step_kernel
 
 
@@ -18,9 +17,9 @@ def small_pile(precision):
             "planes": [{"normal": [0, 0, 1]}]}
 
 
-def test_float32_and_float64_agree():
-    a = World.from_scene(small_pile("float32"))
-    b = World.from_scene(small_pile("float64"))
+def test_float32_and_float64_agree(make_world):
+    a = make_world(small_pile("float32"))
+    b = make_world(small_pile("float64"))
     for w in (a, b):
         w.step(400)  # 0.08 s: falls ~3 cm and starts to pile
     xa, xb = a.state()["position"], b.state()["position"]
@@ -50,7 +49,7 @@ def generated_source(world) -> str:
                          list(itertools.product([0, 1], [0, 1], [0, 1], [0, 1], ["dem"]))
                          + [(1, 1, 1, 1, "impulse"), (0, 0, 0, 0, "impulse")])
 def test_each_pass_runs_when_the_scene_needs_it_and_is_not_even_compiled_otherwise(
-        planes, ball, pairs, friction, solver):
+        make_world, planes, ball, pairs, friction, solver):
     # Every pass has work to do: A lands on the floor while sliding (plane + friction: it must
     # bounce and spin up), B sits inside the ball (pushed out), C and D meet off-centre (they
     # bounce apart and friction spins them). Without gravity, an absent pass changes nothing.
@@ -67,7 +66,7 @@ def test_each_pass_runs_when_the_scene_needs_it_and_is_not_even_compiled_otherwi
         scene["planes"] = [{"normal": [0, 0, 1]}]
     if ball:
         scene["control_sphere"] = {"position": [3, 0, 3], "radius": 0.2}
-    world = World.from_scene(scene)
+    world = make_world(scene)
     friction = friction and (planes or ball or pairs)  # friction needs a contact pass to act in
     on = [n for n, flag in (("planes", planes), ("sphere_colliders", ball), ("particles", pairs),
                             ("friction", friction)) if flag]

@@ -9,8 +9,6 @@ exactly in one step: float64 round-off only.
 import numpy as np
 import pytest
 
-from impetus_ros.physics import World
-
 SPEEDS = [0.3, 2.0, 8.0]
 TOL = {"dem": 0.015, "impulse": 1e-9}
 DT = {"dem": 1e-5, "impulse": 1e-4}
@@ -24,10 +22,10 @@ def run_until_separated(world, steps):
 @pytest.mark.parametrize("solver", ["dem", "impulse"])
 @pytest.mark.parametrize("e", [0.3, 0.8])
 @pytest.mark.parametrize("v0", SPEEDS)
-def test_plane_rebound(sphere_on_plane, solver, e, v0):
+def test_plane_rebound(make_world, sphere_on_plane, solver, e, v0):
     # Start just above the plane so the contact begins on the first steps, whatever the speed.
-    world = World.from_scene(sphere_on_plane([0, 0, 0.0501], [0, 0, -v0], restitution=e,
-                                             solver=solver, dt=DT[solver]))
+    world = make_world(sphere_on_plane([0, 0, 0.0501], [0, 0, -v0], restitution=e,
+                                       solver=solver, dt=DT[solver]))
     s = run_until_separated(world, int(0.02 / DT[solver]))
     assert s["position"][0, 2] > 0.05, "sphere must have left the plane"
     assert s["velocity"][0, 2] / v0 == pytest.approx(e, rel=TOL[solver])
@@ -48,9 +46,9 @@ def pair_scene(v0, m1, m2, e, solver, r1=0.05, r2=0.05):
 @pytest.mark.parametrize("solver", ["dem", "impulse"])
 @pytest.mark.parametrize("v0", SPEEDS)
 @pytest.mark.parametrize("m1,m2", [(0.1, 0.1), (0.1, 0.5)])
-def test_pair_rebound_and_momentum(solver, v0, m1, m2):
+def test_pair_rebound_and_momentum(make_world, solver, v0, m1, m2):
     e = 0.6
-    world = World.from_scene(pair_scene(v0, m1, m2, e, solver))
+    world = make_world(pair_scene(v0, m1, m2, e, solver))
     assert world.stages == ["neighbour_list", f"{solver}_step[particles]"]
     world.step(int(0.03 / DT[solver]))
     v = world.state()["velocity"]

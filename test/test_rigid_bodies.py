@@ -7,19 +7,20 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from impetus_ros.physics import SceneError, World
 from impetus_ros.physics import quaternions as Q
-from impetus_ros.physics.scene import SceneError
-from impetus_ros.physics.world import World
 
 REPO = Path(__file__).resolve().parents[1]
-DEVICE = "cpu"
 BOX = {"size": [0.10, 0.06, 0.04], "sphere_radius": 0.01}  # three distinct principal moments
 
 
-def world(**parts) -> World:
-    w = parts.pop("world", {})
-    scene = {"world": {"device": DEVICE, "dt": 1e-3, **w}, **parts}
-    return World.from_scene(scene)
+@pytest.fixture
+def world(make_world):
+    """world(world={...}, **scene parts) -> a World on the test device, dt 1e-3 unless given."""
+    def build(**parts) -> World:
+        w = parts.pop("world", {})
+        return make_world({"world": {"dt": 1e-3, **w}, **parts})
+    return build
 
 
 def body_frame_omega(w: World) -> np.ndarray:
@@ -29,7 +30,7 @@ def body_frame_omega(w: World) -> np.ndarray:
 
 # ---- free tumbling: Euler's equations ------------------------------------------------------------
 @pytest.mark.parametrize("axis,flips", [(0, False), (1, True), (2, False)])
-def test_free_tumbling_keeps_momentum_and_energy_and_flips_only_about_the_middle_axis(axis, flips):
+def test_free_tumbling_keeps_momentum_and_energy_and_flips_only_about_the_middle_axis(world, axis, flips):
     """No gravity, no contacts: L (world) and the kinetic energy stay; spun near the intermediate
     axis (y: moments x < y < z for this box) it flips over and back (Dzhanibekov); near the
     smallest or largest axis it only wobbles."""
@@ -53,7 +54,7 @@ def test_free_tumbling_keeps_momentum_and_energy_and_flips_only_about_the_middle
     assert (min(signs) < 0) == flips, signs
 
 
-def test_the_tumbling_body_rotates_its_spheres_with_it():
+def test_the_tumbling_body_rotates_its_spheres_with_it(world):
     """The spheres sit where the body's pose puts its offsets (placed from the body state)."""
     w = world(world={"gravity": [0, 0, 0]}, material={"stiffness": 1e3}, collisions={"particles": False},
               bodies=[{"box": BOX, "position": [0.1, 0.2, 0.3], "density": 500,
@@ -66,7 +67,7 @@ def test_the_tumbling_body_rotates_its_spheres_with_it():
 
 
 # ---- friction on an incline ----------------------------------------------------------------------
-def incline(theta_deg: float, mu: float = 0.3, own_mu: float | None = None):
+def incline(world, theta_deg: float, mu: float = 0.3, own_mu: float | None = None):
     th = math.radians(theta_deg)
     n = np.array([math.sin(th), 0.0, math.cos(th)])  # the plane's normal
     down = np.array([math.cos(th), 0.0, -math.sin(th)])  # downhill, along the plane
@@ -85,29 +86,29 @@ def incline(theta_deg: float, mu: float = 0.3, own_mu: float | None = None):
     return np.array(ts), np.array(ss)
 
 
-def test_a_box_slides_down_an_incline_at_g_sin_minus_mu_cos():
-    t, s = incline(30.0)
+def test_a_box_slides_down_an_incline_at_g_sin_minus_mu_cos(world):
+    t, s = incline(world, 30.0)
     a = 2.0 * np.polyfit(t, s, 2)[0]
     th = math.radians(30.0)
     expected = 9.81 * (math.sin(th) - 0.3 * math.cos(th))
     assert a == pytest.approx(expected, rel=0.02)
 
 
-def test_a_box_below_the_friction_angle_stays_put():
-    _, s = incline(10.0)  # tan 10 deg = 0.18 < 0.3
+def test_a_box_below_the_friction_angle_stays_put(world):
+    _, s = incline(world, 10.0)  # tan 10 deg = 0.18 < 0.3
     assert np.abs(s).max() < 1e-3
 
 
-def test_a_body_s_own_friction_holds_it_where_the_scene_s_would_let_it_slide():
+def test_a_body_s_own_friction_holds_it_where_the_scene_s_would_let_it_slide(world):
     th = math.radians(20.0)  # tan 20 deg = 0.36: between the two coefficients
-    _, held = incline(20.0, mu=0.3, own_mu=0.6)
+    _, held = incline(world, 20.0, mu=0.3, own_mu=0.6)
     assert np.abs(held).max() < 1e-3
-    t, s = incline(20.0, mu=0.6, own_mu=0.3)
+    t, s = incline(world, 20.0, mu=0.6, own_mu=0.3)
     assert 2.0 * np.polyfit(t, s, 2)[0] == pytest.approx(9.81 * (math.sin(th) - 0.3 * math.cos(th)), rel=0.02)
 
 
 # ---- a body of one sphere is a particle ----------------------------------------------------------
-def test_a_one_sphere_body_moves_exactly_like_a_loose_particle():
+def test_a_one_sphere_body_moves_exactly_like_a_loose_particle(world):
     """Bounce, then slide to rolling at 5/7 v0: the same trajectory to round-off."""
     r, m = 0.02, 0.05
     common = dict(world={"dt": 2e-4, "precision": "float64"},
@@ -130,14 +131,14 @@ def test_a_one_sphere_body_moves_exactly_like_a_loose_particle():
 
 
 # ---- resting and stacking ------------------------------------------------------------------------
-def floor_world(bodies, **extra):
+def floor_world(world, bodies, **extra):
     return world(world={"dt": 5e-4}, material={"stiffness": 1e4, "friction": 0.5, "restitution": 0.3},
                  collisions={"particles": True}, planes=[{"normal": [0, 0, 1]}], particles=[],
                  bodies=bodies, **extra)
 
 
-def test_a_box_dropped_flat_comes_to_rest_and_stays():
-    w = floor_world([{"box": BOX, "position": [0, 0, 0.07], "density": 500}])
+def test_a_box_dropped_flat_comes_to_rest_and_stays(world):
+    w = floor_world(world, [{"box": BOX, "position": [0, 0, 0.07], "density": 500}])
     w.step(4000)  # 2 s
     b = w.body_state()
     assert np.linalg.norm(b["velocity"][0]) < 1e-3
@@ -151,10 +152,10 @@ def test_a_box_dropped_flat_comes_to_rest_and_stays():
     assert b["position"][0][2] == pytest.approx(0.02, abs=1e-3)  # on its 4 cm face
 
 
-def test_a_stack_of_three_boxes_stands():
+def test_a_stack_of_three_boxes_stands(world):
     h = 0.04
     bodies = [{"box": BOX, "position": [0.0, 0.0, h / 2 + k * h], "density": 500} for k in range(3)]
-    w = floor_world(bodies)
+    w = floor_world(world, bodies)
     w.step(200)  # let the springs take the weight (0.1 s)
     top0 = w.body_state()["position"][2].copy()
     w.step(10000)  # 5 s
@@ -165,7 +166,7 @@ def test_a_stack_of_three_boxes_stands():
 
 # ---- momentum ------------------------------------------------------------------------------------
 @pytest.mark.parametrize("mu", [0.0, 0.4])
-def test_bodies_and_particles_colliding_conserve_momentum(mu):
+def test_bodies_and_particles_colliding_conserve_momentum(world, mu):
     rng = np.random.default_rng(3)
     lattice = np.stack(np.meshgrid(*[np.linspace(-0.04, 0.04, 4)] * 3), -1).reshape(-1, 3)  # no overlaps
     particles = [{"position": p.tolist(), "radius": 0.01, "velocity": v.tolist()}
@@ -209,7 +210,7 @@ def brute_force_pairs(x, r, body):
 
 
 @pytest.mark.parametrize("grid", ["sorted", "slots"])
-def test_body_spheres_find_exactly_the_brute_force_contacts(grid):
+def test_body_spheres_find_exactly_the_brute_force_contacts(world, grid):
     rng = np.random.default_rng(11)
     particles = [{"position": p.tolist(), "radius": float(r)}
                  for p, r in zip(rng.uniform(-0.08, 0.08, (120, 3)), rng.uniform(0.006, 0.012, 120))]
@@ -236,8 +237,8 @@ def test_body_spheres_find_exactly_the_brute_force_contacts(grid):
 
 
 # ---- what the World says about bodies ------------------------------------------------------------
-def test_stages_show_the_body_passes_only_when_there_are_bodies():
-    w = floor_world([{"box": BOX, "position": [0, 0, 0.05]}])
+def test_stages_show_the_body_passes_only_when_there_are_bodies(world):
+    w = floor_world(world, [{"box": BOX, "position": [0, 0, 0.05]}])
     assert w.stages[-2:] == ["integrate_bodies", "place_body_spheres"]
     assert "bodies" in w.stages[-3]  # the step kernel, just before them
     plain = world(particles=[{"position": [0, 0, 0.1], "radius": 0.01}], planes=[{"normal": [0, 0, 1]}])
@@ -245,13 +246,13 @@ def test_stages_show_the_body_passes_only_when_there_are_bodies():
     assert plain.body_state()["position"].shape == (0, 3)
 
 
-def test_the_impulse_solver_refuses_bodies_with_the_reason():
+def test_the_impulse_solver_refuses_bodies_with_the_reason(world):
     with pytest.raises(SceneError, match="bodies: rigid bodies need world.solver: dem"):
         world(world={"solver": "impulse"}, particles=[], bodies=[{"box": BOX, "position": [0, 0, 0.1]}])
 
 
-def test_teleporting_and_setting_velocities():
-    w = floor_world([{"box": BOX, "position": [0, 0, 0.05]}, {"box": BOX, "position": [0.3, 0, 0.05]}])
+def test_teleporting_and_setting_velocities(world):
+    w = floor_world(world, [{"box": BOX, "position": [0, 0, 0.05]}, {"box": BOX, "position": [0.3, 0, 0.05]}])
     q = [0.0, 0.0, math.sin(0.3), math.cos(0.3)]
     w.set_body_pose(1, [0.3, 0.1, 0.2], q)
     w.set_body_velocity(1, [0.0, 0.0, 1.0], [0.0, 0.0, 2.0])
@@ -272,7 +273,7 @@ def test_teleporting_and_setting_velocities():
     assert ke["bodies"] == 2 and ke["body_kinetic_energy"] > 0
 
 
-def test_the_control_ball_pushes_a_body():
+def test_the_control_ball_pushes_a_body(world):
     w = world(world={"dt": 5e-4}, material={"stiffness": 1e4, "friction": 0.3, "restitution": 0.3},
               planes=[{"normal": [0, 0, 1]}], particles=[],
               bodies=[{"box": BOX, "position": [0.0, 0.0, 0.02], "density": 500}],
@@ -284,8 +285,8 @@ def test_the_control_ball_pushes_a_body():
     assert b["velocity"][0][0] > 0.1
 
 
-def test_the_shipped_bodies_scene_drops_its_bodies_into_the_bed():
-    w = World.from_scene(REPO / "config" / "bodies.yaml", device=DEVICE)
+def test_the_shipped_bodies_scene_drops_its_bodies_into_the_bed(make_world):
+    w = make_world(REPO / "config" / "bodies.yaml")
     assert (w.count, w.body_count) == (2560, 28)
     w.step(600)  # 0.3 s
     b = w.body_state()

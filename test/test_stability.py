@@ -2,7 +2,7 @@
 import numpy as np
 import pytest
 
-from impetus_ros.physics import SceneError, World
+from impetus_ros.physics import SceneError
 
 
 def two(p0, p1, *, solver="dem", r=0.05, v0=(0, 0, 0), v1=(0, 0, 0)):
@@ -12,8 +12,8 @@ def two(p0, p1, *, solver="dem", r=0.05, v0=(0, 0, 0), v1=(0, 0, 0)):
 
 
 @pytest.mark.parametrize("solver", ["dem", "impulse"])
-def test_coincident_centres_get_a_finite_momentum_conserving_push(solver):
-    world = World.from_scene(two([0.1, 0.2, 0.3], [0.1, 0.2, 0.3], solver=solver))
+def test_coincident_centres_get_a_finite_momentum_conserving_push(make_world, solver):
+    world = make_world(two([0.1, 0.2, 0.3], [0.1, 0.2, 0.3], solver=solver))
     world.step(200)
     s = world.state()
     assert np.isfinite(s["position"]).all() and np.isfinite(s["velocity"]).all()
@@ -23,20 +23,20 @@ def test_coincident_centres_get_a_finite_momentum_conserving_push(solver):
     assert np.linalg.norm(s["velocity"][0] - s["velocity"][1]) <= 10.0 * 1.01
 
 
-def test_step_past_stable_limit_is_refused_with_the_limit():
+def test_step_past_stable_limit_is_refused_with_the_limit(make_world):
     scene = two([0, 0, 0], [1, 0, 0])
     scene["world"].update(dt=0.01, substeps=1)
     scene["material"] = {"stiffness": 1e5}
     with pytest.raises(SceneError, match=r"world\.dt: .* exceeds the stable limit .* substeps >= \d+"):
-        World.from_scene(scene)
+        make_world(scene)
 
 
-def test_auto_substeps_keep_large_steps_stable(caplog):
+def test_auto_substeps_keep_large_steps_stable(make_world, caplog):
     scene = two([-0.0501, 0, 0], [0.0501, 0, 0], v0=(1, 0, 0), v1=(-1, 0, 0))
     scene["world"]["dt"] = 0.01
     scene["material"] = {"stiffness": 1e5, "restitution": 0.5}
     with caplog.at_level("INFO", logger="impetus_ros.physics"):
-        world = World.from_scene(scene)
+        world = make_world(scene)
     assert world.substeps > 1 and "substeps" in caplog.text
     assert world.dt_sub <= 0.5 * world.stable_dt()
     world.step(5)
@@ -45,19 +45,19 @@ def test_auto_substeps_keep_large_steps_stable(caplog):
 
 
 @pytest.mark.parametrize("count", [0, 1])
-def test_empty_and_single_particle_worlds(count):
+def test_empty_and_single_particle_worlds(make_world, count):
     scene = {"world": {"device": "cpu"}, "planes": [{"normal": [0, 0, 1]}],
              "control_sphere": {"position": [0, 0, 0.3], "radius": 0.1},
              "particles": [{"position": [0, 0, 0.2], "radius": 0.05}] * count}
-    world = World.from_scene(scene)
+    world = make_world(scene)
     world.step(10)
     assert world.time == pytest.approx(10 * world.dt)
     assert world.stats()["particles"] == count
     assert world.state()["position"].shape == (count, 3)
 
 
-def test_plane_is_solid_below_no_tunnelling_at_1000_m_per_s(sphere_on_plane):
-    world = World.from_scene(sphere_on_plane([0, 0, 0.06], [0, 0, -1000.0], dt=1e-4))
+def test_plane_is_solid_below_no_tunnelling_at_1000_m_per_s(make_world, sphere_on_plane):
+    world = make_world(sphere_on_plane([0, 0, 0.06], [0, 0, -1000.0], dt=1e-4))
     world.step(2000)
     s = world.state()
     assert np.isfinite(s["position"]).all()
