@@ -37,7 +37,10 @@ BENCHES = (
      "physics it did (neighbours within 2.05 r after the run, the lowest centre above the floor), "
      "so a ratio is never taken against a collapsing pile. 'previous step' rows step the same "
      "scene the way the engine did before step graphs, the register cap and the neighbour list; "
-     "'as shipped' rows run Warp's example on its own scene and constants, untouched."),
+     "'as shipped' rows run Warp's example on its own scene (32 x 64 x 32 = 65,536 particles, "
+     "r = 0.1 m, dt 1/3840 s, launched sideways at 15 m/s) with its constants and kernels "
+     "untouched, beside dem sorted on the same points (its mass and stiffness, restitution from "
+     "its damping ratio, friction 0.5, no cohesion)."),
     ("step_profile", "Where a step's time goes",
      "python -m impetus_ros.bench.step_profile --device cuda",
      "GPU time per kernel a step, from Warp's CUDA activity timer, for the full step (floor, ball, "
