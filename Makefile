@@ -6,7 +6,14 @@ STAMP   := $(VENV)/.installed
 PIP     := $(VPY) -m pip --disable-pip-version-check -q
 PYTEST_ARGS ?=
 
-.PHONY: venv test demo bench freeze clean
+# The tests that step Worlds or launch kernels: `make test-gpu` runs them on a CUDA device.
+PHYSICS_TESTS := $(addprefix test/test_,$(addsuffix .py,\
+	bucket_grid cell_order cloud_device colliders energy_momentum friction_rolling grids \
+	impacts_and_release neighbour_list particle_sums piles precision_stages restitution \
+	rigid_bodies stability stability_matrix step_graphs))
+GPU     ?= cuda:0
+
+.PHONY: venv lint test test-gpu demo bench freeze clean
 
 venv: $(STAMP)
 
@@ -20,8 +27,17 @@ $(STAMP): requirements.txt constraints.txt setup.py package.xml
 	@for s in $(VENV)/lib/impetus_ros/*; do ln -sf ../lib/impetus_ros/$$(basename $$s) $(VENV)/bin/; done
 	@touch $@
 
-test: venv
+# Rules in ruff.toml: bugs (unused and undefined names, bad statements), not formatting.
+lint: venv
+	$(VPY) -m ruff check .
+
+test: venv lint
 	$(VPY) -m pytest $(PYTEST_ARGS)
+
+# The physics tests on a GPU (GPU=cuda:1 picks another): every kernel must also run on CUDA.
+# --device reaches the tests' make_world/device fixtures; the variable reaches the rest.
+test-gpu: venv
+	IMPETUS_TEST_DEVICE=$(GPU) $(VPY) -m pytest --device $(GPU) $(PYTEST_ARGS) $(PHYSICS_TESTS)
 
 demo: venv
 	$(VPY) -m impetus_ros.demo
