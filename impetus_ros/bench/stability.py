@@ -42,6 +42,12 @@ class Row:
     release_bound: float = 0.0  # J: every particle leaving an overlap at max_separation_speed
     rebound: float | None = None  # impact cases: measured restitution (rebound / impact speed)
     restitution: float | None = None  # the material's
+    # The same outcome as numbers and objects, for tests (`action` says it in words):
+    fault: Exception | None = None  # the SceneError that refused the scene or the fault that stopped it
+    substeps: tuple[int, int] = (1, 1)  # fewest and most substeps a step took
+    clearance: float | None = None  # impact cases, m: > 0 while nothing has passed through a surface
+    mass_ratio: float = 1.0  # heaviest / lightest particle
+    warnings: tuple[str, ...] = ()  # what the engine logged as warnings, once each
 
 
 def pile(n_side, *, solver="dem", grid="sorted", stiffness=2e3, dt=2e-4, substeps=None,
@@ -86,7 +92,8 @@ def run_case(name, scene, steps, device, drive=None, check=None) -> Row:
     finally:
         logging.getLogger("impetus_ros.physics").removeHandler(warnings)
     if warnings.messages:
-        row.action += "; warned: " + " / ".join(dict.fromkeys(warnings.messages))
+        row.warnings = tuple(dict.fromkeys(warnings.messages))
+        row.action += "; warned: " + " / ".join(row.warnings)
     row.wall = time.perf_counter() - t0
     return row
 
@@ -96,7 +103,7 @@ def _run_case(name, scene, steps, device, drive=None, check=None) -> Row:
     try:
         w = World.from_scene(scene, device=device)
     except SceneError as exc:
-        return Row(name, True, 0.0, 0.0, 0, f"refused: {exc}", time.perf_counter() - t0)
+        return Row(name, True, 0.0, 0.0, 0, f"refused: {exc}", time.perf_counter() - t0, fault=exc)
     substeps = {w.substeps}
     e0, growth, pen, dropped, action, top = energy(w), 0.0, 0.0, 0, "", 0.0
     r_min = float(w.radius.min()) if w.count else 1.0
@@ -113,16 +120,18 @@ def _run_case(name, scene, steps, device, drive=None, check=None) -> Row:
             dropped = max(dropped, st["dropped_particles"])
             top = max(top, st["max_speed"])
     except SimulationFault as exc:
-        return Row(name, False, growth, pen, dropped, f"stopped: {exc}", time.perf_counter() - t0)
+        return Row(name, False, growth, pen, dropped, f"stopped: {exc}", time.perf_counter() - t0, fault=exc,
+                   substeps=(min(substeps), max(substeps)))
     action = (f"substepped x{min(substeps)}" + (f"..{max(substeps)}" if len(substeps) > 1 else "")
               if max(substeps) > 1 else "ran") + action
     finite = all(np.isfinite(a).all() for a in (*w.state().values(), *w.body_state().values()))
     row = Row(name, finite, growth, pen, dropped, action, time.perf_counter() - t0, e0,
               max_speed=top, release_bound=0.5 * float(w.mass.sum()) * w.v_cap ** 2,
-              restitution=w.restitution)
+              restitution=w.restitution, substeps=(min(substeps), max(substeps)),
+              mass_ratio=float(w.mass.max() / w.mass.min()) if w.count else 1.0)
     row.action += f"; fastest {top:.3g} m/s (release cap {w.v_cap:g})"
     if check:
-        label, row.rebound = check(w)
+        label, row.rebound, row.clearance = check(w)
         row.action += "; " + label
     return row
 
@@ -182,15 +191,16 @@ def cases(scale: int):
     return out
 
 
+# A check(world) returns (what it saw, in words; the rebound or None; the clearance in m).
 def body_above_floor(v):
     """Every body sphere still above the floor; with an impact speed, the body's rebound."""
     def check(world):
         z = world.body_spheres()["position"][:, 2]
         tunnel = "no tunnelling (body above the floor)" if z.min() > 0 else f"TUNNELLED: sphere z min {z.min():.3g}"
         if v is None:
-            return f"{tunnel}; body rests at z {world.body_state()['position'][0, 2]:.3g} m", None
+            return f"{tunnel}; body rests at z {world.body_state()['position'][0, 2]:.3g} m", None, float(z.min())
         e = float(world.body_state()["velocity"][0, 2]) / v
-        return f"{tunnel}; body rebound at {e:.3g} of the impact speed", e
+        return f"{tunnel}; body rebound at {e:.3g} of the impact speed", e, float(z.min())
     return check
 
 
@@ -205,7 +215,7 @@ def above_floor(v):
         z = st["position"][:, 2]
         e = float(st["velocity"][-1, 2]) / v  # the impactor, rising since its bounce (g t << e v)
         tunnel = "no tunnelling (all above the floor)" if z.min() > 0 else f"TUNNELLED: z min {z.min():.3g}"
-        return f"{tunnel}; rebound at {e:.3g} of the impact speed", e
+        return f"{tunnel}; rebound at {e:.3g} of the impact speed", e, float(z.min())
     return check
 
 
@@ -216,7 +226,7 @@ def passed_through(v):
         e = float(st["velocity"][1, 0] - st["velocity"][0, 0]) / v
         tunnel = ("no tunnelling (order kept)" if x[0] < x[1]
                   else "TUNNELLED: the pair passed through each other (travel per step > diameter)")
-        return f"{tunnel}; separating at {e:.3g} of the impact speed", e
+        return f"{tunnel}; separating at {e:.3g} of the impact speed", e, float(x[1] - x[0])
     return check
 
 
