@@ -254,6 +254,50 @@ def test_a_scene_with_colliders_draws_them_in_the_markers():
     assert np.allclose(corners, spec.vertices[spec.triangles.reshape(-1)])
 
 
+def test_a_client_published_pose_moves_a_kinematic_collider_and_turns_it():
+    """colliders/paddle/pose from a client moves the paddle (not only the ball): its marker and the
+    World's pose reach the published position and orientation; a pose in another frame is
+    refused under the paddle's topic."""
+    from impetus_ros.foxglove.live import LiveView
+    from impetus_ros.physics import World
+    world = World.from_scene(str(REPO / "test" / "scenes" / "colliders_small.yaml"), device="cpu")
+    paddle = 3 * world.collider_names.index("paddle")
+    target, turn = (0.05, -0.04, 0.3), (0.0, 0.0, np.sin(0.2), np.cos(0.2))
+    msg = PoseStamped()
+    msg.header.frame_id = "world"
+    msg.pose.position.x, msg.pose.position.y, msg.pose.position.z = target
+    (msg.pose.orientation.x, msg.pose.orientation.y, msg.pose.orientation.z,
+     msg.pose.orientation.w) = turn
+    with LiveView(world, port=0, publish_hz=30.0) as view:
+        c = FoxgloveClient(view.port)
+        try:
+            c.wait_channels(["/particles/markers"])
+            c.subscribe("/particles/markers", 1)
+            c.advertise(21, "/colliders/paddle/pose", "geometry_msgs/msg/PoseStamped")
+            end, shown = time.monotonic() + 10, None
+            while time.monotonic() < end:
+                c.publish(21, bytes(serialize_message(msg)))
+                markers = deserialize_message(c.receive("/particles/markers")[1], MarkerArray)
+                shown = [m for m in markers.markers if m.ns == "colliders" and m.id == paddle][0].pose
+                if np.allclose([shown.position.x, shown.position.y, shown.position.z], target,
+                               atol=1e-6):
+                    break
+            msg.header.frame_id = "map"
+            c.publish(21, bytes(serialize_message(msg)))
+            end = time.monotonic() + 5
+            while "map" not in view.last_rejection and time.monotonic() < end:
+                time.sleep(0.05)
+        finally:
+            c.close()
+    assert np.allclose([shown.position.x, shown.position.y, shown.position.z], target, atol=1e-6)
+    o = shown.orientation
+    assert np.allclose([o.x, o.y, o.z, o.w], turn, atol=1e-6)
+    x, q = world.collider_pose("paddle")
+    assert np.allclose(x, target, atol=1e-6) and np.allclose(q, turn, atol=1e-6)
+    assert view.counts["poses_accepted"] >= 1
+    assert "/colliders/paddle/pose rejected: frame_id 'map'" in view.last_rejection
+
+
 def test_simulation_runs_at_real_time(live, client):
     client.subscribe("/particles/poses", 4)
     seen = []  # (wall time received, log time): kept up with, so the queue delay stays the same

@@ -10,7 +10,7 @@ from rclpy.parameter import Parameter
 from std_srvs.srv import SetBool, Trigger
 
 from impetus_ros.physics import limits
-from impetus_ros.ros.ball_input import HOLD_AFTER
+from impetus_ros.runtime.pose_gate import HOLD_AFTER
 from node_helpers import call, collect
 
 

@@ -3,9 +3,8 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
+from impetus_ros.runtime.health import OK
 from impetus_ros.wire.cdr_writer import CdrWriter
-
-OK, WARN, ERROR, STALE = 0, 1, 2, 3  # DiagnosticStatus levels
 
 
 @dataclass

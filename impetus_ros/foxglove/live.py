@@ -2,11 +2,14 @@
 
 Channels (message encoding cdr, ros2msg schemas, stamps and log times in simulation time):
 /particles/cloud (PointCloud2: x y z speed radius), /particles/poses (PoseArray),
-/particles/markers (MarkerArray: SPHERE_LIST by speed, the rigid bodies and colliders as sim_node
-draws them, the ball, the planes), /bodies/poses (PoseArray: each rigid body's centre-of-mass pose; only for a
-scene with bodies), /diagnostics (DiagnosticArray, 1 Hz). A client may advertise /control_sphere/pose (geometry_msgs/PoseStamped,
-cdr) and publish on it: the poses move the control ball under the node's rules (BallInput: frame,
-coordinate range, implied speed, a hold after 0.5 s without a pose).
+/particles/markers (MarkerArray: SPHERE_LIST by speed, the rigid bodies, the control ball, the
+planes and the colliders, as sim_node draws them), /bodies/poses (PoseArray: each rigid body's
+centre-of-mass pose; only for a scene with bodies), /diagnostics (DiagnosticArray, 1 Hz).
+
+A client may advertise /control_sphere/pose or /colliders/<name>/pose (geometry_msgs/PoseStamped,
+cdr) and publish on it: the poses move that kinematic collider under the node's rules (the
+runtime's PoseGate: frame, coordinate range, implied speeds, a hold after 0.5 s without a pose).
+The stepping, its wall budget and the health figures are the runtime's too, as sim_node's.
 """
 from __future__ import annotations
 
@@ -16,8 +19,9 @@ import time
 import numpy as np
 from foxglove.websocket import ServerListener
 
-from impetus_ros.physics import limits
-from impetus_ros.ros.ball_input import BallInput, PoseRefused
+from impetus_ros.runtime import health
+from impetus_ros.runtime.inputs import KinematicInputs
+from impetus_ros.runtime.pacing import MAX_TICK_WALL, Pacer, RealTimeDue
 from impetus_ros.runtime.scene_markers import SPEED_COLOUR_MAX, marker_diameter, scene_shapes
 from impetus_ros.wire.cloud import point_cloud2
 from impetus_ros.wire.markers import marker_array, speed_colors
@@ -25,11 +29,8 @@ from impetus_ros.wire.pose_array import pose_array
 from impetus_ros.wire.stamp import split_stamp
 
 from . import schemas
-from .diagnostics import ERROR, OK, WARN, Status, diagnostic_array
-from .pose_input import decode_pose_stamped
-
-CONTROL_TOPIC = "/control_sphere/pose"
-WALL_BUDGET = 0.25  # s of stepping per tick at most, as sim_node: a slow scene falls behind
+from .client_poses import ClientPoses
+from .diagnostics import Status, diagnostic_array
 
 
 def stamp_ns(t: float) -> int:
@@ -46,19 +47,28 @@ class LiveView:
         self.world, self.host, self.port, self.name = world, host, port, name
         self.publish_period = 1.0 / publish_hz
         self.frame_id = frame_id
-        self.ball = BallInput(world.time)
+        self.inputs = KinematicInputs(world, world.time)
+        self.counts = {"steps": 0, "skipped": 0, "published": 0, "poses_accepted": 0,
+                       "poses_rejected": 0}
+        self.poses = ClientPoses(self.inputs, frame_id, self.counts)
+        self.pacer = Pacer()
+        self.due = RealTimeDue()
+        self.health = health.Health(world.time)
         self.radius = world.state()["radius"].astype(np.float32)
         self.marker_diameter = marker_diameter(self.radius)
         self.server = None
         self.fault: str | None = None
-        self.counts = {"steps": 0, "skipped": 0, "published": 0, "poses_accepted": 0,
-                       "poses_rejected": 0}
-        self.last_rejection = ""
-        self._lock = threading.Lock()
-        self._pending_pose: tuple | None = None
-        self._client_channels: dict[tuple[int, int], tuple[str, str, str]] = {}
         self._stop = threading.Event()
         self._thread: threading.Thread | None = None
+
+    @property
+    def rtf(self) -> float:
+        """The real-time factor of the last /diagnostics window."""
+        return self.health.rtf
+
+    @property
+    def last_rejection(self) -> str:
+        return self.poses.last_rejection
 
     # ---- server -------------------------------------------------------------------------------
     def start(self) -> "LiveView":
@@ -83,7 +93,7 @@ class LiveView:
         self.server = foxglove.start_server(
             name=self.name, host=self.host, port=self.port, context=self.context,
             capabilities=[Capability.ClientPublish], supported_encodings=["cdr"],
-            server_listener=_Listener(self))
+            server_listener=_Listener(self.poses))
         self.port = self.server.port
         self._thread = threading.Thread(target=self._run, name="impetus-foxglove-sim", daemon=True)
         self._thread.start()
@@ -107,156 +117,82 @@ class LiveView:
     def __exit__(self, *exc):
         self.stop()
 
-    # ---- client poses (called on the SDK's thread) ----------------------------------------------
-    def client_advertised(self, client_id: int, channel) -> None:
-        with self._lock:
-            self._client_channels[(client_id, channel.id)] = (
-                channel.topic, channel.encoding, channel.schema_name)
-
-    def client_unadvertised(self, client_id: int, channel_id: int) -> None:
-        with self._lock:
-            self._client_channels.pop((client_id, channel_id), None)
-
-    def client_message(self, client_id: int, channel_id: int, data: bytes) -> None:
-        with self._lock:
-            topic, encoding, schema = self._client_channels.get((client_id, channel_id),
-                                                                ("", "", ""))
-        if topic.lstrip("/") != CONTROL_TOPIC.lstrip("/"):
-            return  # a channel this server does not listen to
-        if encoding != "cdr" or schema != schemas.POSE_STAMPED:
-            self._rejected(f"{CONTROL_TOPIC}: expected {schemas.POSE_STAMPED} in cdr, "
-                           f"got {schema or '?'} in {encoding or '?'}")
-            return
-        try:
-            pose = decode_pose_stamped(bytes(data))
-        except ValueError as exc:
-            self._rejected(f"{CONTROL_TOPIC}: {exc}")
-            return
-        with self._lock:
-            self._pending_pose = pose  # the newest wins: the ball follows the latest pose
-
-    def _rejected(self, why: str) -> None:
-        with self._lock:
-            self.counts["poses_rejected"] += 1
-            self.last_rejection = why
-
-    def _apply_pose(self) -> None:
-        with self._lock:
-            pose, self._pending_pose = self._pending_pose, None
-        if pose is None:
-            return
-        stamp, frame_id, p = pose
-        w = self.world
-        try:
-            if not w.has_control_sphere:
-                raise PoseRefused("scene", "this scene has no control_sphere")
-            velocity = self.ball.check(p, stamp, frame_id, self.frame_id, w.ball_position, w.time)
-            try:
-                w.set_control_sphere(p, velocity)
-            except ValueError as exc:
-                raise PoseRefused("world", str(exc)) from None
-        except PoseRefused as exc:
-            self._rejected(f"{CONTROL_TOPIC} rejected: {exc}")
-            return
-        self.ball.accepted(p, stamp, bool(np.any(velocity)), w.time)
-        with self._lock:
-            self.counts["poses_accepted"] += 1
-
     # ---- stepping thread ----------------------------------------------------------------------
     def _run(self) -> None:
-        w = self.world
-        wall0, sim0 = time.monotonic(), w.time
-        step_seconds = 1e-4  # measured as it goes
+        world = self.world
+        last = time.monotonic()
         next_publish, next_diag = 0.0, 0.0
-        rtf_window = (wall0, w.time)
-        self.rtf = 0.0
         while not self._stop.is_set():
             now = time.monotonic()
-            self._apply_pose()
-            if self.fault is None:
-                due = int(((now - wall0) - (w.time - sim0)) / w.dt)
-                fit = max(1, int(WALL_BUDGET / max(step_seconds, 1e-7)))
-                n = min(due, fit)
-                if due > n:  # behind real time: those steps are skipped, not owed
-                    self.counts["skipped"] += due - n
-                    wall0 += (due - n) * w.dt
-                if n > 0:
-                    self._step(n)
-                    step_seconds = (time.monotonic() - now) / n
+            self.poses.apply(world.time)
+            due = self.due.steps(now - last, world.dt)
+            last = now
+            if self.fault is None and due > 0:
+                self._step(due)
             if now >= next_publish:
                 self.publish()
                 next_publish = now + self.publish_period
             if now >= next_diag:
-                wall = now - rtf_window[0]
-                if wall > 0:
-                    self.rtf = (w.time - rtf_window[1]) / wall
-                rtf_window = (now, w.time)
                 self.publish_diagnostics()
                 next_diag = now + 1.0
             self._stop.wait(min(0.01, max(0.0, next_publish - time.monotonic())))
 
-    def _step(self, n: int) -> None:
-        w = self.world
+    def _step(self, due: int) -> None:
+        """The steps due, within the tick's wall budget: those that do not fit are skipped, not
+        owed (the view falls behind real time and says so)."""
+        def chunk(k: int) -> int:
+            k = self.inputs.step(k, self.world.time)
+            self.counts["steps"] += k
+            return k
         try:
-            while n > 0:
-                if self.ball.hold_due(w.time):
-                    p = np.clip(w.ball_position, limits.COORDINATE.lo, limits.COORDINATE.hi)
-                    w.set_control_sphere(p, np.zeros(3))
-                    self.ball.held()
-                until_hold = self.ball.steps_before_hold(w.time, w.dt)
-                k = min(n, until_hold) if until_hold else n
-                w.step(k)
-                n -= k
-                self.counts["steps"] += k
+            done = self.pacer.run(due, MAX_TICK_WALL, chunk)
         except Exception as exc:  # a fault: stop stepping, keep serving, say so on /diagnostics
-            self.fault = f"{type(exc).__name__}: {exc}"
+            self.fault = health.fault_text(exc)
+            return
+        self.counts["skipped"] += due - done
 
     # ---- publishing ---------------------------------------------------------------------------
     def publish(self) -> None:
-        w = self.world
-        stamp = split_stamp(w.time)
-        log_time = stamp_ns(w.time)
-        x = w.positions()
+        world = self.world
+        stamp = split_stamp(world.time)
+        log_time = stamp_ns(world.time)
+        x = world.positions()
         ch = self.channels
         if ch["cloud"].has_sinks() or ch["markers"].has_sinks():
-            speed = np.linalg.norm(w.velocities(), axis=1).astype(np.float32)
+            speed = np.linalg.norm(world.velocities(), axis=1).astype(np.float32)
         if ch["cloud"].has_sinks():
             ch["cloud"].log(point_cloud2(stamp, self.frame_id, x, speed, self.radius),
                             log_time=log_time)
         if ch["poses"].has_sinks():
-            q = w.state()["orientation"]
+            q = world.state()["orientation"]
             ch["poses"].log(pose_array(stamp, self.frame_id, x, q), log_time=log_time)
         bodies = ch.get("bodies")
-        body_state = w.body_state() if w.body_count and (
+        body_state = world.body_state() if world.body_count and (
             ch["markers"].has_sinks() or bodies.has_sinks()) else None
         if bodies is not None and bodies.has_sinks():
             bodies.log(pose_array(stamp, self.frame_id, body_state["position"],
-                                      body_state["orientation"]), log_time=log_time)
+                                  body_state["orientation"]), log_time=log_time)
         if ch["markers"].has_sinks():
             ch["markers"].log(marker_array(stamp, self.frame_id, x, self.marker_diameter,
                                            speed_colors(speed, SPEED_COLOUR_MAX),
-                                           scene_shapes(w, body_state)), log_time=log_time)
+                                           scene_shapes(world, body_state)), log_time=log_time)
         self.counts["published"] += 1
 
     def status(self) -> Status:
-        w = self.world
-        st = w.stats()
-        level, message = OK, "running"
-        if self.fault:
-            level, message = ERROR, self.fault
-        elif self.counts["skipped"]:
-            level, message = WARN, (f"behind real time: {self.counts['skipped']} steps skipped; "
-                                    f"real-time factor {self.rtf:.3g}")
-        with self._lock:
-            counts = dict(self.counts)
-            rejection = self.last_rejection
-        values = {"particles": st["particles"], "device": w.device,
-                  "real_time_factor": f"{self.rtf:.3f}", "sim_time": f"{w.time:.4f}",
-                  "dt": w.dt, "steps_done": counts["steps"], "steps_skipped": counts["skipped"],
+        """The health since the last status: each call closes a window (publish_diagnostics)."""
+        world = self.world
+        st = world.stats()
+        window = self.health.window(world.time, self.pacer)
+        warned = health.warnings(window, MAX_TICK_WALL, st["dropped_particles"])
+        level, message = health.verdict(self.fault, False, warned)
+        counts = self.poses.counts_copy()
+        values = {"particles": st["particles"], "device": world.device,
+                  "real_time_factor": f"{window.rtf:.3f}", "sim_time": f"{world.time:.4f}",
+                  "dt": world.dt, "steps_done": counts["steps"], "steps_skipped": counts["skipped"],
                   "kinetic_energy": f"{st['kinetic_energy']:.6g}",
                   "poses_accepted": counts["poses_accepted"],
-                  "poses_rejected": counts["poses_rejected"], "last_rejection": rejection}
-        return Status("impetus_ros: physics (foxglove)", level, message, w.device, values)
+                  "poses_rejected": counts["poses_rejected"], "last_rejection": self.last_rejection}
+        return Status("impetus_ros: physics (foxglove)", level, message, world.device, values)
 
     def publish_diagnostics(self) -> None:
         t = self.world.time
@@ -265,19 +201,19 @@ class LiveView:
 
 
 class _Listener(ServerListener):
-    """foxglove ServerListener: client channels and their messages go to the LiveView."""
+    """foxglove ServerListener: client channels and their messages go to the ClientPoses."""
 
-    def __init__(self, view: LiveView):
-        self.view = view
+    def __init__(self, poses: ClientPoses):
+        self.poses = poses
 
     def on_client_advertise(self, client, channel) -> None:
-        self.view.client_advertised(client.id, channel)
+        self.poses.advertised(client.id, channel)
 
     def on_client_unadvertise(self, client, client_channel_id: int) -> None:
-        self.view.client_unadvertised(client.id, client_channel_id)
+        self.poses.unadvertised(client.id, client_channel_id)
 
     def on_message_data(self, client, client_channel_id: int, data: bytes) -> None:
-        self.view.client_message(client.id, client_channel_id, data)
+        self.poses.message(client.id, client_channel_id, data)
 
 
 def wait_forever(view: LiveView) -> None:

@@ -1,13 +1,22 @@
-"""geometry_msgs/PoseStamped CDR bytes (a client's control_sphere/pose) -> stamp, frame, position."""
+"""geometry_msgs/PoseStamped CDR bytes (a client's control_sphere/pose or colliders/<name>/pose)
+-> stamp, frame, position, orientation."""
 from __future__ import annotations
 
 import struct
+from typing import NamedTuple
 
 import numpy as np
 
 
-def decode_pose_stamped(data: bytes) -> tuple[float, str, np.ndarray]:
-    """(stamp s, frame_id, position (3,)); ValueError when the bytes are not a PoseStamped."""
+class StampedPose(NamedTuple):
+    stamp: float          # header stamp, s
+    frame_id: str
+    position: np.ndarray  # (3,)
+    orientation: np.ndarray  # (4,) x y z w, as sent (the gate checks it)
+
+
+def decode_pose_stamped(data: bytes) -> StampedPose:
+    """ValueError when the bytes are not a PoseStamped."""
     if len(data) < 4 or data[1] != 1:
         raise ValueError("not little-endian CDR (encapsulation header)")
     buf = memoryview(data)[4:]
@@ -21,4 +30,4 @@ def decode_pose_stamped(data: bytes) -> tuple[float, str, np.ndarray]:
         pose = struct.unpack_from("<7d", buf, off)
     except struct.error:
         raise ValueError("PoseStamped cut short") from None
-    return sec + 1e-9 * nanosec, frame_id, np.array(pose[:3])
+    return StampedPose(sec + 1e-9 * nanosec, frame_id, np.array(pose[:3]), np.array(pose[3:]))

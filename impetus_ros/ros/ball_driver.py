@@ -27,10 +27,10 @@ from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.utilities import remove_ros_args
 
-from ..physics import limits
+from impetus_ros.physics import limits
+from impetus_ros.runtime.inputs import CONTROL_SPHERE, pose_topic
 
 PATHS = ("circle", "line", "figure8", "loop", "hold")
-CONTROL_SPHERE = "control_sphere"
 
 
 def path_point(path: str, t: float, speed: float, size: float, height: float,
@@ -67,10 +67,6 @@ def _quaternion_product(a, b) -> np.ndarray:
     """a * b (x y z w): rotate by b, then by a."""
     av, aw, bv, bw = a[:3], a[3], b[:3], b[3]
     return np.concatenate([aw * bv + bw * av + np.cross(av, bv), [aw * bw - av @ bv]])
-
-
-def pose_topic(collider: str) -> str:
-    return "control_sphere/pose" if collider == CONTROL_SPHERE else f"colliders/{collider}/pose"
 
 
 class BallDriver(Node):

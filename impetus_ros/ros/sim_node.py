@@ -3,12 +3,13 @@
 A thin adapter: the physics lives in impetus_ros.physics (no ROS there); this file maps
 parameters (parameters.py), topics and services onto the World API; the publishing side
 (poses, cloud, markers: encoded on the simulation's device, handed to Fast DDS from a thread of
-their own, only when someone subscribes) is outputs.py. Stepping is bounded
-by a wall budget per tick (pacing.py); control poses are checked in ball_input.py; no callback
+their own, only when someone subscribes) is outputs.py. What the Foxglove live view does too
+lives in impetus_ros.runtime: stepping bounded by a wall budget per tick (pacing.py), the
+collider poses' gates and hold (inputs.py), the health on /diagnostics (health.py). No callback
 lets an exception reach the executor (guards.py).
 
 Clocks: timers run on the steady wall clock (this node publishes /clock, so it never waits for
-one); everything about the simulation (stamps, the ball's hold timeout) is simulation time.
+one); everything about the simulation (stamps, a collider's hold timeout) is simulation time.
 """
 from __future__ import annotations
 
@@ -29,15 +30,17 @@ from rclpy.parameter import Parameter
 from rosgraph_msgs.msg import Clock
 from std_srvs.srv import SetBool, Trigger
 
-from impetus_ros.physics import SimulationFault, World
+from impetus_ros.physics import World
+from impetus_ros.runtime import health
+from impetus_ros.runtime.inputs import KinematicInputs
+from impetus_ros.runtime.pacing import MAX_TICK_WALL, Pacer, RealTimeDue
 from impetus_ros.wire.stamp import split_stamp
 
 from . import parameters
-from .collider_inputs import ColliderInputs
 from .guards import guarded, guarded_service, guarded_validator
 from .outputs import MARKERS_DEFAULT_MAX_PARTICLES, Outputs
-from .pacing import Pacer
 from .parameters import StartupRefused
+from .subscriptions import PoseSubscriptions
 from .throttle import KindThrottle
 from .transport import prefer_asynchronous_publishing, publication_mode
 
@@ -47,7 +50,6 @@ from .transport import prefer_asynchronous_publishing, publication_mode
 # compute-bound scene that share of its real-time factor. But never more than MAX_TICK_WALL: at a
 # slow timer (rate_hz 1) a whole period of stepping would hold /diagnostics (1 Hz) and services.
 WALL_BUDGET = 1.0
-MAX_TICK_WALL = 0.25  # s
 
 
 class SimNode(Node):
@@ -72,16 +74,15 @@ class SimNode(Node):
             self.world = World.from_scene(scene, device=device)
         except (ValueError, RuntimeError) as exc:  # SceneError, or a device warp cannot open
             raise StartupRefused(f"sim_node: {exc}") from None
-        w = self.world
+        world = self.world
         self.time_offset = 0.0  # sim time before the last reset: /clock never goes back
-        self._owed = 0.0  # real time: simulated seconds due but not yet a whole step
+        self.due = RealTimeDue()
         self.fault: str | None = None
         self.pacer = Pacer()
         self.reject = KindThrottle(lambda text: self.get_logger().warn(text))
         self._step_wall = 0.0  # EMA of wall seconds per tick's stepping
-        self._rtf_window = [time.monotonic(), self.sim_time]
-        self.rtf = 0.0
-        self.outputs = Outputs(self, w, reliability, cloud_radius)
+        self.health = health.Health(self.sim_time)
+        self.outputs = Outputs(self, world, reliability, cloud_radius)
         self.published = self.outputs.published  # poses, cloud, markers; clock, diagnostics here
         self.published.update(clock=0, diagnostics=0)
         self.pub_clock = self.create_publisher(Clock, "/clock", 10)
@@ -89,8 +90,8 @@ class SimNode(Node):
 
         # Startup values take the same check and apply as any later change (which also makes
         # the step and publish timers).
-        startup = parameters.declare_runtime(self, w)
-        why = parameters.refusal(startup, w)
+        startup = parameters.declare_runtime(self, world)
+        why = parameters.refusal(startup, world)
         if why:
             raise StartupRefused(f"sim_node: {why}")
         self.step_timer = self.pub_timer = None
@@ -98,19 +99,27 @@ class SimNode(Node):
         self.add_on_set_parameters_callback(guarded_validator(self, "parameter check", self._validate))
         self.add_post_set_parameters_callback(guarded(self, "parameter apply", self._apply))
 
-        self.colliders = ColliderInputs(self, w, self.sim_time, lambda: self._p("frame_id"), self.reject)
+        self.inputs = KinematicInputs(world, self.sim_time)
+        self.pose_subscriptions = PoseSubscriptions(self, self.inputs, lambda: self._p("frame_id"),
+                                                    self.reject)
         self.create_service(Trigger, "~/reset", guarded_service(self, "~/reset", self._on_reset))
         self.create_service(SetBool, "~/pause", guarded_service(self, "~/pause", self._on_pause))
         self.create_service(Trigger, "~/step", guarded_service(self, "~/step", self._on_step))
         self.diag_timer = self._timer(1.0, self.publish_diagnostics, "diagnostics")
         self.get_logger().info(
-            f"{w.count} particles on {w.device}, dt {w.dt:g} s x {w.substeps} substep(s); "
-            f"stages: {' -> '.join(w.stages) or 'none'}; Fast DDS publication: {publication_mode()}")
-        if w.count > MARKERS_DEFAULT_MAX_PARTICLES and not self._p("publish_markers"):
+            f"{world.count} particles on {world.device}, dt {world.dt:g} s x {world.substeps} "
+            f"substep(s); stages: {' -> '.join(world.stages) or 'none'}; Fast DDS publication: "
+            f"{publication_mode()}")
+        if world.count > MARKERS_DEFAULT_MAX_PARTICLES and not self._p("publish_markers"):
             self.get_logger().info(
-                f"particles/markers off: {w.count} particles exceed {MARKERS_DEFAULT_MAX_PARTICLES}, "
+                f"particles/markers off: {world.count} particles exceed {MARKERS_DEFAULT_MAX_PARTICLES}, "
                 f"a SPHERE_LIST RViz draws slowly; particles/cloud (PointCloud2) carries every "
                 f"particle (publish_markers:=true with max_markers decimates the spheres)")
+
+    @property
+    def rtf(self) -> float:
+        """The real-time factor of the last /diagnostics window."""
+        return self.health.rtf
 
     @property
     def pub_poses(self):
@@ -175,10 +184,7 @@ class SimNode(Node):
         n = self._p("steps_per_tick")
         if n > 0:
             return n
-        self._owed += 1.0 / self._p("rate_hz")
-        k = int(self._owed / self.world.dt + 1e-9)
-        self._owed -= k * self.world.dt
-        return k
+        return self.due.steps(1.0 / self._p("rate_hz"), self.world.dt)
 
     def wall_budget(self) -> float:
         return min(WALL_BUDGET / self._p("rate_hz"), MAX_TICK_WALL)
@@ -196,10 +202,9 @@ class SimNode(Node):
         try:
             target = self._steps_due() if target is None else target
             done = self.pacer.run(target, self.wall_budget(), self._step_chunk)
-        except Exception as exc:  # SimulationFault: the state can't be trusted; else a bug: same remedy
-            why = str(exc) if isinstance(exc, SimulationFault) else f"{type(exc).__name__}: {exc}"
-            self.fault = why
-            self.get_logger().error(f"{why}; stepping stopped, call ~/reset to recover")
+        except Exception as exc:  # a SimulationFault or a bug: the state can't be trusted either way
+            self.fault = health.fault_text(exc)
+            self.get_logger().error(f"{self.fault}; stepping stopped, call ~/reset to recover")
         self._step_wall = 0.8 * self._step_wall + 0.2 * (time.perf_counter() - t0)
         if self._p("publish_clock"):
             self.pub_clock.publish(Clock(clock=self._stamp_msg()))
@@ -208,11 +213,7 @@ class SimNode(Node):
         return done
 
     def _step_chunk(self, k: int) -> int:
-        self.colliders.stop_due(self.sim_time)
-        until_hold = self.colliders.steps_before_hold(self.sim_time, self.world.dt)
-        k = min(k, until_hold) if until_hold else k
-        self.world.step(k)
-        return k
+        return self.inputs.step(k, self.sim_time)
 
     def _stamp(self):
         return split_stamp(self.sim_time)
@@ -227,59 +228,45 @@ class SimNode(Node):
         self.outputs.publish(self._stamp(), self._p("frame_id"), enabled, self._p("max_markers"))
 
     def publish_diagnostics(self):
-        now = time.monotonic()
-        wall = now - self._rtf_window[0]
-        if wall > 0:
-            self.rtf = (self.sim_time - self._rtf_window[1]) / wall
-        self._rtf_window = [now, self.sim_time]
-        requested, done = self.pacer.take_counts()
-        skipped = requested - done
-        w = self.world
-        st = w.stats()
-        status = DiagnosticStatus(name="impetus_ros: physics", hardware_id=w.device)
-        status.level, status.message = DiagnosticStatus.OK, "running"
-        warnings = []
-        if skipped:
-            warnings.append(f"behind: {skipped} of {requested} steps skipped in {wall:.2g} s (they "
-                            f"did not fit the {1e3 * self.wall_budget():.3g} ms wall budget per "
-                            f"tick); real-time factor {self.rtf:.3g}")
-        if st["dropped_particles"]:
-            warnings.append(f"slots grid dropped {st['dropped_particles']} particles")
-        if self.fault:
-            status.level, status.message = DiagnosticStatus.ERROR, self.fault
-        elif self._p("paused"):
-            status.message = "paused"
-        elif warnings:
-            status.level, status.message = DiagnosticStatus.WARN, "; ".join(warnings)
-        values = {
-            "particles": st["particles"], "device": w.device,
-            "step_time_ms": f"{1e3 * self._step_wall:.3f}",
-            "wall_per_step_us": f"{1e6 * self.pacer.step_seconds:.1f}",
-            "steps_per_tick": self.steps_per_tick(), "steps_done": done, "steps_skipped": skipped,
-            "dt": w.dt, "substeps": w.substeps, "restitution": w.restitution,
-            "friction": w.friction, "gravity": " ".join(f"{g:g}" for g in w.gravity),
-            "real_time_factor": f"{self.rtf:.3f}", "sim_time": f"{self.sim_time:.4f}",
-            "dropped_particles": st["dropped_particles"],
-            "max_penetration": f"{st['max_penetration']:.6g}",
-            "kinetic_energy": f"{st['kinetic_energy']:.6g}",
-            "bodies": st["bodies"], "body_kinetic_energy": f"{st['body_kinetic_energy']:.6g}",
-            "stages": " -> ".join(w.stages),
-            "rejected_poses": ", ".join(f"{k}: {n}" for k, n in sorted(self.reject.counts.items())),
-            **self.outputs.diagnostics(),
-            "publication_mode": publication_mode(),
-        }
-        status.values = [KeyValue(key=k, value=str(v)) for k, v in values.items()]
+        window = self.health.window(self.sim_time, self.pacer)
+        st = self.world.stats()
+        warned = health.warnings(window, self.wall_budget(), st["dropped_particles"])
+        level, message = health.verdict(self.fault, self._p("paused"), warned)
+        status = DiagnosticStatus(name="impetus_ros: physics", hardware_id=self.world.device,
+                                  level=bytes([level]), message=message)
+        status.values = [KeyValue(key=k, value=str(v)) for k, v in self._diagnostics(window, st).items()]
         msg = DiagnosticArray(status=[status])
         msg.header.stamp = self._stamp_msg()
         self.pub_diag.publish(msg)
         self.published["diagnostics"] += 1
+
+    def _diagnostics(self, window: health.Window, st: dict) -> dict:
+        world = self.world
+        return {
+            "particles": st["particles"], "device": world.device,
+            "step_time_ms": f"{1e3 * self._step_wall:.3f}",
+            "wall_per_step_us": f"{1e6 * self.pacer.step_seconds:.1f}",
+            "steps_per_tick": self.steps_per_tick(), "steps_done": window.done,
+            "steps_skipped": window.skipped,
+            "dt": world.dt, "substeps": world.substeps, "restitution": world.restitution,
+            "friction": world.friction, "gravity": " ".join(f"{g:g}" for g in world.gravity),
+            "real_time_factor": f"{window.rtf:.3f}", "sim_time": f"{self.sim_time:.4f}",
+            "dropped_particles": st["dropped_particles"],
+            "max_penetration": f"{st['max_penetration']:.6g}",
+            "kinetic_energy": f"{st['kinetic_energy']:.6g}",
+            "bodies": st["bodies"], "body_kinetic_energy": f"{st['body_kinetic_energy']:.6g}",
+            "stages": " -> ".join(world.stages),
+            "rejected_poses": ", ".join(f"{k}: {n}" for k, n in sorted(self.reject.counts.items())),
+            **self.outputs.diagnostics(),
+            "publication_mode": publication_mode(),
+        }
 
     # ---- services -----------------------------------------------------------------------------
     def _on_reset(self, request, response):
         self.time_offset += self.world.time
         self.world.reset()
         self.fault = None
-        self.colliders.restart(self.sim_time)
+        self.inputs.restart(self.sim_time)
         response.success, response.message = True, (
             f"reset to the scene's initial state; simulation time continues at {self.sim_time:.4f} s")
         return response

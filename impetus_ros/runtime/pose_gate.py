@@ -1,10 +1,11 @@
-"""Pose input of a kinematic collider (control_sphere/pose, colliders/<name>/pose): checks each
-pose and derives the collider's velocity, linear and angular.
+"""PoseGate: the check of each pose a kinematic collider is given (control_sphere/pose,
+colliders/<name>/pose), and the collider's velocity, linear and angular, derived from successive
+poses.
 
 One clock, simulation time (the /clock sim_node publishes): pose stamps are compared with each
 other (a driver stamps its poses with /clock), and the elapsed time the speed check and the hold
-timeout use is the node's simulation time, never wall time. So the ball behaves the same at any
-real-time factor.
+timeout use is the front end's simulation time, never wall time. So a collider behaves the same
+at any real-time factor.
 """
 from __future__ import annotations
 
@@ -15,12 +16,12 @@ import numpy as np
 
 from impetus_ros.physics import api_values, limits, quaternions
 
-HOLD_AFTER = 0.5  # s of simulation time without a pose: the ball stops (no dead reckoning into the void)
+HOLD_AFTER = 0.5  # s of simulation time without a pose: the collider stops (no dead reckoning into the void)
 STAMP_GAP = 1.0  # s: stamps farther apart give no velocity (the driver paused or restarted)
 
 
 class PoseRefused(ValueError):
-    """A pose the ball does not follow; ``kind`` keys the log throttle (one per kind)."""
+    """A pose the collider does not follow; ``kind`` keys the log throttle (one per kind)."""
 
     def __init__(self, kind: str, why: str):
         super().__init__(why)
@@ -31,23 +32,26 @@ class PoseRefused(ValueError):
 class _Accepted:
     stamp: float  # header stamp, s (0: none)
     position: np.ndarray
-    sim_time: float  # node simulation time when it was accepted
+    sim_time: float  # simulation time when it was accepted
     orientation: np.ndarray | None = None
 
 
-class BallInput:
+class PoseGate:
+    """One kinematic collider's gate: the last accepted pose and the hold timer."""
+
     def __init__(self, sim_time: float = 0.0):
         self.restart(sim_time)
 
     def restart(self, sim_time: float):
-        """At start and reset: the next pose is compared with the ball where it then is."""
+        """At start and reset: the next pose is compared with the collider where it then is."""
         self._last: _Accepted | None = None
         self._since = sim_time
         self._hold_at: float | None = None
 
     def check(self, position, stamp: float, frame_id: str, expected_frame: str,
-              ball_now: np.ndarray, sim_time: float) -> np.ndarray:
-        """The ball's velocity for this pose, or PoseRefused saying why not."""
+              here: np.ndarray, sim_time: float) -> np.ndarray:
+        """The collider's velocity for this pose (``here``: where it is now), or PoseRefused
+        saying why not."""
         if frame_id and frame_id.lstrip("/") != expected_frame.lstrip("/"):  # tf2 drops a leading /
             raise PoseRefused("frame", f"frame_id {frame_id!r}, expected {expected_frame!r}")
         p = np.asarray(position, dtype=np.float64)
@@ -66,13 +70,13 @@ class BallInput:
             return velocity
         # No usable stamp interval: the jump must still be possible in the simulation time that
         # has passed, or an odd stamp would let any teleport through.
-        ref, since = (self._last.position, self._last.sim_time) if self._last else (ball_now, self._since)
+        ref, since = (self._last.position, self._last.sim_time) if self._last else (here, self._since)
         jump = float(np.linalg.norm(p - np.asarray(ref, dtype=np.float64)))
         elapsed = sim_time - since
         context = (f"{jump:.3g} m in {elapsed:.3g} s of simulation time since the "
                    f"{'last accepted pose' if self._last else 'start or reset'}; stamp {unusable}")
         if jump > 0.0 and elapsed <= 0.0:
-            raise PoseRefused("speed", f"the ball cannot jump with no simulation time elapsed ({context})")
+            raise PoseRefused("speed", f"the collider cannot jump with no simulation time elapsed ({context})")
         try:
             limits.SPEED.check(jump / elapsed if jump > 0.0 else 0.0, "implied speed")
         except ValueError as exc:
@@ -121,7 +125,7 @@ class BallInput:
 
     # ---- hold timeout (simulation time) ---------------------------------------------------------
     def hold_due(self, sim_time: float) -> bool:
-        """The ball has moved on its last velocity for HOLD_AFTER without a pose: stop it now."""
+        """The collider has moved on its last velocity for HOLD_AFTER without a pose: stop it now."""
         return self._hold_at is not None and sim_time >= self._hold_at - 1e-12
 
     def held(self):
@@ -129,7 +133,7 @@ class BallInput:
 
     def steps_before_hold(self, sim_time: float, dt: float) -> int | None:
         """Steps of ``dt`` until the hold is due (at least 1), or None when none is pending:
-        a chunk of steps ends there, so the ball stops on time whatever the chunk size."""
+        a chunk of steps ends there, so the collider stops on time whatever the chunk size."""
         if self._hold_at is None:
             return None
         return max(1, math.ceil((self._hold_at - sim_time) / dt - 1e-9))

@@ -1,15 +1,35 @@
-"""Stepping within a wall-time budget per tick.
+"""Stepping against wall time: the steps whose time has come, and a wall-time budget per tick.
 
 However many steps a tick asks for (steps_per_tick up to 100000, or real time at a tiny dt), the
 world is stepped in chunks sized from the measured wall time per step, and the tick returns once
-its budget is spent: the executor gets control back, so services, /diagnostics and Ctrl-C keep
+its budget is spent: the front end gets control back, so services, /diagnostics and Ctrl-C keep
 working. Steps that do not fit are skipped (the simulation falls behind real time) and counted,
-for sim_node to report. One step is the smallest unit: it is never split.
+for the front end to report. One step is the smallest unit: it is never split.
 """
 from __future__ import annotations
 
 import time
 from typing import Callable
+
+
+# The most wall time one tick steps for: a tick that held the thread for longer would hold
+# /diagnostics (1 Hz), services and client messages as long.
+MAX_TICK_WALL = 0.25  # s
+
+
+class RealTimeDue:
+    """Steps due in real time: wall seconds passed accumulate, whole steps of dt are taken out,
+    and the fraction carries over (13.3 steps a tick average 13.3; a dt longer than the tick is
+    stepped every few ticks). Steps taken but not done are dropped, not owed."""
+
+    def __init__(self):
+        self.owed = 0.0  # simulated seconds due but not yet a whole step
+
+    def steps(self, wall_seconds: float, dt: float) -> int:
+        self.owed += wall_seconds
+        k = int(self.owed / dt + 1e-9)
+        self.owed -= k * dt
+        return k
 
 
 class Pacer:
