@@ -204,6 +204,12 @@ def test_device_names_are_checked(device, match):
         resolve_device(device)
 
 
+def test_make_world_puts_every_world_on_the_test_device(make_world, device):
+    # a device the scene names but this machine lacks: only the fixture's override lets it load
+    w = make_world({"world": {"device": "cuda:99"}, "particles": [{"position": [0, 0, 1], "radius": 0.05}]})
+    assert w.device == device
+
+
 def test_numpy_scalars_are_numbers_to_the_api(make_world):
     w = make_world({"world": {"device": "cpu"}, "particles": [{"position": [0, 0, 1], "radius": 0.05}]})
     w.configure(dt=np.float32(2e-4), friction=np.float32(0.1), restitution=np.float64(0.4))
