@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 import warp as wp
 
-from impetus_ros.physics.step_kernels import make_step_kernel
+from impetus_ros.physics.kernels.step import make_step_kernel
 
 
 def small_pile(precision):

@@ -21,7 +21,8 @@ import functools
 import warp as wp
 
 from .limits import RUNAWAY_SPEED
-from .step_kernels import FAULT_NON_FINITE, FAULT_RUNAWAY, scalar_type
+from .kernel_args import scalar_type
+from .kernels.status import FAULT_NON_FINITE, FAULT_RUNAWAY
 
 
 @functools.lru_cache(maxsize=None)

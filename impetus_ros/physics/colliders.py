@@ -23,8 +23,8 @@ import warp as wp
 
 from . import api_values, limits
 from . import quaternions as quat
-from .kernel_args import fill
-from .step_kernels import COLLIDER_KINDS, scalar_type
+from .kernel_args import fill, scalar_type
+from .kernels.shapes import COLLIDER_KINDS, bound_and_size
 
 
 def rotation(axis_angle: np.ndarray) -> np.ndarray:
@@ -66,21 +66,6 @@ def _make_advance(precision: str):
 
 
 _ADVANCE = {}
-
-
-def bound_and_size(spec) -> tuple[float, np.ndarray]:
-    """(bounding-sphere radius about the origin, the kernel's size vector) of a shape."""
-    p = spec.params
-    if spec.kind == "sphere":
-        return float(p["radius"]), np.array([p["radius"], 0.0, 0.0])
-    if spec.kind == "box":
-        half = 0.5 * np.asarray(p["size"], dtype=np.float64)
-        return float(np.linalg.norm(half)), half
-    if spec.kind in ("capsule", "cylinder"):
-        r, hl = float(p["radius"]), 0.5 * float(p["length"])
-        bound = hl + r if spec.kind == "capsule" else math.hypot(r, hl)
-        return bound, np.array([r, hl, 0.0])
-    return float(np.linalg.norm(spec.vertices, axis=1).max()), np.zeros(3)  # mesh
 
 
 class Colliders:

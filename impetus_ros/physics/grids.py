@@ -5,14 +5,14 @@
 - SlotsGrid: the seed's fixed grid (64^3 cells x 4 slots filled with atomics). Particles that find
   their cell full, or fall outside the domain, are invisible to their neighbours; it counts them.
 """
-from __future__ import annotations
 
+import functools
 import math
 
 import numpy as np
 import warp as wp
 
-from .step_kernels import make_slots_build_kernel, scalar_type
+from .kernel_args import scalar_type
 
 
 def hash_dim_for(count: int) -> int:
@@ -21,6 +21,34 @@ def hash_dim_for(count: int) -> int:
     build clears the whole table (128^3 is 16 MB a step, most of a small scene's step time)."""
     want = 2.0 * max(count, 1) ** (1.0 / 3.0)
     return int(min(256, max(16, 2 ** math.ceil(math.log2(want)))))
+
+
+@functools.lru_cache(maxsize=None)
+def make_slots_build_kernel(precision: str):
+    """The seed's grid: each particle takes a slot in its cell with an atomic; overflow is counted."""
+    scalar = scalar_type(precision)
+    vec3 = wp.types.vector(3, scalar)
+
+    @wp.kernel(module="unique")
+    def fill_slots(x: wp.array(dtype=vec3), lower: vec3, inv_cell: scalar, dims: wp.vec3i,
+                   slots_per_cell: int, slot_count: wp.array(dtype=wp.int32),
+                   slot_items: wp.array(dtype=wp.int32), dropped: wp.array(dtype=wp.int32)):
+        i = wp.tid()
+        rel = (x[i] - lower) * inv_cell
+        cx = int(wp.floor(rel[0]))
+        cy = int(wp.floor(rel[1]))
+        cz = int(wp.floor(rel[2]))
+        if cx < 0 or cy < 0 or cz < 0 or cx >= dims[0] or cy >= dims[1] or cz >= dims[2]:
+            wp.atomic_add(dropped, 0, 1)  # outside the fixed domain: nobody can find it
+            return
+        cell = (cz * dims[1] + cy) * dims[0] + cx
+        slot = wp.atomic_add(slot_count, cell, 1)
+        if slot < slots_per_cell:
+            slot_items[cell * slots_per_cell + slot] = i
+        else:
+            wp.atomic_add(dropped, 0, 1)
+
+    return fill_slots
 
 
 class SortedGrid:

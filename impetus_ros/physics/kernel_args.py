@@ -17,6 +17,12 @@ class ArgStructs:
     bodies: type
     slots: type
     neighbours: type
+    particles: type
+    outputs: type
+    law: type
+    particle: type
+    sums: type
+    pairs: type
 
 
 @functools.lru_cache(maxsize=None)
@@ -75,7 +81,80 @@ def arg_structs(precision: str) -> ArgStructs:
         x_built: wp.array(dtype=vec3)  # where the list saw each particle
         half_skin: scalar
 
-    return ArgStructs(ColliderArgs, BodyArgs, SlotArgs, NeighbourArgs)
+    @wp.struct
+    class ParticleArgs:
+        """The buffer a step reads (state and per-particle constants), as neighbours see it."""
+        x: wp.array(dtype=vec3)
+        v: wp.array(dtype=vec3)
+        w: wp.array(dtype=vec3)
+        q: wp.array(dtype=quat)
+        ncontact: wp.array(dtype=wp.int32)  # contacts last step | RELEASE_BIT
+        clock: wp.array(dtype=wp.int32)  # steps done
+        radius: wp.array(dtype=scalar)
+        inv_mass: wp.array(dtype=scalar)
+        inv_inertia: wp.array(dtype=scalar)
+        inv_mass_t: wp.array(dtype=scalar)  # tangential inverse mass at a contact point
+        friction: wp.array(dtype=scalar)  # own friction coefficient, -1: the material's
+
+    @wp.struct
+    class StepOutputs:
+        """The buffer a step writes, and what it reports."""
+        x: wp.array(dtype=vec3)
+        v: wp.array(dtype=vec3)
+        w: wp.array(dtype=vec3)
+        q: wp.array(dtype=quat)
+        ncontact: wp.array(dtype=wp.int32)
+        clock: wp.array(dtype=wp.int32)
+        stale: wp.array(dtype=wp.int32)  # the neighbour list must be rebuilt before the next step
+        penetration: wp.array(dtype=scalar)  # each particle's deepest overlap
+        bad: wp.array(dtype=wp.int32)  # the first fault: step, particle, kind
+        travel: wp.array(dtype=scalar)  # the longest step a particle made
+
+    @wp.struct
+    class ContactLaw:
+        """The scene's contact law and step: scalars that may change between launches."""
+        k: scalar  # stiffness
+        zeta: scalar  # damping ratio
+        e: scalar  # restitution
+        mu: scalar  # friction coefficient
+        gravity: vec3
+        dt: scalar
+        v_cap: scalar  # the speed an overlap no approach explains is released at
+        v_rest: scalar  # approach speeds below this are resting contacts
+        bounce: wp.array(dtype=scalar)  # the hard core's bounce tables (contact_law.py)
+
+    @wp.struct
+    class Particle:
+        """What one thread knows of its own particle while it sums its contacts."""
+        i: int
+        x: vec3
+        v: vec3
+        w: vec3
+        r: scalar
+        inv_mass: scalar
+        inv_mass_t: scalar
+        mu: scalar  # its friction coefficient
+        share: scalar  # its contacts last step: the limits are split over them
+        releasing: int  # being released from an overlap no approach explains
+        body: int  # its rigid body, -1 for a loose particle
+
+    @wp.struct
+    class ContactSums:
+        """A particle's running sums over its contacts."""
+        f: vec3  # dem: force; impulse: momentum change
+        tau: vec3
+        pen: scalar  # deepest overlap
+        count: int
+        flags: int  # DEEP / HELD over all contacts
+
+    @wp.struct
+    class PairRecord:
+        """Test hook: every contact pair found (see World.contact_pairs)."""
+        pairs: wp.array(dtype=wp.vec2i)
+        count: wp.array(dtype=wp.int32)
+
+    return ArgStructs(ColliderArgs, BodyArgs, SlotArgs, NeighbourArgs, ParticleArgs, StepOutputs,
+                      ContactLaw, Particle, ContactSums, PairRecord)
 
 
 def fill(struct_type, **values):

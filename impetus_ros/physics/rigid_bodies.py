@@ -20,7 +20,7 @@ import warp as wp
 from . import quaternions as quat
 from .body_kernels import make_body_kernels
 from .kernel_args import fill
-from .step_kernels import scalar_type
+from .kernel_args import scalar_type
 
 # Moments within this relative spread are one moment: the body turns exactly about omega.
 ISOTROPIC_SPREAD = 1.0e-9

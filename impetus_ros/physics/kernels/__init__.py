@@ -1,0 +1,1 @@
+"""Warp kernels and functions of the step, grouped by what they compute."""

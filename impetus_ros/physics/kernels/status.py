@@ -1,0 +1,33 @@
+"""A step call's outcome in one small array, so the host reads it with one copy (one
+synchronisation a call)."""
+
+import functools
+
+import warp as wp
+
+from ..kernel_args import scalar_type
+
+INT_MAX = 2147483647
+# bad[2] says what went wrong first: a runaway speed, or non-finite state
+FAULT_RUNAWAY = wp.constant(1)
+FAULT_NON_FINITE = wp.constant(2)
+
+
+@functools.lru_cache(maxsize=None)
+def make_status_kernel(precision: str):
+    """The first fault (step, particle, kind), the fastest travel of a substep, the particles a
+    slots grid dropped, the neighbour list's rebuilds so far."""
+    scalar = scalar_type(precision)
+
+    @wp.kernel(module="unique")
+    def gather_status(bad: wp.array(dtype=wp.int32), travel: wp.array(dtype=scalar),
+                      dropped: wp.array(dtype=wp.int32), builds: wp.array(dtype=wp.int32),
+                      out: wp.array(dtype=wp.float64)):
+        out[0] = wp.float64(bad[0])
+        out[1] = wp.float64(bad[1])
+        out[2] = wp.float64(bad[2])
+        out[3] = wp.float64(travel[0])
+        out[4] = wp.float64(dropped[0])
+        out[5] = wp.float64(builds[0])
+
+    return gather_status

@@ -1,0 +1,372 @@
+"""The fused step kernel: every contact of a particle, then its integration, in one launch.
+
+One variant is generated per scene (``Variant``): passes a scene does not need are removed at
+code generation with ``wp.static``, so a scene without planes runs no plane code, without friction
+no tangential/torque code, and so on. Each launch reads one buffer (``src``) and writes the other
+(``dst``), so every particle sees its neighbours at the start of the step and momentum is
+conserved. The kernel reads as: gather own state; planes; neighbours (one walk of the grid the
+scene chose); colliders; hand a body's sphere's sums to its body, or integrate.
+"""
+
+import functools
+from dataclasses import dataclass
+
+import warp as wp
+
+from ..bucket_grid import EMPTY, make_bucket_funcs
+from ..kernel_args import arg_structs, scalar_type
+from ..limits import RUNAWAY_SPEED
+from .contact import COUNT_MASK, HARD_CORE_FRACTION, RELEASE_BIT, make_contact_funcs
+from .shapes import make_collider_distance
+from .status import FAULT_NON_FINITE, FAULT_RUNAWAY
+
+# CUDA: the fused kernel of a scene with friction and colliders needs ~150 registers a thread,
+# which leaves room for one 256-thread block per SM; capped at 96 registers in blocks of 128 it
+# runs faster (spills stay few). The CPU ignores both.
+MAX_REGISTERS = 96
+BLOCK_DIM = 128
+
+
+@dataclass(frozen=True)
+class Variant:
+    solver: str  # "dem" | "impulse"
+    precision: str  # "float32" | "float64"
+    planes: bool
+    colliders: tuple  # the collider kinds present (shapes.COLLIDER_KINDS names), in that order
+    particles: bool
+    friction: bool
+    grid: str  # "sorted" | "slots" (ignored without particle contacts)
+    record_pairs: bool = False  # test hook: also list every contact pair found
+    bodies: bool = False  # particles from first_sphere on are rigid bodies' spheres
+    materials: bool = False  # some particles have their own friction coefficient
+    neighbours: str = "walk"  # sorted grid: "walk" its 27 cells, or "list" (neighbour_list.py)
+
+    @property
+    def name(self) -> str:
+        parts = [p for p, on in (("planes", self.planes),
+                                 *((f"{k}_colliders", True) for k in self.colliders),
+                                 ("particles", self.particles), ("friction", self.friction),
+                                 ("bodies", self.bodies)) if on]
+        return f"{self.solver}_step[{'+'.join(parts) or 'free'}]"
+
+
+@functools.lru_cache(maxsize=None)
+def make_step_kernel(var: Variant, max_registers: int | None = MAX_REGISTERS):
+    scalar = scalar_type(var.precision)
+    vec3 = wp.types.vector(3, scalar)
+    vec4 = wp.types.vector(4, scalar)
+    quat = wp.types.quaternion(scalar)
+    DEM = var.solver == "dem"
+    PLANES, PAIRS = var.planes, var.particles
+    COLLIDERS = len(var.colliders) > 0
+    SORTED = var.grid == "sorted"
+    LIST = SORTED and var.neighbours == "list"
+    RECORD = var.record_pairs
+    BODIES = var.bodies
+    MATERIALS = var.materials and var.friction
+    zero = scalar(0.0)
+    HARD_CORE = scalar(HARD_CORE_FRACTION)
+    structs = arg_structs(var.precision)
+    ColliderArgs, BodyArgs, SlotArgs, NeighbourArgs = (structs.colliders, structs.bodies,
+                                                        structs.slots, structs.neighbours)
+    ParticleArgs, StepOutputs, ContactLaw = structs.particles, structs.outputs, structs.law
+    Particle, ContactSums, PairRecord = structs.particle, structs.sums, structs.pairs
+    cell_of, _, bucket_around = make_bucket_funcs(var.precision)
+    contact = make_contact_funcs(var.precision, DEM, var.friction, var.materials)
+    pair_contact, fixed_body_contact = contact.pair_contact, contact.fixed_body_contact
+    collider_distance = make_collider_distance(var.precision, var.colliders)
+
+    @wp.func
+    def same_body(j: int, bi: int, bod: BodyArgs):
+        """True when j is a sphere of i's own body (bi; -1 for a loose particle): a body's
+        spheres never touch each other. Always False (compiled away) without bodies."""
+        if wp.static(BODIES):
+            if bi >= 0 and j >= bod.first_sphere:
+                return bod.sphere_body[j - bod.first_sphere] == bi
+        return False
+
+    @wp.func
+    def add_neighbour(me: Particle, j: int, src: ParticleArgs, law: ContactLaw,
+                      sums: ContactSums, rec: PairRecord):
+        """Add candidate neighbour j's contact (if touching) to particle ``me``'s sums."""
+        fp, tp, delta, fl = pair_contact(me, j, src, law)
+        out = sums
+        if delta > zero:
+            if wp.static(RECORD):
+                # from both sides: a contact only one of the two sees would break momentum
+                slot = wp.atomic_add(rec.count, 0, 1)
+                if slot < rec.pairs.shape[0]:
+                    rec.pairs[slot] = wp.vec2i(me.i, j)
+            out.f = sums.f + fp
+            out.tau = sums.tau + tp
+            out.pen = wp.max(sums.pen, delta)
+            out.count = sums.count + 1
+            out.flags = sums.flags | fl
+        return out
+
+    @wp.func
+    def add_fixed(sums: ContactSums, fb: vec3, tb: vec3, delta: scalar, fl: int):
+        """Add a plane's or collider's contact to the sums."""
+        out = sums
+        out.flags = sums.flags | fl
+        out.f = sums.f + fb
+        out.tau = sums.tau + tb
+        out.pen = wp.max(sums.pen, delta)
+        out.count = sums.count + 1
+        return out
+
+    @wp.func
+    def own_particle(i: int, src: ParticleArgs, law: ContactLaw, bod: BodyArgs):
+        """Particle i as its thread sees it for the whole step."""
+        me = Particle()
+        me.i = i
+        me.x = src.x[i]
+        me.v = src.v[i]
+        me.w = src.w[i]
+        me.r = src.radius[i]
+        me.inv_mass = src.inv_mass[i]
+        me.inv_mass_t = src.inv_mass_t[i]  # the contact point's tangential inverse mass
+        me.mu = law.mu  # i's friction coefficient: the scene's, or its body's own
+        if wp.static(MATERIALS):
+            if src.friction[i] >= zero:
+                me.mu = src.friction[i]
+        if wp.static(not DEM):
+            me.v = me.v + law.gravity * law.dt  # impulses act on the velocity after this step's gravity
+        nc_i = src.ncontact[i]
+        me.share = scalar(wp.max(nc_i & COUNT_MASK, 1))
+        me.releasing = int(0)
+        if (nc_i & RELEASE_BIT) != 0:
+            me.releasing = int(1)
+        me.body = int(-1)  # i's body, if i is a body's sphere
+        if wp.static(BODIES):
+            if i >= bod.first_sphere:
+                me.body = bod.sphere_body[i - bod.first_sphere]
+        return me
+
+    @wp.func
+    def plane_contacts(me: Particle, planes: wp.array(dtype=vec4), num_planes: int,
+                       law: ContactLaw, sums: ContactSums):
+        out = sums
+        for p in range(num_planes):
+            pl = planes[p]
+            n = vec3(pl[0], pl[1], pl[2])
+            delta = me.r - (wp.dot(n, me.x) + pl[3])
+            if delta > zero:
+                fb, tb, fl = fixed_body_contact(me, n, delta, me.v, law, law.zeta, law.e, me.mu, 0)
+                out = add_fixed(out, fb, tb, delta, fl)
+        return out
+
+    @wp.func
+    def neighbour_contacts(me: Particle, src: ParticleArgs, law: ContactLaw, nbr: NeighbourArgs,
+                           grid: wp.uint64, r_max: scalar, slots: SlotArgs, bod: BodyArgs,
+                           sums: ContactSums, rec: PairRecord):
+        """Every touching neighbour, found by the scene's one walk."""
+        out = sums
+        i = me.i
+        if wp.static(LIST):
+            listed = nbr.count[i]
+            if listed <= nbr.capacity:  # the list holds no pair of one body's spheres
+                for s in range(listed):
+                    out = add_neighbour(me, nbr.items[i * nbr.capacity + s], src, law, out, rec)
+            else:  # more than the list holds: walk the buckets the list was built from
+                home = cell_of(me.x, nbr.inv_cell)
+                for nb in range(27):  # a flat loop, as below: no 27 inlined copies
+                    j = nbr.head[bucket_around(home, nb, nbr.mask)]
+                    while j != EMPTY:
+                        if j != i and not same_body(j, me.body, bod):
+                            out = add_neighbour(me, j, src, law, out, rec)
+                        j = nbr.next_of[j]
+        elif wp.static(SORTED):
+            # the grid holds points of the world's precision (grids.py)
+            query = wp.hash_grid_query(grid, me.x, (me.r + r_max) * scalar(1.0001))
+            for j in query:
+                if j != i and not same_body(j, me.body, bod):
+                    out = add_neighbour(me, j, src, law, out, rec)
+        else:
+            rel = (me.x - slots.lower) * slots.inv_cell
+            cx = int(wp.floor(rel[0]))
+            cy = int(wp.floor(rel[1]))
+            cz = int(wp.floor(rel[2]))
+            # One flat loop over the 27 cells (27 > Warp's unroll limit, so it stays a loop:
+            # three nested 3-loops would be unrolled into 27 inlined copies of the contact code).
+            for c in range(27):
+                gx = cx + c % 3 - 1
+                gy = cy + (c // 3) % 3 - 1
+                gz = cz + c // 9 - 1
+                if (gx >= 0 and gy >= 0 and gz >= 0 and gx < slots.dims[0]
+                        and gy < slots.dims[1] and gz < slots.dims[2]):
+                    cell = (gz * slots.dims[1] + gy) * slots.dims[0] + gx
+                    filled = wp.min(slots.count[cell], slots.per_cell)
+                    for s in range(filled):
+                        j = slots.items[cell * slots.per_cell + s]
+                        if j != i and not same_body(j, me.body, bod):
+                            out = add_neighbour(me, j, src, law, out, rec)
+        return out
+
+    @wp.kernel(module="unique", **({"cuda_max_registers": max_registers} if max_registers else {}))
+    def step(src: ParticleArgs, dst: StepOutputs, law: ContactLaw, planes: wp.array(dtype=vec4),
+             num_planes: int, col: ColliderArgs, nbr: NeighbourArgs, grid: wp.uint64, r_max: scalar,
+             slots: SlotArgs, bod: BodyArgs, rec: PairRecord, tick: int):
+        tid = wp.tid()
+        if tid == 0:
+            # The steps done, counted on the device with the state (so a recorded graph of steps
+            # needs no step number from the host): the source's count names a fault's step;
+            # the last substep of a step adds one.
+            dst.clock[0] = src.clock[0] + tick
+        i = tid
+        if wp.static(PAIRS and SORTED and not LIST):
+            i = wp.hash_grid_point_id(grid, tid)  # walk particles in cell order: coherent reads
+        # (with the list the state itself is in cell order: cell_order.py)
+        me = own_particle(i, src, law, bod)
+        xi = me.x
+        ri = me.r
+        im = me.inv_mass
+        sums = ContactSums()
+        sums.f = vec3(zero, zero, zero)
+        sums.tau = vec3(zero, zero, zero)
+        sums.pen = zero
+        sums.count = int(0)
+        sums.flags = int(0)
+        if wp.static(PLANES):
+            sums = plane_contacts(me, planes, num_planes, law, sums)
+        if wp.static(PAIRS):
+            sums = neighbour_contacts(me, src, law, nbr, grid, r_max, slots, bod, sums, rec)
+
+        # The colliders after the pairs: what the hard stop below needs from them (kin_*) is then
+        # live only from here on, not through the neighbour walk (registers: occupancy).
+        kin_c = int(-1)  # the kinematic collider i overlaps most, for the hard stop below
+        kin_delta = zero
+        kin_n = vec3(zero, zero, zero)
+        kin_vs = vec3(zero, zero, zero)
+        kin_arm = vec3(zero, zero, zero)
+        if wp.static(COLLIDERS):
+            for c in range(col.count):
+                xc = col.x[c]
+                rel = xi - xc
+                if wp.length(rel) < col.bound[c] + ri:  # inside its bounding sphere: look closer
+                    qc = col.q[c]
+                    d, nl = collider_distance(col.kind[c], wp.quat_rotate_inv(qc, rel), col.size[c],
+                                              col.mesh[c], col.closed[c], col.bound[c] * scalar(2.0) + ri,
+                                              scalar(1.0e-3) * ri)
+                    if d < ri:
+                        n = wp.quat_rotate(qc, nl)
+                        delta = ri - d
+                        arm = xi - n * ri - xc  # the contact point, from the collider's origin
+                        v_surface = col.v[c] + wp.cross(col.w[c], arm)
+                        kinematic = col.driven[c]
+                        mu_c = me.mu
+                        if col.mu[c] >= zero:
+                            mu_c = col.mu[c]
+                        # An overlap no approach explains (at load, after a teleport) is released
+                        # at v_cap like any other; a kinematic collider that overruns the particle
+                        # meanwhile is held off by the hard stop below.
+                        fb, tb, fl = fixed_body_contact(me, n, delta, me.v - v_surface, law,
+                                                        col.zeta[c], col.e[c], mu_c, col.boff[c])
+                        if kinematic != 0:
+                            if delta > kin_delta:
+                                kin_c = c
+                                kin_delta = delta
+                                kin_n = n
+                                kin_vs = v_surface
+                                kin_arm = arm
+                        sums = add_fixed(sums, fb, tb, delta, fl)
+                        # what the particle pushes the collider with, as an impulse over this step,
+                        # and its moment about the collider's origin (float64 sums: averaged later)
+                        push = -fb
+                        if wp.static(DEM):
+                            push = push * law.dt
+                        pd = wp.vec3d(wp.float64(push[0]), wp.float64(push[1]), wp.float64(push[2]))
+                        ad = wp.vec3d(wp.float64(arm[0]), wp.float64(arm[1]), wp.float64(arm[2]))
+                        wp.atomic_add(col.impulse, c, pd)
+                        wp.atomic_add(col.moment, c, wp.cross(ad, pd))
+
+        f = sums.f
+        tau = sums.tau
+        # Released while a released contact of i (its own release, or its neighbour's) holds
+        # more than RELEASE_END of v_cap; newly released when an overlap is deeper than an
+        # impact can make. A neighbour's release spreads to i so i too is held to v_cap.
+        released = int(0)
+        if sums.flags != 0:
+            released = int(1)
+
+        if wp.static(BODIES):
+            if me.body >= 0:
+                # A body's sphere: its force and its torque about the body's centre of mass go
+                # to the body (integrate_bodies moves it, place_body_spheres writes the sphere).
+                bi = me.body
+                wp.atomic_add(bod.force, bi, f)
+                wp.atomic_add(bod.torque, bi, wp.cross(xi - bod.x[bi], f) + tau)
+                if sums.count > 0:
+                    wp.atomic_add(bod.touching, bi, 1)  # spheres in contact: their friction share
+                dst.ncontact[i] = sums.count | (released * RELEASE_BIT)
+                dst.penetration[i] = sums.pen
+                return
+
+        dt = law.dt
+        vi = me.v
+        wi = me.w
+        ii = src.inv_inertia[i]
+        # Symplectic Euler: velocities first, then positions with the new velocities.
+        if wp.static(DEM):
+            v_new = vi + (f * im + law.gravity) * dt
+            w_new = wi + tau * (ii * dt)
+        else:
+            v_new = vi + f * im
+            w_new = wi + tau * ii
+        if released != 0:
+            # Being released from an overlap no approach explains: it may slow down (a wall, a
+            # neighbour), but not speed up past v_cap or what it already had. The pair limits
+            # alone bound only relative speeds, which add up across the layers of a cluster.
+            top = wp.max(wp.length(src.v[i]), law.v_cap)
+            speed_new = wp.length(v_new)
+            if speed_new > top:
+                v_new = v_new * (top / speed_new)
+        if wp.static(COLLIDERS):
+            if kin_c >= 0:
+                # A kinematic collider is unstoppable: whatever the neighbours push back with, i
+                # may not end this step deeper in it than the hard core, or than it already was
+                # (else a fast sweep would squeeze grains through it). At most this gives i the
+                # collider's own normal speed, never more; it is the collider's push too.
+                closing = wp.dot(kin_vs - v_new, kin_n)
+                over = kin_delta + closing * dt - wp.max(kin_delta, HARD_CORE * ri)
+                if over > zero:
+                    dv = over / dt
+                    v_new = v_new + kin_n * dv
+                    push = kin_n * (-dv / im)
+                    pd = wp.vec3d(wp.float64(push[0]), wp.float64(push[1]), wp.float64(push[2]))
+                    ad = wp.vec3d(wp.float64(kin_arm[0]), wp.float64(kin_arm[1]), wp.float64(kin_arm[2]))
+                    wp.atomic_add(col.impulse, kin_c, pd)
+                    wp.atomic_add(col.moment, kin_c, wp.cross(ad, pd))
+        x_new = xi + v_new * dt
+        q_new = src.q[i]
+        speed = wp.length(w_new)
+        if speed * dt > scalar(1.0e-12):
+            # Exact rotation for constant omega over the step (the inertia of a sphere is isotropic).
+            half = scalar(0.5) * speed * dt
+            axis = w_new * (wp.sin(half) / speed)
+            q_new = wp.normalize(quat(axis[0], axis[1], axis[2], wp.cos(half)) * q_new)
+        fault = int(0)
+        if not (wp.isfinite(x_new) and wp.isfinite(v_new) and wp.isfinite(w_new)):
+            fault = FAULT_NON_FINITE
+        elif wp.length(v_new) > scalar(RUNAWAY_SPEED):
+            fault = FAULT_RUNAWAY
+        if fault != 0:
+            # The first bad step wins; only particles bad at that step may name the particle.
+            step_index = src.clock[0]
+            first = wp.atomic_min(dst.bad, 0, step_index)
+            if step_index <= first:
+                wp.atomic_min(dst.bad, 1, i)
+                wp.atomic_max(dst.bad, 2, fault)
+        dst.x[i] = x_new
+        dst.v[i] = v_new
+        dst.w[i] = w_new
+        dst.q[i] = q_new
+        dst.ncontact[i] = sums.count | (released * RELEASE_BIT)  # one int: a neighbour reads both
+        dst.penetration[i] = sums.pen
+        wp.atomic_max(dst.travel, 0, wp.length(v_new) * dt)  # fastest particle's step length
+        if wp.static(LIST):  # moved half the skin since the list was built: rebuild it first
+            if not wp.static(BODIES) or i < bod.first_sphere:  # (bodies place their own spheres)
+                if wp.length(x_new - nbr.x_built[i]) > nbr.half_skin:
+                    dst.stale[0] = 1  # every writer writes the same: no race matters
+
+    return step

@@ -1,0 +1,86 @@
+"""The settings a running world may change (dt, restitution, friction, gravity), checked together,
+and the contact law's constants they imply (damping, bounce tables)."""
+from __future__ import annotations
+
+import numpy as np
+import warp as wp
+
+from . import limits
+from .contact_law import BOUNCE_TABLE_SIZE, bounce_table, damping_for_restitution
+
+
+class Settings:
+    """Scene-wide contact material and step settings. The step kernel reads the bounce tables from
+    ``bounce`` (a fixed device array, so recorded launches keep it) and the rest as scalars."""
+
+    def __init__(self, scene, colliders, precision_np, device: str):
+        self.dt = float(scene.dt)
+        self.gravity = np.array(scene.gravity, dtype=np.float64)
+        self.restitution = scene.restitution
+        self.friction = scene.friction
+        self.stiffness = scene.stiffness
+        self.v_cap = scene.max_separation_speed
+        self._np = precision_np
+        self._zeta_for = None
+        self._colliders = colliders
+        # the hard core's bounce tables: the scene's restitution first, then one per collider with
+        # its own
+        own_e = [c.restitution for c in colliders.specs if np.isfinite(c.restitution)]
+        scalar = wp.float64 if precision_np == np.float64 else wp.float32
+        self.bounce = wp.zeros((1 + len(own_e)) * BOUNCE_TABLE_SIZE, dtype=scalar, device=device)
+        self.apply_materials()
+
+    def zeta(self, restitution: float | None = None) -> float:
+        """Damping ratio of the contact law for a restitution (the scene's by default)."""
+        e = self.restitution if restitution is None else restitution
+        if e != self.restitution:
+            return damping_for_restitution(e)
+        # damping_for_restitution bisects: cache it per restitution value (set_material changes it)
+        if self._zeta_for != e:
+            self._zeta_value, self._zeta_for = damping_for_restitution(e), e
+        return self._zeta_value
+
+    def apply_materials(self):
+        """Bounce tables, damping and friction of every collider contact, from the scene's material
+        and the colliders' own (at load and whenever restitution or friction change)."""
+        tables, offset_of = [bounce_table(self.restitution)], {}
+        e, zeta, mu, boff = [], [], [], []
+        for c in self._colliders.specs:
+            ec = float(c.restitution) if np.isfinite(c.restitution) else self.restitution
+            if ec != self.restitution and ec not in offset_of:
+                offset_of[ec] = len(tables) * BOUNCE_TABLE_SIZE
+                tables.append(bounce_table(ec))
+            e.append(ec)
+            zeta.append(self.zeta(ec))
+            mu.append(float(c.friction) if np.isfinite(c.friction) else -1.0)
+            boff.append(offset_of.get(ec, 0))
+        flat = np.concatenate(tables)
+        self.bounce[: len(flat)].assign(flat.astype(self._np))
+        self._colliders.set_materials(np.array(e), np.array(zeta), np.array(mu), np.array(boff))
+
+    @staticmethod
+    def checked(dt, restitution, friction, gravity, current: "Settings") -> tuple:
+        """(dt, restitution, friction, gravity) with None meaning "as now"; ValueError with the
+        reason for a value outside its limits."""
+        new_dt = current.dt if dt is None else limits.DT.check(dt, "dt")
+        e = current.restitution if restitution is None else limits.RESTITUTION.check(restitution, "restitution")
+        mu = current.friction if friction is None else limits.FRICTION.check(friction, "friction")
+        g = current.gravity
+        if gravity is not None:
+            g = np.asarray(gravity, dtype=np.float64).reshape(-1)
+            if g.shape != (3,):
+                raise ValueError(f"gravity must be 3 values, got {g.size}")
+            for i, c in enumerate(g):
+                limits.GRAVITY_COMPONENT.check(float(c), f"gravity[{i}]")
+        return float(new_dt), float(e), float(mu), g
+
+    def update(self, dt: float, restitution: float, friction: float, gravity: np.ndarray):
+        changed = restitution != self.restitution
+        self.dt, self.restitution, self.friction, self.gravity = dt, restitution, friction, gravity.copy()
+        if changed:
+            self.apply_materials()
+
+    def key(self, dt_sub: float) -> tuple:
+        """What the step kernel's scalar arguments depend on (a recorded graph holds them)."""
+        return (self.stiffness, self.zeta(), self.restitution, self.friction,
+                tuple(self.gravity.tolist()), dt_sub, self.v_cap)

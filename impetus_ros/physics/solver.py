@@ -1,0 +1,239 @@
+"""The contact solver: one substep is the neighbour refresh, the fused step kernel (contacts and
+integration, state_in -> state_out) and, with rigid bodies, their integration and the placing of
+their spheres. Launches are recorded once per buffer pair and replayed with only the scalars
+that changed re-packed."""
+from __future__ import annotations
+
+import numpy as np
+import warp as wp
+
+from .cell_order import CellOrder
+from .faults import NO_FAULT
+from .grids import SlotsGrid, SortedGrid
+from .kernel_args import arg_structs, fill
+from .neighbour_list import SKIN_FRACTION, NeighbourList
+from .scene import SceneError
+from .state import State
+from .kernels.step import Variant, make_step_kernel
+
+PAIR_CAPACITY = 1 << 16  # contact_pairs' buffer
+
+
+def make_slots_grid(model) -> SlotsGrid:
+    scene = model.scene
+    cfg = scene.slots
+    cell = cfg.cell_size or 2.0 * model.r_max
+    if cell < 2.0 * model.r_max:
+        raise SceneError(f"world.slots_grid.cell_size: must be >= the largest diameter "
+                         f"({2.0 * model.r_max:g}) for a 27-cell search, got {cell:g}")
+    dims = np.array(cfg.dims)
+    if cfg.lower is not None:
+        lower = np.array(cfg.lower)
+    else:  # centred on the initial particles (and bodies)
+        x = scene.position
+        if scene.bodies is not None:
+            x = np.concatenate([x, scene.bodies.position])
+        centre = 0.5 * (x.min(axis=0) + x.max(axis=0))
+        lower = centre - 0.5 * dims * cell
+    return SlotsGrid(cfg.dims, cfg.slots_per_cell, lower, cell, model.precision, model.device)
+
+
+class Solver:
+    """Steps a Model's particles from one State buffer into the other (``substep``)."""
+
+    # Step-kernel arguments that can change between launches; the rest are fixed per buffer pair.
+    VARYING = ("law", "tick")
+
+    def __init__(self, model, settings, launch):
+        self.model, self.settings, self.launch = model, settings, launch
+        dev, n = model.device, model.count
+        self.grid = None
+        self.neighbours = None
+        if model.has_pairs:
+            scene = model.scene
+            if scene.grid == "sorted" and launch.neighbour_list:  # it builds its own grid
+                skin = SKIN_FRACTION * float(model.radius_all.min())
+                self.neighbours = NeighbourList(model.n_all, skin, model.r_max, model.precision,
+                                                dev, bodies=model.bodies is not None)
+            elif scene.grid == "sorted":
+                self.grid = SortedGrid(model.n_all, 2.0 * model.r_max, model.precision, dev)
+            else:
+                self.grid = make_slots_grid(model)
+        self.cell_order = None
+        if self.neighbours is not None and n > 1:
+            self.cell_order = CellOrder(n, model.n_all, model.precision, dev)
+        self.penetration = wp.zeros(max(model.n_all, 1), dtype=model.scalar, device=dev)
+        self.bad = wp.array(list(NO_FAULT), dtype=wp.int32, device=dev)  # step, particle, kind
+        self.travel = wp.zeros(1, dtype=model.scalar, device=dev)
+        self.pairs = wp.zeros(1, dtype=wp.vec2i, device=dev)
+        self.pair_count = wp.zeros(1, dtype=wp.int32, device=dev)
+        self.dummy_i32 = wp.zeros(1, dtype=wp.int32, device=dev)
+        self._dummy_vec3 = wp.zeros(1, dtype=model.vec3, device=dev)
+        # the step's BodyArgs (its arrays are fixed; without bodies, dummies no sphere refers to)
+        body_structs = arg_structs(model.precision).bodies
+        self._bod = (model.bodies.kernel_args(body_structs) if model.bodies is not None else fill(
+            body_structs, first_sphere=model.count, sphere_body=self.dummy_i32,
+            x=self._dummy_vec3, force=self._dummy_vec3, torque=self._dummy_vec3,
+            touching=self.dummy_i32))
+        self._launches = {}  # recorded step launches, per (variant, source, destination buffer)
+
+    # ---- what a step runs ---------------------------------------------------------------------
+    def variant(self, record_pairs: bool = False) -> Variant:
+        model, settings = self.model, self.settings
+        planes = model.num_planes > 0
+        colliders = model.colliders
+        kinds = colliders.kinds
+        own_mu = max([model.max_own_friction] + [float(c.friction) for c in colliders.specs
+                                                 if np.isfinite(c.friction)])
+        return Variant(
+            solver=model.scene.solver, precision=model.precision,
+            planes=planes, colliders=kinds, particles=model.has_pairs,
+            friction=(settings.friction > 0.0 or own_mu > 0.0)
+            and (planes or bool(kinds) or model.has_pairs),  # needs a contact
+            grid=model.scene.grid if model.has_pairs else "none",
+            record_pairs=record_pairs, bodies=model.bodies is not None,
+            materials=model.max_own_friction >= 0.0,
+            neighbours="list" if self.neighbours is not None else "walk")
+
+    @property
+    def stages(self) -> list[str]:
+        """Names of the passes one step runs, in order."""
+        if self.model.n_all == 0:
+            return []
+        if self.neighbours is not None:  # it builds its own grid, when it rebuilds
+            stages = [self.neighbours.name]
+        else:
+            stages = [self.grid.name] if self.grid is not None else []
+        stages.append(self.variant().name)
+        if self.model.bodies is not None:
+            stages += ["integrate_bodies", "place_body_spheres"]
+        return stages
+
+    # ---- stepping -----------------------------------------------------------------------------
+    def substep(self, var: Variant, src: State, dst: State, dt: float, moving: bool, last: bool):
+        """One substep src -> dst (the caller swaps the buffers); ``last`` counts the step."""
+        model = self.model
+        if model.n_all:
+            self.eval_step(var, src, dst, dt, tick=int(last))
+        if model.bodies is not None:
+            c = model.constants
+            model.bodies.integrate(self.settings.gravity, dt, src.clock, self.bad, self.travel)
+            model.bodies.place(dst, c.inv_mass, c.inv_mass_t)
+            if self.neighbours is not None:
+                self.neighbours.flag_spheres(dst.x, model.count, dst.stale)
+        if moving:
+            model.colliders.advance_device(dt)
+
+    def eval_step(self, var: Variant, src: State, dst: State, dt: float, cache: bool = True,
+                  tick: int = 0):
+        """The neighbour refresh and the step kernel, src -> dst."""
+        if self.neighbours is not None:  # builds its own grid, only when the list is rebuilt
+            self.neighbours.refresh(src.x, self.model.constants.radius, src.stale, dst.stale,
+                                    self._bod, cache=cache)
+        elif self.grid is not None:
+            self.grid.build(src.x)
+        varying = self._varying_args(dt)
+        varying["tick"] = int(tick)
+        key = (var, id(src), id(dst))
+        cmd = self._launches.get(key) if cache else None
+        if cmd is None:
+            args = self._fixed_args(src, dst)
+            args.update(varying)
+            kernel = make_step_kernel(var, self.launch.max_registers)
+            names = [a.label for a in kernel.adj.args]
+            cmd = wp.launch(kernel, dim=self.model.n_all, device=self.model.device,
+                            inputs=[args[n] for n in names], record_cmd=True,
+                            block_dim=self.launch.block_dim)
+            cmd.index = {n: names.index(n) for n in self.VARYING}
+            if cache:
+                self._launches[key] = cmd
+        else:  # replay the recorded launch: re-pack only what may have changed (cheaper)
+            for name, value in varying.items():
+                cmd.set_param_at_index(cmd.index[name], value)
+        cmd.launch()
+
+    def _varying_args(self, dt: float) -> dict:
+        model, s = self.model, self.settings
+        S = model.scalar
+        # A resting contact's approach speed is what gravity adds in one step: no bounce from it.
+        v_rest = 2.0 * float(np.linalg.norm(s.gravity)) * dt
+        law = fill(arg_structs(model.precision).law, k=S(s.stiffness), zeta=S(s.zeta()),
+                   e=S(s.restitution), mu=S(s.friction), gravity=model.vec3(*s.gravity), dt=S(dt),
+                   v_cap=S(s.v_cap), v_rest=S(v_rest), bounce=s.bounce)
+        return {"law": law}
+
+    def _fixed_args(self, src: State, dst: State) -> dict:
+        model = self.model
+        S, c = model.scalar, model.constants
+        structs = arg_structs(model.precision)
+        return {
+            "src": fill(structs.particles, x=src.x, v=src.v, w=src.w, q=src.q, ncontact=src.ncontact,
+                        clock=src.clock, radius=c.radius, inv_mass=c.inv_mass,
+                        inv_inertia=c.inv_inertia, inv_mass_t=c.inv_mass_t, friction=c.friction),
+            "dst": fill(structs.outputs, x=dst.x, v=dst.v, w=dst.w, q=dst.q, ncontact=dst.ncontact,
+                        clock=dst.clock, stale=dst.stale, penetration=self.penetration,
+                        bad=self.bad, travel=self.travel),
+            "planes": model.planes, "num_planes": model.num_planes,
+            "col": model.colliders.kernel_args(structs.colliders),
+            "grid": wp.uint64(self.grid.id if isinstance(self.grid, SortedGrid) else 0),
+            "r_max": S(model.r_max),
+            "slots": self._slot_args(structs.slots),
+            "bod": self._bod,
+            "nbr": (self.neighbours.kernel_args(structs.neighbours) if self.neighbours else fill(
+                structs.neighbours, count=self.dummy_i32, items=self.dummy_i32, capacity=0,
+                head=self.dummy_i32, next_of=self.dummy_i32, inv_cell=S(1.0), mask=0,
+                x_built=self._dummy_vec3, half_skin=S(0.0))),
+            "rec": fill(structs.pairs, pairs=self.pairs, count=self.pair_count),
+        }
+
+    def _slot_args(self, struct_type):
+        g = self.grid if isinstance(self.grid, SlotsGrid) else None
+        model = self.model
+        if g is None:
+            return fill(struct_type, count=self.dummy_i32, items=self.dummy_i32,
+                        lower=model.vec3(0.0, 0.0, 0.0), inv_cell=model.scalar(1.0),
+                        dims=wp.vec3i(1, 1, 1), per_cell=1)
+        return fill(struct_type, count=g.count, items=g.items, lower=g.lower_vec, inv_cell=g.inv_cell,
+                    dims=g.dims_vec, per_cell=g.slots_per_cell)
+
+    # ---- cell order ---------------------------------------------------------------------------
+    def reorder(self, src: State, dst: State):
+        """Write the loose particles' state (and their constants) in the grid's cell order into
+        ``dst``, which the caller then makes the current buffer; the list is rebuilt next."""
+        self.cell_order.apply(self.neighbours.grid, src, dst, self.model.constants.arrays)
+        wp.copy(dst.clock, src.clock)  # the step count travels with the state
+        dst.stale.fill_(1)
+
+    def slot_ids(self) -> np.ndarray | None:
+        """Which loose particle each storage slot holds; None while in particle order."""
+        if self.cell_order is None or not self.cell_order.permuted:
+            return None
+        return self.cell_order.ids.numpy()
+
+    # ---- test hook ----------------------------------------------------------------------------
+    def contact_pairs(self, src: State, dt: float) -> set[tuple[int, int]]:
+        """Every particle pair (i < j) the neighbour pass finds in contact in ``src``, as seen
+        from i (indices: loose particles first, then the bodies' spheres)."""
+        model = self.model
+        if not model.has_pairs:
+            return set()
+        if self.pairs.shape[0] < PAIR_CAPACITY:
+            self.pairs = wp.zeros(PAIR_CAPACITY, dtype=wp.vec2i, device=model.device)
+        self.pair_count.zero_()
+        scratch = State(model.n_all, model.precision, model.device)
+        self.eval_step(self.variant(record_pairs=True), src, scratch, dt, cache=False)
+        src.stale.zero_()  # the list (if any) is now built for these positions
+        if model.bodies is not None:
+            model.bodies.clear_loads()
+        k = int(self.pair_count.numpy()[0])
+        if k > PAIR_CAPACITY:
+            raise RuntimeError(f"{k} pairs exceed the test hook's capacity {PAIR_CAPACITY}")
+        found = self.pairs.numpy()[:k].astype(np.int64)
+        ids = self.slot_ids()
+        if ids is not None:
+            found = np.concatenate([ids, np.arange(model.count, model.n_all)])[found]
+        seen = {tuple(map(int, p)) for p in found}
+        one_sided = sorted(p for p in seen if p[::-1] not in seen)
+        if one_sided and not isinstance(self.grid, SlotsGrid):  # the slots grid drops by design
+            raise RuntimeError(f"contacts seen from one side only (i sees j, j not i): {one_sided[:5]}")
+        return {p for p in seen if p[0] < p[1]}

@@ -1,0 +1,293 @@
+"""Runs step calls: how many substeps, recorded graphs of whole steps replayed, the cell order's
+cadence, and the one read-back of a call's outcome (faults, fastest travel, drops, rebuilds)."""
+from __future__ import annotations
+
+import logging
+import math
+from dataclasses import dataclass
+
+import numpy as np
+import warp as wp
+
+from . import limits
+from .contact_law import critical_dt
+from .faults import NO_FAULT
+from .grids import SlotsGrid
+from .scene import SceneError
+from .state import State, leading
+from .kernels.contact import RELEASE_BIT
+from .kernels.status import INT_MAX, make_status_kernel
+from .kernels.step import BLOCK_DIM, MAX_REGISTERS, Variant
+
+log = logging.getLogger("impetus_ros.physics")
+
+# Automatic substeps keep the step at this fraction of the stable limit of the stiffest contact:
+# a particle in a pile feels several springs at once, which lowers the limit below the one-spring value.
+STABILITY_SAFETY = 0.5
+# Radii of the smallest particle a pair may close in by per substep: a quarter of the hard core,
+# so nothing tunnels and a fast impact's bounce off the hard core is resolved in several substeps.
+MAX_TRAVEL = 0.125
+MAX_SUBSTEPS = limits.MAX_SUBSTEPS
+# Particle state is put back in cell order once the neighbour list was rebuilt this often since
+# the last time (each rebuild: some particle moved half the skin)
+REORDER_AFTER_REBUILDS = 16
+# Recorded graphs of whole steps: the most steps one graph holds, and the graphs kept (a step
+# call of n steps replays graphs of the powers of two that sum to n)
+GRAPH_STEPS = 64
+GRAPH_CACHE = 32
+# A chunk of steps is recorded once it has run this often with the same settings: recording costs
+# several plain runs, so a chunk size a call uses only once is not worth it
+RECORD_AFTER = 2
+
+
+@dataclass(frozen=True)
+class LaunchSettings:
+    """How the step is launched.
+
+    graphs, max_registers and block_dim leave the physics bit for bit as it is. graphs: record
+    each step call's launches once as a graph (CUDA graph; Warp's CPU capture) and replay it,
+    instead of one Python launch per kernel; None: on CUDA only (on the CPU recording costs more
+    than replaying saves, but for the tiniest scenes). max_registers and block_dim: the step
+    kernel's register cap and threads a block on CUDA (see kernels/step.py).
+    neighbour_list: a sorted grid's contacts come from a neighbour list with a skin
+    (neighbour_list.py) instead of each step's walk of 27 cells, and the particles' state is kept
+    in cell order (cell_order.py): the same contacts, summed in another order (so not bit for
+    bit)."""
+    graphs: bool | None = None
+    max_registers: int | None = MAX_REGISTERS
+    block_dim: int = BLOCK_DIM
+    neighbour_list: bool = True
+
+
+class Stepper:
+    """Owns the two State buffers (``a`` is the current one) and advances them with a Solver."""
+
+    def __init__(self, model, settings, solver, launch: LaunchSettings):
+        self.model, self.settings, self.solver = model, settings, solver
+        self.a = State(model.n_all, model.precision, model.device)
+        self.b = State(model.n_all, model.precision, model.device)
+        self.use_graphs = launch.graphs if launch.graphs is not None else model.device.startswith("cuda")
+        self._status = wp.zeros(6, dtype=wp.float64, device=model.device)  # see make_status_kernel
+        self.fault = NO_FAULT  # the last status read: step, particle, kind
+        self._graphs = {}  # recorded graphs of steps (see _replay), oldest first
+        self._runs = {}  # how often each chunk of steps ran before it was recorded
+        self._loaded = set()  # (variant, moving) run once without a graph: its kernels are loaded
+        self.reorder_due = False
+        self._builds_at_reorder = 0
+        self.max_speed = 0.0
+        self.dropped = 0
+        self.base_substeps = self.choose_substeps(model.scene.substeps, settings.dt)
+        self.substeps = self.base_substeps
+
+    @property
+    def dt_sub(self) -> float:
+        return self.settings.dt / self.substeps
+
+    @property
+    def recorded_graphs(self) -> int:
+        return len(self._graphs)
+
+    # ---- how many substeps --------------------------------------------------------------------
+    def stable_dt(self, restitution: float | None = None) -> float:
+        """Stable step of the stiffest contact (dem), at the world's restitution or the one given
+        (the damping it implies lowers the limit); infinite for the impulse solver."""
+        model, settings = self.model, self.settings
+        if model.scene.solver != "dem" or model.n_all == 0:
+            return math.inf
+        m = float(model.mass_all.min())
+        m_eff = 0.5 * m if model.has_pairs else m  # two of the lightest particles
+        limit = critical_dt(settings.stiffness, m_eff, settings.zeta(restitution))
+        for c in model.colliders.specs:  # a collider's own restitution damps its contacts
+            if np.isfinite(c.restitution):
+                limit = min(limit, critical_dt(settings.stiffness, m, settings.zeta(float(c.restitution))))
+        return limit
+
+    def choose_substeps(self, requested: int | None, dt: float,
+                        restitution: float | None = None, quiet: bool = False) -> int:
+        """Substeps for ``dt``: the requested count if it is stable, else automatic; SceneError
+        (key world.dt) when no count up to MAX_SUBSTEPS is stable."""
+        limit = self.stable_dt(restitution)
+        need = dt / limit if math.isfinite(limit) else 0.0
+        k, m_min = self.settings.stiffness, self.model.mass_all.min()
+        if requested is not None:
+            if need > requested:
+                raise SceneError(
+                    f"world.dt: dt/substeps = {dt / requested:.3g} s exceeds the stable limit "
+                    f"{limit:.3g} s of the stiffest contact (stiffness {k:g}, lightest "
+                    f"mass {m_min:.3g} kg); use substeps >= {math.ceil(need)} or 'auto'")
+            return requested
+        n = max(1, math.ceil(need / STABILITY_SAFETY)) if need < 1e12 else math.inf
+        if n > MAX_SUBSTEPS:
+            raise SceneError(
+                f"world.dt: dt {dt:.3g} s needs {n:.3g} substeps of the stable limit {limit:.3g} s "
+                f"(stiffness {k:g}, lightest mass {m_min:.3g} kg), more than "
+                f"{MAX_SUBSTEPS}: lower dt or the stiffness, or raise the lightest mass")
+        if n > 1 and not quiet:
+            log.info("dt %.3g s is above %.0f%% of the stable limit %.3g s: running %d substeps of %.3g s",
+                     dt, 100 * STABILITY_SAFETY, limit, n, dt / n)
+        return n
+
+    def speed_substeps(self):
+        """Substeps so that no two bodies close in by more than MAX_TRAVEL radii per substep:
+        beyond that a fast pair can pass through each other between two contact checks, or
+        bounce off the hard core too coarsely to keep its restitution."""
+        collider = self.model.colliders.fastest_surface()
+        v_rel = self.max_speed + max(self.max_speed, collider)
+        # In floats until capped: an absurd speed must not overflow the integer conversion (a
+        # runaway state is reported by the kernel's fault flag, not by an OverflowError here).
+        need_f = v_rel * self.settings.dt / (MAX_TRAVEL * self.model.r_min)
+        need = math.ceil(need_f) if need_f <= MAX_SUBSTEPS else MAX_SUBSTEPS + 1
+        n = max(self.base_substeps, min(max(need, 1), MAX_SUBSTEPS))
+        if n != self.substeps:
+            log.info("fastest closing speed %.3g m/s: %d substeps of dt (%s)", v_rel, n,
+                     f"no pair closes in by more than {MAX_TRAVEL:g} radii per substep" if need <= MAX_SUBSTEPS
+                     else f"capped at {MAX_SUBSTEPS}: contacts may be missed")
+        self.substeps = n
+
+    # ---- start ----------------------------------------------------------------------------------
+    def reset(self):
+        """Back to the scene's initial state (see World.reset)."""
+        model, solver, s = self.model, self.solver, self.model.scene
+        a, np_dtype, n = self.a, model.np_dtype, model.count
+        if solver.cell_order is not None:  # back to scene order, then sorted at the first step
+            solver.cell_order.reset()
+            model.constants.reset()
+            self.reorder_due = True
+            self._builds_at_reorder = 0
+        if solver.neighbours is not None:
+            solver.neighbours.builds.zero_()
+        for array, values in ((a.x, s.position), (a.v, s.velocity), (a.w, s.angular_velocity),
+                              (a.q, s.orientation)):
+            leading(array, n).assign(values.astype(np_dtype))
+        if model.bodies is not None:
+            model.bodies.reset()
+            model.bodies.place(a, model.constants.inv_mass, model.constants.inv_mass_t)
+        # every particle starts released; the dry run below keeps that where an initial overlap holds
+        # more spring energy than RELEASE_END of the cap (an overlap no approach made)
+        a.ncontact.fill_(int(RELEASE_BIT))
+        a.stale.fill_(1)
+        solver.bad.assign(np.array(NO_FAULT, dtype=np.int32))
+        self.fault = NO_FAULT
+        solver.penetration.zero_()
+        a.clock.zero_()
+        self.b.clock.zero_()
+        speeds = np.linalg.norm(s.velocity, axis=1) if n else np.zeros(1)
+        self.max_speed = max(float(speeds.max()), model.bodies.max_speed() if model.bodies else 0.0)
+        self.dropped = 0
+        model.colliders.reset(0.0)
+        model.colliders.upload()
+        self._count_initial_contacts()
+
+    def _count_initial_contacts(self):
+        """A dry run into the spare buffer: the first step then splits its limits over the
+        initial contacts like every later step does."""
+        model, solver, a = self.model, self.solver, self.a
+        if model.n_all and (model.has_pairs or model.num_planes or model.colliders.count):
+            solver.eval_step(solver.variant(), a, self.b, self.dt_sub)
+            wp.copy(a.ncontact, self.b.ncontact)
+            solver.penetration.zero_()
+            if model.bodies is not None:
+                model.bodies.clear_loads()
+            # a bad initial state is the first real step's to report (in that step's order of
+            # the particles: the first step may put them in cell order)
+            solver.bad.assign(np.array(NO_FAULT, dtype=np.int32))
+        else:
+            a.ncontact.zero_()
+
+    # ---- a step call ----------------------------------------------------------------------------
+    def run(self, n: int):
+        """``n`` steps of the current settings (the caller chose the substeps)."""
+        solver = self.solver
+        if solver.cell_order is not None and self.reorder_due:
+            solver.reorder(self.a, self.b)
+            self.a, self.b = self.b, self.a
+            self.reorder_due = False
+        solver.travel.zero_()
+        self.model.colliders.upload()
+        var = solver.variant()
+        moving = self.model.colliders.moving
+        done = 0
+        if not (self.use_graphs and (var, moving) in self._loaded):
+            # plain launches; with graphs only the first step of a variant (it loads the kernels)
+            done = min(n, 1) if self.use_graphs else n
+            for _ in range(done):
+                self._one_step(var, moving)
+            if done:
+                self._loaded.add((var, moving))
+        while done < n:
+            chunk = min(GRAPH_STEPS, 1 << (n - done).bit_length() - 1)
+            self._replay(var, moving, chunk)
+            done += chunk
+        self._read_status()
+
+    def _one_step(self, var: Variant, moving: bool):
+        """One step's launches: its substeps (the last one counts the step on the device)."""
+        dt = self.dt_sub
+        for k in range(self.substeps):
+            self.solver.substep(var, self.a, self.b, dt, moving, last=k == self.substeps - 1)
+            self.a, self.b = self.b, self.a
+
+    def _replay(self, var: Variant, moving: bool, steps: int):
+        """``steps`` steps from a recorded graph: run plainly the first RECORD_AFTER times, then
+        recorded (recording runs nothing) and launched. Everything a step reads that may change
+        between calls (collider poses, the bounce tables, body states) lives in device arrays the
+        graph reads; the kernels' scalar arguments are part of the key."""
+        key = (var, moving, steps, self.substeps, id(self.a), self.settings.key(self.dt_sub))
+        graph = self._graphs.pop(key, None)
+        if graph is None and self._runs.get(key, 0) < RECORD_AFTER:
+            self._runs[key] = self._runs.get(key, 0) + 1
+            if len(self._runs) > 16 * GRAPH_CACHE:
+                self._runs.clear()
+            for _ in range(steps):
+                self._one_step(var, moving)
+            return
+        if graph is None:
+            graph = self._record_and_launch(var, moving, steps)
+        else:
+            if steps * self.substeps % 2:
+                self.a, self.b = self.b, self.a
+            wp.capture_launch(graph)
+        self._graphs[key] = graph
+        while len(self._graphs) > GRAPH_CACHE:
+            self._graphs.pop(next(iter(self._graphs)))
+
+    def _record_and_launch(self, var: Variant, moving: bool, steps: int):
+        """Record ``steps`` steps as a graph (recording runs nothing), then launch it (the first
+        launch instantiates it)."""
+        a, b = self.a, self.b
+        neighbours = self.solver.neighbours
+        try:
+            with wp.ScopedCapture(device=self.model.device, force_module_load=False) as capture:
+                for _ in range(steps):
+                    self._one_step(var, moving)  # swaps the buffers as the replay will
+            wp.capture_launch(capture.graph)
+        except RuntimeError as exc:
+            if neighbours is None or not neighbours.conditional:
+                raise
+            # a driver that cannot make the conditional rebuild node: record without it (the
+            # failed launch ran nothing)
+            neighbours.no_conditional(str(exc).splitlines()[0][:200])
+            self.a, self.b = a, b
+            return self._record_and_launch(var, moving, steps)
+        return capture.graph
+
+    def _read_status(self):
+        """Everything a step call reports back, in one copy from the device (one sync a call)."""
+        solver, model = self.solver, self.model
+        grid = solver.grid
+        dropped = grid.dropped_arr if isinstance(grid, SlotsGrid) else None
+        builds = solver.neighbours.builds if solver.neighbours is not None else solver.dummy_i32
+        wp.launch(make_status_kernel(model.precision), dim=1, device=model.device,
+                  inputs=[solver.bad, solver.travel, dropped if dropped is not None else solver.dummy_i32,
+                          builds, self._status])
+        step, i, kind, travel, drops, rebuilds = self._status.numpy()
+        ids = solver.slot_ids()
+        if step != INT_MAX and ids is not None and i < model.count:
+            i = ids[int(i)]
+        self.fault = (int(step), int(i), int(kind))
+        if solver.cell_order is not None and rebuilds - self._builds_at_reorder >= REORDER_AFTER_REBUILDS:
+            self.reorder_due = True
+            self._builds_at_reorder = rebuilds
+        self.max_speed = float(travel) / self.dt_sub
+        if dropped is not None:
+            self.dropped = int(drops)
