@@ -30,7 +30,7 @@ setup(
             "sim_node = impetus_ros.ros.sim_node:main",
             "ball_driver = impetus_ros.ros.ball_driver:main",
             "impetus-record = impetus_ros.bag.recorder:main",
-            "impetus-bag = impetus_ros.bag.inspect:main",
+            "impetus-bag = impetus_ros.bag.cli:main",
             "impetus-sim = impetus_ros.physics.cli:main",
             "impetus-foxglove = impetus_ros.foxglove.cli:main",
         ],

@@ -12,9 +12,11 @@ import rclpy
 import yaml
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.parameter import Parameter
+from rosbags.rosbag2 import Reader
 
 from impetus_ros.bag import inspect
 from impetus_ros.bag.recorder import TYPESTORE, Recorder
+from impetus_ros.bag.reindex import reindex
 from impetus_ros.ros.sim_node import SimNode
 
 REPO = Path(__file__).resolve().parents[1]
@@ -78,7 +80,7 @@ def test_bag_layout_is_rosbag2_v9_mcap_with_offered_qos(recorded):
 
 def test_message_counts_match_what_was_published(recorded):
     bag, _, (published, written), _ = recorded
-    with inspect.Reader(bag) as r:
+    with Reader(bag) as r:
         in_bag = {c.topic: c.msgcount for c in r.connections}
     assert in_bag == written
     assert in_bag["/particles/poses"] == published["poses"] > 10
@@ -90,7 +92,7 @@ def test_message_counts_match_what_was_published(recorded):
 def test_rosbags_reader_decodes_the_world_states(recorded):
     bag, states, (published, _), _ = recorded
     seen = 0
-    with inspect.Reader(bag) as r:
+    with Reader(bag) as r:
         conns = [c for c in r.connections if c.topic == "/particles/poses"]
         for c, _, raw in r.messages(connections=conns):
             msg = TYPESTORE.deserialize_cdr(raw, c.msgtype)
@@ -159,8 +161,8 @@ def test_killed_recording_is_recovered_by_reindex(tmp_path):
         node.wait(30)
         rec.kill()
     assert not (bag / "metadata.yaml").exists()
-    out = inspect.reindex(bag).out
-    with inspect.Reader(out) as r:
+    out = reindex(bag).out
+    with Reader(out) as r:
         counts = {c.topic: c.msgcount for c in r.connections}
         assert counts["/particles/poses"] >= 10  # 2 MiB of 143 kB PoseArrays
         for c, _, raw in r.messages(connections=[c for c in r.connections if c.topic == "/particles/poses"]):
@@ -189,5 +191,5 @@ def test_sigint_closes_the_bag_cleanly(tmp_path):
     meta = yaml.safe_load((bag / "metadata.yaml").read_text())["rosbag2_bagfile_information"]
     counts = {t["topic_metadata"]["name"]: t["message_count"] for t in meta["topics_with_message_count"]}
     assert counts["/particles/poses"] > 0 and counts["/clock"] > 0
-    with inspect.Reader(bag) as r:  # and it reads back whole
+    with Reader(bag) as r:  # and it reads back whole
         assert r.message_count == sum(counts.values())

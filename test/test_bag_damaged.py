@@ -7,7 +7,7 @@ import pytest
 from rosbags.rosbag2 import Reader
 from test_bag_samples import killed_copy, run_cli, small_filesystem, write_bag
 
-from impetus_ros.bag.inspect import main
+from impetus_ros.bag.cli import main
 
 
 def one_error_line(rc, err, *words):

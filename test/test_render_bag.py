@@ -5,7 +5,7 @@ import pytest
 from rosbags.rosbag2 import StoragePlugin, Writer
 
 from impetus_ros.bag import render as bag_render
-from impetus_ros.bag.inspect import main
+from impetus_ros.bag.cli import main
 from impetus_ros.bag.recorder import TYPESTORE
 from impetus_ros.render.renderer import Renderer
 from impetus_ros.render.scene import SceneFrame

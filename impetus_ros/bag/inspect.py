@@ -1,64 +1,18 @@
-"""impetus-bag: look inside a rosbag2 bag of the node's topics.
-
-    impetus-bag info BAG                 per-topic counts, rates and time span
-    impetus-bag plot BAG [--times ...]   preview.png (top + side views, coloured by speed; from
-                                         the poses, or the cloud when the bag has no poses)
-                                         and energy.png (kinetic energy, particle count vs time)
-    impetus-bag reindex BAG              rebuild a killed recording (no metadata.yaml, MCAP cut
-                                         off) from its complete MCAP chunks into BAG_reindexed
-
-A bag that cannot be read ends in one line on stderr that names it, says why and what to do
-(exit status 2).
-"""
+"""What impetus-bag info and plot show: per-topic counts and rates, and the particles (from the
+poses, or the cloud), the bodies and the diagnostics read back as numpy arrays and drawn as
+preview.png and energy.png."""
 from __future__ import annotations
 
-import argparse
-import sys
-from contextlib import contextmanager
 from pathlib import Path
 
 import numpy as np
-from rosbags.rosbag2 import Reader, ReaderError
 
 from impetus_ros.wire import cloud
 from impetus_ros.wire.pose_array import decode_pose_array
+from impetus_ros.wire.stamp import stamp_of
 
 from . import BagError
-from .recorder import TYPESTORE
-from .reindex import reindex
-
-POSES = "/particles/poses"
-BODIES = "/bodies/poses"
-CLOUD = "/particles/cloud"
-DIAGNOSTICS = "/diagnostics"
-
-
-@contextmanager
-def opened(bag: Path):
-    """An open rosbags Reader on `bag`; a BagError where it cannot be read."""
-    bag = Path(bag)
-    fix = f"run impetus-bag reindex {bag}"
-    if not bag.is_dir():
-        raise BagError(f"{bag}: " + ("not a bag directory" if bag.exists()
-                                     else "no such bag directory"))
-    if not (bag / "metadata.yaml").is_file():
-        if any(bag.glob("*.mcap")):
-            raise BagError(f"{bag}: no metadata.yaml (was the recording killed?): {fix}")
-        raise BagError(f"{bag}: not a bag (no metadata.yaml, no .mcap file)")
-    if not any(bag.glob("*.mcap")):  # nothing a reindex could recover either
-        raise BagError(f"{bag}: metadata.yaml but no .mcap file: the recording's data is missing")
-    r = Reader(bag)
-    try:
-        r.open()
-    except (ReaderError, OSError, ValueError, KeyError) as exc:  # also a file cut short
-        why = " ".join(str(exc).split())[:200]  # one line: a YAML error spans several
-        raise BagError(f"{bag}: cannot be read ({why}): {fix}") from None
-    try:
-        yield r
-    except ReaderError as exc:  # damage further in
-        raise BagError(f"{bag}: cannot be read ({exc}): {fix}") from None
-    finally:
-        r.close()
+from .reader import BODIES, CLOUD, DIAGNOSTICS, POSES, TYPESTORE, messages, opened
 
 
 def info(bag: Path) -> str:
@@ -83,11 +37,9 @@ def read_poses(bag: Path, topic: str = POSES):
     rigid bodies' centres of mass), in stamp order."""
     out = []
     with opened(bag) as r:
-        conns = [c for c in r.connections if c.topic == topic]
-        # an empty list means every connection to rosbags: no topic, no messages
-        for _, _, raw in (r.messages(connections=conns) if conns else ()):
+        for _, _, raw in messages(r, topic):
             (sec, nsec), _, x, _ = decode_pose_array(raw)
-            out.append((sec + 1e-9 * nsec, x.copy()))
+            out.append((stamp_of(sec, nsec), x.copy()))
     out.sort(key=lambda p: p[0])
     return out
 
@@ -97,11 +49,10 @@ def read_cloud(bag: Path):
     in stamp order."""
     out = []
     with opened(bag) as r:
-        conns = [c for c in r.connections if c.topic == CLOUD]
-        for _, _, raw in (r.messages(connections=conns) if conns else ()):  # [] would mean all
+        for _, _, raw in messages(r, CLOUD):
             (sec, nsec), _, cols = cloud.decode(raw)
             x = np.stack([cols["x"], cols["y"], cols["z"]], axis=1)
-            out.append((sec + 1e-9 * nsec, x, cols["speed"]))
+            out.append((stamp_of(sec, nsec), x, cols["speed"]))
     out.sort(key=lambda p: p[0])
     return out
 
@@ -110,10 +61,9 @@ def read_diagnostics(bag: Path):
     """{key: (times, values)} of numeric diagnostics values over sim time."""
     series: dict[str, list] = {}
     with opened(bag) as r:
-        conns = [c for c in r.connections if c.topic == DIAGNOSTICS]
-        for c, _, raw in (r.messages(connections=conns) if conns else ()):  # [] would mean all
+        for c, _, raw in messages(r, DIAGNOSTICS):
             msg = TYPESTORE.deserialize_cdr(raw, c.msgtype)
-            t = msg.header.stamp.sec + 1e-9 * msg.header.stamp.nanosec
+            t = stamp_of(msg.header.stamp.sec, msg.header.stamp.nanosec)
             for status in msg.status:
                 for kv in status.values:
                     try:
@@ -199,47 +149,3 @@ def plot(bag: Path, times=None, out_dir: Path | None = None) -> list[Path]:
     fig.savefig(energy, dpi=90)
     plt.close(fig)
     return [preview, energy]
-
-
-def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(prog="impetus-bag", description=__doc__,
-                                 formatter_class=argparse.RawDescriptionHelpFormatter)
-    sub = ap.add_subparsers(dest="cmd", required=True)
-    sub.add_parser("info").add_argument("bag", type=Path)
-    p = sub.add_parser("plot")
-    p.add_argument("bag", type=Path)
-    p.add_argument("--times", type=float, nargs="+", help="simulation times to show (s)")
-    p.add_argument("--out", type=Path, default=None, help="directory for the PNGs (default: BAG)")
-    sub.add_parser("reindex").add_argument("bag", type=Path)
-    from .render import add_render_parser, run_render
-    add_render_parser(sub)
-    args = ap.parse_args(argv)
-    try:
-        if args.cmd == "info":
-            print(info(args.bag))
-        elif args.cmd == "render":
-            run_render(args)
-        elif args.cmd == "plot":
-            for f in plot(args.bag, args.times, args.out):
-                print(f"wrote {f}")
-        else:
-            done = reindex(args.bag)
-            if done.out is None:
-                print(f"impetus-bag: {args.bag} is complete ({done.messages} messages; "
-                      "metadata.yaml and MCAP read fine): nothing to reindex")
-            else:
-                cut = (f"; dropped the cut-off end ({done.dropped_bytes} bytes)"
-                       if done.dropped_bytes else "")
-                print(f"impetus-bag: wrote {done.out}: {done.messages} messages{cut}")
-                print(info(done.out))
-    except BagError as exc:
-        print(f"impetus-bag: {exc}", file=sys.stderr)
-        return 2
-    except OSError as exc:  # e.g. the PNGs cannot be written
-        print(f"impetus-bag: {exc.filename or args.bag}: {exc.strerror or exc}", file=sys.stderr)
-        return 2
-    return 0
-
-
-if __name__ == "__main__":
-    sys.exit(main())

@@ -23,13 +23,12 @@ from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rclpy.qos import QoSProfile
 from rclpy.utilities import remove_ros_args
-from rosbags.typesys import Stores, get_typestore
 
+from .reader import TYPESTORE
 from .writer import BagWriter
 
 DEFAULT_TOPICS = ("particles/poses", "particles/cloud", "particles/markers", "bodies/poses", "/clock",
                   "/diagnostics")
-TYPESTORE = get_typestore(Stores.ROS2_JAZZY)
 
 
 def _time(d) -> dict:

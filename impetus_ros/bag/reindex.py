@@ -21,7 +21,7 @@ from mcap.records import Channel, Message, Schema
 from mcap.stream_reader import StreamReader
 
 from . import BagError
-from .recorder import TYPESTORE
+from .reader import TYPESTORE, opened
 from .writer import MAGIC, BagWriter
 
 # what reading the cut-off end of a killed recording raises
@@ -36,7 +36,6 @@ class Reindexed(NamedTuple):
 
 def is_complete(bag: Path) -> int | None:
     """The message count of a bag that reads fine as it is, else None."""
-    from .inspect import opened
     try:
         with opened(bag) as r:
             return r.message_count

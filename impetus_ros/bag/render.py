@@ -33,13 +33,11 @@ from impetus_ros.wire import cloud as wire_cloud
 from impetus_ros.wire.marker_decode import decode_marker_array, marker_array_stamp
 from impetus_ros.wire.marker_types import CUBE, CYLINDER, DELETEALL, SPHERE, SPHERE_LIST, TRIANGLE_LIST
 from impetus_ros.wire.pose_array import decode_pose_array
+from impetus_ros.wire.stamp import stamp_of
 
 from . import BagError
-from .inspect import opened
+from .reader import CLOUD, MARKERS, POSES, connections, messages, opened
 
-POSES = "/particles/poses"
-CLOUD = "/particles/cloud"
-MARKERS = "/particles/markers"
 BODIES_NS = "bodies"
 COLLIDERS_NS = "colliders"
 SOLID_KINDS = {CUBE: "box", CYLINDER: "cylinder", SPHERE: "sphere"}  # marker type -> Solid kind
@@ -51,10 +49,6 @@ class Particles:
     positions: np.ndarray
     speed: np.ndarray | None = None   # None: from the previous message
     radii: np.ndarray | None = None   # None: --radius or the markers'
-
-
-def stamp_of(sec: int, nanosec: int) -> float:
-    return sec + 1e-9 * nanosec
 
 
 def decode_particles(topic: str, raw: bytes) -> Particles:
@@ -169,10 +163,6 @@ class Survey:
     has_radii: bool       # the particle messages carry a radius each (a cloud's radius field)
 
 
-def connections(reader, topic: str):
-    return [c for c in reader.connections if c.topic == topic]
-
-
 def survey(bag: Path) -> Survey:
     with opened(bag) as r:
         topic = CLOUD if connections(r, CLOUD) else POSES
@@ -192,8 +182,7 @@ def survey(bag: Path) -> Survey:
         if not lows:
             raise BagError(f"{bag}: {topic} holds no particle positions to render")
         radius = None
-        mconns = connections(r, MARKERS)
-        for k, (_, _, raw) in enumerate(r.messages(connections=mconns) if mconns else ()):
+        for k, (_, _, raw) in enumerate(messages(r, MARKERS)):
             col = colliders_of(raw)  # cheap: the particles' point list is skipped
             if k == 0:
                 radius = col.radius
@@ -215,7 +204,6 @@ def scene_frames(bag: Path, s: Survey, times: np.ndarray, radius: float, color: 
     it, with the ball, planes, bodies and colliders of the latest markers stamped at or before
     it."""
     with opened(bag) as r:
-        conns = connections(r, s.topic) + connections(r, MARKERS)
         k, cur, prev = 0, None, None
         markers = MarkerTimeline(float(times[-1]) if len(times) else -math.inf)
 
@@ -243,7 +231,7 @@ def scene_frames(bag: Path, s: Survey, times: np.ndarray, radius: float, color: 
             return SceneFrame(t, positions, radii, rgb, col.ball, list(col.planes),
                               list(col.solids), list(col.meshes))
 
-        for c, _, raw in r.messages(connections=conns):
+        for c, _, raw in messages(r, s.topic, MARKERS):
             if c.topic == MARKERS:
                 markers.add(raw)
                 continue

@@ -1,0 +1,74 @@
+"""impetus-bag: look inside a rosbag2 bag of the node's topics.
+
+    impetus-bag info BAG                 per-topic counts, rates and time span
+    impetus-bag plot BAG [--times ...]   preview.png (top + side views, coloured by speed; from
+                                         the poses, or the cloud when the bag has no poses)
+                                         and energy.png (kinetic energy, particle count vs time)
+    impetus-bag reindex BAG              rebuild a killed recording (no metadata.yaml, MCAP cut
+                                         off) from its complete MCAP chunks into BAG_reindexed
+    impetus-bag render BAG [-o out.mp4]  a movie of the run (see impetus-bag render --help)
+
+A bag that cannot be read ends in one line on stderr that names it, says why and what to do
+(exit status 2).
+"""
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+from . import BagError
+from .inspect import info, plot
+from .reindex import reindex
+from .render import add_render_parser, run_render
+
+
+def parser() -> argparse.ArgumentParser:
+    ap = argparse.ArgumentParser(prog="impetus-bag", description=__doc__,
+                                 formatter_class=argparse.RawDescriptionHelpFormatter)
+    sub = ap.add_subparsers(dest="cmd", required=True)
+    sub.add_parser("info").add_argument("bag", type=Path)
+    p = sub.add_parser("plot")
+    p.add_argument("bag", type=Path)
+    p.add_argument("--times", type=float, nargs="+", help="simulation times to show (s)")
+    p.add_argument("--out", type=Path, default=None, help="directory for the PNGs (default: BAG)")
+    sub.add_parser("reindex").add_argument("bag", type=Path)
+    add_render_parser(sub)
+    return ap
+
+
+def run(args) -> None:
+    if args.cmd == "info":
+        print(info(args.bag))
+    elif args.cmd == "render":
+        run_render(args)
+    elif args.cmd == "plot":
+        for f in plot(args.bag, args.times, args.out):
+            print(f"wrote {f}")
+    else:
+        done = reindex(args.bag)
+        if done.out is None:
+            print(f"impetus-bag: {args.bag} is complete ({done.messages} messages; "
+                  "metadata.yaml and MCAP read fine): nothing to reindex")
+        else:
+            cut = (f"; dropped the cut-off end ({done.dropped_bytes} bytes)"
+                   if done.dropped_bytes else "")
+            print(f"impetus-bag: wrote {done.out}: {done.messages} messages{cut}")
+            print(info(done.out))
+
+
+def main(argv=None) -> int:
+    args = parser().parse_args(argv)
+    try:
+        run(args)
+    except BagError as exc:
+        print(f"impetus-bag: {exc}", file=sys.stderr)
+        return 2
+    except OSError as exc:  # e.g. the PNGs cannot be written
+        print(f"impetus-bag: {exc.filename or args.bag}: {exc.strerror or exc}", file=sys.stderr)
+        return 2
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
