@@ -17,7 +17,7 @@ RECORDER = "impetus_ros.bag.recorder"
 def one_error_line(rc, err, *words):
     assert rc == 2, err
     assert "Traceback" not in err, err
-    lines = [l for l in err.splitlines() if l.startswith("impetus-record: ")]
+    lines = [line for line in err.splitlines() if line.startswith("impetus-record: ")]
     assert len(lines) == 1, err
     for w in words:
         assert str(w) in lines[0], (w, err)

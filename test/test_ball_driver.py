@@ -55,7 +55,7 @@ def drive():
             msg.clock.sec, msg.clock.nanosec = ns // 10 ** 9, ns % 10 ** 9
             for _ in range(50):  # /clock is best effort: publish again until the tick's pose comes
                 clock.publish(msg)
-                if spin_until(lambda: got and abs(got[-1][0] - START - t) < 1e-9, 0.1):
+                if spin_until(lambda t=t: got and abs(got[-1][0] - START - t) < 1e-9, 0.1):
                     break
             else:
                 raise AssertionError(f"no pose at simulation time {START + t}")

@@ -36,15 +36,15 @@ def wait(slot):
 
 @pytest.mark.parametrize("precision", ["float32", "float64"])
 def test_device_cloud_equals_numpy_cloud(precision):
-    w = moving_world(precision)
-    w.step(20)
-    enc = DeviceEncoder(cloud_layout(), w.device)
-    slot = enc.encode((7, 5), "world", w.device_arrays(), w.count)
+    world = moving_world(precision)
+    world.step(20)
+    enc = DeviceEncoder(cloud_layout(), world.device)
+    slot = enc.encode((7, 5), "world", world.device_arrays(), world.count)
     ours = wait(slot)
-    x, v = w.positions(), w.velocities()
+    x, v = world.positions(), world.velocities()
     ref = cloud.point_cloud2((7, 5), "world", x, np.linalg.norm(v.astype(np.float64), axis=1))
     assert len(ours) == len(ref)
-    head = cloud.prefix((7, 5), "world", w.count, False).length
+    head = cloud.prefix((7, 5), "world", world.count, False).length
     assert ours[:head] == ref[:head] and ours[-1:] == ref[-1:]
     a = np.frombuffer(ours[head:-1], "<f4").reshape(-1, 4)
     b = np.frombuffer(ref[head:-1], "<f4").reshape(-1, 4)
@@ -52,20 +52,20 @@ def test_device_cloud_equals_numpy_cloud(precision):
     np.testing.assert_allclose(a[:, 3], b[:, 3], rtol=2e-7, atol=1e-12)  # speed: sqrt in float32
     assert np.all(b[:, 3] > 0)  # the particles fall: the speeds are worth comparing
     msg = deserialize_message(ours, PointCloud2)
-    assert msg.width == w.count and msg.is_dense and msg.header.frame_id == "world"
+    assert msg.width == world.count and msg.is_dense and msg.header.frame_id == "world"
 
 
 @pytest.mark.parametrize("precision", ["float32", "float64"])
 @pytest.mark.parametrize("frame_id", ["", "w", "world", "map_frame"])
 def test_device_poses_equal_numpy_poses(precision, frame_id):
-    w = moving_world(precision, count=50)
-    w.step(5)
-    enc = DeviceEncoder(pose_layout(), w.device)
-    ours = wait(enc.encode((3, 999), frame_id, w.device_arrays(), w.count))
-    ref = pose_array((3, 999), frame_id, w.positions(), w.orientations())
+    world = moving_world(precision, count=50)
+    world.step(5)
+    enc = DeviceEncoder(pose_layout(), world.device)
+    ours = wait(enc.encode((3, 999), frame_id, world.device_arrays(), world.count))
+    ref = pose_array((3, 999), frame_id, world.positions(), world.orientations())
     assert ours == ref  # exact: float -> double is exact, padding is zero in both
     back = deserialize_message(ours, PoseArray)
-    assert len(back.poses) == w.count and back.header.frame_id == frame_id
+    assert len(back.poses) == world.count and back.header.frame_id == frame_id
 
 
 @pytest.mark.parametrize("precision", ["float32", "float64"])
@@ -96,20 +96,20 @@ def test_rows_across_thread_chunks(precision, chunk, monkeypatch):
 
 
 def test_two_slots_then_skip_until_released():
-    w = moving_world(count=10)
-    enc = DeviceEncoder(cloud_layout(with_radius=True), w.device)
-    a = enc.encode((0, 0), "world", w.device_arrays(), w.count)
-    b = enc.encode((0, 1), "world", w.device_arrays(), w.count)
-    assert a is not b and enc.encode((0, 2), "world", w.device_arrays(), w.count) is None
+    world = moving_world(count=10)
+    enc = DeviceEncoder(cloud_layout(with_radius=True), world.device)
+    a = enc.encode((0, 0), "world", world.device_arrays(), world.count)
+    b = enc.encode((0, 1), "world", world.device_arrays(), world.count)
+    assert a is not b and enc.encode((0, 2), "world", world.device_arrays(), world.count) is None
     assert enc.skipped == 1
     first = wait(a)
     a.release()
-    w.step(30)
-    c = enc.encode((0, 3), "world", w.device_arrays(), w.count)
+    world.step(30)
+    c = enc.encode((0, 3), "world", world.device_arrays(), world.count)
     assert c is a and wait(b) != wait(c)  # a reused slot holds the new state
     _, _, cols = cloud.decode(wait(c))
-    np.testing.assert_array_equal(cols["radius"], w.radius.astype(np.float32))
-    np.testing.assert_array_equal(cols["z"], w.positions()[:, 2].astype(np.float32))
+    np.testing.assert_array_equal(cols["radius"], world.radius.astype(np.float32))
+    np.testing.assert_array_equal(cols["z"], world.positions()[:, 2].astype(np.float32))
     assert cloud.decode(first)[2]["z"].tolist() != cols["z"].tolist()
 
 
@@ -117,19 +117,19 @@ def test_empty_world_and_growing_frame_id():
     enc = DeviceEncoder(pose_layout(), DEVICE)
     ours = wait(enc.encode((1, 2), "world", {}, 0))  # no rows: the arrays are not read
     assert ours == pose_array((1, 2), "world", np.zeros((0, 3)), np.zeros((0, 4)))
-    w2 = moving_world(count=5)
-    enc = DeviceEncoder(pose_layout(), w2.device)
+    world = moving_world(count=5)
+    enc = DeviceEncoder(pose_layout(), world.device)
     for frame in ("a", "a" * 100):  # a longer prefix moves the rows within the same slot
-        slot = enc.encode((1, 2), frame, w2.device_arrays(), w2.count)
-        assert wait(slot) == pose_array((1, 2), frame, w2.positions(), w2.orientations())
+        slot = enc.encode((1, 2), frame, world.device_arrays(), world.count)
+        assert wait(slot) == pose_array((1, 2), frame, world.positions(), world.orientations())
         slot.release()
 
 
 def test_marker_points_strided_with_speed_colours():
-    w = moving_world(count=101)
-    w.step(40)
-    points, colors = marker_points(w.device_arrays(), w.count, 10, 1.0, w.device)
+    world = moving_world(count=101)
+    world.step(40)
+    points, colors = marker_points(world.device_arrays(), world.count, 10, 1.0, world.device)
     assert points.shape == (11, 3) and colors.shape == (11, 4)
-    np.testing.assert_array_equal(points, w.positions()[::10].astype(np.float64))
-    ref = speed_colors(np.linalg.norm(w.velocities()[::10], axis=1))
+    np.testing.assert_array_equal(points, world.positions()[::10].astype(np.float64))
+    ref = speed_colors(np.linalg.norm(world.velocities()[::10], axis=1))
     np.testing.assert_allclose(colors, ref, atol=1e-6)

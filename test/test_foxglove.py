@@ -22,7 +22,7 @@ from impetus_ros.foxglove.diagnostics import Status, diagnostic_array_writer
 from test_cdr import assert_same_wire_bytes
 
 pytest.importorskip("foxglove")
-from websockets.sync.client import connect  # noqa: E402
+from websockets.sync.client import connect
 
 REPO = Path(__file__).resolve().parents[1]
 SCENE = str(REPO / "test" / "scenes" / "small_box.yaml")

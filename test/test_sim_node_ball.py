@@ -39,23 +39,23 @@ def driven(ros_node):
 
 def test_hold_timeout_runs_on_simulation_time(driven):
     node, publish, spin_until, peer = driven(paused=True)
-    w = node.world
-    publish(pose(0.0, stamp=1.0), lambda: np.array_equal(w.ball_position, [0.0, 0.0, 0.5]))
+    world = node.world
+    publish(pose(0.0, stamp=1.0), lambda: np.array_equal(world.ball_position, [0.0, 0.0, 0.5]))
     # 0.1 m/s along x, from the stamps
-    publish(pose(0.001, stamp=1.01), lambda: w.ball_velocity[0] > 0)
-    np.testing.assert_allclose(w.ball_velocity, [0.1, 0.0, 0.0], rtol=1e-6)
+    publish(pose(0.001, stamp=1.01), lambda: world.ball_velocity[0] > 0)
+    np.testing.assert_allclose(world.ball_velocity, [0.1, 0.0, 0.0], rtol=1e-6)
     # Paused, wall time passes (longer than the hold) but simulation time does not: one tick
     # later the ball still moves on with its velocity (real-time factor ~0.003 here).
     spin_until(lambda: False, timeout=HOLD_AFTER + 0.2)
     t0 = node.sim_time
     assert call(peer, spin_until, Trigger, "/sim_node/step", Trigger.Request()).success
-    np.testing.assert_allclose(w.ball_position[0], 0.001 + 0.1 * (node.sim_time - t0), rtol=1e-6)
+    np.testing.assert_allclose(world.ball_position[0], 0.001 + 0.1 * (node.sim_time - t0), rtol=1e-6)
     # Running, it stops HOLD_AFTER of simulation time after the pose, to the step.
     assert node.set_parameters([Parameter("steps_per_tick", value=50)])[0].successful
     assert call(peer, spin_until, SetBool, "/sim_node/pause", SetBool.Request(data=False)).success
     assert spin_until(lambda: node.sim_time > t0 + HOLD_AFTER + 0.05, timeout=10)
-    np.testing.assert_array_equal(w.ball_velocity, [0.0, 0.0, 0.0])
-    assert w.ball_position[0] == pytest.approx(0.001 + 0.1 * HOLD_AFTER, abs=0.1 * w.dt + 1e-9)
+    np.testing.assert_array_equal(world.ball_velocity, [0.0, 0.0, 0.0])
+    assert world.ball_position[0] == pytest.approx(0.001 + 0.1 * HOLD_AFTER, abs=0.1 * world.dt + 1e-9)
 
 
 def moved_within(spin_until, w, seconds=1.0):
@@ -66,15 +66,15 @@ def moved_within(spin_until, w, seconds=1.0):
 @pytest.mark.parametrize("odd_stamp", [0.0, 4.0, 6.5], ids=["zero", "backwards", "1.5 s later"])
 def test_a_jump_is_refused_whatever_its_stamp(driven, odd_stamp):
     node, publish, spin_until, _ = driven()
-    w = node.world
-    publish(pose(0.0, stamp=5.0), lambda: np.array_equal(w.ball_position, [0.0, 0.0, 0.5]))
+    world = node.world
+    publish(pose(0.0, stamp=5.0), lambda: np.array_equal(world.ball_position, [0.0, 0.0, 0.5]))
     publish(pose(9000.0, stamp=odd_stamp), lambda: True)
-    assert not moved_within(spin_until, w)  # 9 km in a few ms of simulation time: refused
+    assert not moved_within(spin_until, world)  # 9 km in a few ms of simulation time: refused
     # a move the elapsed simulation time allows is taken, stamp or not
     t = node.sim_time
     assert spin_until(lambda: node.sim_time > t + 0.05)
-    publish(pose(0.01, stamp=odd_stamp), lambda: w.ball_position[0] > 0.005)
-    assert w.ball_position[0] == pytest.approx(0.01)
+    publish(pose(0.01, stamp=odd_stamp), lambda: world.ball_position[0] > 0.005)
+    assert world.ball_position[0] == pytest.approx(0.01)
 
 
 def test_the_first_pose_is_compared_with_the_ball_where_it_is(driven):

@@ -22,10 +22,10 @@ def test_body_poses_are_the_world_s_bodies(ros_node):
     node, peer, spin_until = ros_node(scene=SCENE, paused=True)  # a still world: each message is its state
     got = raw(peer, PoseArray, "/bodies/poses")
     assert spin_until(lambda: len(got) >= 2)
-    w = node.world
+    world = node.world
     msg = deserialize_message(got[-1], PoseArray)  # rclpy's own reader
-    assert msg.header.frame_id == "world" and len(msg.poses) == w.body_count == 3
-    b = w.body_state()
+    assert msg.header.frame_id == "world" and len(msg.poses) == world.body_count == 3
+    b = world.body_state()
     x = np.array([[p.position.x, p.position.y, p.position.z] for p in msg.poses])
     q = np.array([[p.orientation.x, p.orientation.y, p.orientation.z, p.orientation.w] for p in msg.poses])
     np.testing.assert_array_equal(x, b["position"].astype(np.float64))

@@ -26,22 +26,22 @@ def pose(x, y, z, q=(0.0, 0.0, 0.0, 1.0), stamp=0.0, frame="world"):
 def test_a_collider_pose_topic_moves_and_turns_it_and_bad_poses_are_refused(ros_node):
     node, peer, spin_until = ros_node(scene=SCENE)
     pub = peer.create_publisher(PoseStamped, "/colliders/paddle/pose", 10)
-    w = node.world
+    world = node.world
     assert spin_until(lambda: pub.get_subscription_count() > 0)
     half = math.radians(10.0)
     q1 = (0.0, 0.0, math.sin(half), math.cos(half))  # 20 degrees about z
     pub.publish(pose(0.1, 0.0, 0.4, stamp=1.0))
-    assert spin_until(lambda: w.collider_pose("paddle")[0][0] == 0.1)
+    assert spin_until(lambda: world.collider_pose("paddle")[0][0] == 0.1)
     pub.publish(pose(0.1, 0.0, 0.4, q1, stamp=1.1))  # turned 20 deg in 0.1 s of stamps
-    assert spin_until(lambda: abs(w.collider_velocity("paddle")[1][2]) > 0)
-    np.testing.assert_allclose(w.collider_velocity("paddle")[1], [0, 0, math.radians(20) / 0.1], rtol=1e-6)
-    before = w.collider_pose("paddle")[0].copy()
+    assert spin_until(lambda: abs(world.collider_velocity("paddle")[1][2]) > 0)
+    np.testing.assert_allclose(world.collider_velocity("paddle")[1], [0, 0, math.radians(20) / 0.1], rtol=1e-6)
+    before = world.collider_pose("paddle")[0].copy()
     for bad in (pose(math.nan, 0, 0.4, stamp=1.2), pose(0.1, 0, 0.4, frame="map", stamp=1.3),
                 pose(0.1, 0, 0.4, q=(0.0, 0.0, 0.0, 0.0), stamp=1.4)):
         pub.publish(bad)
     assert spin_until(lambda: sum(node.reject.counts.values()) >= 3)
     assert {"position", "frame", "orientation"} <= set(node.reject.counts)
-    assert np.abs(w.collider_pose("paddle")[0] - before).max() < 0.5  # still where it was heading
+    assert np.abs(world.collider_pose("paddle")[0] - before).max() < 0.5  # still where it was heading
     assert peer.get_subscriptions_info_by_topic("/colliders/scoop/pose")
     assert not peer.get_subscriptions_info_by_topic("/colliders/plate/pose")  # static: no pose topic
 

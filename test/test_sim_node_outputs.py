@@ -25,20 +25,20 @@ def test_cloud_is_the_world_state_and_matches_the_poses(ros_node):
     node, peer, spin_until = ros_node(paused=True)  # a still world: every message is its state
     clouds, poses = raw(peer, PointCloud2, "/particles/cloud"), raw(peer, PoseArray, "/particles/poses")
     assert spin_until(lambda: len(clouds) >= 2 and len(poses) >= 2)
-    w = node.world
+    world = node.world
     msg = deserialize_message(clouds[-1], PointCloud2)
-    assert (msg.height, msg.width, msg.is_dense, msg.is_bigendian) == (1, w.count, True, False)
+    assert (msg.height, msg.width, msg.is_dense, msg.is_bigendian) == (1, world.count, True, False)
     assert [f.name for f in msg.fields] == ["x", "y", "z", "speed"]
-    assert msg.point_step == 16 and msg.row_step == 16 * w.count
+    assert msg.point_step == 16 and msg.row_step == 16 * world.count
     assert msg.header.frame_id == "world"
     stamp, frame, cols = cloud.decode(clouds[-1])
     np.testing.assert_array_equal(np.stack([cols["x"], cols["y"], cols["z"]], 1),
-                                  w.positions().astype(np.float32))
-    np.testing.assert_allclose(cols["speed"], np.linalg.norm(w.velocities(), axis=1), atol=1e-6)
+                                  world.positions().astype(np.float32))
+    np.testing.assert_allclose(cols["speed"], np.linalg.norm(world.velocities(), axis=1), atol=1e-6)
     # same stamp and state as the PoseArray: what a node-side numpy encoder gives
-    assert clouds[-1] == cloud.point_cloud2(stamp, frame, w.positions(),
-                                            np.linalg.norm(w.velocities().astype(np.float64), axis=1))
-    assert poses[-1] == pose_array(stamp, frame, w.positions(), w.orientations())
+    assert clouds[-1] == cloud.point_cloud2(stamp, frame, world.positions(),
+                                            np.linalg.norm(world.velocities().astype(np.float64), axis=1))
+    assert poses[-1] == pose_array(stamp, frame, world.positions(), world.orientations())
 
 
 def test_cloud_follows_the_moving_world(ros):

@@ -48,10 +48,10 @@ def set_atomically(client, spin_until, **values):
 # ---- startup, in-process ------------------------------------------------------------------------
 def test_startup_values_reach_the_physics(ros_node):
     node, _, _ = ros_node(dt=2.5e-4, friction=0.0, gravity=[0.0, 0.0, -1.62], restitution=0.6)
-    w = node.world
-    assert (w.dt, w.friction, w.restitution) == (2.5e-4, 0.0, 0.6)
-    np.testing.assert_array_equal(w.gravity, [0.0, 0.0, -1.62])
-    assert "friction" not in w.stages[-1]  # friction 0: the kernel without tangential code
+    world = node.world
+    assert (world.dt, world.friction, world.restitution) == (2.5e-4, 0.0, 0.6)
+    np.testing.assert_array_equal(world.gravity, [0.0, 0.0, -1.62])
+    assert "friction" not in world.stages[-1]  # friction 0: the kernel without tangential code
 
 
 def test_the_node_declares_the_parameters_it_documents(ros):
@@ -144,21 +144,21 @@ def test_startup_values_as_a_process_reach_the_physics():
 def test_restitution_and_dt_set_together_are_checked_as_they_will_be(ros_node, fixed_substeps_scene):
     node, peer, spin_until = ros_node(scene=fixed_substeps_scene)
     client = client_of(peer, spin_until)
-    w = node.world
-    e0, dt0 = w.restitution, w.dt
+    world = node.world
+    e0, dt0 = world.restitution, world.dt
     # stable with today's restitution, unstable with 0 (critical damping lowers the limit)
-    dt_a = 0.5 * (w.stable_dt(0.0) + w.stable_dt(e0))
+    dt_a = 0.5 * (world.stable_dt(0.0) + world.stable_dt(e0))
     r = set_atomically(client, spin_until, restitution=0.0, dt=dt_a)
     assert not r.successful and "stable limit" in r.reason
-    assert (w.restitution, w.dt) == (e0, dt0)  # nothing changed
+    assert (world.restitution, world.dt) == (e0, dt0)  # nothing changed
     assert node.get_parameter("dt").value == dt0
     # unstable with today's restitution, stable with 1: the pair is accepted
-    dt_b = 0.5 * (w.stable_dt(e0) + w.stable_dt(1.0))
+    dt_b = 0.5 * (world.stable_dt(e0) + world.stable_dt(1.0))
     r = set_atomically(client, spin_until, restitution=1.0, dt=dt_b)
     assert r.successful, r.reason
-    assert (w.restitution, w.dt) == (1.0, dt_b)
-    t0 = w.time
-    assert spin_until(lambda: w.time > t0 + 10 * dt_b)  # still stepping
+    assert (world.restitution, world.dt) == (1.0, dt_b)
+    t0 = world.time
+    assert spin_until(lambda: world.time > t0 + 10 * dt_b)  # still stepping
 
 
 def test_ranges_follow_the_physics_limits(ros):

@@ -1,6 +1,7 @@
 """impetus-record: record topics raw into a rosbag2 bag (metadata.yaml v9 + MCAP, cdr).
 
-    impetus-record -o output/bag                  # the node's topics (poses, cloud, markers, body poses, clock, diagnostics)
+    impetus-record -o output/bag   # the node's topics (poses, cloud, markers, body poses, clock,
+                                   # diagnostics)
     impetus-record -o run --topics /clock particles/poses --duration 10
 
 Like `ros2 bag record`: it subscribes to serialized messages (no decode), with the QoS the

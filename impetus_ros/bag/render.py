@@ -170,7 +170,7 @@ def survey(bag: Path) -> Survey:
         if not conns:
             raise BagError(f"{bag}: no {CLOUD} or {POSES} messages to render")
         stamps, lows, highs, has_radii = [], [], [], True
-        for c, _, raw in r.messages(connections=conns):
+        for _, _, raw in r.messages(connections=conns):
             p = decode_particles(topic, raw)
             stamps.append(p.stamp)
             has_radii = has_radii and p.radii is not None
