@@ -14,7 +14,7 @@ import numpy as np
 import pytest
 import trimesh
 
-from impetus_ros.physics import body_shapes as bs
+from impetus_ros.physics.scene import body_shapes as bs
 
 DATA = Path(__file__).parent / "data"
 BOX_MESH = DATA / "box_100x60x40mm_at_30_-10_20mm.stl"

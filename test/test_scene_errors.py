@@ -143,7 +143,7 @@ def test_shipped_scenes_load():
     ("a: 2001-13-45", r"^not valid YAML: cannot read a value \(month must be in 1\.\.12\)$"),
 ])
 def test_both_yaml_loaders_agree(loader, text, outcome):
-    from impetus_ros.physics import scene_file
+    from impetus_ros.physics.scene import file as scene_file
     cls = getattr(scene_file, loader, None)
     if cls is None:
         pytest.skip("PyYAML without libyaml")
@@ -171,7 +171,7 @@ def test_both_yaml_loaders_agree(loader, text, outcome):
     ("a: {b: 1, c: 2}\nd: {b: 1}\n", {"a": {"b": 1, "c": 2}, "d": {"b": 1}}),
 ])
 def test_a_duplicate_key_is_refused(loader, text, outcome):
-    from impetus_ros.physics import scene_file
+    from impetus_ros.physics.scene import file as scene_file
     cls = getattr(scene_file, loader, None)
     if cls is None:
         pytest.skip("PyYAML without libyaml")
@@ -192,7 +192,7 @@ def test_a_duplicate_key_in_a_scene_file_names_the_file(tmp_path):
 @pytest.mark.parametrize("loader", ["PyLoader", "CLoader"])
 def test_every_shipped_scene_file_reads_with_unique_keys(loader):
     from pathlib import Path
-    from impetus_ros.physics import scene_file
+    from impetus_ros.physics.scene import file as scene_file
     cls = getattr(scene_file, loader, None)
     if cls is None:
         pytest.skip("PyYAML without libyaml")

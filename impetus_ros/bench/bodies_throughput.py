@@ -25,7 +25,7 @@ import numpy as np
 import warp as wp
 
 from impetus_ros.physics import World
-from impetus_ros.physics.generators import block_positions
+from impetus_ros.physics.scene.particles import block_positions
 
 from .results_files import bench_device, time_steps, write_results
 

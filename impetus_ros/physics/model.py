@@ -17,7 +17,7 @@ from .colliders import Colliders
 from .kernel_args import scalar_type
 from .rigid_bodies import RigidBodies
 from .scene import Scene, SceneError
-from .scene_colliders import ColliderSpec
+from .scene.colliders import ColliderSpec
 
 log = logging.getLogger("impetus_ros.physics")
 

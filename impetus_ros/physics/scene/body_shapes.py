@@ -18,6 +18,7 @@ from pathlib import Path
 
 import numpy as np
 
+from .. import limits
 from .closed_mesh import NoInside, orient_outward
 
 # Relative slack for "the sphere fits": size == 2r written in decimal must not be refused.
@@ -220,9 +221,9 @@ def load_mesh(file: Path, scale: float = 1.0):
     if not file.is_file():
         raise ShapeError("file", f"no such file: {file}")
     size = file.stat().st_size
-    if size > _max_mesh_bytes():
+    if size > limits.MAX_MESH_BYTES:
         raise ShapeError("file", f"{file} is {size / 2 ** 20:.1f} MiB, more than the "
-                                 f"{_max_mesh_bytes() >> 20} MiB a mesh may be")
+                                 f"{limits.MAX_MESH_BYTES >> 20} MiB a mesh may be")
     try:  # unprocessed: processing would drop non-finite vertices silently
         mesh = trimesh.load(str(file), force="mesh", process=False)
     except Exception as exc:  # a reader's own error, whatever its type: the file is the fault
@@ -248,11 +249,6 @@ def load_mesh(file: Path, scale: float = 1.0):
     if scale != 1.0:
         mesh.apply_scale(scale)
     return mesh
-
-
-def _max_mesh_bytes() -> int:
-    from .limits import MAX_MESH_BYTES
-    return MAX_MESH_BYTES
 
 
 def mesh(file: Path, sphere_radius: float, scale: float = 1.0, max_spheres: int | None = None) -> ShapeGeometry:

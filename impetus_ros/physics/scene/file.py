@@ -1,7 +1,7 @@
 """Reading a scene file at bounded cost: a size limit, UTF-8 only, and YAML whose nodes are counted
 as they are read (an alias counts every node it repeats) with YAML 1.2 floats, no key given twice
 in a mapping, and one-line errors.
-scene.py turns what this returns into a validated Scene.
+The scene package turns what this returns into a validated Scene.
 """
 from __future__ import annotations
 
@@ -21,7 +21,7 @@ from yaml.reader import Reader
 from yaml.resolver import Resolver
 from yaml.scanner import Scanner
 
-from . import limits
+from .. import limits
 
 
 class SceneError(ValueError):

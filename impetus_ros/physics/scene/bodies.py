@@ -18,10 +18,12 @@ from typing import Any
 
 import numpy as np
 
-from . import body_shapes, limits
-from .generators import random_positions
-from .scene import (_check_particle_budget, _direction, _fail, _in_range, _int, _mapping, _quote,
-                    _ranged, _vec, _velocity)
+from .. import limits
+from . import body_shapes
+from .budget import check_particle_budget
+from .particles import random_positions
+from .readers import (fail, file_name, frozen, in_range, integer, mapping, quaternion, quote, ranged,
+                      vector, velocity)
 
 
 @dataclass(frozen=True, eq=False)  # eq=False: arrays inside; shapes compare (and hash) by identity
@@ -87,7 +89,7 @@ def parse_bodies(items: Any, path: str, density: float, base_dir: Path, rng: np.
     if items is None:
         return None
     if not isinstance(items, list):
-        _fail(path, f"must be a list, got {type(items).__name__}")
+        fail(path, f"must be a list, got {type(items).__name__}")
     parsed: list[_Item] = []
     spheres = 0
     for i, item in enumerate(items):
@@ -97,7 +99,7 @@ def parse_bodies(items: Any, path: str, density: float, base_dir: Path, rng: np.
         parsed.append(it)
     if not parsed:
         return None
-    _check_particle_budget(particles + spheres, path)
+    check_particle_budget(particles + spheres, path)
     shapes, position, orientation, velocity, angular_velocity, friction = [], [], [], [], [], []
     for it in parsed:  # in order, from one generator: a seed gives the same scene
         shapes.extend([it.shape] * it.count)
@@ -122,29 +124,28 @@ def _random_quaternions(rng: np.random.Generator, n: int) -> np.ndarray:
 
 
 def _item(item: Any, path: str, density: float, base_dir: Path, left: int) -> _Item:
-    item = _mapping(item, path, _ITEM)
+    item = mapping(item, path, _ITEM)
     kinds = [k for k in _GENERATORS if k in item]
     if len(kinds) != 1:
-        _fail(path, f"needs exactly one shape ({', '.join(_GENERATORS)}), got "
-                    f"{', '.join(kinds) if kinds else 'none'}")
+        fail(path, f"needs exactly one shape ({', '.join(_GENERATORS)}), got "
+                   f"{', '.join(kinds) if kinds else 'none'}")
     kind = kinds[0]
-    count = _int(item.get("count", 1), f"{path}.count", lo=1, hi=limits.MAX_PARTICLES)
+    count = integer(item.get("count", 1), f"{path}.count", lo=1, hi=limits.MAX_PARTICLES)
     place = _placement(item, path, count)
     if isinstance(item.get("orientation"), str):
         if item["orientation"] != "random":
-            _fail(f"{path}.orientation", f"must be a quaternion [x, y, z, w] or 'random', "
-                                         f"got {_quote(item['orientation'])}")
+            fail(f"{path}.orientation", f"must be a quaternion [x, y, z, w] or 'random', "
+                                        f"got {quote(item['orientation'])}")
         orientation = None
     else:
-        orientation, _ = _direction(item.get("orientation", _IDENTITY.tolist()), f"{path}.orientation", 4,
-                                    "must be a non-zero quaternion (x y z w)")
-    velocity = _velocity(item.get("velocity", [0, 0, 0]), f"{path}.velocity")
-    angular_velocity = _velocity(item.get("angular_velocity", [0, 0, 0]), f"{path}.angular_velocity",
-                                 limits.ANGULAR_SPEED, "angular speed ")
+        orientation = quaternion(item.get("orientation", _IDENTITY.tolist()), f"{path}.orientation")
+    linear = velocity(item.get("velocity", [0, 0, 0]), f"{path}.velocity")
+    angular = velocity(item.get("angular_velocity", [0, 0, 0]), f"{path}.angular_velocity",
+                       limits.ANGULAR_SPEED, "angular speed ")
     if "density" in item and "mass" in item:
-        _fail(f"{path}.mass", "not with density: give one of them (the inertia follows from either)")
-    rho = _ranged(item["density"], f"{path}.density", limits.DENSITY) if "density" in item else density
-    mass = _ranged(item["mass"], f"{path}.mass", limits.MASS) if "mass" in item else None
+        fail(f"{path}.mass", "not with density: give one of them (the inertia follows from either)")
+    rho = ranged(item["density"], f"{path}.density", limits.DENSITY) if "density" in item else density
+    mass = ranged(item["mass"], f"{path}.mass", limits.MASS) if "mass" in item else None
     inertia = _inertia(item["inertia"], f"{path}.inertia") if "inertia" in item else None
     friction = _friction(item.get("material"), f"{path}.material")
 
@@ -156,56 +157,47 @@ def _item(item: Any, path: str, density: float, base_dir: Path, left: int) -> _I
         params, geometry = _shape(kind, item[kind], gpath, base_dir, max_spheres)
     except body_shapes.ShapeError as exc:
         copies = isinstance(exc, body_shapes.SphereBudgetError) and count > 1
-        _fail(f"{gpath}.{exc.key}", exc.reason + (f" for each of {count:,} copies" if copies else ""))
+        fail(f"{gpath}.{exc.key}", exc.reason + (f" for each of {count:,} copies" if copies else ""))
     k = len(geometry.radii)
     if count * k > left:
         _over_budget(path, count, k)
     if mass is None:
-        mass = _in_range(rho * geometry.volume, path, limits.MASS, "mass (from the density and the volume) ")
+        mass = in_range(rho * geometry.volume, path, limits.MASS, "mass (from the density and the volume) ")
     if inertia is None:
         inertia = geometry.inertia_per_density * (mass / geometry.volume)
     com = geometry.center_of_mass
-    shape = BodyShape(kind, params, _frozen(geometry.centers - com), _frozen(geometry.radii), float(mass),
-                      _frozen(inertia), _frozen(-com))
-    return _Item(shape, count, place, orientation, velocity, angular_velocity, friction)
+    shape = BodyShape(kind, params, frozen(geometry.centers - com), frozen(geometry.radii), float(mass),
+                      frozen(inertia), frozen(-com))
+    return _Item(shape, count, place, orientation, linear, angular, friction)
 
 
 def _over_budget(path: str, count: int, spheres: int):
-    _fail(f"{path}.count" if count > 1 else path,
-          f"{count:,} {'copies' if count > 1 else 'body'} of {'at least ' if spheres == 1 else ''}{spheres:,} "
-          f"sphere{'s' if spheres > 1 else ''}: more spheres (with the particles and the bodies before) "
-          f"than the {limits.MAX_PARTICLES:,} allowed")
-
-
-def _frozen(a: np.ndarray) -> np.ndarray:
-    """A read-only float64 copy: one BodyShape is shared by every copy of its item."""
-    a = np.array(a, dtype=np.float64)
-    a.setflags(write=False)
-    return a
+    fail(f"{path}.count" if count > 1 else path,
+         f"{count:,} {'copies' if count > 1 else 'body'} of {'at least ' if spheres == 1 else ''}{spheres:,} "
+         f"sphere{'s' if spheres > 1 else ''}: more spheres (with the particles and the bodies before) "
+         f"than the {limits.MAX_PARTICLES:,} allowed")
 
 
 def _shape(kind: str, g: Any, path: str, base_dir: Path, max_spheres: int):
     allowed, required = _GENERATORS[kind]
-    g = _mapping(g, path, allowed, required)
+    g = mapping(g, path, allowed, required)
     if kind == "spheres":
         centers, radii = _cluster(g, path)
         if len(radii) > max_spheres:
             raise body_shapes.SphereBudgetError("centers", f"{len(radii):,} spheres, more than the "
                                                            f"{max_spheres:,} the sphere budget leaves")
         return ({"centers": centers, "radii": radii}, body_shapes.spheres(centers, radii))
-    r = _ranged(g["sphere_radius"], f"{path}.sphere_radius", limits.SPHERE_RADIUS)
+    r = ranged(g["sphere_radius"], f"{path}.sphere_radius", limits.SPHERE_RADIUS)
     if kind == "box":
-        size = _vec(g["size"], f"{path}.size", limits.BODY_SIZE)
+        size = vector(g["size"], f"{path}.size", limits.BODY_SIZE)
         return {"size": size, "sphere_radius": r}, body_shapes.box(size, r, max_spheres)
     if kind == "cylinder":
-        radius = _ranged(g["radius"], f"{path}.radius", limits.BODY_SIZE)
-        length = _ranged(g["length"], f"{path}.length", limits.BODY_SIZE)
+        radius = ranged(g["radius"], f"{path}.radius", limits.BODY_SIZE)
+        length = ranged(g["length"], f"{path}.length", limits.BODY_SIZE)
         return ({"radius": radius, "length": length, "sphere_radius": r},
                 body_shapes.cylinder(radius, length, r, max_spheres))
-    file = g["file"]
-    if not isinstance(file, str) or not file:
-        _fail(f"{path}.file", f"must be a file name, got {_quote(file)}")
-    scale = _ranged(g.get("scale", 1.0), f"{path}.scale", limits.MESH_SCALE)
+    file = file_name(g["file"], f"{path}.file")
+    scale = ranged(g.get("scale", 1.0), f"{path}.scale", limits.MESH_SCALE)
     resolved = (base_dir / file).expanduser().absolute()
     return ({"file": str(resolved), "scale": scale, "sphere_radius": r},
             body_shapes.mesh(resolved, r, scale, max_spheres))
@@ -214,14 +206,14 @@ def _shape(kind: str, g: Any, path: str, base_dir: Path, max_spheres: int):
 def _cluster(g: dict, path: str) -> tuple[np.ndarray, np.ndarray]:
     centers = g["centers"]
     if not isinstance(centers, list) or not centers:
-        _fail(f"{path}.centers", f"must be a non-empty list of [x, y, z], got {_quote(centers)}")
-    c = np.array([_vec(p, f"{path}.centers[{i}]", limits.COORDINATE) for i, p in enumerate(centers)])
+        fail(f"{path}.centers", f"must be a non-empty list of [x, y, z], got {quote(centers)}")
+    c = np.array([vector(p, f"{path}.centers[{i}]", limits.COORDINATE) for i, p in enumerate(centers)])
     radii = g["radii"]
     if isinstance(radii, numbers.Real) and not isinstance(radii, bool):
         radii = [radii] * len(c)  # one radius for all
     if not isinstance(radii, list) or len(radii) != len(c):
-        _fail(f"{path}.radii", f"must be one radius or a list of {len(c)} (one per centre), got {_quote(radii)}")
-    r = np.array([_ranged(x, f"{path}.radii[{i}]", limits.SPHERE_RADIUS) for i, x in enumerate(radii)])
+        fail(f"{path}.radii", f"must be one radius or a list of {len(c)} (one per centre), got {quote(radii)}")
+    r = np.array([ranged(x, f"{path}.radii[{i}]", limits.SPHERE_RADIUS) for i, x in enumerate(radii)])
     return c, r
 
 
@@ -229,26 +221,26 @@ def _placement(item: dict, path: str, count: int):
     """rng -> (count, 3) centres of mass: one position, or copies by random or grid."""
     modes = [k for k in ("random", "grid") if k in item]
     if len(modes) > 1:
-        _fail(f"{path}.grid", "not with random: give one placement")
+        fail(f"{path}.grid", "not with random: give one placement")
     if not modes:
         if "position" not in item:
-            _fail(f"{path}.position", "required key is missing")
-        position = _vec(item["position"], f"{path}.position", limits.COORDINATE)
+            fail(f"{path}.position", "required key is missing")
+        position = vector(item["position"], f"{path}.position", limits.COORDINATE)
         if count > 1:
-            _fail(f"{path}.count", f"{count} copies at one position would overlap: place them with "
-                                   f"random: {{lower, upper}} or grid: {{lower, upper}}")
+            fail(f"{path}.count", f"{count} copies at one position would overlap: place them with "
+                                  f"random: {{lower, upper}} or grid: {{lower, upper}}")
         return lambda rng: position[None].copy()
     if "position" in item:
-        _fail(f"{path}.position", f"not with {modes[0]} (it places the copies)")
+        fail(f"{path}.position", f"not with {modes[0]} (it places the copies)")
     mode = modes[0]
-    box = _mapping(item[mode], f"{path}.{mode}", {"lower", "upper"}, {"lower", "upper"})
-    lower = _vec(box["lower"], f"{path}.{mode}.lower", limits.COORDINATE)
-    upper = _vec(box["upper"], f"{path}.{mode}.upper", limits.COORDINATE)
+    box = mapping(item[mode], f"{path}.{mode}", {"lower", "upper"}, {"lower", "upper"})
+    lower = vector(box["lower"], f"{path}.{mode}.lower", limits.COORDINATE)
+    upper = vector(box["upper"], f"{path}.{mode}.upper", limits.COORDINATE)
     for i in range(3):
         if upper[i] < lower[i]:
-            _fail(f"{path}.{mode}.upper[{i}]", f"must be >= lower[{i}] ({lower[i]:g}), got {upper[i]:g}")
+            fail(f"{path}.{mode}.upper[{i}]", f"must be >= lower[{i}] ({lower[i]:g}), got {upper[i]:g}")
     if count > 1 and not (upper > lower).any():  # every copy at one point: they would overlap
-        _fail(f"{path}.{mode}", f"lower == upper: a box of no extent cannot hold {count} copies")
+        fail(f"{path}.{mode}", f"lower == upper: a box of no extent cannot hold {count} copies")
     if mode == "random":
         return lambda rng: random_positions(lower, upper, count, rng)
     positions = grid_positions(lower, upper, count)
@@ -277,28 +269,28 @@ def grid_positions(lower, upper, count: int) -> np.ndarray:
 def _inertia(v: Any, path: str) -> np.ndarray:
     """3 principal moments, or a 3x3 symmetric positive-definite matrix, that a solid can have."""
     if isinstance(v, list) and len(v) == 3 and all(isinstance(row, list) for row in v):
-        m = np.array([_vec(row, f"{path}[{i}]") for i, row in enumerate(v)])
+        m = np.array([vector(row, f"{path}[{i}]") for i, row in enumerate(v)])
         scale = float(np.abs(m).max())
         if not np.allclose(m, m.T, rtol=0.0, atol=1e-9 * scale):
-            _fail(path, f"must be symmetric, got {_quote(v)}")
+            fail(path, f"must be symmetric, got {quote(v)}")
         m = 0.5 * (m + m.T)
         try:
             principal = np.linalg.eigvalsh(m)
         except np.linalg.LinAlgError:
-            _fail(path, f"has no eigenvalues, got {_quote(v)}")
+            fail(path, f"has no eigenvalues, got {quote(v)}")
         if principal.min() <= 0.0:
-            _fail(path, f"must be positive definite: principal moments {_moments(principal)}")
+            fail(path, f"must be positive definite: principal moments {_moments(principal)}")
         for p in principal:
-            _in_range(float(p), path, limits.INERTIA, "principal moment ")
+            in_range(float(p), path, limits.INERTIA, "principal moment ")
     elif isinstance(v, list) and len(v) == 3:
-        principal = _vec(v, path, limits.INERTIA)
+        principal = vector(v, path, limits.INERTIA)
         m = np.diag(principal)
     else:
-        _fail(path, f"must be 3 principal moments [ixx, iyy, izz] or a 3x3 symmetric matrix, got {_quote(v)}")
+        fail(path, f"must be 3 principal moments [ixx, iyy, izz] or a 3x3 symmetric matrix, got {quote(v)}")
     a, b, c = np.sort(principal)
     if a + b < c * (1.0 - 1e-9):
-        _fail(path, f"principal moments {_moments(principal)} break the triangle inequality "
-                    f"(the two smaller must sum to at least the largest): no solid has them")
+        fail(path, f"principal moments {_moments(principal)} break the triangle inequality "
+                   f"(the two smaller must sum to at least the largest): no solid has them")
     return m
 
 
@@ -310,7 +302,7 @@ def _friction(mat: Any, path: str) -> float:
     if mat is None:
         return math.nan
     if isinstance(mat, dict) and "restitution" in mat:
-        _fail(f"{path}.restitution", "not a per-body setting: contact damping follows the scene's "
-                                     "material.restitution for every contact")
-    mat = _mapping(mat, path, {"friction"})
-    return _ranged(mat["friction"], f"{path}.friction", limits.FRICTION) if "friction" in mat else math.nan
+        fail(f"{path}.restitution", "not a per-body setting: contact damping follows the scene's "
+                                    "material.restitution for every contact")
+    mat = mapping(mat, path, {"friction"})
+    return ranged(mat["friction"], f"{path}.friction", limits.FRICTION) if "friction" in mat else math.nan

@@ -16,9 +16,9 @@ from typing import Any, Mapping
 
 import numpy as np
 
-from . import limits
+from .. import limits
 from .closed_mesh import NoInside, orient_outward
-from .scene import _direction, _fail, _mapping, _quote, _ranged, _vec, _choice
+from .readers import choice, fail, file_name, frozen, mapping, quaternion, quote, ranged, vector
 
 KINDS = ("sphere", "box", "capsule", "cylinder", "mesh")
 MODES = ("static", "kinematic")
@@ -64,9 +64,9 @@ def parse_colliders(items: Any, path: str, base_dir: Path, *,
     if items is None:
         return ()
     if not isinstance(items, list):
-        _fail(path, f"must be a list, got {type(items).__name__}")
+        fail(path, f"must be a list, got {type(items).__name__}")
     if len(items) > limits.MAX_COLLIDERS:
-        _fail(path, f"{len(items):,} colliders, more than {limits.MAX_COLLIDERS}")
+        fail(path, f"{len(items):,} colliders, more than {limits.MAX_COLLIDERS}")
     seen: dict[str, str] = dict(taken or {})
     out = []
     for i, item in enumerate(items):
@@ -77,51 +77,48 @@ def parse_colliders(items: Any, path: str, base_dir: Path, *,
 
 
 def _collider(item: Any, path: str, base_dir: Path, seen: dict[str, str]) -> ColliderSpec:
-    item = _mapping(item, path, _ITEM, {"name", "shape", "position"})
+    item = mapping(item, path, _ITEM, {"name", "shape", "position"})
     name = _name(item["name"], f"{path}.name", seen)
     kind, params, mesh = _shape(item["shape"], f"{path}.shape", base_dir)
-    position = _vec(item["position"], f"{path}.position", limits.COORDINATE)
-    orientation, _ = _direction(item.get("orientation", _IDENTITY), f"{path}.orientation", 4,
-                                "must be a non-zero quaternion (x y z w)")
-    mode = _choice(item.get("mode", "static"), f"{path}.mode", MODES)
+    position = vector(item["position"], f"{path}.position", limits.COORDINATE)
+    orientation = quaternion(item.get("orientation", _IDENTITY), f"{path}.orientation")
+    mode = choice(item.get("mode", "static"), f"{path}.mode", MODES)
     restitution, friction = _material(item.get("material"), f"{path}.material")
     vertices, triangles, closed = mesh if mesh else (None, None, True)
-    return ColliderSpec(name, kind, params, _frozen(position), _frozen(orientation), mode,
+    return ColliderSpec(name, kind, params, frozen(position), frozen(orientation), mode,
                         restitution, friction, vertices, triangles, closed)
 
 
 def _name(v: Any, path: str, seen: dict[str, str]) -> str:
     if not isinstance(v, str) or not limits.COLLIDER_NAME.fullmatch(v):
-        _fail(path, f"must be a name of letters, digits and underscores, not starting with a digit, "
-                    f"at most 64 characters (it names the topic colliders/<name>/pose), got {_quote(v)}")
+        fail(path, f"must be a name of letters, digits and underscores, not starting with a digit, "
+                   f"at most 64 characters (it names the topic colliders/<name>/pose), got {quote(v)}")
     if v in seen:
-        _fail(path, f"duplicate name {v!r}: {seen[v]} has it already")
+        fail(path, f"duplicate name {v!r}: {seen[v]} has it already")
     return v
 
 
 def _shape(g: Any, path: str, base_dir: Path):
     """(kind, params, mesh or None): exactly one shape key, its parameters checked."""
     if not isinstance(g, dict):
-        _fail(path, f"must be a mapping with one of {', '.join(KINDS)}, got {type(g).__name__}")
+        fail(path, f"must be a mapping with one of {', '.join(KINDS)}, got {type(g).__name__}")
     kinds = [k for k in KINDS if k in g]
-    _mapping(g, path, set(KINDS))
+    mapping(g, path, set(KINDS))
     if len(kinds) != 1:
-        _fail(path, f"needs exactly one shape ({', '.join(KINDS)}), got {', '.join(kinds) if kinds else 'none'}")
+        fail(path, f"needs exactly one shape ({', '.join(KINDS)}), got {', '.join(kinds) if kinds else 'none'}")
     kind = kinds[0]
     kpath = f"{path}.{kind}"
     allowed, required = _SHAPES[kind]
-    p = _mapping(g[kind], kpath, allowed, required)
+    p = mapping(g[kind], kpath, allowed, required)
     if kind == "sphere":
-        return kind, {"radius": _ranged(p["radius"], f"{kpath}.radius", limits.RADIUS)}, None
+        return kind, {"radius": ranged(p["radius"], f"{kpath}.radius", limits.RADIUS)}, None
     if kind == "box":
-        return kind, {"size": _frozen(_vec(p["size"], f"{kpath}.size", limits.COLLIDER_SIZE))}, None
+        return kind, {"size": frozen(vector(p["size"], f"{kpath}.size", limits.COLLIDER_SIZE))}, None
     if kind in ("capsule", "cylinder"):
-        return kind, {"radius": _ranged(p["radius"], f"{kpath}.radius", limits.RADIUS),
-                      "length": _ranged(p["length"], f"{kpath}.length", limits.COLLIDER_SIZE)}, None
-    file = p["file"]
-    if not isinstance(file, str) or not file:
-        _fail(f"{kpath}.file", f"must be a file name, got {_quote(file)}")
-    scale = _ranged(p.get("scale", 1.0), f"{kpath}.scale", limits.MESH_SCALE)
+        return kind, {"radius": ranged(p["radius"], f"{kpath}.radius", limits.RADIUS),
+                      "length": ranged(p["length"], f"{kpath}.length", limits.COLLIDER_SIZE)}, None
+    file = file_name(p["file"], f"{kpath}.file")
+    scale = ranged(p.get("scale", 1.0), f"{kpath}.scale", limits.MESH_SCALE)
     resolved = (base_dir / file).expanduser().absolute()
     return kind, {"file": str(resolved), "scale": scale}, load_collider_mesh(resolved, scale, kpath)
 
@@ -139,38 +136,38 @@ def load_collider_mesh(file: Path, scale: float, path: str) -> tuple[np.ndarray,
 
     fpath = f"{path}.file"
     if not file.is_file():
-        _fail(fpath, f"no such file: {file}")
+        fail(fpath, f"no such file: {file}")
     size = file.stat().st_size
     if size > limits.MAX_MESH_BYTES:
-        _fail(fpath, f"{file} is {size / 2 ** 20:.1f} MiB, more than the {limits.MAX_MESH_BYTES >> 20} MiB "
-                     f"a mesh may be")
+        fail(fpath, f"{file} is {size / 2 ** 20:.1f} MiB, more than the {limits.MAX_MESH_BYTES >> 20} MiB "
+                    f"a mesh may be")
     try:  # unprocessed: processing would drop non-finite vertices silently
         mesh = trimesh.load(str(file), force="mesh", process=False)
     except Exception as exc:  # a reader's own error, whatever its type: the file is the fault
-        _fail(fpath, f"cannot read {file} as a mesh: {_short(exc)}")
+        fail(fpath, f"cannot read {file} as a mesh: {_short(exc)}")
     if not isinstance(mesh, trimesh.Trimesh) or len(mesh.faces) == 0:
-        _fail(fpath, f"{file} holds no triangles")
+        fail(fpath, f"{file} holds no triangles")
     if len(mesh.faces) > limits.MAX_MESH_TRIANGLES:
-        _fail(fpath, f"{file} has {len(mesh.faces):,} triangles, more than {limits.MAX_MESH_TRIANGLES:,}")
+        fail(fpath, f"{file} has {len(mesh.faces):,} triangles, more than {limits.MAX_MESH_TRIANGLES:,}")
     vertices = np.asarray(mesh.vertices, dtype=np.float64)
     if not np.isfinite(vertices).all():
         row = int(np.flatnonzero(~np.isfinite(vertices).all(axis=1))[0])
-        _fail(fpath, f"{file}: vertex {row} is not finite ({_quote(vertices[row].tolist())})")
+        fail(fpath, f"{file}: vertex {row} is not finite ({quote(vertices[row].tolist())})")
     faces = np.asarray(mesh.faces, dtype=np.int64)
     if faces.min() < 0 or faces.max() >= len(vertices):  # a reader that kept a dangling index
         bad = int(faces.max() if faces.max() >= len(vertices) else faces.min())
-        _fail(fpath, f"{file}: a triangle refers to vertex {bad}, and there are {len(vertices):,}")
+        fail(fpath, f"{file}: a triangle refers to vertex {bad}, and there are {len(vertices):,}")
     scaled = vertices * scale
     reach = float(np.abs(scaled).max())
     if reach > limits.COORDINATE.hi:
-        _fail(f"{path}.scale", f"puts a vertex of {file} {reach:.3g} m from the collider's origin, "
-                               f"farther than {limits.COORDINATE.hi:g} m")
+        fail(f"{path}.scale", f"puts a vertex of {file} {reach:.3g} m from the collider's origin, "
+                              f"farther than {limits.COORDINATE.hi:g} m")
     mesh = trimesh.Trimesh(scaled, faces, process=True)  # merged: shared edges found
     try:  # outward normals are what "inside" is measured by
         triangles, closed = orient_outward(mesh.vertices, mesh.faces).faces, True
     except NoInside:  # not watertight, one-sided, or a closed part holding no volume: two-sided
         triangles, closed = mesh.faces, False
-    return _frozen(mesh.vertices), _frozen(triangles, np.int32), closed
+    return frozen(mesh.vertices), frozen(triangles, np.int32), closed
 
 
 def _short(exc: Exception) -> str:
@@ -181,15 +178,8 @@ def _short(exc: Exception) -> str:
 def _material(mat: Any, path: str) -> tuple[float, float]:
     if mat is None:
         return math.nan, math.nan
-    mat = _mapping(mat, path, {"restitution", "friction"})
-    restitution = (_ranged(mat["restitution"], f"{path}.restitution", limits.RESTITUTION)
+    mat = mapping(mat, path, {"restitution", "friction"})
+    restitution = (ranged(mat["restitution"], f"{path}.restitution", limits.RESTITUTION)
                    if "restitution" in mat else math.nan)
-    friction = _ranged(mat["friction"], f"{path}.friction", limits.FRICTION) if "friction" in mat else math.nan
+    friction = ranged(mat["friction"], f"{path}.friction", limits.FRICTION) if "friction" in mat else math.nan
     return restitution, friction
-
-
-def _frozen(a, dtype=np.float64) -> np.ndarray:
-    """A read-only copy: specs are shared by whoever reads the scene."""
-    a = np.array(a, dtype=dtype)
-    a.setflags(write=False)
-    return a

@@ -1,0 +1,225 @@
+"""Scene files: validate a YAML file (or dict) and turn it into plain numpy arrays.
+
+Every error names the key path and the reason (``particles[2].block.radius: must be >= 1e-05 m,
+got -1``), so a user never sees a traceback from deep inside the engine. Every number is checked
+against its rule in ``limits`` (the same rule World's setters and the node's parameters use), and
+a hostile file costs bounded time and memory: it is read up to a size limit, its YAML nodes are
+counted as they are read (an alias counts every node it repeats), and the particle count and its
+memory are checked before anything is allocated. Imports no Warp: a refused scene is cheap.
+
+The parts: ``file`` reads the text and the YAML, ``readers`` checks single values, ``particles``,
+``bodies`` and ``colliders`` parse their lists; this module reads ``world:``, ``material:`` and
+``planes:`` and puts the Scene together.
+"""
+from __future__ import annotations
+
+import math
+import numbers
+import sys
+from dataclasses import dataclass, field, replace
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from .. import limits
+from .bodies import Bodies, parse_bodies
+from .budget import check_particle_budget
+from .colliders import parse_colliders
+from .file import SceneError, load_yaml, read_text
+from .particles import parse_particles, sphere_mass
+from .readers import (FINITE, boolean, check_column, choice, device_name, direction, fail, in_range,
+                      integer, mapping, quote, ranged, vector, velocity)
+
+__all__ = ["Scene", "SceneError", "SlotsGridConfig", "load_scene", "SOLVERS", "GRIDS", "PRECISIONS"]
+
+SOLVERS = ("dem", "impulse")
+GRIDS = ("sorted", "slots")
+PRECISIONS = ("float32", "float64")
+
+
+@dataclass
+class SlotsGridConfig:
+    dims: tuple[int, int, int] = (64, 64, 64)
+    slots_per_cell: int = 4
+    lower: tuple[float, float, float] | None = None  # None: centred on the initial particles
+    cell_size: float | None = None  # None: twice the largest radius
+
+
+@dataclass
+class Scene:
+    gravity: np.ndarray
+    dt: float
+    solver: str
+    grid: str
+    precision: str
+    device: str
+    seed: int
+    substeps: int | None  # None: automatic (from the stable step of the stiffest contact)
+    max_separation_speed: float
+    slots: SlotsGridConfig
+    restitution: float
+    friction: float
+    stiffness: float
+    density: float
+    position: np.ndarray  # (N, 3)
+    velocity: np.ndarray
+    angular_velocity: np.ndarray
+    orientation: np.ndarray  # (N, 4) xyzw
+    radius: np.ndarray  # (N,)
+    mass: np.ndarray
+    planes: np.ndarray  # (P, 4): unit normal, offset
+    control_sphere: dict | None  # {"position": (3,), "velocity": (3,), "radius": float}
+    particle_collisions: bool
+    source: str = "<dict>"
+    raw: dict = field(default_factory=dict, repr=False)
+    bodies: Bodies | None = None  # rigid bodies (scene.bodies); None: the scene has none
+    colliders: tuple = ()  # ColliderSpecs (scene.colliders), in file order
+
+    @property
+    def count(self) -> int:
+        return len(self.radius)
+
+    def with_particles(self, position, radius, mass=None, velocity=None) -> "Scene":
+        """A copy with these particles instead (arrays, for programs that build big scenes;
+        mass defaults to the material density). The scene file's rules apply to every particle."""
+        x = np.asarray(position, dtype=np.float64).reshape(-1, 3)
+        n = len(x)
+        check_particle_budget(n, "particles")
+        r = np.broadcast_to(np.asarray(radius, dtype=np.float64), (n,)).copy()
+        check_column(x, limits.COORDINATE, lambda i, k: f"particles[{i}].position[{k}]")
+        check_column(r, limits.RADIUS, lambda i, k: f"particles[{i}].radius")
+        if mass is None:
+            m = sphere_mass(self.density, r)
+            check_column(m, limits.MASS, lambda i, k: f"particles[{i}]",
+                         "mass (from material.density and the radius) ")
+        else:
+            m = np.broadcast_to(np.asarray(mass, dtype=np.float64), (n,)).copy()
+            check_column(m, limits.MASS, lambda i, k: f"particles[{i}].mass")
+        v = np.zeros((n, 3)) if velocity is None else np.asarray(velocity, np.float64).reshape(n, 3)
+        check_column(v, FINITE, lambda i, k: f"particles[{i}].velocity[{k}]")
+        speed = np.hypot(np.hypot(v[:, 0], v[:, 1]), v[:, 2])  # hypot: no overflow for 1e300
+        check_column(speed, limits.SPEED, lambda i, k: f"particles[{i}].velocity", "speed ")
+        return replace(self, position=x, velocity=v, angular_velocity=np.zeros((n, 3)),
+                       orientation=np.tile([0.0, 0.0, 0.0, 1.0], (n, 1)), radius=r, mass=m)
+
+
+def load_scene(source: str | Path | dict, **world_overrides) -> Scene:
+    """Read a scene from a YAML path or a dict; ``world_overrides`` replace ``world.*`` keys."""
+    if isinstance(source, dict):
+        raw, name, base_dir = source, "<dict>", Path.cwd()
+    else:
+        name, base_dir = str(source), Path(source).absolute().parent  # mesh files are found here
+        try:
+            raw = load_yaml(read_text(Path(source)))
+        except SceneError as exc:
+            raise SceneError(f"{name}: {exc}") from None
+    try:
+        return _parse(raw, name, world_overrides, base_dir)
+    except SceneError as exc:
+        if name != "<dict>":
+            raise SceneError(f"{name}: {exc}") from None
+        raise
+
+
+# ---- the schema ---------------------------------------------------------------------------------
+
+_TOP = {"world", "material", "particles", "bodies", "planes", "control_sphere", "collisions", "colliders"}
+_WORLD = {"gravity", "dt", "solver", "grid", "precision", "device", "seed", "substeps",
+          "max_separation_speed", "slots_grid"}
+_MATERIAL = {"restitution", "friction", "stiffness", "density"}
+
+
+def _parse(raw: Any, name: str, overrides: dict, base_dir: Path) -> Scene:
+    if not isinstance(raw, dict):
+        raise SceneError(f"the top level must be a mapping, got {type(raw).__name__}")
+    raw = mapping(raw, "", _TOP, set() if "bodies" in raw else {"particles"})
+    world = dict(mapping(raw.get("world", {}), "world", _WORLD))
+    world.update({k: v for k, v in overrides.items() if v is not None})
+    mapping(world, "world", _WORLD)
+    settings = _settings(world, mapping(raw.get("material", {}), "material", _MATERIAL))
+    settings.update(
+        planes=_planes(raw.get("planes", []) or []),
+        control_sphere=_control_sphere(raw.get("control_sphere")),
+        particle_collisions=boolean(mapping(raw.get("collisions", {}) or {}, "collisions", {"particles"})
+                                    .get("particles", True), "collisions.particles"),
+    )
+    colliders = parse_colliders(raw.get("colliders"), "colliders", base_dir,  # checked before allocating
+                                taken={"control_sphere": "the scene's control_sphere:"}
+                                if settings["control_sphere"] is not None else {})
+    arrays = parse_particles(raw.get("particles", []), "particles", settings["density"], settings["seed"])
+    # A generator of its own, so adding bodies leaves a seed's particles as they were
+    bodies = parse_bodies(raw.get("bodies"), "bodies", settings["density"], base_dir,
+                          np.random.default_rng([settings["seed"], 1]), len(arrays["radius"]))
+    return Scene(**settings, **arrays, source=name, raw=raw, bodies=bodies, colliders=colliders)
+
+
+def _settings(world: dict, mat: dict) -> dict:
+    """The ``world:`` and ``material:`` keys as Scene fields."""
+    substeps = world.get("substeps", "auto")
+    return dict(
+        gravity=vector(world.get("gravity", [0.0, 0.0, -9.81]), "world.gravity", limits.GRAVITY_COMPONENT),
+        dt=ranged(world.get("dt", 1.0e-4), "world.dt", limits.DT),
+        substeps=None if substeps == "auto" else integer(substeps, "world.substeps", lo=1,
+                                                         hi=limits.MAX_SUBSTEPS, what="'auto' or an integer"),
+        solver=choice(world.get("solver", "dem"), "world.solver", SOLVERS),
+        grid=choice(world.get("grid", "sorted"), "world.grid", GRIDS),
+        precision=choice(world.get("precision", "float32"), "world.precision", PRECISIONS),
+        device=device_name(world.get("device", "auto"), "world.device"),
+        seed=integer(world.get("seed", 0), "world.seed", lo=0, hi=limits.MAX_SEED),
+        max_separation_speed=ranged(world.get("max_separation_speed", 10.0),
+                                    "world.max_separation_speed", limits.MAX_SEPARATION_SPEED),
+        slots=_slots(world.get("slots_grid", {})),
+        restitution=ranged(mat.get("restitution", 0.5), "material.restitution", limits.RESTITUTION),
+        friction=ranged(mat.get("friction", 0.3), "material.friction", limits.FRICTION),
+        stiffness=ranged(mat.get("stiffness", 1.0e5), "material.stiffness", limits.STIFFNESS),
+        density=ranged(mat.get("density", 1000.0), "material.density", limits.DENSITY),
+    )
+
+
+def _planes(planes: Any) -> np.ndarray:
+    if not isinstance(planes, list):
+        fail("planes", f"must be a list, got {type(planes).__name__}")
+    rows = []
+    for i, p in enumerate(planes):
+        path = f"planes[{i}]"
+        p = mapping(p, path, {"normal", "offset"}, {"normal"})
+        n, length = direction(p["normal"], f"{path}.normal", 3, "must not be zero-length")
+        offset = ranged(p.get("offset", 0.0), f"{path}.offset", limits.COORDINATE)
+        # Normalise n and scale the offset with it so n·x + offset = 0 is the same plane.
+        offset = in_range(math.copysign(min(abs(offset) / length, sys.float_info.max), offset),
+                          f"{path}.offset", limits.COORDINATE, "offset/|normal| ")
+        rows.append(np.concatenate([n, [offset]]))
+    return np.array(rows, dtype=np.float64).reshape(-1, 4)
+
+
+def _control_sphere(b: Any) -> dict | None:
+    if b is None:
+        return None
+    b = mapping(b, "control_sphere", {"position", "radius", "velocity"}, {"position", "radius"})
+    return {"position": vector(b["position"], "control_sphere.position", limits.COORDINATE),
+            "velocity": velocity(b.get("velocity", [0, 0, 0]), "control_sphere.velocity"),
+            "radius": ranged(b["radius"], "control_sphere.radius", limits.RADIUS)}
+
+
+def _slots(v: Any) -> SlotsGridConfig:
+    path = "world.slots_grid"
+    v = mapping(v or {}, path, {"dims", "slots_per_cell", "lower", "cell_size"})
+    cfg = SlotsGridConfig()
+    if "dims" in v:
+        d = v["dims"]
+        dims = [d, d, d] if isinstance(d, numbers.Integral) and not isinstance(d, bool) else d
+        if not isinstance(dims, list) or len(dims) != 3:
+            fail(f"{path}.dims", f"must be an integer or a list of 3 integers, got {quote(d)}")
+        cfg.dims = tuple(integer(x, f"{path}.dims[{i}]", lo=1) for i, x in enumerate(dims))
+    if "slots_per_cell" in v:
+        cfg.slots_per_cell = integer(v["slots_per_cell"], f"{path}.slots_per_cell", lo=1)
+    slots = math.prod(cfg.dims) * cfg.slots_per_cell  # Python ints: no overflow before the check
+    if slots > limits.MAX_SLOTS:
+        fail(path, f"dims {' x '.join(quote(d) for d in cfg.dims)} x {quote(cfg.slots_per_cell)} "
+                   f"slots per cell = {slots:.3g} slots, more than {limits.MAX_SLOTS:,}")
+    if "lower" in v:
+        cfg.lower = tuple(vector(v["lower"], f"{path}.lower", limits.COORDINATE))
+    if "cell_size" in v:
+        cfg.cell_size = ranged(v["cell_size"], f"{path}.cell_size", limits.CELL_SIZE)
+    return cfg
