@@ -206,7 +206,8 @@ def test_a_collider_cannot_take_the_control_spheres_name_when_the_scene_has_one(
     # without a control_sphere: key the name is free
     (c,) = load_scene(scene(collider(name="control_sphere"))).colliders
     assert c.name == "control_sphere"
-    assert load_scene(scene(collider(name="ball"), control_sphere=ball)).colliders[0].name == "ball"
+    names = [c.name for c in load_scene(scene(collider(name="ball"), control_sphere=ball)).colliders]
+    assert names == ["control_sphere", "ball"]  # the control sphere is a collider too, first
 
 
 def test_the_collider_count_is_bounded():

@@ -7,7 +7,6 @@ reset writes back).
 from __future__ import annotations
 
 import logging
-import math
 
 import numpy as np
 import warp as wp
@@ -17,7 +16,6 @@ from .colliders import Colliders
 from .kernel_args import scalar_type
 from .rigid_bodies import RigidBodies
 from .scene import Scene, SceneError
-from .scene.colliders import ColliderSpec
 
 log = logging.getLogger("impetus_ros.physics")
 
@@ -45,25 +43,13 @@ def resolve_device(name) -> str:
 
 
 def collider_specs(scene: Scene) -> list:
-    """The scene's colliders; its control_sphere is one more, a kinematic sphere named
-    control_sphere with the scene's material."""
-    specs = list(getattr(scene, "colliders", ()) or ())
-    ball = scene.control_sphere
-    if ball is not None:
-        specs.insert(0, ColliderSpec(
-            name="control_sphere", kind="sphere", params={"radius": ball["radius"]},
-            position=np.asarray(ball["position"], dtype=np.float64),
-            orientation=np.array([0.0, 0.0, 0.0, 1.0]), mode="kinematic",
-            restitution=math.nan, friction=math.nan))
-    return specs
+    """The scene's colliders (its control_sphere is the first, as the scene parser puts it)."""
+    return list(scene.colliders)
 
 
 def make_colliders(scene: Scene, precision: str, device: str) -> Colliders:
     specs = collider_specs(scene)
-    v0 = np.zeros((len(specs), 3))
-    if scene.control_sphere is not None:
-        v0[0] = scene.control_sphere["velocity"]
-    return Colliders(specs, precision, device, v0)
+    return Colliders(specs, precision, device, [s.velocity for s in specs])
 
 
 class ParticleConstants:

@@ -25,11 +25,11 @@ import numpy as np
 from .. import limits
 from .bodies import Bodies, parse_bodies
 from .budget import check_particle_budget
-from .colliders import parse_colliders
+from .colliders import parse_colliders, parse_control_sphere
 from .file import SceneError, load_yaml, read_text
 from .particles import parse_particles, sphere_mass
 from .readers import (FINITE, boolean, check_column, choice, device_name, direction, fail, in_range,
-                      integer, mapping, quote, ranged, vector, velocity)
+                      integer, mapping, quote, ranged, vector)
 
 __all__ = ["Scene", "SceneError", "SlotsGridConfig", "load_scene", "SOLVERS", "GRIDS", "PRECISIONS"]
 
@@ -69,12 +69,12 @@ class Scene:
     radius: np.ndarray  # (N,)
     mass: np.ndarray
     planes: np.ndarray  # (P, 4): unit normal, offset
-    control_sphere: dict | None  # {"position": (3,), "velocity": (3,), "radius": float}
+    control_sphere: dict | None  # {"position": (3,), "velocity": (3,), "radius": float}; colliders[0] too
     particle_collisions: bool
     source: str = "<dict>"
     raw: dict = field(default_factory=dict, repr=False)
     bodies: Bodies | None = None  # rigid bodies (scene.bodies); None: the scene has none
-    colliders: tuple = ()  # ColliderSpecs (scene.colliders), in file order
+    colliders: tuple = ()  # ColliderSpecs (scene.colliders): the control sphere's first, then file order
 
     @property
     def count(self) -> int:
@@ -140,13 +140,12 @@ def _parse(raw: Any, name: str, overrides: dict, base_dir: Path) -> Scene:
     settings = _settings(world, mapping(raw.get("material", {}), "material", _MATERIAL))
     settings.update(
         planes=_planes(raw.get("planes", []) or []),
-        control_sphere=_control_sphere(raw.get("control_sphere")),
+        control_sphere=parse_control_sphere(raw.get("control_sphere")),
         particle_collisions=boolean(mapping(raw.get("collisions", {}) or {}, "collisions", {"particles"})
                                     .get("particles", True), "collisions.particles"),
     )
     colliders = parse_colliders(raw.get("colliders"), "colliders", base_dir,  # checked before allocating
-                                taken={"control_sphere": "the scene's control_sphere:"}
-                                if settings["control_sphere"] is not None else {})
+                                control_sphere=settings["control_sphere"])
     arrays = parse_particles(raw.get("particles", []), "particles", settings["density"], settings["seed"])
     # A generator of its own, so adding bodies leaves a seed's particles as they were
     bodies = parse_bodies(raw.get("bodies"), "bodies", settings["density"], base_dir,
@@ -191,15 +190,6 @@ def _planes(planes: Any) -> np.ndarray:
                           f"{path}.offset", limits.COORDINATE, "offset/|normal| ")
         rows.append(np.concatenate([n, [offset]]))
     return np.array(rows, dtype=np.float64).reshape(-1, 4)
-
-
-def _control_sphere(b: Any) -> dict | None:
-    if b is None:
-        return None
-    b = mapping(b, "control_sphere", {"position", "radius", "velocity"}, {"position", "radius"})
-    return {"position": vector(b["position"], "control_sphere.position", limits.COORDINATE),
-            "velocity": velocity(b.get("velocity", [0, 0, 0]), "control_sphere.velocity"),
-            "radius": ranged(b["radius"], "control_sphere.radius", limits.RADIUS)}
 
 
 def _slots(v: Any) -> SlotsGridConfig:

@@ -6,19 +6,22 @@ Each item has a name (its pose topic is ``colliders/<name>/pose``), one shape in
 ``mesh`` read from a file), a pose, a mode (``static``: fixed; ``kinematic``: posed from outside)
 and optionally its own restitution and friction. Errors name the key path and the reason, as
 everywhere in a scene file. Imports no Warp (trimesh only when a mesh is read).
+
+The scene's ``control_sphere:`` is read here too and becomes an ordinary collider: a kinematic
+sphere named ``control_sphere``, first in the list, so nothing downstream treats it apart.
 """
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Mapping
+from typing import Any
 
 import numpy as np
 
 from .. import limits
 from .closed_mesh import NoInside, orient_outward
-from .readers import choice, fail, file_name, frozen, mapping, quaternion, quote, ranged, vector
+from .readers import choice, fail, file_name, frozen, mapping, quaternion, quote, ranged, vector, velocity
 
 KINDS = ("sphere", "box", "capsule", "cylinder", "mesh")
 MODES = ("static", "kinematic")
@@ -40,6 +43,7 @@ class ColliderSpec:
     vertices: np.ndarray | None = None  # mesh: (V, 3) float64 in the collider frame, scaled
     triangles: np.ndarray | None = None  # mesh: (T, 3) int32; closed meshes wound outward
     closed: bool = True  # mesh: has an inside (watertight, every part wound one way around a volume); analytic: True
+    velocity: np.ndarray = field(default_factory=lambda: frozen(np.zeros(3)))  # (3,) initial, world frame
 
 
 _ITEM = {"name", "shape", "position", "orientation", "mode", "material"}
@@ -51,24 +55,45 @@ _SHAPES = {  # allowed keys, required keys
     "mesh": ({"file", "scale"}, {"file"}),
 }
 _IDENTITY = [0.0, 0.0, 0.0, 1.0]
+CONTROL_SPHERE = "control_sphere"  # the collider the control_sphere: key becomes, and its key
+
+
+def parse_control_sphere(b: Any, path: str = CONTROL_SPHERE) -> dict | None:
+    """The ``control_sphere:`` key as {"position": (3,), "velocity": (3,), "radius": float}, or
+    None when the scene has none."""
+    if b is None:
+        return None
+    b = mapping(b, path, {"position", "radius", "velocity"}, {"position", "radius"})
+    return {"position": vector(b["position"], f"{path}.position", limits.COORDINATE),
+            "velocity": velocity(b.get("velocity", [0, 0, 0]), f"{path}.velocity"),
+            "radius": ranged(b["radius"], f"{path}.radius", limits.RADIUS)}
+
+
+def control_sphere_collider(ball: dict) -> ColliderSpec:
+    """The control sphere as a collider: kinematic, posed from outside, in the scene's material."""
+    return ColliderSpec(name=CONTROL_SPHERE, kind="sphere", params={"radius": ball["radius"]},
+                        position=frozen(ball["position"]), orientation=frozen(_IDENTITY), mode="kinematic",
+                        restitution=math.nan, friction=math.nan, velocity=frozen(ball["velocity"]))
 
 
 def parse_colliders(items: Any, path: str, base_dir: Path, *,
-                    taken: Mapping[str, str] | None = None) -> tuple[ColliderSpec, ...]:
-    """The ``colliders:`` list as ColliderSpecs in file order (empty when absent or empty).
+                    control_sphere: dict | None = None) -> tuple[ColliderSpec, ...]:
+    """The scene's colliders: its ``control_sphere`` (from parse_control_sphere) first if it has
+    one, then the ``colliders:`` list in file order (empty when absent or empty).
 
-    ``base_dir`` is the directory relative mesh files are found in; ``taken`` maps names another
-    part of the scene already uses to the words for that part (``control_sphere`` -> "the
-    scene's control_sphere:"), so a collider cannot take them.
+    ``base_dir`` is the directory relative mesh files are found in. No listed collider may take
+    the control sphere's name while the scene has one.
     """
+    out, seen = [], {}
+    if control_sphere is not None:
+        out.append(control_sphere_collider(control_sphere))
+        seen[CONTROL_SPHERE] = f"the scene's {CONTROL_SPHERE}:"
     if items is None:
-        return ()
+        return tuple(out)
     if not isinstance(items, list):
         fail(path, f"must be a list, got {type(items).__name__}")
-    if len(items) > limits.MAX_COLLIDERS:
+    if len(items) > limits.MAX_COLLIDERS:  # the listed ones: the control sphere comes on top
         fail(path, f"{len(items):,} colliders, more than {limits.MAX_COLLIDERS}")
-    seen: dict[str, str] = dict(taken or {})
-    out = []
     for i, item in enumerate(items):
         spec = _collider(item, f"{path}[{i}]", Path(base_dir), seen)
         seen[spec.name] = f"{path}[{i}]"
