@@ -4,7 +4,7 @@ slots permuted between builds), although a build empties only the buckets the on
 import numpy as np
 import warp as wp
 
-from impetus_ros.physics.bucket_grid import BucketGrid
+from impetus_ros.physics.neighbours.buckets import BucketGrid
 
 CELL = 0.05
 DIMS = 16

@@ -1,17 +1,13 @@
 """The neighbour list with a skin finds exactly the brute-force contact set on moving, colliding
 scenes (between its rebuilds too), rebuilds only when something moved, and steps the same
-physics as the walk of the grid's cells."""
+physics as the seed's slots grid (an independent search) where that grid drops nothing."""
 import numpy as np
 import pytest
 
 from impetus_ros.physics import World
-from impetus_ros.physics.world import LaunchSettings
-
 from test_grids import brute_force_pairs
 
 R = 0.01
-LIST = LaunchSettings(neighbour_list=True)
-WALK = LaunchSettings(neighbour_list=False)
 
 
 def falling_scene(precision="float32", big=True, jitter=0.4) -> dict:
@@ -28,7 +24,7 @@ def falling_scene(precision="float32", big=True, jitter=0.4) -> dict:
 
 
 def test_the_list_finds_the_brute_force_contacts_while_everything_moves():
-    w = World.from_scene(falling_scene(), launch=LIST)
+    w = World.from_scene(falling_scene())
     assert "neighbour_list" in w.stages
     rebuilds = []
     for k in range(14):
@@ -53,7 +49,7 @@ def test_a_particle_with_more_candidates_than_the_list_holds_walks_the_grid():
     parts.append({"position": [0.0, 0.0, big_r], "radius": big_r, "mass": 0.5})
     scene = falling_scene()
     scene.pop("control_sphere")
-    w = World.from_scene({**scene, "particles": parts}, launch=LIST)
+    w = World.from_scene({**scene, "particles": parts})
     w.step(400)  # the grains have fallen onto and around it
     x = w.positions().astype(np.float64)
     big = len(x) - 1
@@ -65,7 +61,7 @@ def test_a_particle_with_more_candidates_than_the_list_holds_walks_the_grid():
 def test_a_resting_pile_seldom_rebuilds():
     # (one grain rolling away on the floor would make it rebuild every few steps: the test is
     # global, over every particle)
-    w = World.from_scene(falling_scene(big=False, jitter=0.0), launch=LIST)
+    w = World.from_scene(falling_scene(big=False, jitter=0.0))
     w.step(1000)  # settled
     assert np.linalg.norm(w.velocities(), axis=1).max() < 0.05
     before = w.stats()["neighbour_rebuilds"]
@@ -78,27 +74,31 @@ def test_teleporting_rebuilds_the_list():
              "particles": [{"position": [0, 0, 0], "radius": R}, {"position": [0.5, 0, 0], "radius": R}],
              "bodies": [{"spheres": {"centers": [[0, 0, 0]], "radii": [R]}, "position": [1.0, 0, 0],
                          "mass": 0.01}]}
-    w = World.from_scene(scene, launch=LIST)
+    w = World.from_scene(scene)
     w.step(2)
     assert w.contact_pairs() == set()
     w.set_body_pose(0, [0.015, 0.0, 0.0])  # onto particle 0
     assert w.contact_pairs() == {(0, 2)}
 
 
-def test_the_list_steps_the_same_physics_as_the_walk():
+def test_the_list_steps_the_same_physics_as_the_slots_grid():
     # float64: summing the same contacts in another order differs by round-off, which the
-    # pile's chaos amplifies only slowly over 300 steps
-    a = World.from_scene(falling_scene("float64"), launch=LIST)
-    b = World.from_scene(falling_scene("float64"), launch=WALK)
+    # pile's chaos amplifies only slowly over 300 steps. The slots grid's cells hold every grain
+    # here (it would count a drop).
+    a = World.from_scene(falling_scene("float64"))
+    slots = falling_scene("float64")
+    slots["world"].update(grid="slots", slots_grid={"dims": 16, "slots_per_cell": 256, "cell_size": 0.1})
+    b = World.from_scene(slots)
+    assert "neighbour_list" in a.stages and b.stages[0] == "grid_build[slots]"
     for w in (a, b):
         w.step(300)
+    assert b.stats()["dropped_particles"] == 0
     np.testing.assert_allclose(a.positions(), b.positions(), atol=1e-9)
     assert a.stats()["contacts"] == b.stats()["contacts"]
     assert a.stats()["kinetic_energy"] == pytest.approx(b.stats()["kinetic_energy"], rel=1e-6)
 
 
-@pytest.mark.parametrize("launch", [LIST, WALK], ids=["list", "walk"])
-def test_a_float64_world_far_from_the_origin_loses_no_contact(launch):
+def test_a_float64_world_far_from_the_origin_loses_no_contact():
     # 9 km out a float32 copy of the positions rounds by ~1 mm, more than the query's margin:
     # the grid holds the world's own float64 points
     rng = np.random.default_rng(6)
@@ -107,7 +107,7 @@ def test_a_float64_world_far_from_the_origin_loses_no_contact(launch):
     w = World.from_scene({"world": {"device": "cpu", "dt": 2e-4, "precision": "float64", "gravity": [0, 0, 0]},
                           "material": {"restitution": 0.9, "friction": 0.0, "stiffness": 3e3},
                           "particles": [{"position": p.tolist(), "radius": R, "velocity": v.tolist()}
-                                        for p, v in zip(pos, vel)]}, launch=launch)
+                                        for p, v in zip(pos, vel)]})
     for _ in range(14):
         w.step(3)
         assert w.contact_pairs() == brute_force_pairs(w.positions(), w.radius)
@@ -124,7 +124,7 @@ def test_a_body_flying_into_resting_grains_rebuilds_the_list_itself():
              "particles": [{"position": p.tolist(), "radius": R} for p in g],
              "bodies": [{"box": {"size": [0.04, 0.04, 0.04], "sphere_radius": 0.01},
                          "position": [-0.06, 0.0, 0.0], "velocity": [2.0, 0.0, 0.0]}]}
-    w = World.from_scene(scene, launch=LIST)
+    w = World.from_scene(scene)
     touched, before = 0, w.stats()["neighbour_rebuilds"]
     for _ in range(12):
         w.step(10)

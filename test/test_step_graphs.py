@@ -11,9 +11,10 @@ from impetus_ros.physics.world import LaunchSettings, RunawayStateError
 R = 0.01
 
 
-def busy_scene() -> dict:
+def busy_scene(grid: str = "sorted") -> dict:
     """Grains falling on a floor beside a box body, a kinematic paddle sweeping through them."""
-    return {"world": {"device": "cpu", "dt": 2e-4},
+    return {"world": {"device": "cpu", "dt": 2e-4, "grid": grid,
+                      "slots_grid": {"dims": 16, "slots_per_cell": 64}},
             "material": {"restitution": 0.4, "friction": 0.4, "stiffness": 2e3},
             "particles": [{"block": {"lower": [-0.05, -0.05, 0.012], "upper": [0.05, 0.05, 0.06],
                                      "radius": R, "spacing": 0.021, "jitter": 0.3}}],
@@ -43,14 +44,12 @@ def drive(world: World) -> list:
     return out
 
 
-@pytest.mark.parametrize("neighbour_list", [False, True])
-def test_graph_replay_is_the_plain_launches_bit_for_bit(neighbour_list):
+@pytest.mark.parametrize("grid", ["sorted", "slots"])
+def test_graph_replay_is_the_plain_launches_bit_for_bit(grid):
     # on the CPU: a GPU's atomics (the bodies' force sums) add in no fixed order, so two plain
     # runs there differ too
-    plain = drive(World.from_scene(busy_scene(), device="cpu", launch=LaunchSettings(
-        graphs=False, neighbour_list=neighbour_list)))
-    graphs = World.from_scene(busy_scene(), device="cpu", launch=LaunchSettings(
-        graphs=True, neighbour_list=neighbour_list))
+    plain = drive(World.from_scene(busy_scene(grid), device="cpu", launch=LaunchSettings(graphs=False)))
+    graphs = World.from_scene(busy_scene(grid), device="cpu", launch=LaunchSettings(graphs=True))
     replayed = drive(graphs)
     assert graphs.recorded_graphs > 0  # the later calls did replay graphs
     moved = np.abs(plain[-1][0]["position"] - plain[0][0]["position"]).max()
@@ -92,20 +91,16 @@ def test_a_fault_inside_a_replayed_graph_names_its_step():
 def test_a_fault_names_its_step_across_many_reorders(substeps):
     # Colliding and falling fast, the pair rebuilds its list every substep, so the state is put
     # in cell order (a buffer swap outside the step kernel) every few steps: the step count must
-    # travel with it. The walk of the grid (no list, no reorder) names the step to expect.
-    named = []
-    for launch in (LaunchSettings(neighbour_list=True), LaunchSettings(neighbour_list=False)):
-        w = {"device": "cpu", "dt": 0.01, "gravity": [0, 0, -1000.0]}
-        if substeps:
-            w["substeps"] = substeps
-        base = load_scene({"world": w,
-                           "particles": [{"position": [0, 0, 0], "radius": 1000.0, "mass": 1.0},
-                                         {"position": [5000.0, 0, 0], "radius": 1000.0, "mass": 1.0}]})
-        world = World(replace(base, velocity=np.array([[0.0, 0.0, 0.0], [0.0, 0.0, -99_500.0]])),
-                      launch=launch)
-        with pytest.raises(RunawayStateError) as err:
-            for _ in range(200):
-                world.step(1)
-        named.append(str(err.value).split(";")[0])
-    assert "at step 50 (particle 1," in named[1]
-    assert named[0] == named[1]
+    # travel with it. Falling at 99,500 m/s under 1000 m/s^2, particle 1 passes the runaway
+    # speed (1e5 m/s) during step 50 (t = 0.5 s).
+    w = {"device": "cpu", "dt": 0.01, "gravity": [0, 0, -1000.0]}
+    if substeps:
+        w["substeps"] = substeps
+    base = load_scene({"world": w,
+                       "particles": [{"position": [0, 0, 0], "radius": 1000.0, "mass": 1.0},
+                                     {"position": [5000.0, 0, 0], "radius": 1000.0, "mass": 1.0}]})
+    world = World(replace(base, velocity=np.array([[0.0, 0.0, 0.0], [0.0, 0.0, -99_500.0]])))
+    with pytest.raises(RunawayStateError) as err:
+        for _ in range(200):
+            world.step(1)
+    assert "at step 50 (particle 1," in str(err.value).split(";")[0]

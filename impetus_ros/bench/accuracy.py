@@ -323,7 +323,8 @@ def write(rows, out: Path, tag, card, device, date=None):
 
     scenes = list(dict.fromkeys(r["scene"] for r in rows))
     cols = 3
-    fig, axes = plt.subplots(math.ceil(len(scenes) / cols), cols, figsize=(5.2 * cols, 4.2 * math.ceil(len(scenes) / cols)),
+    rows_of_plots = math.ceil(len(scenes) / cols)
+    fig, axes = plt.subplots(rows_of_plots, cols, figsize=(5.2 * cols, 4.2 * rows_of_plots),
                              squeeze=False, layout="constrained")
     for ax, scene in zip(axes.flat, scenes):
         sub = [r for r in rows if r["scene"] == scene]

@@ -5,8 +5,7 @@ a step call, and the fraction of the card's copy bandwidth the step achieves.
 
 Scenes are the throughput benchmark's (the same lattice pile, r = 1 cm, dt = 1e-4 s): "full" is
 dem/sorted with a floor, the control ball and friction; "particles" has only particle contacts;
-"_previous": the same stepped as before graphs, the register cap and the neighbour list
-(world.PLAIN_LAUNCH); "full_ungraphed": the new step without graphs, so each kernel is timed.
+"full_ungraphed": the new step without graphs, so each kernel is timed.
 Each run steps one untimed 64-step frame, then ``--frames`` frames under the timer.
 
 Bandwidth: the bytes the step moves per particle are those of its own state (read, written:
@@ -25,7 +24,7 @@ from pathlib import Path
 import warp as wp
 
 from impetus_ros.physics import World
-from impetus_ros.physics.world import PLAIN_LAUNCH, LaunchSettings
+from impetus_ros.physics.world import LaunchSettings
 
 from .bandwidth import copy_bandwidth, state_bytes
 from .results_files import bench_device, write_results
@@ -35,7 +34,6 @@ RESULTS = Path(__file__).parent / "results"
 FULL = dict(solver="dem", grid="sorted")
 PARTICLES = dict(solver="dem", grid="sorted", planes=False, ball=False, friction=False)
 CONFIGS = {"full": (FULL, None), "particles": (PARTICLES, None),  # (scene, launch settings)
-           "full_previous": (FULL, PLAIN_LAUNCH), "particles_previous": (PARTICLES, PLAIN_LAUNCH),
            # the new step's kernels one by one (a graph's replay is timed only as a whole)
            "full_ungraphed": (FULL, LaunchSettings(graphs=False))}
 
@@ -100,7 +98,8 @@ def main(argv=None):
              f"{time.strftime('%Y-%m-%d %H:%M')}. {args.frames} frames of {SUBSTEPS} steps after one "
              "untimed frame; GPU time per kernel from Warp's CUDA activity timer."
              + (f" Copy kernel: {bw / 1e12:.2f} TB/s." if bw else ""), "",
-             "| N | scene | wall us/step | particle-steps/s | GPU us/step | of copy bandwidth | top kernels (us/step) |",
+             "| N | scene | wall us/step | particle-steps/s | GPU us/step | of copy bandwidth "
+             "| top kernels (us/step) |",
              "|---:|---|---:|---:|---:|---:|---|"]
     for r in rows:
         top = "; ".join(f"{k['name']} {k['us_per_step']:.1f}" for k in r["kernels"][:4])

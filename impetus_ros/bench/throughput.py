@@ -57,7 +57,6 @@ import numpy as np
 import warp as wp
 
 from impetus_ros.physics import World, load_scene
-from impetus_ros.physics.world import PLAIN_LAUNCH
 
 from .bandwidth import copy_bandwidth, state_bytes
 from .results_files import bench_device, device_tag
@@ -305,7 +304,7 @@ def scene(points, solver, grid, planes=True, ball=True, friction=True, device="c
     if grid == "slots":  # fixed grid sized to the domain, with room for the pile to spread
         cell = 2 * RADIUS
         margin = np.array([hi[0] - lo[0] + 0.3, hi[1] - lo[1] + 0.3, 4 * cell])  # 3x as wide
-        dims = [int(np.ceil((h - l + 2 * m) / cell)) for l, h, m in zip(lo, hi, margin)]
+        dims = [int(np.ceil((h - a + 2 * m) / cell)) for a, h, m in zip(lo, hi, margin)]
         world["slots_grid"] = {"dims": dims, "lower": (lo - margin).tolist(), "cell_size": cell,
                                "slots_per_cell": 4}
     s = {"world": world,
@@ -334,9 +333,7 @@ def run_world(w: World, points, device, steps, has_floor=True):
 
 
 def run_ours(points, device, cfg, steps):
-    cfg = dict(cfg)
-    launch = PLAIN_LAUNCH if cfg.pop("previous", False) else None
-    w = World.from_scene(scene(points, device=device, **cfg), launch=launch)
+    w = World.from_scene(scene(points, device=device, **cfg))
     return run_world(w, points, device, steps, has_floor=cfg.get("planes", True))
 
 
@@ -357,10 +354,7 @@ def run_ours_shipped(device, steps):
     return run_world(World.from_scene(s), pts, device, steps)
 
 
-PREVIOUS = "dem sorted, previous step"
-CONFIGS = [  # (label, kwargs for our scene; previous: stepped as before graphs, the register
-    # cap and the neighbour list, world.PLAIN_LAUNCH)
-    (PREVIOUS, dict(solver="dem", grid="sorted", previous=True)),
+CONFIGS = [  # (label, kwargs for our scene)
     ("dem sorted", dict(solver="dem", grid="sorted")),
     ("dem slots", dict(solver="dem", grid="slots")),
     ("impulse sorted", dict(solver="impulse", grid="sorted")),
@@ -435,14 +429,9 @@ def main(argv=None):
         base = r["pps"]
         rows.append({"n": n, "config": BASELINE, **r})
         print(_line(n, BASELINE, r))
-        previous = None
         for label, cfg in CONFIGS:
             r = run_ours(points, device, cfg, steps)
             r["vs_example"] = r["pps"] / base
-            if label == PREVIOUS:
-                previous = r["pps"]
-            elif label == "dem sorted" and previous:
-                r["vs_previous"] = r["pps"] / previous
             if bw:
                 r["bandwidth_fraction"] = r["pps"] * r["bytes_per_particle"] / bw
             rows.append({"n": n, "config": label, **r})
@@ -493,10 +482,10 @@ def write(meta, rows, out: Path):
              "lowest centre above the floor surface / r after the run (about 1 at rest; "
              "'particles only' has no floor and falls). `physical`: nb <= 12 and low >= 0.5. "
              "`dropped`: particles the slots grid lost at the end (its speed then covers fewer "
-             "contacts). 'previous step': the same scene stepped as before step graphs, the "
-             "register cap and the neighbour list (`world.PLAIN_LAUNCH`); `/ previous` is dem "
-             "sorted over it. `of copy bw`: the bytes of a particle's own state a step reads and "
-             "writes x particle-steps/s, over a same-run copy kernel's "
+             "contacts). `/ previous`: dem sorted over the step before graphs, the register cap and "
+             "the neighbour list; that step is no longer built, so only results written while it "
+             "was (from their json) fill this column. `of copy bw`: the bytes of a particle's own "
+             "state a step reads and writes x particle-steps/s, over a same-run copy kernel's "
              + (f"{meta['copy_bandwidth'] / 1e12:.2f} TB/s" if meta.get("copy_bandwidth") else "rate (GPU only)")
              + " (neighbour reads not counted).", "",
              "| N | configuration | stages | particle-steps/s | ours / example | / previous | "

@@ -74,7 +74,7 @@ def arg_structs(precision: str) -> ArgStructs:
         count: wp.array(dtype=wp.int32)  # candidates of each particle; > capacity: walk the grid
         items: wp.array(dtype=wp.int32)  # capacity entries a particle
         capacity: int
-        head: wp.array(dtype=wp.int32)  # bucket_grid.py: the grid the list was built from
+        head: wp.array(dtype=wp.int32)  # neighbours/buckets.py: the grid the list was built from
         next_of: wp.array(dtype=wp.int32)
         inv_cell: scalar
         mask: int

@@ -39,12 +39,12 @@ def from_matrix(m: np.ndarray) -> np.ndarray:
         q = [(m[2, 1] - m[1, 2]) / s, (m[0, 2] - m[2, 0]) / s, (m[1, 0] - m[0, 1]) / s, 0.25 * s]
     else:
         i = k - 1
-        j, l = (i + 1) % 3, (i + 2) % 3
-        s = 2.0 * np.sqrt(1.0 + m[i, i] - m[j, j] - m[l, l])
-        q = [0.0, 0.0, 0.0, (m[l, j] - m[j, l]) / s]
+        j, h = (i + 1) % 3, (i + 2) % 3
+        s = 2.0 * np.sqrt(1.0 + m[i, i] - m[j, j] - m[h, h])
+        q = [0.0, 0.0, 0.0, (m[h, j] - m[j, h]) / s]
         q[i] = 0.25 * s
         q[j] = (m[j, i] + m[i, j]) / s
-        q[l] = (m[l, i] + m[i, l]) / s
+        q[h] = (m[h, i] + m[i, h]) / s
     q = np.array(q)
     return q if q[3] >= 0 else -q
 

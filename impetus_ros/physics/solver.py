@@ -7,11 +7,11 @@ from __future__ import annotations
 import numpy as np
 import warp as wp
 
-from .cell_order import CellOrder
+from .neighbours.cell_order import CellOrder
 from .faults import NO_FAULT
-from .grids import SlotsGrid, SortedGrid
+from .neighbours.slots import SlotsGrid
 from .kernel_args import arg_structs, fill
-from .neighbour_list import SKIN_FRACTION, NeighbourList
+from .neighbours.verlet import SKIN_FRACTION, NeighbourList
 from .scene import SceneError
 from .state import State
 from .kernels.step import Variant, make_step_kernel
@@ -51,12 +51,10 @@ class Solver:
         self.neighbours = None
         if model.has_pairs:
             scene = model.scene
-            if scene.grid == "sorted" and launch.neighbour_list:  # it builds its own grid
+            if scene.grid == "sorted":  # the neighbour list builds its own grid
                 skin = SKIN_FRACTION * float(model.radius_all.min())
                 self.neighbours = NeighbourList(model.n_all, skin, model.r_max, model.precision,
                                                 dev, bodies=model.bodies is not None)
-            elif scene.grid == "sorted":
-                self.grid = SortedGrid(model.n_all, 2.0 * model.r_max, model.precision, dev)
             else:
                 self.grid = make_slots_grid(model)
         self.cell_order = None
@@ -92,8 +90,7 @@ class Solver:
             and (planes or bool(kinds) or model.has_pairs),  # needs a contact
             grid=model.scene.grid if model.has_pairs else "none",
             record_pairs=record_pairs, bodies=model.bodies is not None,
-            materials=model.max_own_friction >= 0.0,
-            neighbours="list" if self.neighbours is not None else "walk")
+            materials=model.max_own_friction >= 0.0)
 
     @property
     def stages(self) -> list[str]:
@@ -175,8 +172,6 @@ class Solver:
                         bad=self.bad, travel=self.travel),
             "planes": model.planes, "num_planes": model.num_planes,
             "col": model.colliders.kernel_args(structs.colliders),
-            "grid": wp.uint64(self.grid.id if isinstance(self.grid, SortedGrid) else 0),
-            "r_max": S(model.r_max),
             "slots": self._slot_args(structs.slots),
             "bod": self._bod,
             "nbr": (self.neighbours.kernel_args(structs.neighbours) if self.neighbours else fill(

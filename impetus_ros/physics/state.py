@@ -19,7 +19,7 @@ class State:
         self.w = wp.zeros(n, dtype=vec3, device=device)
         self.q = wp.zeros(n, dtype=wp.types.quaternion(scalar), device=device)
         self.ncontact = wp.zeros(n, dtype=wp.int32, device=device)
-        self.stale = wp.ones(1, dtype=wp.int32, device=device)  # neighbour_list.py: rebuild first
+        self.stale = wp.ones(1, dtype=wp.int32, device=device)  # neighbours/verlet.py: rebuild first
         self.clock = wp.zeros(1, dtype=wp.int32, device=device)  # steps done (the step kernel counts)
 
 

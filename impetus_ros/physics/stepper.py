@@ -12,7 +12,7 @@ import warp as wp
 from . import limits
 from .contact_law import critical_dt
 from .faults import NO_FAULT
-from .grids import SlotsGrid
+from .neighbours.slots import SlotsGrid
 from .scene import SceneError
 from .state import State, leading
 from .kernels.contact import RELEASE_BIT
@@ -42,21 +42,15 @@ RECORD_AFTER = 2
 
 @dataclass(frozen=True)
 class LaunchSettings:
-    """How the step is launched.
+    """How the step is launched; none of it changes the physics, bit for bit.
 
-    graphs, max_registers and block_dim leave the physics bit for bit as it is. graphs: record
-    each step call's launches once as a graph (CUDA graph; Warp's CPU capture) and replay it,
-    instead of one Python launch per kernel; None: on CUDA only (on the CPU recording costs more
-    than replaying saves, but for the tiniest scenes). max_registers and block_dim: the step
-    kernel's register cap and threads a block on CUDA (see kernels/step.py).
-    neighbour_list: a sorted grid's contacts come from a neighbour list with a skin
-    (neighbour_list.py) instead of each step's walk of 27 cells, and the particles' state is kept
-    in cell order (cell_order.py): the same contacts, summed in another order (so not bit for
-    bit)."""
+    graphs: record each step call's launches once as a graph (CUDA graph; Warp's CPU capture) and
+    replay it, instead of one Python launch per kernel; None: on CUDA only (on the CPU recording
+    costs more than replaying saves, but for the tiniest scenes). max_registers and block_dim: the
+    step kernel's register cap and threads a block on CUDA (see kernels/step.py)."""
     graphs: bool | None = None
     max_registers: int | None = MAX_REGISTERS
     block_dim: int = BLOCK_DIM
-    neighbour_list: bool = True
 
 
 class Stepper:
@@ -108,19 +102,19 @@ class Stepper:
         (key world.dt) when no count up to MAX_SUBSTEPS is stable."""
         limit = self.stable_dt(restitution)
         need = dt / limit if math.isfinite(limit) else 0.0
-        k, m_min = self.settings.stiffness, self.model.mass_all.min()
+        k = self.settings.stiffness
         if requested is not None:
             if need > requested:
                 raise SceneError(
                     f"world.dt: dt/substeps = {dt / requested:.3g} s exceeds the stable limit "
                     f"{limit:.3g} s of the stiffest contact (stiffness {k:g}, lightest "
-                    f"mass {m_min:.3g} kg); use substeps >= {math.ceil(need)} or 'auto'")
+                    f"mass {self.model.mass_all.min():.3g} kg); use substeps >= {math.ceil(need)} or 'auto'")
             return requested
         n = max(1, math.ceil(need / STABILITY_SAFETY)) if need < 1e12 else math.inf
         if n > MAX_SUBSTEPS:
             raise SceneError(
                 f"world.dt: dt {dt:.3g} s needs {n:.3g} substeps of the stable limit {limit:.3g} s "
-                f"(stiffness {k:g}, lightest mass {m_min:.3g} kg), more than "
+                f"(stiffness {k:g}, lightest mass {self.model.mass_all.min():.3g} kg), more than "
                 f"{MAX_SUBSTEPS}: lower dt or the stiffness, or raise the lightest mass")
         if n > 1 and not quiet:
             log.info("dt %.3g s is above %.0f%% of the stable limit %.3g s: running %d substeps of %.3g s",

@@ -20,13 +20,8 @@ from .kernels.contact import COUNT_MASK
 from .stepper import LaunchSettings, Stepper
 from .world_bodies import BodiesView
 
-__all__ = ["World", "LaunchSettings", "PLAIN_LAUNCH", "SimulationFault", "NonFiniteStateError",
+__all__ = ["World", "LaunchSettings", "SimulationFault", "NonFiniteStateError",
            "RunawayStateError", "resolve_device"]
-
-# How steps were launched before graphs, the register cap and the neighbour list (benchmarks
-# compare against it)
-PLAIN_LAUNCH = LaunchSettings(graphs=False, max_registers=None, block_dim=256, neighbour_list=False)
-
 
 class World(BodiesView):
     def __init__(self, scene: Scene, device: str | None = None,
@@ -166,7 +161,8 @@ class World(BodiesView):
     def _in_particle_order(self, values: np.ndarray) -> np.ndarray:
         """Per-slot values of the loose particles (the first ``count``) in particle order."""
         order = self.solver.cell_order
-        return values if order is None else values[order.slot_of_id]
+        slots = order.slot_of_id if order is not None else None  # None: not permuted
+        return values if slots is None else values[slots]
 
     def state(self) -> dict[str, np.ndarray]:
         """Copies of the loose particles' state as numpy arrays (world precision; mass and radius

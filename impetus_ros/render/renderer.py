@@ -6,7 +6,7 @@ import math
 import numpy as np
 import warp as wp
 
-from impetus_ros.physics.grids import hash_dim_for
+from impetus_ros.physics.neighbours.buckets import hash_dim_for
 
 from .camera import Camera
 from .kernels import Meshes, Occupancy, Solids, mark_occupied_cells, trace_pixels

@@ -4,8 +4,8 @@ One variant is generated per scene (``Variant``): passes a scene does not need a
 code generation with ``wp.static``, so a scene without planes runs no plane code, without friction
 no tangential/torque code, and so on. Each launch reads one buffer (``src``) and writes the other
 (``dst``), so every particle sees its neighbours at the start of the step and momentum is
-conserved. The kernel reads as: gather own state; planes; neighbours (one walk of the grid the
-scene chose); colliders; hand a body's sphere's sums to its body, or integrate.
+conserved. The kernel reads as: gather own state; planes; neighbours (the Verlet list, or the
+seed's slots grid); colliders; hand a body's sphere's sums to its body, or integrate.
 """
 
 import functools
@@ -13,7 +13,7 @@ from dataclasses import dataclass
 
 import warp as wp
 
-from ..bucket_grid import EMPTY, make_bucket_funcs
+from ..neighbours.buckets import EMPTY, make_bucket_funcs
 from ..kernel_args import arg_structs, scalar_type
 from ..limits import RUNAWAY_SPEED
 from .contact import COUNT_MASK, HARD_CORE_FRACTION, RELEASE_BIT, make_contact_funcs
@@ -35,11 +35,10 @@ class Variant:
     colliders: tuple  # the collider kinds present (shapes.COLLIDER_KINDS names), in that order
     particles: bool
     friction: bool
-    grid: str  # "sorted" | "slots" (ignored without particle contacts)
+    grid: str  # "sorted" (the neighbour list) | "slots" (ignored without particle contacts)
     record_pairs: bool = False  # test hook: also list every contact pair found
     bodies: bool = False  # particles from first_sphere on are rigid bodies' spheres
     materials: bool = False  # some particles have their own friction coefficient
-    neighbours: str = "walk"  # sorted grid: "walk" its 27 cells, or "list" (neighbour_list.py)
 
     @property
     def name(self) -> str:
@@ -59,8 +58,7 @@ def make_step_kernel(var: Variant, max_registers: int | None = MAX_REGISTERS):
     DEM = var.solver == "dem"
     PLANES, PAIRS = var.planes, var.particles
     COLLIDERS = len(var.colliders) > 0
-    SORTED = var.grid == "sorted"
-    LIST = SORTED and var.neighbours == "list"
+    LIST = var.grid == "sorted"
     RECORD = var.record_pairs
     BODIES = var.bodies
     MATERIALS = var.materials and var.friction
@@ -158,7 +156,7 @@ def make_step_kernel(var: Variant, max_registers: int | None = MAX_REGISTERS):
 
     @wp.func
     def neighbour_contacts(me: Particle, src: ParticleArgs, law: ContactLaw, nbr: NeighbourArgs,
-                           grid: wp.uint64, r_max: scalar, slots: SlotArgs, bod: BodyArgs,
+                           slots: SlotArgs, bod: BodyArgs,
                            sums: ContactSums, rec: PairRecord):
         """Every touching neighbour, found by the scene's one walk."""
         out = sums
@@ -176,12 +174,6 @@ def make_step_kernel(var: Variant, max_registers: int | None = MAX_REGISTERS):
                         if j != i and not same_body(j, me.body, bod):
                             out = add_neighbour(me, j, src, law, out, rec)
                         j = nbr.next_of[j]
-        elif wp.static(SORTED):
-            # the grid holds points of the world's precision (grids.py)
-            query = wp.hash_grid_query(grid, me.x, (me.r + r_max) * scalar(1.0001))
-            for j in query:
-                if j != i and not same_body(j, me.body, bod):
-                    out = add_neighbour(me, j, src, law, out, rec)
         else:
             rel = (me.x - slots.lower) * slots.inv_cell
             cx = int(wp.floor(rel[0]))
@@ -205,18 +197,15 @@ def make_step_kernel(var: Variant, max_registers: int | None = MAX_REGISTERS):
 
     @wp.kernel(module="unique", **({"cuda_max_registers": max_registers} if max_registers else {}))
     def step(src: ParticleArgs, dst: StepOutputs, law: ContactLaw, planes: wp.array(dtype=vec4),
-             num_planes: int, col: ColliderArgs, nbr: NeighbourArgs, grid: wp.uint64, r_max: scalar,
-             slots: SlotArgs, bod: BodyArgs, rec: PairRecord, tick: int):
+             num_planes: int, col: ColliderArgs, nbr: NeighbourArgs, slots: SlotArgs, bod: BodyArgs,
+             rec: PairRecord, tick: int):
         tid = wp.tid()
         if tid == 0:
             # The steps done, counted on the device with the state (so a recorded graph of steps
             # needs no step number from the host): the source's count names a fault's step;
             # the last substep of a step adds one.
             dst.clock[0] = src.clock[0] + tick
-        i = tid
-        if wp.static(PAIRS and SORTED and not LIST):
-            i = wp.hash_grid_point_id(grid, tid)  # walk particles in cell order: coherent reads
-        # (with the list the state itself is in cell order: cell_order.py)
+        i = tid  # with the list the state itself is in cell order (cell_order.py): coherent reads
         me = own_particle(i, src, law, bod)
         xi = me.x
         ri = me.r
@@ -230,7 +219,7 @@ def make_step_kernel(var: Variant, max_registers: int | None = MAX_REGISTERS):
         if wp.static(PLANES):
             sums = plane_contacts(me, planes, num_planes, law, sums)
         if wp.static(PAIRS):
-            sums = neighbour_contacts(me, src, law, nbr, grid, r_max, slots, bod, sums, rec)
+            sums = neighbour_contacts(me, src, law, nbr, slots, bod, sums, rec)
 
         # The colliders after the pairs: what the hard stop below needs from them (kin_*) is then
         # live only from here on, not through the neighbour walk (registers: occupancy).

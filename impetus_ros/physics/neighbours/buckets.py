@@ -5,7 +5,7 @@ indices (as Warp's HashGrid does), so the 27 cells around any cell are 27 distin
 (dims >= 3). Each particle pushes itself onto its bucket with an atomic exchange: head[bucket]
 becomes i and next[i] the previous head. No sort and no scan, so no temporary allocation: the
 build can sit in a conditional graph node and run only when the list is rebuilt
-(neighbour_list.py), which Warp's HashGrid cannot (its sort allocates inside the graph). The order
+(verlet.py), which Warp's HashGrid cannot (its sort allocates inside the graph). The order
 inside a bucket is the atomics' order; the neighbour list sorts what it gathers.
 
 A build empties only the buckets the previous build filled (each particle remembers its bucket),
@@ -14,15 +14,26 @@ table's size costs memory but no time.
 """
 
 import functools
+import math
 
 import warp as wp
 
-from .kernel_args import scalar_type
+from ..kernel_args import scalar_type
 
 EMPTY = wp.constant(-1)
 # Cell indices are clamped here before the cast to int: a wild coordinate lands in a far cell
 # instead of overflowing (its bucket is then shared with others: slower, never wrong).
 CELL_LIMIT = 1 << 30
+
+
+def hash_dim_for(count: int) -> int:
+    """Cells per axis of a hashed cell table for ``count`` points: at least 8 cells per point, so
+    distant cells seldom alias onto each other (a query then walks their points too), and at
+    most 256^3. A table cleared whole at every build (Warp's HashGrid, as the renderer uses it)
+    costs time in its size; the bucket grid clears only the buckets it filled, so for it the cap
+    bounds memory only."""
+    want = 2.0 * max(count, 1) ** (1.0 / 3.0)
+    return int(min(256, max(16, 2 ** math.ceil(math.log2(want)))))
 
 
 @functools.lru_cache(maxsize=None)

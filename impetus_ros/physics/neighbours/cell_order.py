@@ -16,8 +16,8 @@ import functools
 import numpy as np
 import warp as wp
 
-from .bucket_grid import make_bucket_funcs
-from .kernel_args import scalar_type
+from ..kernel_args import scalar_type
+from .buckets import make_bucket_funcs
 
 
 @functools.lru_cache(maxsize=None)

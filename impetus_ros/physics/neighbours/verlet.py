@@ -6,7 +6,7 @@ skin, so every pair in contact is in the list: the step walks the list (a few ca
 of the 27 cells around it. Every substep:
 
 1. only if the source buffer's ``stale`` flag is up: the bucket grid is rebuilt from the current
-   positions (bucket_grid.py), every particle rebuilds its list from it and records its position,
+   positions (buckets.py), every particle rebuilds its list from it and records its position,
    and both buffers' flags are lowered;
 2. the step kernel raises the flag of the buffer it writes for any particle it moves more than
    half the skin from where the list saw it (``flag_spheres`` does so for bodies' spheres, which
@@ -27,9 +27,8 @@ import logging
 
 import warp as wp
 
-from .bucket_grid import EMPTY, BucketGrid, make_bucket_funcs
-from .grids import hash_dim_for
-from .kernel_args import arg_structs, fill, scalar_type
+from ..kernel_args import arg_structs, fill, scalar_type
+from .buckets import EMPTY, BucketGrid, hash_dim_for, make_bucket_funcs
 
 log = logging.getLogger("impetus_ros.physics")
 

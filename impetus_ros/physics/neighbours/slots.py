@@ -1,26 +1,13 @@
-"""Neighbour grids. Both are rebuilt from the positions at the start of every step.
-
-- SortedGrid: Warp's HashGrid (points sorted by hashed cell, cell start/end ranges). The hash has
-  no domain bounds and a cell lists every point in it, so no contact is ever lost.
-- SlotsGrid: the seed's fixed grid (64^3 cells x 4 slots filled with atomics). Particles that find
-  their cell full, or fall outside the domain, are invisible to their neighbours; it counts them.
-"""
+"""The seed's fixed grid (e.g. 64^3 cells x 4 slots filled with atomics), rebuilt from the
+positions at the start of every step. Particles that find their cell full, or fall outside the
+domain, are invisible to their neighbours; it counts them."""
 
 import functools
-import math
 
 import numpy as np
 import warp as wp
 
-from .kernel_args import scalar_type
-
-
-def hash_dim_for(count: int) -> int:
-    """Cells per axis of the hash table: at least 8 cells per particle, so distant cells seldom
-    alias onto each other (a query then walks their particles too), and no bigger, because every
-    build clears the whole table (128^3 is 16 MB a step, most of a small scene's step time)."""
-    want = 2.0 * max(count, 1) ** (1.0 / 3.0)
-    return int(min(256, max(16, 2 ** math.ceil(math.log2(want)))))
+from ..kernel_args import scalar_type
 
 
 @functools.lru_cache(maxsize=None)
@@ -49,32 +36,6 @@ def make_slots_build_kernel(precision: str):
             wp.atomic_add(dropped, 0, 1)
 
     return fill_slots
-
-
-class SortedGrid:
-    name = "grid_build[sorted]"
-
-    def __init__(self, count: int, cell_size: float, precision: str, device, hash_dim: int | None = None):
-        hash_dim = hash_dim or hash_dim_for(count)
-        self.cell_size = float(cell_size)
-        # Points of the world's precision: a float32 copy of a float64 world far from the origin
-        # rounds by more than a query's margin (1 mm at 9 km) and loses contacts.
-        self.grid = wp.HashGrid(hash_dim, hash_dim, hash_dim, device=device,
-                                dtype=scalar_type(precision))
-
-    def build(self, x: wp.array):
-        self.grid.build(x, self.cell_size)
-
-    @property
-    def id(self):
-        return self.grid.id
-
-    def dropped(self) -> int:
-        return 0
-
-    @property
-    def dropped_arr(self):
-        return None  # never drops: no counter
 
 
 class SlotsGrid:
