@@ -4,7 +4,7 @@ world:
   gravity: [0.0, 0.0, -9.81]
   dt: 5.0e-4            # physics step, seconds (a contact lasts ~12 steps at this stiffness)
   solver: dem
-  grid: sorted
+  neighbours: verlet_list
   precision: float32
   device: auto          # CUDA if present, else CPU
   seed: 0

@@ -1,5 +1,5 @@
 # 100k spheres (47^3 lattice) dropped into a box with the control ball: the GPU-scale scene.
-world: {dt: 2.5e-4, solver: dem, grid: sorted}
+world: {dt: 2.5e-4, solver: dem, neighbours: verlet_list}
 material: {restitution: 0.3, friction: 0.4, stiffness: 2.0e3, density: 1000.0}
 particles:
   - block: {lower: [-0.5, -0.5, 0.0], upper: [0.5, 0.5, 0.98], radius: 0.01, spacing: 0.0212, jitter: 0.1}

@@ -1,5 +1,5 @@
 # 1M spheres (100^3 lattice) dropped into a box with the control ball: a scene for a GPU.
-world: {dt: 2.5e-4, solver: dem, grid: sorted}
+world: {dt: 2.5e-4, solver: dem, neighbours: verlet_list}
 material: {restitution: 0.3, friction: 0.4, stiffness: 2.0e3, density: 1000.0}
 particles:
   - block: {lower: [-1.07, -1.07, 0.0], upper: [1.07, 1.07, 2.14], radius: 0.01, spacing: 0.0212, jitter: 0.1}

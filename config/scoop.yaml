@@ -7,7 +7,7 @@ world:
   gravity: [0.0, 0.0, -9.81]
   dt: 5.0e-4
   solver: dem
-  grid: sorted
+  neighbours: verlet_list
   precision: float32
   device: auto
   seed: 0

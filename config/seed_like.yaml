@@ -4,7 +4,7 @@ world:
   gravity: [0.0, 0.0, -9.81]
   dt: 1.0e-3
   solver: impulse
-  grid: slots
+  neighbours: slots
   slots_grid: {dims: 64, slots_per_cell: 4, lower: [-1.6, -1.6, -0.1], cell_size: 0.05}
   precision: float32
   device: auto

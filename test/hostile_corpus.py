@@ -164,7 +164,7 @@ CASES = [
     ("flat-list-1M", "a: [" + "0, " * 1_000_000 + "]\nparticles: []\n", r"YAML nodes", 2),
     ("flat-particles-1M", "particles: [" + "0, " * 1_000_000 + "]\n", r"YAML nodes", 2),
     ("mapping-600k-keys", "\n".join(f"k{i}: 0" for i in range(600_000)) + "\n", r"YAML nodes", 2),
-    ("merge-chain", "\n".join([f"a0: &a0 {{x: 1}}"] + [f"a{i}: &a{i} {{<<: *a{i - 1}, y{i}: 1}}"
+    ("merge-chain", "\n".join(["a0: &a0 {x: 1}"] + [f"a{i}: &a{i} {{<<: *a{i - 1}, y{i}: 1}}"
                                                           for i in range(1, 2000)]) + "\n",
      r"YAML nodes", 2),
     ("fanout-gravity-only", scene(world="gravity: [&x [" + ", ".join(["0.5"] * 5000) + "], *x, *x]"),
@@ -237,8 +237,8 @@ CASES = [
     ("max-sep-word", scene(world="max_separation_speed: fast"), r"world\.max_separation_speed: must be a number", 2),
 
     # ---- slots grid ----------------------------------------------------------------------------
-    ("slots-dims-1e5", scene(world="grid: slots, slots_grid: {dims: 100000}"), r"world\.slots_grid: .*more than", 2),
-    ("slots-dims-1e12", scene(world="grid: slots, slots_grid: {dims: [1, 1, 1000000000000]}"),
+    ("slots-dims-1e5", scene(world="neighbours: slots, slots_grid: {dims: 100000}"), r"world\.slots_grid: .*more than", 2),
+    ("slots-dims-1e12", scene(world="neighbours: slots, slots_grid: {dims: [1, 1, 1000000000000]}"),
      r"world\.slots_grid: .*more than", 2),
     ("slots-dims-two", scene(world="slots_grid: {dims: [64, 64]}"), r"world\.slots_grid\.dims: must be", 2),
     ("slots-dims-zero", scene(world="slots_grid: {dims: 0}"), r"world\.slots_grid\.dims\[0\]: must be >= 1", 2),
@@ -250,7 +250,7 @@ CASES = [
     ("slots-lower-1e39", scene(world="slots_grid: {lower: [1e39, 0, 0]}"), r"world\.slots_grid\.lower\[0\]: must be <=", 2),
     ("slots-list", scene(world="slots_grid: [1]"), r"world\.slots_grid: must be a mapping", 2),
     ("slots-cell-below-diameter",
-     scene(world="grid: slots, slots_grid: {cell_size: 0.001}",
+     scene(world="neighbours: slots, slots_grid: {cell_size: 0.001}",
            particles=f"[{SPHERE}, {{position: [0.5, 0, 1], radius: 0.05}}]"),
      r"world\.slots_grid\.cell_size: must be >= the largest diameter", 2),
 

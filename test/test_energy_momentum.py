@@ -3,9 +3,9 @@ import numpy as np
 import pytest
 
 
-def pile(solver, grid="sorted", n_side=8, gravity=(0, 0, -9.81), planes=True, spin=False):
+def pile(solver, neighbours="verlet_list", n_side=8, gravity=(0, 0, -9.81), planes=True, spin=False):
     scene = {
-        "world": {"dt": 2e-4, "solver": solver, "grid": grid, "gravity": list(gravity),
+        "world": {"dt": 2e-4, "solver": solver, "neighbours": neighbours, "gravity": list(gravity),
                   "device": "cpu", "precision": "float64", "seed": 3},
         "material": {"restitution": 0.5, "friction": 0.4, "stiffness": 2e3},
         # spacing > 2r: no initial overlap, so KE+PE at t=0 is all the energy there is
@@ -18,10 +18,10 @@ def pile(solver, grid="sorted", n_side=8, gravity=(0, 0, -9.81), planes=True, sp
     return scene
 
 
-@pytest.mark.parametrize("solver,grid", [("dem", "sorted"), ("dem", "slots"),
-                                         ("impulse", "sorted")])
-def test_energy_never_grows(make_world, solver, grid):
-    world = make_world(pile(solver, grid))
+@pytest.mark.parametrize("solver,neighbours", [("dem", "verlet_list"), ("dem", "slots"),
+                                               ("impulse", "verlet_list")])
+def test_energy_never_grows(make_world, solver, neighbours):
+    world = make_world(pile(solver, neighbours))
     e0 = world.stats()
     total0 = e0["kinetic_energy"] + e0["potential_energy"]
     worst = -np.inf

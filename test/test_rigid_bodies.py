@@ -209,12 +209,12 @@ def brute_force_pairs(x, r, body):
     return set(zip(i.tolist(), j.tolist())), int(np.triu(touching & same, 1).sum())
 
 
-@pytest.mark.parametrize("grid", ["sorted", "slots"])
-def test_body_spheres_find_exactly_the_brute_force_contacts(world, grid):
+@pytest.mark.parametrize("neighbours", ["verlet_list", "slots"])
+def test_body_spheres_find_exactly_the_brute_force_contacts(world, neighbours):
     rng = np.random.default_rng(11)
     particles = [{"position": p.tolist(), "radius": float(r)}
                  for p, r in zip(rng.uniform(-0.08, 0.08, (120, 3)), rng.uniform(0.006, 0.012, 120))]
-    w = world(world={"gravity": [0, 0, 0], "grid": grid}, material={"stiffness": 1e3},
+    w = world(world={"gravity": [0, 0, 0], "neighbours": neighbours}, material={"stiffness": 1e3},
               particles=particles,
               bodies=[{"box": {"size": [0.1, 0.05, 0.05], "sphere_radius": 0.011}, "count": 4,
                        "orientation": "random", "random": {"lower": [-0.06] * 3, "upper": [0.06] * 3}},
@@ -230,7 +230,7 @@ def test_body_spheres_find_exactly_the_brute_force_contacts(world, grid):
         assert any(i >= w.count for i, _ in expected) or k > 0  # body spheres touch others at load
         found = w.contact_pairs()
         if w.stats()["dropped_particles"]:
-            assert grid == "slots" and k > 0  # a grain flew out of its fixed domain: dropped by design
+            assert neighbours == "slots" and k > 0  # a grain flew out of its fixed domain: dropped by design
             break
         assert found == expected
         w.step(20)

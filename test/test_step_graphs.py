@@ -11,9 +11,9 @@ from impetus_ros.physics.world import LaunchSettings, RunawayStateError
 R = 0.01
 
 
-def busy_scene(grid: str = "sorted") -> dict:
+def busy_scene(neighbours: str = "verlet_list") -> dict:
     """Grains falling on a floor beside a box body, a kinematic paddle sweeping through them."""
-    return {"world": {"device": "cpu", "dt": 2e-4, "grid": grid,
+    return {"world": {"device": "cpu", "dt": 2e-4, "neighbours": neighbours,
                       "slots_grid": {"dims": 16, "slots_per_cell": 64}},
             "material": {"restitution": 0.4, "friction": 0.4, "stiffness": 2e3},
             "particles": [{"block": {"lower": [-0.05, -0.05, 0.012], "upper": [0.05, 0.05, 0.06],
@@ -44,12 +44,12 @@ def drive(world: World) -> list:
     return out
 
 
-@pytest.mark.parametrize("grid", ["sorted", "slots"])
-def test_graph_replay_is_the_plain_launches_bit_for_bit(grid):
+@pytest.mark.parametrize("neighbours", ["verlet_list", "slots"])
+def test_graph_replay_is_the_plain_launches_bit_for_bit(neighbours):
     # on the CPU: a GPU's atomics (the bodies' force sums) add in no fixed order, so two plain
     # runs there differ too
-    plain = drive(World.from_scene(busy_scene(grid), device="cpu", launch=LaunchSettings(graphs=False)))
-    graphs = World.from_scene(busy_scene(grid), device="cpu", launch=LaunchSettings(graphs=True))
+    plain = drive(World.from_scene(busy_scene(neighbours), device="cpu", launch=LaunchSettings(graphs=False)))
+    graphs = World.from_scene(busy_scene(neighbours), device="cpu", launch=LaunchSettings(graphs=True))
     replayed = drive(graphs)
     assert graphs.recorded_graphs > 0  # the later calls did replay graphs
     moved = np.abs(plain[-1][0]["position"] - plain[0][0]["position"]).max()

@@ -32,6 +32,7 @@ import numpy as np
 import warp as wp
 
 from impetus_ros.physics import World, load_scene
+from impetus_ros.physics.scene import OLD_GRID_KEY
 
 from .results_files import bench_device, device_tag
 
@@ -83,7 +84,8 @@ def pair(cfg):
     device, precision, dt, solver, grid = (cfg["device"], cfg["precision"], cfg["dt"], cfg["solver"],
                                            cfg["grid"])
     make = lambda: World.from_scene({  # noqa: E731
-        "world": {"dt": dt, "solver": solver, "grid": grid, "precision": precision, "gravity": [0, 0, 0]},
+        "world": {"dt": dt, "solver": solver, "neighbours": OLD_GRID_KEY[grid], "precision": precision,
+                  "gravity": [0, 0, 0]},
         "material": {"restitution": e, "friction": 0.0, "stiffness": 1e5},
         "particles": [{"position": [-(r + 1e-4), 0, 0], "velocity": [v0, 0, 0], "radius": r, "mass": m1},
                       {"position": [r + 1e-4, 0, 0], "radius": r, "mass": m2}]}, device=device)
@@ -205,7 +207,8 @@ def pile_metrics(w, ke_history):
 
 def run_pile(scene_file, cfg, sim_time, dt):
     base = load_scene(scene_file)
-    overrides = dict(dt=dt, solver=cfg["solver"], grid=cfg["grid"], precision=cfg["precision"])
+    overrides = dict(dt=dt, solver=cfg["solver"], neighbours=OLD_GRID_KEY[cfg["grid"]],
+                     precision=cfg["precision"])
     if cfg["grid"] == "slots":  # domain around the box, cells of one diameter
         cell = 2 * float(base.radius.max())
         lo = base.position.min(axis=0) - np.array([0.1, 0.1, 0.05])

@@ -55,7 +55,7 @@ def scene(grains: int, boxes: int, rigid: bool) -> dict:
     centres = np.array([[x, y, z0 + k * step] for k in range(2) for x in xy for y in xy])[:boxes]
     box_mass = DENSITY * 4.0 / 3.0 * math.pi * R ** 3 * 27
     walls = half + 2 * R + 0.5 * per_side * step
-    s = {"world": {"dt": DT, "solver": "dem", "grid": "sorted", "precision": "float32"},
+    s = {"world": {"dt": DT, "solver": "dem", "neighbours": "verlet_list", "precision": "float32"},
          "material": {"restitution": 0.3, "friction": 0.4, "stiffness": 2e3, "density": DENSITY},
          "planes": [{"normal": [0, 0, 1]}] + [{"normal": n, "offset": walls} for n in
                                               ([1, 0, 0], [-1, 0, 0], [0, 1, 0], [0, -1, 0])],

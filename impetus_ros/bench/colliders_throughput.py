@@ -51,7 +51,7 @@ def bed(grains: int) -> tuple[dict, float, np.ndarray]:
     half = 0.5 * math.sqrt(grains / 6) * SPACING  # ~6 layers
     layers = math.ceil(grains / (2 * half / SPACING) ** 2)
     top = R + layers * SPACING
-    s = {"world": {"dt": DT, "solver": "dem", "grid": "sorted", "precision": "float32"},
+    s = {"world": {"dt": DT, "solver": "dem", "neighbours": "verlet_list", "precision": "float32"},
          "material": {"restitution": 0.3, "friction": 0.4, "stiffness": 2e3},
          "planes": [{"normal": [0, 0, 1]}] + [{"normal": n, "offset": half + 2 * R} for n in
                                               ([1, 0, 0], [-1, 0, 0], [0, 1, 0], [0, -1, 0])],

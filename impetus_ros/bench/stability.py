@@ -19,6 +19,7 @@ from pathlib import Path
 import numpy as np
 
 from impetus_ros.physics import SceneError, SimulationFault, World
+from impetus_ros.physics.scene import OLD_GRID_KEY
 from impetus_ros.physics.contact_law import critical_dt, damping_for_restitution
 
 from .results_files import device_tag
@@ -52,7 +53,7 @@ class Row:
 
 def pile(n_side, *, solver="dem", grid="sorted", stiffness=2e3, dt=2e-4, substeps=None,
          ball=False, spacing=2.1 * R, extra=(), mass=None, walls=True):
-    world = {"dt": dt, "solver": solver, "grid": grid}
+    world = {"dt": dt, "solver": solver, "neighbours": OLD_GRID_KEY[grid]}
     if substeps is not None:
         world["substeps"] = substeps
     block = {"lower": [-n_side * R, -n_side * R, 0.1 * R], "upper": [n_side * R, n_side * R, 2 * n_side * R],
@@ -156,12 +157,12 @@ def cases(scale: int):
                 "particles": [{"position": [0, 0, 0], "radius": R, "velocity": [v, 0, 0]},
                               {"position": [0.1, 0, 0], "radius": R}]}
         out.append((f"impact {v:g} m/s particle on particle", pair, 500, None, passed_through(v)))
-    dense = {"world": {"dt": 1e-4, "grid": "sorted"}, "material": {"stiffness": 2e3},
+    dense = {"world": {"dt": 1e-4, "neighbours": "verlet_list"}, "material": {"stiffness": 2e3},
              "particles": [{"random": {"count": 100 * scale, "lower": [0, 0, 0.1],
                                        "upper": [2 * R, 2 * R, 0.1 + 2 * R], "radius": R}}],
              "planes": [{"normal": [0, 0, 1]}]}
     out.append((f"dense packing ({100 * scale} centres in one 2r cell), sorted", dense, 300, None, None))
-    dense_slots = {**dense, "world": {"dt": 1e-4, "grid": "slots"}}
+    dense_slots = {**dense, "world": {"dt": 1e-4, "neighbours": "slots"}}
     out.append((f"dense packing ({100 * scale} centres in one 2r cell), slots", dense_slots, 300, None, None))
     out.append(("coincident centres (10 at one point)",
                 {"world": {"dt": 1e-4, "gravity": [0, 0, 0]},

@@ -57,6 +57,7 @@ import numpy as np
 import warp as wp
 
 from impetus_ros.physics import World, load_scene
+from impetus_ros.physics.scene import OLD_GRID_KEY
 
 from .bandwidth import copy_bandwidth, state_bytes
 from .results_files import bench_device, device_tag
@@ -300,7 +301,7 @@ def run_example(points_zup, device, steps, c, shipped=False, velocity=(0.0, 0.0,
 # ---- ours -----------------------------------------------------------------------------------------
 def scene(points, solver, grid, planes=True, ball=True, friction=True, device="cpu"):
     lo, hi = points.min(axis=0), points.max(axis=0)
-    world = {"dt": DT, "solver": solver, "grid": grid, "device": device}
+    world = {"dt": DT, "solver": solver, "neighbours": OLD_GRID_KEY[grid], "device": device}
     if grid == "slots":  # fixed grid sized to the domain, with room for the pile to spread
         cell = 2 * RADIUS
         margin = np.array([hi[0] - lo[0] + 0.3, hi[1] - lo[1] + 0.3, 4 * cell])  # 3x as wide
@@ -345,7 +346,7 @@ def run_ours_shipped(device, steps):
     e = math.exp(-math.pi * zeta / math.sqrt(1.0 - zeta * zeta))  # restitution of that damping
     pts = shipped_points()[:, [0, 2, 1]] + np.array([0.0, 0.0, c["radius"]])  # z-up, same floor
     vel = np.asarray(c["velocity"])[[0, 2, 1]]
-    s = load_scene({"world": {"dt": c["dt"], "solver": "dem", "grid": "sorted", "device": device},
+    s = load_scene({"world": {"dt": c["dt"], "solver": "dem", "neighbours": "verlet_list", "device": device},
                     "material": {"restitution": e, "friction": c["ground_mu"],
                                  "stiffness": c["k_contact"]},
                     "planes": [{"normal": [0, 0, 1], "offset": 0.0}], "particles": []})
@@ -354,7 +355,7 @@ def run_ours_shipped(device, steps):
     return run_world(World.from_scene(s), pts, device, steps)
 
 
-CONFIGS = [  # (label, kwargs for our scene)
+CONFIGS = [  # (label, kwargs for our scene; grid: sorted is the Verlet list, as world.grid named it)
     ("dem sorted", dict(solver="dem", grid="sorted")),
     ("dem slots", dict(solver="dem", grid="slots")),
     ("impulse sorted", dict(solver="impulse", grid="sorted")),

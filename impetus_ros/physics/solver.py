@@ -51,7 +51,7 @@ class Solver:
         self.neighbours = None
         if model.has_pairs:
             scene = model.scene
-            if scene.grid == "sorted":  # the neighbour list builds its own grid
+            if scene.neighbours == "verlet_list":  # it builds its own bucket grid
                 skin = SKIN_FRACTION * float(model.radius_all.min())
                 self.neighbours = NeighbourList(model.n_all, skin, model.r_max, model.precision,
                                                 dev, bodies=model.bodies is not None)
@@ -88,7 +88,7 @@ class Solver:
             planes=planes, colliders=kinds, particles=model.has_pairs,
             friction=(settings.friction > 0.0 or own_mu > 0.0)
             and (planes or bool(kinds) or model.has_pairs),  # needs a contact
-            grid=model.scene.grid if model.has_pairs else "none",
+            neighbours=model.scene.neighbours if model.has_pairs else "none",
             record_pairs=record_pairs, bodies=model.bodies is not None,
             materials=model.max_own_friction >= 0.0)
 

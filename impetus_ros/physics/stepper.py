@@ -15,7 +15,7 @@ from .faults import NO_FAULT
 from .neighbours.slots import SlotsGrid
 from .scene import SceneError
 from .state import State, leading
-from .kernels.contact import RELEASE_BIT
+from .kernels.flags import RELEASE_BIT
 from .kernels.status import INT_MAX, make_status_kernel
 from .kernels.step import BLOCK_DIM, MAX_REGISTERS, Variant
 

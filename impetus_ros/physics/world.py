@@ -16,7 +16,7 @@ from .scene import Scene, SceneError, load_scene
 from .settings import Settings
 from .solver import Solver
 from .state import leading
-from .kernels.contact import COUNT_MASK
+from .kernels.flags import COUNT_MASK
 from .stepper import LaunchSettings, Stepper
 from .world_bodies import BodiesView
 
@@ -236,7 +236,7 @@ class World(BodiesView):
 
     @property
     def collider_specs(self) -> tuple:
-        """Each collider's shape and settings (scene_colliders.ColliderSpec), in index order."""
+        """Each collider's shape and settings (scene.colliders.ColliderSpec), in index order."""
         return self.colliders.specs
 
     def set_collider_pose(self, name: str, position, orientation=None, velocity=None,

@@ -12,21 +12,14 @@ import warp as wp
 
 from ..contact_law import BOUNCE_TABLE_SIZE
 from ..kernel_args import arg_structs, scalar_type
+from .flags import COUNT_MASK, DEEP, HELD, RELEASE_BIT, RELEASE_END
+from .seed import impulse_normal
 
 # dem: overlaps never grow past this fraction of the smaller radius (see contact_response).
 HARD_CORE_FRACTION = 0.5
-# impulse: fraction of an overlap the separating velocity removes per step (Baumgarte bias)
-BAUMGARTE = 0.2
 # dem: an overlap this far past the hard core was not made by an impact (the hard core stops
 # those at delta_max): the particle is released at the speed cap (see contact_response).
 DEEP_FRACTION = 1.25
-RELEASE_END = 0.03
-# ncontact holds a particle's contact count from the last step and, in RELEASE_BIT, whether it is
-# being released: one gather per neighbour instead of two
-RELEASE_BIT = wp.constant(1 << 30)
-COUNT_MASK = wp.constant((1 << 30) - 1)
-DEEP = wp.constant(1)  # contact flags returned by contact_response
-HELD = wp.constant(2)
 
 
 @functools.lru_cache(maxsize=None)
@@ -106,20 +99,8 @@ def make_contact_funcs(precision: str, dem: bool, friction: bool, materials: boo
             fn = wp.max(fn, zero)  # never pull
             if stored > scalar(RELEASE_END * RELEASE_END) * v_cap * v_cap:
                 flags = flags | HELD
-        else:
-            # Leave at -e * vn (restitution, at any impact speed), and at least at a fraction of
-            # the overlap per step (Baumgarte bias): without it a single Jacobi pass cannot carry
-            # a pile's weight and every layer sinks into the one below. Only the bias, which
-            # releases overlaps, is capped at v_cap.
-            ee = e
-            if -vn < v_rest:  # resting contact: no bounce from gravity's own velocity
-                ee = zero
-            bias = scalar(BAUMGARTE) * delta / dt
-            target = wp.max(-ee * vn, wp.min(bias, v_cap))
-            if target > vn:
-                fn = (target - vn) * m_eff / share
-            if bias > scalar(RELEASE_END) * v_cap:
-                flags = flags | HELD
+        else:  # the seed's impulse solver (seed.py)
+            fn, flags = impulse_normal(vn, delta, m_eff, share, e, dt, v_cap, v_rest)
         if delta > scalar(DEEP_FRACTION) * delta_max:
             flags = flags | DEEP
         if releasing == 0:

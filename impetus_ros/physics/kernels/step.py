@@ -16,7 +16,9 @@ import warp as wp
 from ..neighbours.buckets import EMPTY, make_bucket_funcs
 from ..kernel_args import arg_structs, scalar_type
 from ..limits import RUNAWAY_SPEED
-from .contact import COUNT_MASK, HARD_CORE_FRACTION, RELEASE_BIT, make_contact_funcs
+from .contact import HARD_CORE_FRACTION, make_contact_funcs
+from .flags import COUNT_MASK, RELEASE_BIT
+from .seed import make_slots_walk
 from .shapes import make_collider_distance
 from .status import FAULT_NON_FINITE, FAULT_RUNAWAY
 
@@ -35,7 +37,7 @@ class Variant:
     colliders: tuple  # the collider kinds present (shapes.COLLIDER_KINDS names), in that order
     particles: bool
     friction: bool
-    grid: str  # "sorted" (the neighbour list) | "slots" (ignored without particle contacts)
+    neighbours: str  # "verlet_list" | "slots" | "none" (without particle contacts)
     record_pairs: bool = False  # test hook: also list every contact pair found
     bodies: bool = False  # particles from first_sphere on are rigid bodies' spheres
     materials: bool = False  # some particles have their own friction coefficient
@@ -58,7 +60,7 @@ def make_step_kernel(var: Variant, max_registers: int | None = MAX_REGISTERS):
     DEM = var.solver == "dem"
     PLANES, PAIRS = var.planes, var.particles
     COLLIDERS = len(var.colliders) > 0
-    LIST = var.grid == "sorted"
+    LIST = var.neighbours == "verlet_list"
     RECORD = var.record_pairs
     BODIES = var.bodies
     MATERIALS = var.materials and var.friction
@@ -155,45 +157,27 @@ def make_step_kernel(var: Variant, max_registers: int | None = MAX_REGISTERS):
         return out
 
     @wp.func
-    def neighbour_contacts(me: Particle, src: ParticleArgs, law: ContactLaw, nbr: NeighbourArgs,
-                           slots: SlotArgs, bod: BodyArgs,
-                           sums: ContactSums, rec: PairRecord):
-        """Every touching neighbour, found by the scene's one walk."""
+    def verlet_neighbours(me: Particle, src: ParticleArgs, law: ContactLaw, nbr: NeighbourArgs,
+                          slots: SlotArgs, bod: BodyArgs, sums: ContactSums, rec: PairRecord):
+        """Every touching neighbour, from the Verlet list (or, for a particle with more
+        candidates than it holds, from the buckets it was built from)."""
         out = sums
         i = me.i
-        if wp.static(LIST):
-            listed = nbr.count[i]
-            if listed <= nbr.capacity:  # the list holds no pair of one body's spheres
-                for s in range(listed):
-                    out = add_neighbour(me, nbr.items[i * nbr.capacity + s], src, law, out, rec)
-            else:  # more than the list holds: walk the buckets the list was built from
-                home = cell_of(me.x, nbr.inv_cell)
-                for nb in range(27):  # a flat loop, as below: no 27 inlined copies
-                    j = nbr.head[bucket_around(home, nb, nbr.mask)]
-                    while j != EMPTY:
-                        if j != i and not same_body(j, me.body, bod):
-                            out = add_neighbour(me, j, src, law, out, rec)
-                        j = nbr.next_of[j]
-        else:
-            rel = (me.x - slots.lower) * slots.inv_cell
-            cx = int(wp.floor(rel[0]))
-            cy = int(wp.floor(rel[1]))
-            cz = int(wp.floor(rel[2]))
-            # One flat loop over the 27 cells (27 > Warp's unroll limit, so it stays a loop:
-            # three nested 3-loops would be unrolled into 27 inlined copies of the contact code).
-            for c in range(27):
-                gx = cx + c % 3 - 1
-                gy = cy + (c // 3) % 3 - 1
-                gz = cz + c // 9 - 1
-                if (gx >= 0 and gy >= 0 and gz >= 0 and gx < slots.dims[0]
-                        and gy < slots.dims[1] and gz < slots.dims[2]):
-                    cell = (gz * slots.dims[1] + gy) * slots.dims[0] + gx
-                    filled = wp.min(slots.count[cell], slots.per_cell)
-                    for s in range(filled):
-                        j = slots.items[cell * slots.per_cell + s]
-                        if j != i and not same_body(j, me.body, bod):
-                            out = add_neighbour(me, j, src, law, out, rec)
+        listed = nbr.count[i]
+        if listed <= nbr.capacity:  # the list holds no pair of one body's spheres
+            for s in range(listed):
+                out = add_neighbour(me, nbr.items[i * nbr.capacity + s], src, law, out, rec)
+        else:  # more than the list holds: walk the buckets the list was built from
+            home = cell_of(me.x, nbr.inv_cell)
+            for nb in range(27):  # a flat loop: 27 inlined copies of the contact code otherwise
+                j = nbr.head[bucket_around(home, nb, nbr.mask)]
+                while j != EMPTY:
+                    if j != i and not same_body(j, me.body, bod):
+                        out = add_neighbour(me, j, src, law, out, rec)
+                    j = nbr.next_of[j]
         return out
+
+    neighbour_contacts = verlet_neighbours if LIST else make_slots_walk(var.precision, add_neighbour, same_body)
 
     @wp.kernel(module="unique", **({"cuda_max_registers": max_registers} if max_registers else {}))
     def step(src: ParticleArgs, dst: StepOutputs, law: ContactLaw, planes: wp.array(dtype=vec4),

@@ -13,6 +13,7 @@ The parts: ``file`` reads the text and the YAML, ``readers`` checks single value
 """
 from __future__ import annotations
 
+import logging
 import math
 import numbers
 import sys
@@ -31,10 +32,15 @@ from .particles import parse_particles, sphere_mass
 from .readers import (FINITE, boolean, check_column, choice, device_name, direction, fail, in_range,
                       integer, mapping, quote, ranged, vector)
 
-__all__ = ["Scene", "SceneError", "SlotsGridConfig", "load_scene", "SOLVERS", "GRIDS", "PRECISIONS"]
+log = logging.getLogger("impetus_ros.physics")
+
+__all__ = ["Scene", "SceneError", "SlotsGridConfig", "load_scene", "SOLVERS", "NEIGHBOURS", "PRECISIONS"]
 
 SOLVERS = ("dem", "impulse")
-GRIDS = ("sorted", "slots")
+# How contacts are found: the Verlet list over the bucket grid, or the seed's fixed slots grid
+NEIGHBOURS = ("verlet_list", "slots")
+# world.grid, the old key, and what each of its values selects
+OLD_GRID_KEY = {"sorted": "verlet_list", "slots": "slots"}
 PRECISIONS = ("float32", "float64")
 
 
@@ -51,7 +57,7 @@ class Scene:
     gravity: np.ndarray
     dt: float
     solver: str
-    grid: str
+    neighbours: str  # NEIGHBOURS
     precision: str
     device: str
     seed: int
@@ -125,7 +131,7 @@ def load_scene(source: str | Path | dict, **world_overrides) -> Scene:
 # ---- the schema ---------------------------------------------------------------------------------
 
 _TOP = {"world", "material", "particles", "bodies", "planes", "control_sphere", "collisions", "colliders"}
-_WORLD = {"gravity", "dt", "solver", "grid", "precision", "device", "seed", "substeps",
+_WORLD = {"gravity", "dt", "solver", "neighbours", "grid", "precision", "device", "seed", "substeps",
           "max_separation_speed", "slots_grid"}
 _MATERIAL = {"restitution", "friction", "stiffness", "density"}
 
@@ -162,7 +168,7 @@ def _settings(world: dict, mat: dict) -> dict:
         substeps=None if substeps == "auto" else integer(substeps, "world.substeps", lo=1,
                                                          hi=limits.MAX_SUBSTEPS, what="'auto' or an integer"),
         solver=choice(world.get("solver", "dem"), "world.solver", SOLVERS),
-        grid=choice(world.get("grid", "sorted"), "world.grid", GRIDS),
+        neighbours=_neighbours(world),
         precision=choice(world.get("precision", "float32"), "world.precision", PRECISIONS),
         device=device_name(world.get("device", "auto"), "world.device"),
         seed=integer(world.get("seed", 0), "world.seed", lo=0, hi=limits.MAX_SEED),
@@ -174,6 +180,19 @@ def _settings(world: dict, mat: dict) -> dict:
         stiffness=ranged(mat.get("stiffness", 1.0e5), "material.stiffness", limits.STIFFNESS),
         density=ranged(mat.get("density", 1000.0), "material.density", limits.DENSITY),
     )
+
+
+def _neighbours(world: dict) -> str:
+    """world.neighbours; world.grid (sorted | slots) is still read, with a deprecation line."""
+    if "grid" not in world:
+        return choice(world.get("neighbours", "verlet_list"), "world.neighbours", NEIGHBOURS)
+    old = choice(world["grid"], "world.grid", tuple(OLD_GRID_KEY))
+    new = OLD_GRID_KEY[old]
+    if "neighbours" in world and choice(world["neighbours"], "world.neighbours", NEIGHBOURS) != new:
+        fail("world.grid", f"{old!r} selects neighbours {new!r}, but world.neighbours says "
+                           f"{world['neighbours']!r}: give world.neighbours alone")
+    log.warning("world.grid is deprecated: write world.neighbours: %s (grid: %s selects it)", new, old)
+    return new
 
 
 def _planes(planes: Any) -> np.ndarray:
