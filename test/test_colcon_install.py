@@ -72,7 +72,8 @@ def test_installed_sim_node_publishes_and_exits_cleanly_on_sigint(workspace):
         end = time.monotonic() + 60
         while time.monotonic() < end and not (poses and clocks) and proc.poll() is None:
             rclpy.spin_once(node, timeout_sec=0.1)
-        assert poses and clocks, f"no topics from the installed node; it said:\n{proc.stdout.read() if proc.poll() is not None else ''}"
+        said = proc.stdout.read() if proc.poll() is not None else ""
+        assert poses and clocks, f"no topics from the installed node; it said:\n{said}"
         assert len(poses[-1].poses) == 49 and poses[-1].header.frame_id == "world"
         proc.send_signal(signal.SIGINT)
         out, _ = proc.communicate(timeout=30)

@@ -4,14 +4,13 @@ import numpy as np
 import pytest
 import warp as wp
 
-from impetus_ros.physics import World
 from impetus_ros.physics.kernels.shapes import COLLIDER_KINDS, make_collider_distance
 
 wp.config.quiet = True
 KINDS = ("sphere", "box", "capsule", "cylinder")
 
 
-def distances(precision, kind, size, points):
+def distances(precision, kind, size, points, device):
     scalar = wp.float64 if precision == "float64" else wp.float32
     vec3 = wp.types.vector(3, scalar)
     dist = make_collider_distance(precision, KINDS)
@@ -25,11 +24,11 @@ def distances(precision, kind, size, points):
         n[i] = ni
 
     np_t = np.float64 if precision == "float64" else np.float32
-    p = wp.array(points.astype(np_t), dtype=vec3, device="cpu")
-    d = wp.zeros(len(points), dtype=scalar, device="cpu")
-    n = wp.zeros(len(points), dtype=vec3, device="cpu")
+    p = wp.array(points.astype(np_t), dtype=vec3, device=device)
+    d = wp.zeros(len(points), dtype=scalar, device=device)
+    n = wp.zeros(len(points), dtype=vec3, device=device)
     wp.launch(probe, dim=len(points), inputs=[COLLIDER_KINDS.index(kind), vec3(*size), p, d, n],
-              device="cpu")
+              device=device)
     return d.numpy().astype(np.float64), n.numpy().astype(np.float64)
 
 
@@ -58,11 +57,11 @@ SIZES = {"sphere": (0.2, 0.0, 0.0), "box": (0.3, 0.2, 0.1), "capsule": (0.1, 0.2
 
 @pytest.mark.parametrize("precision", ["float32", "float64"])
 @pytest.mark.parametrize("kind", KINDS)
-def test_signed_distance_and_normal_match_the_closed_form(kind, precision):
+def test_signed_distance_and_normal_match_the_closed_form(kind, precision, device):
     rng = np.random.default_rng(3)
     points = rng.uniform(-0.6, 0.6, (300, 3))
     size = np.array(SIZES[kind])
-    d, n = distances(precision, kind, size, points)
+    d, n = distances(precision, kind, size, points, device)
     tol = 1e-12 if precision == "float64" else 2e-6
     for p, di, ni in zip(points, d, n):
         ref_d, ref_n = reference(kind, size, p)
@@ -72,9 +71,9 @@ def test_signed_distance_and_normal_match_the_closed_form(kind, precision):
 
 
 @pytest.mark.parametrize("precision", ["float32", "float64"])
-def test_a_scene_with_a_sphere_and_a_mesh_collider_steps_in_both_precisions(precision):
+def test_a_scene_with_a_sphere_and_a_mesh_collider_steps_in_both_precisions(precision, make_world):
     # the sphere's and the mesh's distances are separate functions: their locals cannot clash
-    world = World.from_scene("test/scenes/colliders_small.yaml", device="cpu", precision=precision)
+    world = make_world("test/scenes/colliders_small.yaml", precision=precision)
     assert set(world.variant().colliders) == {"sphere", "box", "mesh"}
     world.step(5)
     assert np.isfinite(world.state()["position"]).all()

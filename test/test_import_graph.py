@@ -4,7 +4,6 @@ module imports another's private (`_name`) names."""
 import ast
 from pathlib import Path
 
-import pytest
 
 PACKAGE = Path(__file__).resolve().parents[1] / "impetus_ros"
 
@@ -147,11 +146,6 @@ def test_the_reader_sees_every_kind_of_import(tmp_path):
 
 
 # ---- the package ----------------------------------------------------------------------------------
-@pytest.mark.xfail(strict=False, reason=(
-    "still being taken apart: circles physics.scene <-> scene_bodies <-> scene_colliders and "
-    "bag.inspect <-> reindex <-> render; scene_bodies and scene_colliders import scene's private "
-    "readers (_fail, _mapping, _vec, _quote, _ranged, _direction, _choice, _int, _in_range, "
-    "_velocity, _check_particle_budget)"))
 def test_no_import_circles_and_no_private_names_across_modules():
     graph, private = import_graph(PACKAGE)
     assert len(graph) > 50  # the walk found the package

@@ -4,7 +4,6 @@ physics as the seed's slots grid (an independent search) where that grid drops n
 import numpy as np
 import pytest
 
-from impetus_ros.physics import World
 from test_grids import brute_force_pairs
 
 R = 0.01
@@ -23,8 +22,8 @@ def falling_scene(precision="float32", big=True, jitter=0.4) -> dict:
             "control_sphere": {"position": [-0.12, 0.0, 0.03], "radius": 0.03}}
 
 
-def test_the_list_finds_the_brute_force_contacts_while_everything_moves():
-    w = World.from_scene(falling_scene())
+def test_the_list_finds_the_brute_force_contacts_while_everything_moves(make_world):
+    w = make_world(falling_scene())
     assert "neighbour_list" in w.stages
     rebuilds = []
     for k in range(14):
@@ -38,7 +37,7 @@ def test_the_list_finds_the_brute_force_contacts_while_everything_moves():
     assert rebuilds[-1] > 1  # it did rebuild while things moved
 
 
-def test_a_particle_with_more_candidates_than_the_list_holds_walks_the_grid():
+def test_a_particle_with_more_candidates_than_the_list_holds_walks_the_grid(make_world):
     # 1 cm grains poured around an 8 cm sphere on the floor: it has ~90 candidates, more than
     # a list holds
     big_r = 0.08
@@ -49,7 +48,7 @@ def test_a_particle_with_more_candidates_than_the_list_holds_walks_the_grid():
     parts.append({"position": [0.0, 0.0, big_r], "radius": big_r, "mass": 0.5})
     scene = falling_scene()
     scene.pop("control_sphere")
-    w = World.from_scene({**scene, "particles": parts})
+    w = make_world({**scene, "particles": parts})
     w.step(400)  # the grains have fallen onto and around it
     x = w.positions().astype(np.float64)
     big = len(x) - 1
@@ -58,10 +57,10 @@ def test_a_particle_with_more_candidates_than_the_list_holds_walks_the_grid():
     assert w.contact_pairs() == expected
 
 
-def test_a_resting_pile_seldom_rebuilds():
+def test_a_resting_pile_seldom_rebuilds(make_world):
     # (one grain rolling away on the floor would make it rebuild every few steps: the test is
     # global, over every particle)
-    w = World.from_scene(falling_scene(big=False, jitter=0.0))
+    w = make_world(falling_scene(big=False, jitter=0.0))
     w.step(1000)  # settled
     assert np.linalg.norm(w.velocities(), axis=1).max() < 0.05
     before = w.stats()["neighbour_rebuilds"]
@@ -69,26 +68,26 @@ def test_a_resting_pile_seldom_rebuilds():
     assert w.stats()["neighbour_rebuilds"] - before <= 2
 
 
-def test_teleporting_rebuilds_the_list():
+def test_teleporting_rebuilds_the_list(make_world):
     scene = {"world": {"device": "cpu", "gravity": [0, 0, 0]},
              "particles": [{"position": [0, 0, 0], "radius": R}, {"position": [0.5, 0, 0], "radius": R}],
              "bodies": [{"spheres": {"centers": [[0, 0, 0]], "radii": [R]}, "position": [1.0, 0, 0],
                          "mass": 0.01}]}
-    w = World.from_scene(scene)
+    w = make_world(scene)
     w.step(2)
     assert w.contact_pairs() == set()
     w.set_body_pose(0, [0.015, 0.0, 0.0])  # onto particle 0
     assert w.contact_pairs() == {(0, 2)}
 
 
-def test_the_list_steps_the_same_physics_as_the_slots_grid():
+def test_the_list_steps_the_same_physics_as_the_slots_grid(make_world):
     # float64: summing the same contacts in another order differs by round-off, which the
     # pile's chaos amplifies only slowly over 300 steps. The slots grid's cells hold every grain
     # here (it would count a drop).
-    a = World.from_scene(falling_scene("float64"))
+    a = make_world(falling_scene("float64"))
     slots = falling_scene("float64")
     slots["world"].update(grid="slots", slots_grid={"dims": 16, "slots_per_cell": 256, "cell_size": 0.1})
-    b = World.from_scene(slots)
+    b = make_world(slots)
     assert "neighbour_list" in a.stages and b.stages[0] == "grid_build[slots]"
     for w in (a, b):
         w.step(300)
@@ -98,13 +97,13 @@ def test_the_list_steps_the_same_physics_as_the_slots_grid():
     assert a.stats()["kinetic_energy"] == pytest.approx(b.stats()["kinetic_energy"], rel=1e-6)
 
 
-def test_a_float64_world_far_from_the_origin_loses_no_contact():
+def test_a_float64_world_far_from_the_origin_loses_no_contact(make_world):
     # 9 km out a float32 copy of the positions rounds by ~1 mm, more than the query's margin:
     # the grid holds the world's own float64 points
     rng = np.random.default_rng(6)
     pos = 9000.0 + rng.uniform(-0.12, 0.12, (1500, 3))
     vel = rng.normal(0.0, 0.3, (1500, 3))
-    w = World.from_scene({"world": {"device": "cpu", "dt": 2e-4, "precision": "float64", "gravity": [0, 0, 0]},
+    w = make_world({"world": {"device": "cpu", "dt": 2e-4, "precision": "float64", "gravity": [0, 0, 0]},
                           "material": {"restitution": 0.9, "friction": 0.0, "stiffness": 3e3},
                           "particles": [{"position": p.tolist(), "radius": R, "velocity": v.tolist()}
                                         for p, v in zip(pos, vel)]})
@@ -113,7 +112,7 @@ def test_a_float64_world_far_from_the_origin_loses_no_contact():
         assert w.contact_pairs() == brute_force_pairs(w.positions(), w.radius)
 
 
-def test_a_body_flying_into_resting_grains_rebuilds_the_list_itself():
+def test_a_body_flying_into_resting_grains_rebuilds_the_list_itself(make_world):
     # Nothing but the body moves: its spheres alone must raise the flag (the body pass places
     # them after the step kernel), or the grains ahead of it would never enter its list.
     from test_rigid_bodies import brute_force_pairs as body_pairs
@@ -124,7 +123,7 @@ def test_a_body_flying_into_resting_grains_rebuilds_the_list_itself():
              "particles": [{"position": p.tolist(), "radius": R} for p in g],
              "bodies": [{"box": {"size": [0.04, 0.04, 0.04], "sphere_radius": 0.01},
                          "position": [-0.06, 0.0, 0.0], "velocity": [2.0, 0.0, 0.0]}]}
-    w = World.from_scene(scene)
+    w = make_world(scene)
     touched, before = 0, w.stats()["neighbour_rebuilds"]
     for _ in range(12):
         w.step(10)

@@ -162,7 +162,8 @@ def test_both_yaml_loaders_agree(loader, text, outcome):
      r"^colliders\[0\]\.name: duplicate key 'name' at line 2 \(first at line 2\)$"),
     ("world:\n  dt: 0.001\n  seed: 1\n  dt: 0.002\nparticles: []\n",
      r"^world\.dt: duplicate key 'dt' at line 4 \(first at line 2\)$"),
-    ("particles: []\nworld: {}\nparticles: []\n", r"^particles: duplicate key 'particles' at line 3 \(first at line 1\)$"),
+    ("particles: []\nworld: {}\nparticles: []\n",
+     r"^particles: duplicate key 'particles' at line 3 \(first at line 1\)$"),
     ("a: {'b': 1, b: 2}", r"^a\.b: duplicate key 'b' at line 1"),
     ("a: {1: x, 0x1: y}", r"^a\.0x1: duplicate key 1 at line 1"),
     ("a:\n  - [0, {k: 1}]\n  - [1, {k: 1, k: 2}]\n", r"^a\[1\]\[1\]\.k: duplicate key 'k' at line 3"),
@@ -184,7 +185,8 @@ def test_a_duplicate_key_is_refused(loader, text, outcome):
 
 def test_a_duplicate_key_in_a_scene_file_names_the_file(tmp_path):
     f = tmp_path / "s.yaml"
-    f.write_text("particles: []\ncolliders:\n  - {name: c, name: d, shape: {sphere: {radius: 0.1}}, position: [0, 0, 0.2]}\n")
+    f.write_text("particles: []\ncolliders:\n"
+                 "  - {name: c, name: d, shape: {sphere: {radius: 0.1}}, position: [0, 0, 0.2]}\n")
     with pytest.raises(SceneError, match=r"s\.yaml: colliders\[0\]\.name: duplicate key 'name' at line 3"):
         load_scene(f)
 

@@ -29,7 +29,7 @@ class BodiesView:
 
     @property
     def body_shapes(self) -> tuple:
-        """Each body's shape (scene_bodies.BodyShape: kind, params, spheres, mass, inertia)."""
+        """Each body's shape (scene.body_shapes.BodyShape: kind, params, spheres, mass, inertia)."""
         return self.model.bodies.shapes if self.model.bodies is not None else ()
 
     def body_device_arrays(self) -> dict[str, wp.array]:
