@@ -48,32 +48,8 @@ def render_movies(bag: Path, out: Path) -> None:
     print(f"==> wrote {still}")
 
 
-def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(prog="impetus-demo", description=__doc__)
-    ap.add_argument("--sim-seconds", type=float, default=3.0, help="simulated time to record")
-    ap.add_argument("--out", type=Path, default=REPO / "output" / "demo")
-    ap.add_argument("--scene", default=str(REPO / "config" / "default.yaml"))
-    ap.add_argument("--device", default="auto")
-    ap.add_argument("--timeout", type=float, default=900.0, help="wall-clock limit, s")
-    args = ap.parse_args(argv)
-
-    os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
-    os.environ.setdefault("ROS_DOMAIN_ID", str(30 + os.getpid() % 50))
-    import rclpy
-    from diagnostic_msgs.msg import DiagnosticArray
-    from rosgraph_msgs.msg import Clock
-    from std_srvs.srv import SetBool
-
-    from impetus_ros.bag import BagError, inspect
-
-    out = args.out
-    bag = out / "bag"
-    if bag.exists():
-        shutil.rmtree(bag)
-    out.mkdir(parents=True, exist_ok=True)
-    print(f"==> impetus_ros demo: {args.sim_seconds:g} s of simulated time, scene {args.scene}")
-    print(f"    ROS_DOMAIN_ID={os.environ['ROS_DOMAIN_ID']} "
-          f"ROS_AUTOMATIC_DISCOVERY_RANGE={os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE']}; logs in {out}")
+def start_processes(args, out: Path, bag: Path) -> dict:
+    """The recorder, then sim_node (paused) and the ball driver, each logging into ``out``."""
     procs = {"recorder": spawn("recorder", ["impetus_ros.bag.recorder", "-o", str(bag)], out)}
     time.sleep(1.0)  # let the recorder's node come up before the first message
     procs["sim_node"] = spawn("sim_node", ["impetus_ros.ros.sim_node", "--ros-args",
@@ -81,7 +57,53 @@ def main(argv=None) -> int:
                                            "-p", "paused:=true"], out)
     procs["ball_driver"] = spawn("ball_driver", ["impetus_ros.ros.ball_driver", "--path", "figure8",
                                                  "--speed", "0.4", "--height", "0.07"], out)
+    return procs
 
+
+def unpause_when_recording(rclpy, node, SetBool):
+    """The node starts paused; run it once the recorder listens to every topic, so the bag
+    starts at t = 0."""
+    print("    waiting for sim_node and the recorder to find each other ...", flush=True)
+    pause = node.create_client(SetBool, "/sim_node/pause")
+    end = time.monotonic() + 120
+    while time.monotonic() < end and not (
+            pause.service_is_ready() and all(
+                "impetus_recorder" in {i.node_name for i in node.get_subscriptions_info_by_topic(t)}
+                for t in ("/particles/poses", "/particles/markers", "/clock", "/diagnostics"))):
+        rclpy.spin_once(node, timeout_sec=0.1)
+    fut = pause.call_async(SetBool.Request(data=False))
+    rclpy.spin_until_future_complete(node, fut, timeout_sec=10)
+
+
+def follow_until_done(rclpy, node, latest: dict, procs: dict, args, out: Path) -> bool:
+    """Spin until the simulation clock reaches ``--sim-seconds``, printing progress; False when a
+    process died or the wall-clock limit passed first."""
+    start, last_print = time.monotonic(), 0.0
+    while latest["t"] < args.sim_seconds:
+        rclpy.spin_once(node, timeout_sec=0.1)
+        now = time.monotonic()
+        dead = [n for n, p in procs.items() if p.poll() is not None]
+        if dead or now - start > args.timeout:
+            print(f"  stopped early: {', '.join(dead) or 'timeout'} "
+                  f"(see {out}/{dead[0] if dead else 'sim_node'}.log)")
+            return False
+        if now - last_print >= 2.0:
+            d = latest["diag"]
+            print(f"  sim {latest['t']:6.2f} / {args.sim_seconds:g} s   wall {now - start:6.1f} s"
+                  f"   real-time factor {d.get('real_time_factor', '?')}   "
+                  f"{d.get('particles', '?')} particles on {d.get('device', '?')}", flush=True)
+            last_print = now
+    return True
+
+
+def record(args, out: Path, bag: Path) -> tuple[bool, dict]:
+    """Run the three processes until the bag holds ``--sim-seconds``; (ok, exit codes)."""
+    import rclpy
+    from diagnostic_msgs.msg import DiagnosticArray
+    from rosgraph_msgs.msg import Clock
+    from std_srvs.srv import SetBool
+
+    procs = start_processes(args, out, bag)
     rclpy.init()
     node = rclpy.create_node("impetus_demo_monitor")
     latest = {"t": 0.0, "diag": {}}
@@ -94,41 +116,41 @@ def main(argv=None) -> int:
 
     node.create_subscription(Clock, "/clock", on_clock, 10)
     node.create_subscription(DiagnosticArray, "/diagnostics", on_diag, 10)
-    # The node starts paused; run it once the recorder listens to every topic, so the bag
-    # starts at t = 0.
-    print("    waiting for sim_node and the recorder to find each other ...", flush=True)
-    pause = node.create_client(SetBool, "/sim_node/pause")
-    end = time.monotonic() + 120
-    while time.monotonic() < end and not (
-            pause.service_is_ready() and all(
-                "impetus_recorder" in {i.node_name for i in node.get_subscriptions_info_by_topic(t)}
-                for t in ("/particles/poses", "/particles/markers", "/clock", "/diagnostics"))):
-        rclpy.spin_once(node, timeout_sec=0.1)
-    fut = pause.call_async(SetBool.Request(data=False))
-    rclpy.spin_until_future_complete(node, fut, timeout_sec=10)
-    start, last_print, ok = time.monotonic(), 0.0, True
+    ok = True
     try:
-        while latest["t"] < args.sim_seconds:
-            rclpy.spin_once(node, timeout_sec=0.1)
-            now = time.monotonic()
-            dead = [n for n, p in procs.items() if p.poll() is not None]
-            if dead or now - start > args.timeout:
-                print(f"  stopped early: {', '.join(dead) or 'timeout'} "
-                      f"(see {out}/{dead[0] if dead else 'sim_node'}.log)")
-                ok = False
-                break
-            if now - last_print >= 2.0:
-                d = latest["diag"]
-                print(f"  sim {latest['t']:6.2f} / {args.sim_seconds:g} s   wall {now - start:6.1f} s"
-                      f"   real-time factor {d.get('real_time_factor', '?')}   "
-                      f"{d.get('particles', '?')} particles on {d.get('device', '?')}", flush=True)
-                last_print = now
+        unpause_when_recording(rclpy, node, SetBool)
+        ok = follow_until_done(rclpy, node, latest, procs, args, out)
     except KeyboardInterrupt:
         ok = False
     finally:
         codes = {n: stop(procs[n], n) for n in ("recorder", "ball_driver", "sim_node")}
         node.destroy_node()
         rclpy.try_shutdown()
+    return ok, codes
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(prog="impetus-demo", description=__doc__)
+    ap.add_argument("--sim-seconds", type=float, default=3.0, help="simulated time to record")
+    ap.add_argument("--out", type=Path, default=REPO / "output" / "demo")
+    ap.add_argument("--scene", default=str(REPO / "config" / "default.yaml"))
+    ap.add_argument("--device", default="auto")
+    ap.add_argument("--timeout", type=float, default=900.0, help="wall-clock limit, s")
+    args = ap.parse_args(argv)
+
+    os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
+    os.environ.setdefault("ROS_DOMAIN_ID", str(30 + os.getpid() % 50))
+    from impetus_ros.bag import BagError, inspect
+
+    out = args.out
+    bag = out / "bag"
+    if bag.exists():
+        shutil.rmtree(bag)
+    out.mkdir(parents=True, exist_ok=True)
+    print(f"==> impetus_ros demo: {args.sim_seconds:g} s of simulated time, scene {args.scene}")
+    print(f"    ROS_DOMAIN_ID={os.environ['ROS_DOMAIN_ID']} "
+          f"ROS_AUTOMATIC_DISCOVERY_RANGE={os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE']}; logs in {out}")
+    ok, codes = record(args, out, bag)
     print(f"==> processes exited with {codes}")
     if not (bag / "metadata.yaml").exists():
         print("no bag was written", file=sys.stderr)
