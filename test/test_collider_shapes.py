@@ -70,10 +70,20 @@ def test_signed_distance_and_normal_match_the_closed_form(kind, precision, devic
             np.testing.assert_allclose(ni, ref_n, atol=1e-3 if precision == "float32" else 1e-5)
 
 
+MESH = {"name": "scoop", "shape": {"mesh": {"file": "config/meshes/scoop.stl"}}, "position": [0.5, 0, 0.4],
+        "mode": "kinematic"}
+
+
 @pytest.mark.parametrize("precision", ["float32", "float64"])
-def test_a_scene_with_a_sphere_and_a_mesh_collider_steps_in_both_precisions(precision, make_world):
-    # the sphere's and the mesh's distances are separate functions: their locals cannot clash
-    world = make_world("test/scenes/colliders_small.yaml", precision=precision)
-    assert set(world.variant().colliders) == {"sphere", "box", "mesh"}
-    world.step(5)
+@pytest.mark.parametrize("other", [{"sphere": {"radius": 0.05}}, {"capsule": {"radius": 0.05, "length": 0.1}}])
+def test_a_mesh_collider_beside_a_sphere_or_a_capsule_steps_in_both_precisions(precision, other, make_world):
+    # each shape's distance is a function of its own: their locals cannot clash (in float64 the
+    # mesh's float32 vectors once shared a name with the capsule's float64 ones)
+    scene = {"world": {"precision": precision, "gravity": [0, 0, -9.81]},
+             "particles": [{"position": [0, 0, 0.06], "radius": 0.02}],
+             "colliders": [{"name": "other", "shape": other, "position": [0, 0, 0], "mode": "static"}, MESH]}
+    world = make_world(scene)
+    assert set(world.variant().colliders) == {next(iter(other)), "mesh"}
+    world.step(20)
     assert np.isfinite(world.state()["position"]).all()
+    assert world.state()["position"][0, 2] > 0.05  # resting on the shape, not through it

@@ -271,15 +271,15 @@ class World(BodiesView):
         last average again."""
         return self.colliders.wrench(name, self.time)
 
+    # The scene's control_sphere: key makes the ball (a collider named control_sphere); a
+    # collider the file's colliders: list names so is not one.
     @property
     def has_control_sphere(self) -> bool:
-        return "control_sphere" in self.colliders.names
+        return self.scene.control_sphere is not None
 
     @property
     def control_sphere_radius(self) -> float | None:
-        if not self.has_control_sphere:
-            return None
-        return float(self.colliders.specs[self.colliders.lookup("control_sphere")].params["radius"])
+        return self.scene.control_sphere["radius"] if self.has_control_sphere else None
 
     def set_control_sphere(self, position, velocity=None):
         """Move the kinematic collider ``control_sphere``. ``velocity`` None: from the last

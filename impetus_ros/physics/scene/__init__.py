@@ -81,10 +81,16 @@ class Scene:
     raw: dict = field(default_factory=dict, repr=False)
     bodies: Bodies | None = None  # rigid bodies (scene.bodies); None: the scene has none
     colliders: tuple = ()  # ColliderSpecs (scene.colliders): the control sphere's first, then file order
+    deprecations: tuple = ()  # what the file wrote in a deprecated way, said once it loaded
 
     @property
     def count(self) -> int:
         return len(self.radius)
+
+    @property
+    def grid(self) -> str:
+        """The neighbour search under its old name (world.grid): sorted (the Verlet list) or slots."""
+        return {new: old for old, new in OLD_GRID_KEY.items()}[self.neighbours]
 
     def with_particles(self, position, radius, mass=None, velocity=None) -> "Scene":
         """A copy with these particles instead (arrays, for programs that build big scenes;
@@ -121,11 +127,14 @@ def load_scene(source: str | Path | dict, **world_overrides) -> Scene:
         except SceneError as exc:
             raise SceneError(f"{name}: {exc}") from None
     try:
-        return _parse(raw, name, world_overrides, base_dir)
+        scene = _parse(raw, name, world_overrides, base_dir)
     except SceneError as exc:
         if name != "<dict>":
             raise SceneError(f"{name}: {exc}") from None
         raise
+    for line in scene.deprecations:  # after the checks: a refused file says one thing only
+        log.warning("%s: %s", name, line)
+    return scene
 
 
 # ---- the schema ---------------------------------------------------------------------------------
@@ -141,9 +150,14 @@ def _parse(raw: Any, name: str, overrides: dict, base_dir: Path) -> Scene:
         raise SceneError(f"the top level must be a mapping, got {type(raw).__name__}")
     raw = mapping(raw, "", _TOP, set() if "bodies" in raw else {"particles"})
     world = dict(mapping(raw.get("world", {}), "world", _WORLD))
-    world.update({k: v for k, v in overrides.items() if v is not None})
+    overrides = {k: v for k, v in overrides.items() if v is not None}
+    if overrides.keys() & {"grid", "neighbours"}:  # either key replaces the file's choice
+        world.pop("grid", None)
+        world.pop("neighbours", None)
+    world.update(overrides)
     mapping(world, "world", _WORLD)
-    settings = _settings(world, mapping(raw.get("material", {}), "material", _MATERIAL))
+    notes = []
+    settings = _settings(world, mapping(raw.get("material", {}), "material", _MATERIAL), notes)
     settings.update(
         planes=_planes(raw.get("planes", []) or []),
         control_sphere=parse_control_sphere(raw.get("control_sphere")),
@@ -156,10 +170,11 @@ def _parse(raw: Any, name: str, overrides: dict, base_dir: Path) -> Scene:
     # A generator of its own, so adding bodies leaves a seed's particles as they were
     bodies = parse_bodies(raw.get("bodies"), "bodies", settings["density"], base_dir,
                           np.random.default_rng([settings["seed"], 1]), len(arrays["radius"]))
-    return Scene(**settings, **arrays, source=name, raw=raw, bodies=bodies, colliders=colliders)
+    return Scene(**settings, **arrays, source=name, raw=raw, bodies=bodies, colliders=colliders,
+                 deprecations=tuple(notes))
 
 
-def _settings(world: dict, mat: dict) -> dict:
+def _settings(world: dict, mat: dict, notes: list) -> dict:
     """The ``world:`` and ``material:`` keys as Scene fields."""
     substeps = world.get("substeps", "auto")
     return dict(
@@ -168,7 +183,7 @@ def _settings(world: dict, mat: dict) -> dict:
         substeps=None if substeps == "auto" else integer(substeps, "world.substeps", lo=1,
                                                          hi=limits.MAX_SUBSTEPS, what="'auto' or an integer"),
         solver=choice(world.get("solver", "dem"), "world.solver", SOLVERS),
-        neighbours=_neighbours(world),
+        neighbours=_neighbours(world, notes),
         precision=choice(world.get("precision", "float32"), "world.precision", PRECISIONS),
         device=device_name(world.get("device", "auto"), "world.device"),
         seed=integer(world.get("seed", 0), "world.seed", lo=0, hi=limits.MAX_SEED),
@@ -182,16 +197,19 @@ def _settings(world: dict, mat: dict) -> dict:
     )
 
 
-def _neighbours(world: dict) -> str:
-    """world.neighbours; world.grid (sorted | slots) is still read, with a deprecation line."""
+def _neighbours(world: dict, notes: list) -> str:
+    """world.neighbours; world.grid (sorted | slots) is still read, with a deprecation note."""
     if "grid" not in world:
+        if world.get("neighbours") == "sorted":
+            fail("world.neighbours", "must be one of verlet_list, slots, got 'sorted' (world.grid: "
+                                     "sorted was the old spelling of neighbours: verlet_list)")
         return choice(world.get("neighbours", "verlet_list"), "world.neighbours", NEIGHBOURS)
     old = choice(world["grid"], "world.grid", tuple(OLD_GRID_KEY))
     new = OLD_GRID_KEY[old]
     if "neighbours" in world and choice(world["neighbours"], "world.neighbours", NEIGHBOURS) != new:
         fail("world.grid", f"{old!r} selects neighbours {new!r}, but world.neighbours says "
                            f"{world['neighbours']!r}: give world.neighbours alone")
-    log.warning("world.grid is deprecated: write world.neighbours: %s (grid: %s selects it)", new, old)
+    notes.append(f"world.grid is deprecated: write world.neighbours: {new} (grid: {old} selects it)")
     return new
 
 
