@@ -327,7 +327,9 @@ def camera_for(s: Survey, width: int, height: int, spec: dict) -> Camera:
 def render_bag(bag: Path, out: Path | None = None, fps: float = 30.0, size=(1280, 720),
                camera: dict | None = None, color: str = "speed", vmax: float = 1.0,
                radius: float | None = None, device: str = "auto", progress: bool = True):
-    """Render the bag to `out` (default BAG/render.mp4). Returns (path written, frames, camera)."""
+    """Render the bag to `out` (default: BAG.mp4 beside the bag directory). Returns (path
+    written, frames, camera). An output that cannot be written is refused before any frame is
+    rendered; a failure while writing leaves nothing half-written (see movie_output)."""
     bag = Path(bag)
     if not (0.1 <= fps <= 240):
         raise BagError(f"--fps {fps:g}: must be within 0.1 .. 240 frames per second")
@@ -339,11 +341,14 @@ def render_bag(bag: Path, out: Path | None = None, fps: float = 30.0, size=(1280
         raise BagError(f"--color {color!r}: must be speed or body")
     import warp as wp
     wp.config.log_level = wp.LOG_WARNING  # no banner before the progress bar
-    from impetus_ros.render.movie import MovieWriter, check_size  # imageio and Warp: only here
+    from impetus_ros.render.movie import check_size  # imageio and Warp: only here
     from impetus_ros.render.renderer import Renderer
 
-    out = Path(out) if out is not None else bag / "render.mp4"
+    from .movie_output import MovieOutput, check_output, default_output
+
+    out = Path(out) if out is not None else default_output(bag)
     width, height = size
+    check_output(out)
     try:
         check_size(out, width, height)
     except ValueError as exc:
@@ -369,12 +374,9 @@ def render_bag(bag: Path, out: Path | None = None, fps: float = 30.0, size=(1280
     except (RuntimeError, ValueError) as exc:
         raise BagError(f"--device {device}: {exc}") from None
     from tqdm import tqdm
-    try:
-        movie = MovieWriter(out, fps)
-    except ValueError as exc:
-        raise BagError(str(exc)) from None
-    with movie, tqdm(total=len(times), unit="frame", desc=f"render {movie.path.name}",
-                     disable=not progress, leave=False) as bar:
+    with MovieOutput(out, fps) as movie, tqdm(total=len(times), unit="frame",
+                                              desc=f"render {movie.path.name}",
+                                              disable=not progress, leave=False) as bar:
         try:
             for f in scene_frames(bag, s, times, radius, color, vmax):
                 movie.append(renderer.render(f, cam))
@@ -405,7 +407,8 @@ def add_render_parser(sub) -> None:
                        "time.")
     p.add_argument("bag", type=Path)
     p.add_argument("-o", "--out", type=Path, default=None,
-                   help="movie file, .mp4 or .gif (default: BAG/render.mp4)")
+                   help="movie file, .mp4 or .gif, in a directory that exists (default: BAG.mp4 "
+                        "beside the bag directory)")
     p.add_argument("--fps", type=float, default=30.0, help="frames per simulated second")
     p.add_argument("--size", default="1280x720", help="WIDTHxHEIGHT in pixels")
     p.add_argument("--camera", nargs="+", metavar="KEY=VALUE",
