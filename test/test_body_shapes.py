@@ -250,13 +250,14 @@ def test_a_sphere_that_fits_the_bounds_but_not_the_mesh_is_refused(tmp_path):
     assert err.value.key == "sphere_radius"
 
 
-def test_an_inside_out_mesh_is_refused(tmp_path):
+def test_an_inside_out_mesh_is_turned_outward_and_filled(tmp_path):
     m = trimesh.creation.box([0.1, 0.1, 0.1])
     m.invert()
     f = tmp_path / "inverted.stl"
     m.export(f)
-    with pytest.raises(bs.ShapeError, match="not positive"):
-        bs.mesh(f, 0.01)
+    g = bs.mesh(f, 0.01)
+    assert g.volume == pytest.approx(1e-3, rel=1e-6) and len(g.centers) == 125
+    np.testing.assert_allclose(g.inertia_per_density, box_inertia(1e-3, 0.1, 0.1, 0.1), rtol=1e-5)
 
 
 def test_unreadable_file_is_refused(tmp_path):
@@ -355,10 +356,10 @@ def test_a_face_wound_against_the_rest_is_turned_and_the_cube_filled(tmp_path):
     assert len(g.centers) == 125 and np.all(np.abs(g.centers) + 0.01 <= 0.05 + 1e-7)
 
 
-def test_a_part_wound_inward_is_refused_by_number(tmp_path):
-    with pytest.raises(bs.ShapeError, match=r"part 1 of 2 is wound inward.*not positive") as err:
-        bs.mesh(two_cubes_one_inward(tmp_path / "two.stl"), 0.01)
-    assert err.value.key == "file"
+def test_a_part_wound_inward_is_turned_outward_as_for_a_collider(tmp_path):
+    g = bs.mesh(two_cubes_one_inward(tmp_path / "two.stl"), 0.01)
+    assert g.volume == pytest.approx(2e-3, rel=1e-6) and len(g.centers) == 250
+    np.testing.assert_allclose(g.center_of_mass, [0.25, 0.0, 0.0], atol=1e-7)  # float32 STL
 
 
 @pytest.mark.parametrize("text, words", [

@@ -169,7 +169,8 @@ def test_bad_input_names_its_key_path(item, path, words):
 @pytest.mark.parametrize("text, words", [
     ("v 0 0 0\nv 1 0 0\nv nan 1 0\nf 1 2 3\n", "vertex 2 is not finite"),
     ("v 0 0 0\nv 1 0 0\nv 0 1 0\n", "holds no triangles"),
-    ("v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 9\n", "cannot read"),
+    ("v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 9\n", "bad.obj: face 1 (line 4) refers to vertex 9; the file has 3 vertices"),
+    ("v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 x\n", "cannot read"),
 ])
 def test_a_bad_mesh_file_is_refused_with_its_key(tmp_path, text, words):
     (tmp_path / "bad.obj").write_text(text)

@@ -18,8 +18,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .. import limits
-from .closed_mesh import NoInside, orient_outward
+from .mesh_file import MeshError, read_mesh
 
 # Relative slack for "the sphere fits": size == 2r written in decimal must not be refused.
 _FIT_TOLERANCE = 1e-9
@@ -214,41 +213,18 @@ def spheres(centers, radii) -> ShapeGeometry:
 
 def load_mesh(file: Path, scale: float = 1.0):
     """The closed triangle mesh in ``file`` (STL, OBJ, or any format trimesh reads) times ``scale``,
-    every part wound outward, or ShapeError("file", why not)."""
+    every part wound outward as for a collider (a face or a part the file winds inward is turned),
+    or ShapeError saying why not: a body needs an inside to fill with spheres and to take a mass from."""
     import trimesh  # only scenes with meshes pay for it
 
-    file = Path(file)
-    if not file.is_file():
-        raise ShapeError("file", f"no such file: {file}")
-    size = file.stat().st_size
-    if size > limits.MAX_MESH_BYTES:
-        raise ShapeError("file", f"{file} is {size / 2 ** 20:.1f} MiB, more than the "
-                                 f"{limits.MAX_MESH_BYTES >> 20} MiB a mesh may be")
-    try:  # unprocessed: processing would drop non-finite vertices silently
-        mesh = trimesh.load(str(file), force="mesh", process=False)
-    except Exception as exc:  # a reader's own error, whatever its type: the file is the fault
-        raise ShapeError("file", f"cannot read {file} as a mesh: {exc}") from None
-    if not isinstance(mesh, trimesh.Trimesh) or len(mesh.faces) == 0:
-        raise ShapeError("file", f"{file} holds no triangles")
-    vertices = np.asarray(mesh.vertices, dtype=np.float64)
-    finite = np.isfinite(vertices).all(axis=1)
-    if not finite.all():
-        row = int(np.flatnonzero(~finite)[0])
-        raise ShapeError("file", f"{file}: vertex {row} is not finite ({vertices[row].tolist()})")
-    mesh = trimesh.Trimesh(vertices, mesh.faces, process=True)  # merged: shared edges found
     try:
-        outward = orient_outward(mesh.vertices, mesh.faces)
-    except NoInside as exc:
-        raise ShapeError("file", f"{file} {exc}: it has no inside to fill with spheres or to take a "
-                                 f"mass from") from None
-    if outward.inward:
-        k = outward.inward[0]
-        raise ShapeError("file", f"{file}: part {k} of {outward.parts} is wound inward: its enclosed volume "
-                                 f"is {-outward.volumes[k]:.3g} m^3, not positive (faces wound inward?)")
-    mesh = trimesh.Trimesh(mesh.vertices, outward.faces, process=False)
-    if scale != 1.0:
-        mesh.apply_scale(scale)
-    return mesh
+        m = read_mesh(file, scale)
+    except MeshError as exc:
+        raise ShapeError(exc.key, exc.reason) from None
+    if not m.closed:
+        raise ShapeError("file", f"{file} {m.why_open}: it has no inside to fill with spheres or to take a "
+                                 f"mass from")
+    return trimesh.Trimesh(m.vertices, m.faces, process=False)
 
 
 def mesh(file: Path, sphere_radius: float, scale: float = 1.0, max_spheres: int | None = None) -> ShapeGeometry:

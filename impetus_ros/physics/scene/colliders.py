@@ -20,7 +20,7 @@ from typing import Any
 import numpy as np
 
 from .. import limits
-from .closed_mesh import NoInside, orient_outward
+from .mesh_file import MeshError, read_mesh
 from .readers import choice, fail, file_name, frozen, mapping, quaternion, quote, ranged, vector, velocity
 
 KINDS = ("sphere", "box", "capsule", "cylinder", "mesh")
@@ -154,50 +154,13 @@ def load_collider_mesh(file: Path, scale: float, path: str) -> tuple[np.ndarray,
     Open meshes are accepted (they act as two-sided surfaces); a closed one has an inside, so its
     triangles are wound outward, part by part (a face or a part the file winds inward is turned).
     A watertight mesh without an inside (one-sided, or a closed part holding no volume, such as a
-    triangle and its reverse) is open. Refusals name
-    ``path.file`` (or ``path.scale``) and the reason.
+    triangle and its reverse) is open. Refusals name ``path.file`` (or ``path.scale``) and the reason.
     """
-    import trimesh  # only scenes with meshes pay for it
-
-    fpath = f"{path}.file"
-    if not file.is_file():
-        fail(fpath, f"no such file: {file}")
-    size = file.stat().st_size
-    if size > limits.MAX_MESH_BYTES:
-        fail(fpath, f"{file} is {size / 2 ** 20:.1f} MiB, more than the {limits.MAX_MESH_BYTES >> 20} MiB "
-                    f"a mesh may be")
-    try:  # unprocessed: processing would drop non-finite vertices silently
-        mesh = trimesh.load(str(file), force="mesh", process=False)
-    except Exception as exc:  # a reader's own error, whatever its type: the file is the fault
-        fail(fpath, f"cannot read {file} as a mesh: {_short(exc)}")
-    if not isinstance(mesh, trimesh.Trimesh) or len(mesh.faces) == 0:
-        fail(fpath, f"{file} holds no triangles")
-    if len(mesh.faces) > limits.MAX_MESH_TRIANGLES:
-        fail(fpath, f"{file} has {len(mesh.faces):,} triangles, more than {limits.MAX_MESH_TRIANGLES:,}")
-    vertices = np.asarray(mesh.vertices, dtype=np.float64)
-    if not np.isfinite(vertices).all():
-        row = int(np.flatnonzero(~np.isfinite(vertices).all(axis=1))[0])
-        fail(fpath, f"{file}: vertex {row} is not finite ({quote(vertices[row].tolist())})")
-    faces = np.asarray(mesh.faces, dtype=np.int64)
-    if faces.min() < 0 or faces.max() >= len(vertices):  # a reader that kept a dangling index
-        bad = int(faces.max() if faces.max() >= len(vertices) else faces.min())
-        fail(fpath, f"{file}: a triangle refers to vertex {bad}, and there are {len(vertices):,}")
-    scaled = vertices * scale
-    reach = float(np.abs(scaled).max())
-    if reach > limits.COORDINATE.hi:
-        fail(f"{path}.scale", f"puts a vertex of {file} {reach:.3g} m from the collider's origin, "
-                              f"farther than {limits.COORDINATE.hi:g} m")
-    mesh = trimesh.Trimesh(scaled, faces, process=True)  # merged: shared edges found
-    try:  # outward normals are what "inside" is measured by
-        triangles, closed = orient_outward(mesh.vertices, mesh.faces).faces, True
-    except NoInside:  # not watertight, one-sided, or a closed part holding no volume: two-sided
-        triangles, closed = mesh.faces, False
-    return frozen(mesh.vertices), frozen(triangles, np.int32), closed
-
-
-def _short(exc: Exception) -> str:
-    text = str(exc) or type(exc).__name__
-    return text if len(text) <= 200 else text[:197] + "..."
+    try:
+        mesh = read_mesh(file, scale)
+    except MeshError as exc:
+        fail(f"{path}.{exc.key}", exc.reason)
+    return frozen(mesh.vertices), frozen(mesh.faces, np.int32), mesh.closed
 
 
 def _material(mat: Any, path: str) -> tuple[float, float]:
