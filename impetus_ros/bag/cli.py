@@ -26,13 +26,16 @@ from .render import add_render_parser, run_render
 def parser() -> argparse.ArgumentParser:
     ap = argparse.ArgumentParser(prog="impetus-bag", description=__doc__,
                                  formatter_class=argparse.RawDescriptionHelpFormatter)
-    sub = ap.add_subparsers(dest="cmd", required=True)
-    sub.add_parser("info").add_argument("bag", type=Path)
-    p = sub.add_parser("plot")
+    sub = ap.add_subparsers(dest="cmd", required=True, title="subcommands", metavar="COMMAND")
+    sub.add_parser("info", help="per-topic counts, rates and time spans, in receive time and "
+                   "in simulation time").add_argument("bag", type=Path)
+    p = sub.add_parser("plot", help="preview.png (top and side views coloured by speed) and "
+                       "energy.png")
     p.add_argument("bag", type=Path)
     p.add_argument("--times", type=float, nargs="+", help="simulation times to show (s)")
     p.add_argument("--out", type=Path, default=None, help="directory for the PNGs (default: BAG)")
-    sub.add_parser("reindex").add_argument("bag", type=Path)
+    sub.add_parser("reindex", help="rebuild a killed recording from its complete MCAP chunks "
+                   "into BAG_reindexed").add_argument("bag", type=Path)
     add_render_parser(sub)
     return ap
 
