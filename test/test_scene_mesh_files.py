@@ -108,13 +108,12 @@ def test_a_truncated_binary_stl_says_how_short_it_is(tmp_path, where):
 
 @pytest.mark.parametrize("where", KEYS)
 @pytest.mark.parametrize("data, words", [
-    (bytes(range(256)) * 2, "is not an STL: neither ASCII STL (text starting with 'solid') nor binary STL "
-                            "(its header counts 1,397,903,696 triangles, which need 69,895,184,884 bytes; "
-                            "the file has 512)"),
+    (bytes(range(256)) * 2, "is not an STL: neither ASCII ('solid ...') nor binary (its header counts "
+                            "1,397,903,696 triangles: 69,895,184,884 bytes, not 512)"),
     (b"hello, this is a text file and not a mesh at all\n" * 3,
      "is not an STL: text that does not start with 'solid' as ASCII STL does"),
-    (b"\x00\x01\x02", "is not an STL: 3 bytes, shorter than a binary STL's 84-byte header, and not ASCII STL "
-                      "(text starting with 'solid')"),
+    (b"\x00\x01\x02", "is not an STL: neither ASCII ('solid ...') nor binary (3 bytes, shorter than its "
+                      "84-byte header)"),
     (b"solid cube\n facet normal 0 0 1\n  outer loop\n   vertex 0 0 0\n   vertex 1 0 0\n",
      "is not a valid STL: ASCII STL with no 'endsolid' (truncated?)"),
 ])

@@ -28,15 +28,15 @@ def stl_fault(file: Path, max_bytes: int) -> str | None:
             return f"{file} is not a valid STL: ASCII STL with no 'endsolid' (truncated?)"
         return None  # ASCII in form: what the reader said (or that it holds no triangles) stands
     if size < _STL_HEADER:
-        return (f"{file} is not an STL: {size:,} bytes, shorter than a binary STL's {_STL_HEADER}-byte "
-                f"header, and not ASCII STL (text starting with 'solid')")
+        return (f"{file} is not an STL: neither ASCII ('solid ...') nor binary ({size:,} bytes, shorter "
+                f"than its {_STL_HEADER}-byte header)")
     count = int.from_bytes(head[80:84], "little")
     need = _STL_HEADER + _STL_TRIANGLE * count
     if need == size:
         return None
     if need > max_bytes:  # no mesh file may be that large: the header is not an STL's
-        return (f"{file} is not an STL: neither ASCII STL (text starting with 'solid') nor binary STL (its "
-                f"header counts {count:,} triangles, which need {need:,} bytes; the file has {size:,})")
+        return (f"{file} is not an STL: neither ASCII ('solid ...') nor binary (its header counts {count:,} "
+                f"triangles: {need:,} bytes, not {size:,})")
     if size < need:
         return (f"{file} is not a valid STL: a truncated binary STL, {size:,} bytes where the {count:,} "
                 f"triangles its header counts need {need:,}")
