@@ -92,6 +92,48 @@ def _mesh_body(obj_text, sphere_radius=0.01):
     return make
 
 
+def _mesh_path(make_mesh, where="body"):
+    """A scene of one mesh body (or collider) whose file is what ``make_mesh(d)`` makes in the
+    case directory and names: the file, not the scene, is the hostile part."""
+    def make(d):
+        file = make_mesh(d)
+        item = (f"bodies: [{{mesh: {{file: '{file}', sphere_radius: 0.01}}, position: [0, 0, 1]}}]\n"
+                if where == "body" else
+                f"particles: []\ncolliders: [{{name: m, shape: {{mesh: {{file: '{file}'}}}}, position: [0, 0, 0]}}]\n")
+        (d / "s.yaml").write_text("world: {device: cpu}\n" + item)
+        return "s.yaml"
+    return make
+
+
+def _mesh_bytes(name, data):
+    def make(d):
+        (d / name).write_bytes(data)
+        return name
+    return make
+
+
+def _mesh_directory(d):
+    (d / "m.stl").mkdir()
+    return "m.stl"
+
+
+def _mesh_symlink_loop(d):
+    (d / "a.stl").symlink_to(d / "b.stl")
+    (d / "b.stl").symlink_to(d / "a.stl")
+    return "a.stl"
+
+
+def _cube_stl():
+    """A binary STL of a 10 cm cube (84 + 12 x 50 bytes), written here: no trimesh import."""
+    import struct
+    corners = [(x, y, z) for x in (-0.05, 0.05) for y in (-0.05, 0.05) for z in (-0.05, 0.05)]
+    quads = [(0, 1, 3, 2), (4, 6, 7, 5), (0, 4, 5, 1), (2, 3, 7, 6), (0, 2, 6, 4), (1, 5, 7, 3)]
+    triangles = [t for a, b, c, e in quads for t in ((a, b, c), (a, c, e))]
+    return (bytes(80) + struct.pack("<I", len(triangles))
+            + b"".join(struct.pack("<12fH", 0, 0, 0, *corners[a], *corners[b], *corners[c], 0)
+                       for a, b, c in triangles))
+
+
 _TETRAHEDRON = "v 0 0 0\nv 0.1 0 0\nv 0 0.1 0\nv 0 0 0.1\nf 1 3 2\nf 1 2 4\nf 2 3 4\nf 3 1 4\n"
 _rng = random.Random(8)
 _GOOD = scene()
@@ -351,6 +393,17 @@ CASES = [
     ("mesh-body-nan-vertex", _mesh_body(_TETRAHEDRON.replace("v 0 0.1 0", "v nan 0.1 0")),
      r"bodies\[0\]\.mesh\.file: .*m\.obj: vertex 2 is not finite", 2),
     ("mesh-body-sphere-wider", _mesh_body(_TETRAHEDRON, 0.2), r"bodies\[0\]\.mesh\.sphere_radius: 0\.2 m is larger than the shape", 2),
+    ("mesh-body-directory", _mesh_path(_mesh_directory), r"bodies\[0\]\.mesh\.file: .*m\.stl is a directory", 2),
+    ("mesh-collider-dev-null", _mesh_path(lambda d: "/dev/null", "collider"),
+     r"colliders\[0\]\.shape\.mesh\.file: /dev/null is not a regular file", 2),
+    ("mesh-body-symlink-loop", _mesh_path(_mesh_symlink_loop), r"bodies\[0\]\.mesh\.file: .*a\.stl is a symlink loop", 2),
+    ("mesh-body-truncated-stl", _mesh_path(_mesh_bytes("m.stl", _cube_stl()[:654])),
+     r"bodies\[0\]\.mesh\.file: .*m\.stl is not a valid STL: a truncated binary STL, 654 bytes where the 12 "
+     r"triangles its header counts need 684", 2),
+    ("mesh-collider-garbage-stl", _mesh_path(_mesh_bytes("m.stl", bytes(range(256)) * 2), "collider"),
+     r"colliders\[0\]\.shape\.mesh\.file: .*m\.stl is not an STL", 2),
+    ("mesh-body-dangling-obj-index", _mesh_path(_mesh_bytes("m.obj", _TETRAHEDRON.replace("f 3 1 4", "f 3 1 7").encode())),
+     r"bodies\[0\]\.mesh\.file: .*m\.obj: face 4 \(line 8\) refers to vertex 7; the file has 4 vertices", 2),
     ("bodies-random-no-extent", "world: {device: cpu}\nbodies: [{box: {size: [0.1, 0.1, 0.1], sphere_radius: 0.01}, "
      "count: 3, random: {lower: [0, 0, 1], upper: [0, 0, 1]}}]\n", r"bodies\[0\]\.random: lower == upper", 2),
 
