@@ -17,6 +17,8 @@ import argparse
 import sys
 from pathlib import Path
 
+from impetus_ros.warp_setup import init_warp
+
 from . import BagError
 from .inspect import info, plot
 from .reindex import reindex
@@ -62,6 +64,8 @@ def run(args) -> None:
 
 def main(argv=None) -> int:
     args = parser().parse_args(argv)
+    if args.cmd == "render":
+        init_warp()  # quiet unless IMPETUS_VERBOSE=1
     try:
         run(args)
     except BagError as exc:

@@ -11,6 +11,8 @@ import signal
 import sys
 from pathlib import Path
 
+from impetus_ros.warp_setup import announce_scene_kernels
+
 DEFAULT_SCENE = Path(__file__).resolve().parents[2] / "config" / "default.yaml"
 
 
@@ -37,6 +39,7 @@ def main(argv=None) -> int:
         return 2
     from impetus_ros.physics import World
     scene = args.scene or str(installed_scene())
+    announce_scene_kernels()
     try:
         world = World.from_scene(scene, device=args.device)
         view = LiveView(world, args.host, args.port, args.publish_hz, args.frame_id).start()

@@ -17,6 +17,8 @@ import time
 
 import numpy as np
 
+from impetus_ros.warp_setup import add_verbose_option, announce_scene_kernels
+
 from .scene import SceneError, load_scene
 
 
@@ -27,6 +29,7 @@ def main(argv=None) -> int:
     ap.add_argument("--steps", type=int, default=1000, help="physics steps of world.dt")
     ap.add_argument("--device", default=None, help="override world.device (cpu, cuda, cuda:N)")
     ap.add_argument("--out", default=None, help="write the final state to this .npz file")
+    add_verbose_option(ap)
     args = ap.parse_args(argv)
     if args.steps < 0:
         ap.error(f"--steps must be >= 0, got {args.steps}")
@@ -77,6 +80,7 @@ def _run(args, refuse, out) -> int:
 
     # Warp only now: a refused scene never pays for importing and initialising it.
     from .world import SimulationFault, World
+    announce_scene_kernels(args.verbose)
     _init_warp()
     try:
         world = World(scene)

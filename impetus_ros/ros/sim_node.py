@@ -34,6 +34,7 @@ from impetus_ros.physics import World
 from impetus_ros.runtime import health
 from impetus_ros.runtime.inputs import KinematicInputs
 from impetus_ros.runtime.pacing import MAX_TICK_WALL, Pacer, RealTimeDue
+from impetus_ros.warp_setup import announce_scene_kernels
 from impetus_ros.wire.stamp import split_stamp
 
 from . import parameters
@@ -70,6 +71,7 @@ class SimNode(Node):
         self._run_on_wall_time()
         scene, device = parameters.declare_setup(self)
         reliability, cloud_radius = parameters.declare_outputs(self)
+        announce_scene_kernels()
         try:
             self.world = World.from_scene(scene, device=device)
         except (ValueError, RuntimeError) as exc:  # SceneError, or a device warp cannot open
