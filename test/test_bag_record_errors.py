@@ -84,3 +84,14 @@ def test_a_bag_name_too_long_is_one_line(tmp_path):
     assert rc == 2 and "Traceback" not in err
     assert [ln for ln in err.splitlines() if ln.startswith("impetus-record:")] == [
         f"impetus-record: cannot create bag {out}: File name too long"]
+
+
+@pytest.mark.parametrize("name", ["", "   "])
+def test_an_empty_output_name_is_one_clear_line_and_records_nothing(name, tmp_path, monkeypatch,
+                                                                    capsys):
+    from impetus_ros.bag.recorder import main
+    monkeypatch.chdir(tmp_path)
+    rc = main(["impetus-record", "-o", name, "--duration", "0.1"])
+    err = capsys.readouterr().err
+    one_error_line(rc, err, "-o/--output", "empty")
+    assert list(tmp_path.iterdir()) == []

@@ -1,20 +1,22 @@
 """impetus-record: record topics raw into a rosbag2 bag (metadata.yaml v9 + MCAP, cdr).
 
-    impetus-record -o output/bag   # the node's topics (poses, cloud, markers, body poses, clock,
-                                   # diagnostics)
-    impetus-record -o run --topics /clock particles/poses --duration 10
+    impetus-record -o output/bag   # the node's topics (--help lists them)
+    impetus-record -o run --topics /clock particles/poses 'colliders/*/wrench' --duration 10
 
 Like `ros2 bag record`: it subscribes to serialized messages (no decode), with the QoS the
 publisher offers, and stores those offered QoS profiles so `ros2 bag play` can reproduce them.
-Timestamps are receive times (ns, system clock). SIGINT/SIGTERM close the bag cleanly. Each
-finished MCAP chunk (~1 MiB) goes to disk at once, so a killed recording keeps its complete chunks:
-`impetus-bag reindex BAG` (or `ros2 bag reindex`) rebuilds the bag from them. When the disk fills
-up, the recorder stops and closes the bag at its last complete chunk (readable, metadata.yaml
-written) and exits with status 2.
+A `*` in a topic stands for one name level: every topic of the graph it matches is recorded, as
+it shows up (`colliders/*/wrench`: each collider's wrench). Timestamps are receive times (ns,
+system clock). SIGINT/SIGTERM close the bag cleanly. Each finished MCAP chunk (~1 MiB) goes to
+disk at once, so a killed recording keeps its complete chunks: `impetus-bag reindex BAG` (or
+`ros2 bag reindex`) rebuilds the bag from them. When the disk fills up, the recorder stops and
+closes the bag at its last complete chunk (readable, metadata.yaml written) and exits with
+status 2.
 """
 from __future__ import annotations
 
 import argparse
+import re
 import sys
 import time
 from pathlib import Path
@@ -28,8 +30,9 @@ from rclpy.utilities import remove_ros_args
 from .reader import TYPESTORE
 from .writer import BagWriter
 
-DEFAULT_TOPICS = ("particles/poses", "particles/cloud", "particles/markers", "bodies/poses", "/clock",
-                  "/diagnostics")
+DEFAULT_TOPICS = ("particles/poses", "particles/cloud", "particles/markers", "bodies/poses",
+                  "colliders/*/wrench", "/clock", "/diagnostics")
+ANY_NAME = "impetus_any_name"  # stands for `*` while rclpy resolves a pattern
 
 
 def _time(d) -> dict:
@@ -56,7 +59,8 @@ class Recorder(Node):
     def __init__(self, out: Path, topics, **kwargs):
         self.bag = BagWriter(out)
         super().__init__("impetus_recorder", **kwargs)
-        self.wanted = [self.resolve_topic_name(t) for t in topics]
+        self.wanted = [self.resolve_topic_name(t) for t in topics if "*" not in t]
+        self.patterns = [self.topic_pattern(t) for t in topics if "*" in t]
         self.connections = {}
         self.counts = {}
         self.error: OSError | None = None
@@ -64,32 +68,42 @@ class Recorder(Node):
         self.create_timer(0.1, self.discover)
         self.discover()
 
+    def topic_pattern(self, topic: str) -> re.Pattern:
+        """The resolved names a topic with `*` (one name level each) stands for."""
+        resolved = self.resolve_topic_name(topic.replace("*", ANY_NAME))
+        return re.compile(re.escape(resolved).replace(ANY_NAME, "[^/]+"))
+
     def discover(self):
-        """Subscribe to each wanted topic once a publisher shows up, with that publisher's QoS."""
-        for topic in self.wanted:
+        """Subscribe to each wanted topic (and each topic of the graph a pattern matches) once a
+        publisher shows up, with that publisher's QoS."""
+        graph = ([name for name, _ in self.get_topic_names_and_types()
+                  if any(p.fullmatch(name) for p in self.patterns)] if self.patterns else [])
+        for topic in self.wanted + graph:
             if topic in self.connections:
                 continue
             infos = self.get_publishers_info_by_topic(topic)
-            if not infos:
-                continue
-            ros_type = infos[0].topic_type  # e.g. geometry_msgs/msg/PoseArray
-            pkg, _, name = ros_type.split("/")
-            module = __import__(f"{pkg}.msg", fromlist=[name])
-            msg_type = getattr(module, name)
-            qos = QoSProfile(depth=100, reliability=infos[0].qos_profile.reliability,
-                             durability=infos[0].qos_profile.durability)
-            msgdef, _ = TYPESTORE.generate_msgdef(ros_type, ros_version=2)
-            h = infos[0].topic_type_hash  # the hash on the graph, as rosbag2 records it
-            rihs01 = (f"RIHS{h.version:02d}_{h.value.hex()}" if h.version == 1
-                      else TYPESTORE.hash_rihs01(ros_type))
-            cid = self.bag.add_topic(topic, ros_type, msgdef, type_description_hash=rihs01,
-                                     offered_qos_profiles=[offered_qos(i.qos_profile)
-                                                           for i in infos])
-            self.connections[topic] = cid
-            self.counts[topic] = 0
-            self._subs.append(self.create_subscription(
-                msg_type, topic, lambda data, c=cid, t=topic: self.write(c, t, data), qos, raw=True))
-            self.get_logger().info(f"recording {topic} [{ros_type}]")
+            if infos:
+                self.subscribe(topic, infos)
+
+    def subscribe(self, topic: str, infos) -> None:
+        ros_type = infos[0].topic_type  # e.g. geometry_msgs/msg/PoseArray
+        pkg, _, name = ros_type.split("/")
+        module = __import__(f"{pkg}.msg", fromlist=[name])
+        msg_type = getattr(module, name)
+        qos = QoSProfile(depth=100, reliability=infos[0].qos_profile.reliability,
+                         durability=infos[0].qos_profile.durability)
+        msgdef, _ = TYPESTORE.generate_msgdef(ros_type, ros_version=2)
+        h = infos[0].topic_type_hash  # the hash on the graph, as rosbag2 records it
+        rihs01 = (f"RIHS{h.version:02d}_{h.value.hex()}" if h.version == 1
+                  else TYPESTORE.hash_rihs01(ros_type))
+        cid = self.bag.add_topic(topic, ros_type, msgdef, type_description_hash=rihs01,
+                                 offered_qos_profiles=[offered_qos(i.qos_profile)
+                                                       for i in infos])
+        self.connections[topic] = cid
+        self.counts[topic] = 0
+        self._subs.append(self.create_subscription(
+            msg_type, topic, lambda data, c=cid, t=topic: self.write(c, t, data), qos, raw=True))
+        self.get_logger().info(f"recording {topic} [{ros_type}]")
 
     def write(self, cid, topic, data: bytes):
         if self.error:
@@ -121,10 +135,17 @@ def main(argv=None) -> int:
     argv = sys.argv if argv is None else argv
     ap = argparse.ArgumentParser(prog="impetus-record", description=__doc__,
                                  formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("-o", "--output", default=None, help="bag directory (must not exist)")
-    ap.add_argument("--topics", nargs="+", default=list(DEFAULT_TOPICS))
+    ap.add_argument("-o", "--output", default=None,
+                    help="bag directory (must not exist; default: impetus_DATE-TIME)")
+    ap.add_argument("--topics", nargs="+", default=list(DEFAULT_TOPICS),
+                    help="topics to record, * for one name level (default: "
+                         f"{' '.join(DEFAULT_TOPICS)})")
     ap.add_argument("--duration", type=float, default=0.0, help="stop after this many wall s")
     args = ap.parse_args(remove_ros_args(argv)[1:])
+    if args.output is not None and not args.output.strip():
+        print("impetus-record: -o/--output is empty: name the bag directory to create",
+              file=sys.stderr)
+        return 2
     out = Path(args.output or time.strftime("impetus_%Y_%m_%d-%H_%M_%S"))
     try:
         taken = out.is_symlink() or out.exists()  # its errors (a name too long, a loop) say why
