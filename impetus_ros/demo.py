@@ -1,6 +1,7 @@
-"""`make demo`: run sim_node on the default scene, sweep the ball through the pile, record a bag,
-then print the bag's info, write preview PNGs and render the run: demo.mp4, a short demo.gif and a
-still demo.png (default: output/demo/)."""
+"""`make demo`: run sim_node on config/demo.yaml (a bed of grains, a few rigid boxes and cylinders),
+sweep the control ball along a figure eight through the top of the bed, record a bag, then print
+the bag's info, write preview PNGs and render the run: demo.mp4, a short demo.gif and a still
+demo.png (default: output/demo/)."""
 from __future__ import annotations
 
 import argparse
@@ -13,6 +14,13 @@ import time
 from pathlib import Path
 
 REPO = Path(__file__).resolve().parents[1]
+DEMO_SCENE = REPO / "config" / "demo.yaml"
+# The ball's path, as ball_driver's options take it: its centre just above the ~10 cm bed, so the
+# ball stays in view while its lower half ploughs a furrow.
+BALL_PATH = {"path": "figure8", "speed": 0.4, "size": 0.2, "height": 0.11}
+# The movie's camera, as impetus-bag render's --camera takes it: closer than the default framing
+# (which makes room for the bodies' drop), looking down enough to see the furrow.
+CAMERA = {"az": -60.0, "el": 35.0, "dist": 1.0, "target": (0.0, 0.0, 0.06)}
 
 
 def spawn(name: str, args: list[str], log_dir: Path) -> subprocess.Popen:
@@ -34,17 +42,24 @@ def stop(proc: subprocess.Popen, name: str, timeout: float = 30.0) -> int:
 def render_movies(bag: Path, out: Path) -> None:
     """The run as a movie (640x360 at 30 fps: seconds on a CPU), a 480x270 GIF and a still."""
     import imageio.v3 as iio
+    import warp as wp
 
     from impetus_ros.bag import render
+    from impetus_ros.render import kernels
+    from impetus_ros.warp_setup import RENDER_KERNELS_NOTICE, init_warp, kernels_cached
 
+    init_warp()
+    if not kernels_cached(kernels.__name__, "cuda" if wp.is_cuda_available() else "cpu"):
+        print(f"==> {RENDER_KERNELS_NOTICE}", flush=True)
     for name, fps, size in (("demo.mp4", 30.0, (640, 360)), ("demo.gif", 10.0, (480, 270))):
         start = time.perf_counter()
-        path, frames, _ = render.render_bag(bag, out / name, fps=fps, size=size)
+        path, frames, _ = render.render_bag(bag, out / name, fps=fps, size=size, camera=CAMERA)
         print(f"==> wrote {path}: {frames} frames {size[0]}x{size[1]} in "
               f"{time.perf_counter() - start:.1f} s")
     s = render.survey(bag)
     still = out / "demo.png"
-    iio.imwrite(still, render.render_still(bag, s.first + 0.75 * (s.last - s.first), (960, 540)))
+    iio.imwrite(still, render.render_still(bag, s.first + 0.75 * (s.last - s.first), (960, 540),
+                                               camera=CAMERA))
     print(f"==> wrote {still}")
 
 
@@ -55,8 +70,8 @@ def start_processes(args, out: Path, bag: Path) -> dict:
     procs["sim_node"] = spawn("sim_node", ["impetus_ros.ros.sim_node", "--ros-args",
                                            "-p", f"scene:={args.scene}", "-p", f"device:={args.device}",
                                            "-p", "paused:=true"], out)
-    procs["ball_driver"] = spawn("ball_driver", ["impetus_ros.ros.ball_driver", "--path", "figure8",
-                                                 "--speed", "0.4", "--height", "0.07"], out)
+    ball = [f"--{key}={value}" for key, value in BALL_PATH.items()]
+    procs["ball_driver"] = spawn("ball_driver", ["impetus_ros.ros.ball_driver", *ball], out)
     return procs
 
 
@@ -133,7 +148,7 @@ def main(argv=None) -> int:
     ap = argparse.ArgumentParser(prog="impetus-demo", description=__doc__)
     ap.add_argument("--sim-seconds", type=float, default=3.0, help="simulated time to record")
     ap.add_argument("--out", type=Path, default=REPO / "output" / "demo")
-    ap.add_argument("--scene", default=str(REPO / "config" / "default.yaml"))
+    ap.add_argument("--scene", default=str(DEMO_SCENE))
     ap.add_argument("--device", default="auto")
     ap.add_argument("--timeout", type=float, default=900.0, help="wall-clock limit, s")
     args = ap.parse_args(argv)

@@ -365,7 +365,8 @@ def trace_pixels(grid: wp.uint64, centres: wp.array(dtype=wp.vec3), radii: wp.ar
                  edge: float, eps: float,
                  eye: wp.vec3, forward: wp.vec3, right: wp.vec3, up: wp.vec3,
                  tan_half: float, aspect: float, light: wp.vec3,
-                 image: wp.array3d(dtype=wp.uint8), hit_index: wp.array2d(dtype=int)):
+                 image: wp.array3d(dtype=wp.uint8), hit_index: wp.array2d(dtype=int),
+                 hit_kind: wp.array2d(dtype=int)):
     y, x = wp.tid()
     h = image.shape[0]
     w = image.shape[1]
@@ -484,6 +485,7 @@ def trace_pixels(grid: wp.uint64, centres: wp.array(dtype=wp.vec3), radii: wp.ar
                         color = color * (1.0 - alpha) + WALL_COLOR * alpha
 
     hit_index[y, x] = wp.where(kind == PARTICLE, index, -1)
+    hit_kind[y, x] = kind
     for c in range(3):
         v = wp.pow(wp.clamp(color[c], 0.0, 1.0), 1.0 / 2.2)  # display gamma
         image[y, x, c] = wp.uint8(int(v * 255.0 + 0.5))

@@ -9,11 +9,15 @@ import warp as wp
 from impetus_ros.physics.neighbours.buckets import hash_dim_for
 
 from .camera import Camera
-from .kernels import Meshes, Occupancy, Solids, mark_occupied_cells, trace_pixels
+from .kernels import (BACKGROUND, BALL, FLOOR, MESH, PARTICLE, SOLID, Meshes, Occupancy, Solids,
+                      mark_occupied_cells, trace_pixels)
 from .scene import SceneFrame, Solid, TriangleMesh
 
 OCCUPANCY_CELLS = 64  # per axis at most: rays skip empty space in steps of 1/64 of the box
 LIGHT = np.array([0.45, -0.35, 0.82])  # towards the light: high, from the camera's left
+# What a pixel shows, as surface_at_pixels numbers it.
+SURFACES = {"background": int(BACKGROUND), "particle": int(PARTICLE), "ball": int(BALL),
+            "floor": int(FLOOR), "solid": int(SOLID), "mesh": int(MESH)}
 
 
 def floor_of(planes) -> int:
@@ -76,6 +80,7 @@ class Renderer:
                                                     np.asarray(extent[1], float))
         self.image = wp.zeros((self.height, self.width, 3), dtype=wp.uint8, device=self.device)
         self.hits = wp.zeros((self.height, self.width), dtype=int, device=self.device)
+        self.surfaces = wp.zeros((self.height, self.width), dtype=int, device=self.device)
         self._grid = None
         self._grid_dim = 0
         self._meshes = MeshCache(self.device)
@@ -168,7 +173,8 @@ class Renderer:
             arr([p.half_size for p in planes] or np.zeros((0, 2)), wp.vec2),
             fi, wall_top, 0.0025 * size, 1e-5 * size,
             wp.vec3(*camera.eye), wp.vec3(*forward), wp.vec3(*right), wp.vec3(*up),
-            camera.tan_half_fov, camera.aspect, wp.vec3(*light), self.image, self.hits])
+            camera.tan_half_fov, camera.aspect, wp.vec3(*light), self.image, self.hits,
+            self.surfaces])
         self._shown = np.flatnonzero(ok)
         return self.image.numpy().copy()  # on the CPU numpy() is a view the next frame overwrites
 
@@ -176,3 +182,7 @@ class Renderer:
         """(H, W) index into the last frame's spheres of the one each pixel shows, -1 for none."""
         hits = self.hits.numpy()
         return np.where(hits >= 0, self._shown[np.maximum(hits, 0)], -1)
+
+    def surface_at_pixels(self) -> np.ndarray:
+        """(H, W) what each pixel of the last frame shows: one of SURFACES' values."""
+        return self.surfaces.numpy().copy()
