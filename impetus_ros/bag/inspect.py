@@ -13,23 +13,61 @@ from impetus_ros.wire.stamp import stamp_of
 
 from . import BagError
 from .reader import BODIES, CLOUD, DIAGNOSTICS, POSES, TYPESTORE, messages, opened
+from .stamps import stamp_reader
+
+
+def span_and_rate(times) -> tuple[float, float] | None:
+    """(span s, messages per second over it) of a topic's times; None without any."""
+    if not len(times):
+        return None
+    span = float(max(times) - min(times))
+    return span, ((len(times) - 1) / span if span > 0 else 0.0)
+
+
+def clock_columns(label: str, times) -> str:
+    got = span_and_rate(times)
+    if got is None:
+        return f"{label} {'-':>8s}    {'-':>8s}  "
+    return f"{label} {got[1]:8.2f} Hz {got[0]:8.3f} s"
+
+
+def topic_times(reader, c) -> tuple[list[float], list[float]]:
+    """(receive times, simulation times) of a connection's messages, in s."""
+    read_stamp = stamp_reader(c.msgtype)
+    received, simulated = [], []
+    for _, t, raw in reader.messages(connections=[c]):
+        received.append(t * 1e-9)
+        stamp = read_stamp(raw) if read_stamp else None
+        if stamp is not None:
+            simulated.append(stamp)
+    return received, simulated
 
 
 def info(bag: Path) -> str:
+    """Per-topic counts, spans and rates on both clocks: receive time (when the recorder got each
+    message: wall clock, so a run slower than real time spans more) and simulation time (the
+    stamps the node put in the messages)."""
     import yaml
-    bag, lines = Path(bag), []
+    bag, rows, all_sim = Path(bag), [], []
     with opened(bag) as r:
         meta = yaml.safe_load((bag / "metadata.yaml").read_text())["rosbag2_bagfile_information"]
-        span = (r.end_time - r.start_time) * 1e-9 if r.message_count else 0.0
-        lines.append(f"bag {bag}: {r.message_count} messages over {span:.3f} s "
-                     f"(storage {meta['storage_identifier']}, version {meta['version']})")
+        count = r.message_count
+        span = (r.end_time - r.start_time) * 1e-9 if count else 0.0
         for c in sorted(r.connections, key=lambda c: c.topic):
-            stamps = [t for _, t, _ in r.messages(connections=[c])]
-            dur = (stamps[-1] - stamps[0]) * 1e-9 if len(stamps) > 1 else 0.0
-            rate = (len(stamps) - 1) / dur if dur > 0 else 0.0
-            lines.append(f"  {c.topic:24s} {c.msgtype:38s} {c.msgcount:6d} msgs  {rate:8.2f} Hz  "
-                         f"{dur:8.3f} s  qos: {len(c.ext.offered_qos_profiles)} offered")
-    return "\n".join(lines)
+            received, simulated = topic_times(r, c)
+            all_sim += simulated
+            rows.append(f"  {c.topic:24s} {c.msgtype:38s} {c.msgcount:6d} msgs  "
+                        f"{clock_columns('receive', received)}  "
+                        f"{clock_columns('simulation', simulated)}  "
+                        f"qos: {len(c.ext.offered_qos_profiles)} offered")
+    sim = (f"{min(all_sim):.3f} .. {max(all_sim):.3f} s, {max(all_sim) - min(all_sim):.3f} s"
+           if all_sim else "none (no message carries a stamp)")
+    return "\n".join([
+        f"bag {bag}: {count} messages (storage {meta['storage_identifier']}, "
+        f"version {meta['version']})",
+        f"  receive time (wall clock, when the recorder got each message): {span:.3f} s",
+        f"  simulation time (header stamps, /clock): {sim}",
+        *rows])
 
 
 def read_poses(bag: Path, topic: str = POSES):
