@@ -1,6 +1,7 @@
 """impetus-bag: look inside a rosbag2 bag of the node's topics.
 
-    impetus-bag info BAG                 per-topic counts, rates and time span
+    impetus-bag info BAG                 per-topic counts, rates and time spans, in receive time
+                                         (wall clock) and in simulation time (the stamps)
     impetus-bag plot BAG [--times ...]   preview.png (top + side views, coloured by speed; from
                                          the poses, or the cloud when the bag has no poses)
                                          and energy.png (kinetic energy, particle count vs time)

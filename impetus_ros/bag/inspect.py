@@ -13,6 +13,7 @@ from impetus_ros.wire.stamp import stamp_of
 
 from . import BagError
 from .reader import BODIES, CLOUD, DIAGNOSTICS, POSES, TYPESTORE, messages, opened
+from .preview import preview_data, preview_figure
 from .stamps import stamp_reader
 
 
@@ -136,37 +137,7 @@ def plot(bag: Path, times=None, out_dir: Path | None = None) -> list[Path]:
     if not times:
         times = np.linspace(t_all[0], t_all[-1], 4)
     idx = [int(np.argmin(np.abs(t_all - t))) for t in times]
-    fig, axes = plt.subplots(2, len(idx), figsize=(4.2 * len(idx), 7.5), squeeze=False,
-                             layout="constrained")
-    lo = np.min([p[1].min(axis=0) for p in poses], axis=0)
-    hi = np.max([p[1].max(axis=0) for p in poses], axis=0)
-    bodies = read_poses(bag, BODIES)
-    t_bodies = np.array([b[0] for b in bodies])
-    for col, i in enumerate(idx):
-        t, x = poses[i]
-        body_x = bodies[int(np.argmin(np.abs(t_bodies - t)))][1] if bodies else np.zeros((0, 3))
-        if clouds:
-            speed = clouds[i][2]
-        elif i > 0 and len(poses[i - 1][1]) == len(x) and t > poses[i - 1][0]:
-            speed = np.linalg.norm(x - poses[i - 1][1], axis=1) / (t - poses[i - 1][0])
-        else:
-            speed = np.zeros(len(x))
-        for row, (a, b, name) in enumerate(((0, 1, "top (x-y)"), (0, 2, "side (x-z)"))):
-            ax = axes[row][col]
-            sc = ax.scatter(x[:, a], x[:, b], c=speed, s=3, cmap="viridis", vmin=0,
-                            vmax=max(float(np.percentile(speed, 99)), 1e-3))
-            if len(body_x):  # rigid bodies' centres of mass, in their own colour over the grains
-                ax.scatter(body_x[:, a], body_x[:, b], s=40, marker="s", facecolors="none",
-                           edgecolors="tab:red", linewidths=1.2, label="rigid bodies")
-                if col == 0 and row == 0:
-                    ax.legend(loc="upper right", fontsize=7)
-            ax.set_xlim(lo[a], hi[a])
-            ax.set_ylim(lo[b], hi[b])
-            ax.set_aspect("equal")
-            ax.set_title(f"t = {t:.2f} s, {name}")
-            ax.set_xlabel("xyz"[a] + " [m]")
-            ax.set_ylabel("xyz"[b] + " [m]")
-        fig.colorbar(sc, ax=axes[:, col].tolist(), label="speed [m/s]", shrink=0.6)
+    fig = preview_figure(preview_data(poses, clouds, read_poses(bag, BODIES), idx))
     preview = out_dir / "preview.png"
     fig.savefig(preview, dpi=90)
     plt.close(fig)
