@@ -17,12 +17,30 @@ energy error stays bounded (the splitting is symplectic): a naive w += I^-1 tau 
 frame misses the gyroscopic term and drifts. A body with equal moments rotates exactly about w.
 """
 import functools
+from typing import Any
 
 import warp as wp
 
 from .limits import RUNAWAY_SPEED
 from .kernel_args import scalar_type
+from .kernels.flags import COUNT_MASK, RELEASE_BIT
 from .kernels.status import FAULT_NON_FINITE, FAULT_RUNAWAY
+
+
+@wp.func
+def held_to_cap(v_new: Any, lw: Any, q: Any, moments: Any, reach: Any, v_old: Any, w_old: Any,
+                v_cap: Any):
+    """A released body's (v_new, lw), scaled so that its fastest point (a sphere's centre:
+    |v| + |w| reach) ends no faster than v_cap or than it already was, as a released grain's
+    speed is held. Each sphere's release is limited for its share of the body's mass, but the
+    shares that touched last step need not be the ones touching now (at load, after a teleport),
+    and the spheres' pushes add up in the body: only the body can cap what they sum to."""
+    top = wp.max(wp.length(v_old) + wp.length(w_old) * reach, v_cap)
+    fastest = wp.length(v_new) + wp.length(wp.cw_div(wp.quat_rotate_inv(q, lw), moments)) * reach
+    scale = type(v_cap)(1.0)
+    if fastest > top:
+        scale = top / fastest
+    return v_new * scale, lw * scale
 
 
 @functools.lru_cache(maxsize=None)
@@ -54,7 +72,7 @@ def make_body_kernels(precision: str):
         force: wp.array(dtype=vec3), torque: wp.array(dtype=vec3),
         touching_now: wp.array(dtype=wp.int32), touching: wp.array(dtype=wp.int32),
         axes_inv: wp.array(dtype=quat), q_scene: wp.array(dtype=quat),
-        gravity: vec3, dt: scalar, clock: wp.array(dtype=wp.int32),
+        gravity: vec3, dt: scalar, v_cap: scalar, clock: wp.array(dtype=wp.int32),
         bad: wp.array(dtype=wp.int32), travel: wp.array(dtype=scalar),
     ):
         b = wp.tid()
@@ -62,12 +80,15 @@ def make_body_kernels(precision: str):
         tau = torque[b]
         force[b] = vec3(zero, zero, zero)  # gathered afresh every substep
         torque[b] = vec3(zero, zero, zero)
-        touching[b] = touching_now[b]
+        gathered = touching_now[b]  # spheres in contact | RELEASE_BIT if one is being released
+        touching[b] = gathered & COUNT_MASK
         touching_now[b] = 0
         qb = q[b]
         ip = moments[b]
         v_new = v[b] + (f * inv_mass[b] + gravity) * dt
         lw = momentum[b] + tau * dt  # kick
+        if (gathered & RELEASE_BIT) != 0:
+            v_new, lw = held_to_cap(v_new, lw, qb, ip, reach[b], v[b], w[b], v_cap)
         q_new = qb
         w_new = vec3(zero, zero, zero)
         if isotropic[b] != 0:

@@ -100,7 +100,7 @@ class Model:
                 raise SceneError("bodies: rigid bodies need world.solver: dem (the impulse "
                                  "solver's one Jacobi pass would apply every sphere's impulse "
                                  "to the whole body at once and overshoot)")
-            self.bodies = RigidBodies(scene.bodies, n, self.precision, dev)
+            self.bodies = RigidBodies(scene.bodies, n, self.precision, dev, scene.max_separation_speed)
         spheres = self.bodies.sphere_count if self.bodies else 0
         self.n_all = n + spheres
         self.mass_all = np.concatenate([self.mass, self.bodies.sphere_mass]) if spheres else self.mass

@@ -39,8 +39,9 @@ def principal_frame(inertia: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
 
 
 class RigidBodies:
-    def __init__(self, bodies, first: int, precision: str, device: str):
+    def __init__(self, bodies, first: int, precision: str, device: str, v_cap: float):
         self.count = b = bodies.count
+        self.v_cap = v_cap  # a released body's fastest point is held to it (body_kernels)
         self.first = first
         self.shapes = bodies.shapes
         scalar = scalar_type(precision)
@@ -79,7 +80,7 @@ class RigidBodies:
         self._isotropic = wp.array(iso.astype(np.int32), dtype=wp.int32, device=device)
         self._reach = arr(reach, scalar)
         self._first_sphere = wp.array((first + self.sphere_start).astype(np.int32), dtype=wp.int32, device=device)
-        self._sphere_body = wp.array(self.sphere_body, dtype=wp.int32, device=device)
+        self.sphere_body_d = wp.array(self.sphere_body, dtype=wp.int32, device=device)
         self._offset = arr(offsets, vec3)
         self._spin = arr(spin, scalar)
         self.x = wp.zeros(b, dtype=vec3, device=device)
@@ -103,20 +104,20 @@ class RigidBodies:
             self.x, self.q, self.v, self.w, self.momentum, self._inv_mass, self._moments_d,
             self._isotropic, self._reach, self._first_sphere, self.force, self.torque,
             self._touching_now, self._touching, self._axes_inv, self.q_scene, self._vec3(*gravity),
-            S(dt), clock, bad, travel])
+            S(dt), S(self.v_cap), clock, bad, travel])
 
     def place(self, state, inv_mass: wp.array, inv_mass_t: wp.array):
         """Write the spheres' positions and velocities into a state buffer (its x, v, w, q), and
         their contact masses into the world's ``inv_mass`` and ``inv_mass_t``."""
         wp.launch(self._place, dim=self.sphere_count, device=self.device, inputs=[
-            self.x, self.q, self.v, self.w, self._sphere_body, self._offset, self.first,
+            self.x, self.q, self.v, self.w, self.sphere_body_d, self._offset, self.first,
             self._inv_mass, self._touching, self._spin, state.x, state.v, state.w, state.q,
             inv_mass, inv_mass_t])
 
     def kernel_args(self, struct_type):
         """The step kernel's BodyArgs (kernel_args.py): which body each sphere is of, where the
         bodies' centres are (the torque arm) and where to gather their forces and contacts."""
-        return fill(struct_type, first_sphere=self.first, sphere_body=self._sphere_body, x=self.x,
+        return fill(struct_type, first_sphere=self.first, sphere_body=self.sphere_body_d, x=self.x,
                     force=self.force, torque=self.torque, touching=self._touching_now)
 
     def clear_loads(self):

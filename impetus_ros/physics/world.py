@@ -42,6 +42,7 @@ class World(BodiesView):
         self._gathered = None  # (state version, device_arrays in particle order)
         model.warn_hopeless(self.settings.stiffness, self.settings.gravity)
         self.reset()
+        self.warn_initial_overlaps()
 
     @classmethod
     def from_scene(cls, source: str | Path | dict | Scene, device: str | None = None,

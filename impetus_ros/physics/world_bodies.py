@@ -2,10 +2,15 @@
 spheres, and the teleport / velocity setters for tests and tools."""
 from __future__ import annotations
 
+import logging
+
 import numpy as np
 import warp as wp
 
 from . import api_values, limits
+from .body_overlaps import overlap_warnings
+
+log = logging.getLogger("impetus_ros.physics")
 
 
 class BodiesView:
@@ -65,6 +70,11 @@ class BodiesView:
         b = bodies.state()
         pe = float(-np.sum(b["mass"] * (b["position"].astype(np.float64) @ self.gravity)))
         return sum(bodies.kinetic_energy()), pe
+
+    def warn_initial_overlaps(self):
+        """Log one line for each body that starts overlapping something (after a reset)."""
+        for line in overlap_warnings(self.model, self.stepper.a, self.settings.v_cap):
+            log.warning(line)
 
     def _body_index(self, index) -> int:
         if isinstance(index, bool) or not isinstance(index, (int, np.integer)) \

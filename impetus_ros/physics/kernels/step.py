@@ -271,6 +271,8 @@ def make_step_kernel(var: Variant, max_registers: int | None = MAX_REGISTERS):
                 wp.atomic_add(bod.torque, bi, wp.cross(xi - bod.x[bi], f) + tau)
                 if sums.count > 0:
                     wp.atomic_add(bod.touching, bi, 1)  # spheres in contact: their friction share
+                if released != 0:  # the whole body is then held to v_cap (integrate_bodies)
+                    wp.atomic_or(bod.touching, bi, RELEASE_BIT)
                 dst.ncontact[i] = sums.count | (released * RELEASE_BIT)
                 dst.penetration[i] = sums.pen
                 return
