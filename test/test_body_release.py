@@ -144,3 +144,18 @@ def test_bodies_clear_of_everything_start_without_a_warning(make_world, caplog):
     with caplog.at_level(logging.WARNING, logger="impetus_ros.physics"):
         make_world(scene(planes=[{"normal": [0, 0, 1]}], bodies=[body([0, 0, 0.5])]))
     assert not [r for r in caplog.records if "overlapping" in r.getMessage()]
+
+
+def test_every_speed_figure_includes_the_bodies(make_world):
+    """A body flying at 6 m/s and spinning at 50 rad/s among grains at rest: max_speed is its
+    fastest sphere's (a corner's), max_body_speed its centre of mass's."""
+    grain = {"position": [1.0, 0, 0], "radius": 0.01}
+    w = make_world(scene(particles=[grain], bodies=[body([0, 0, 0], velocity=[6, 0, 0],
+                                                         angular_velocity=[0, 0, 50])]))
+    w.step(1)
+    st = w.stats()
+    assert st["max_body_speed"] == pytest.approx(6.0, rel=1e-4)
+    assert st["max_speed"] == pytest.approx(float(sphere_speeds(w).max()), rel=1e-4)
+    assert st["max_speed"] > 7.0  # a corner sphere: |(6 + 50 * 0.02, 50 * 0.04)|
+    empty = make_world(scene(particles=[grain])).stats()
+    assert (empty["max_speed"], empty["max_body_speed"]) == (0.0, 0.0)

@@ -24,9 +24,11 @@ def sum_particles(x: wp.array(dtype=Any), v: wp.array(dtype=Any), w: wp.array(dt
                   ncontact: wp.array(dtype=wp.int32), penetration: wp.array(dtype=Any),
                   gravity: wp.vec3d, n_loose: int, n_all: int, count_mask: int, threads: int,
                   sums: wp.array(dtype=wp.float64)):
-    """sums: kinetic (translation + rotation) and potential energy of the loose particles, their
-    fastest speed, the deepest penetration and the contacts of all (body spheres too; a count is
-    exact in a float64 up to 2^53)."""
+    """sums: kinetic (translation + rotation) and potential energy of the loose particles (the
+    bodies' own are summed from their state), then over all (body spheres too) the fastest speed,
+    the deepest penetration and the contacts (a count is exact in a float64 up to 2^53). A body
+    sphere's velocity is its body's rigid motion at its centre (v + w x r): the fastest sphere is
+    the body's fastest point that can touch anything."""
     t = wp.tid()
     ke = wp.float64(0.0)
     pe = wp.float64(0.0)
@@ -36,22 +38,23 @@ def sum_particles(x: wp.array(dtype=Any), v: wp.array(dtype=Any), w: wp.array(dt
     for i in range(t, n_all, threads):
         pen = wp.max(pen, wp.float64(penetration[i]))
         contacts += ncontact[i] & count_mask
+        vi = v[i]
+        v2 = wp.float64(0.0)
+        for k in range(3):
+            v2 += wp.float64(vi[k]) * wp.float64(vi[k])
+        vmax = wp.max(vmax, wp.sqrt(v2))
         if i < n_loose:
             m = wp.float64(1.0) / wp.float64(inv_mass[i])
             inertia = wp.float64(1.0) / wp.float64(inv_inertia[i])
-            vi = v[i]
             wi = w[i]
             xi = x[i]
-            v2 = wp.float64(0.0)
             w2 = wp.float64(0.0)
             xg = wp.float64(0.0)
             for k in range(3):
-                v2 += wp.float64(vi[k]) * wp.float64(vi[k])
                 w2 += wp.float64(wi[k]) * wp.float64(wi[k])
                 xg += wp.float64(xi[k]) * gravity[k]
             ke += wp.float64(0.5) * (m * v2 + inertia * w2)
             pe -= m * xg
-            vmax = wp.max(vmax, wp.sqrt(v2))
     wp.atomic_add(sums, 0, ke)
     wp.atomic_add(sums, 1, pe)
     wp.atomic_max(sums, 2, vmax)

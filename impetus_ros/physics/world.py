@@ -203,9 +203,12 @@ class World(BodiesView):
         return self._in_particle_order(self.stepper.a.q.numpy()[: self.count])
 
     def stats(self) -> dict:
-        """Counts and energies; ``kinetic_energy`` and ``potential_energy`` cover particles and
-        bodies (rotation included), ``body_kinetic_energy`` the bodies alone. The particle sums
-        are reduced on the device (particle_sums.py): one small copy, whatever the count."""
+        """Counts, energies and speeds; ``kinetic_energy`` and ``potential_energy`` cover
+        particles and bodies (rotation included), ``body_kinetic_energy`` the bodies alone.
+        ``max_speed`` is the fastest of the loose particles and the bodies' spheres (a sphere
+        moves with its body's v + w x r: the fastest point of a body that can touch anything);
+        ``max_body_speed`` the fastest centre of mass of a body (0 without bodies). The particle
+        sums are reduced on the device (particle_sums.py): one small copy, whatever the count."""
         a, c, model = self.stepper.a, self.model.constants, self.model
         sums = self._sums.eval(a.x, a.v, a.w, c.inv_mass, c.inv_inertia, a.ncontact,
                                self.solver.penetration, self.gravity, self.count, model.n_all,
@@ -226,6 +229,7 @@ class World(BodiesView):
             "kinetic_energy": sums["kinetic_energy"] + body_ke,
             "potential_energy": sums["potential_energy"] + body_pe,
             "max_speed": sums["max_speed"],
+            "max_body_speed": self.max_body_speed(),
             "bodies": self.body_count,
             "body_kinetic_energy": body_ke,
         }

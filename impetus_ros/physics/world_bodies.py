@@ -71,6 +71,11 @@ class BodiesView:
         pe = float(-np.sum(b["mass"] * (b["position"].astype(np.float64) @ self.gravity)))
         return sum(bodies.kinetic_energy()), pe
 
+    def max_body_speed(self) -> float:
+        """The fastest centre of mass of a body now, m/s (0 without bodies)."""
+        v = self.body_state()["velocity"].astype(np.float64)
+        return float(np.linalg.norm(v, axis=1).max()) if len(v) else 0.0
+
     def warn_initial_overlaps(self):
         """Log one line for each body that starts overlapping something (after a reset)."""
         for line in overlap_warnings(self.model, self.stepper.a, self.settings.v_cap):
