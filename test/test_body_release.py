@@ -159,3 +159,13 @@ def test_every_speed_figure_includes_the_bodies(make_world):
     assert st["max_speed"] > 7.0  # a corner sphere: |(6 + 50 * 0.02, 50 * 0.04)|
     empty = make_world(scene(particles=[grain])).stats()
     assert (empty["max_speed"], empty["max_body_speed"]) == (0.0, 0.0)
+
+
+def test_body_setters_in_a_scene_without_bodies_say_so(make_world):
+    w = make_world(scene(particles=[{"position": [0, 0, 0], "radius": 0.01}]))
+    for call in (lambda: w.set_body_pose(0, [0, 0, 0]), lambda: w.set_body_velocity(0, [0, 0, 0])):
+        with pytest.raises(IndexError, match=r"^this scene has no rigid bodies \(body index 0\)$"):
+            call()
+    one = make_world(scene(bodies=[body([0, 0, 0])]))
+    with pytest.raises(IndexError, match=r"^body index must be 0 \.\. 0, got 1$"):
+        one.set_body_pose(1, [0, 0, 0])

@@ -82,6 +82,8 @@ class BodiesView:
             log.warning(line)
 
     def _body_index(self, index) -> int:
+        if self.body_count == 0:
+            raise IndexError(f"this scene has no rigid bodies (body index {index!r})")
         if isinstance(index, bool) or not isinstance(index, (int, np.integer)) \
                 or not 0 <= index < self.body_count:
             raise IndexError(f"body index must be 0 .. {self.body_count - 1}, got {index!r}")
