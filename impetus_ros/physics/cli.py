@@ -88,7 +88,9 @@ def _run(args, refuse, out) -> int:
         return refuse(exc, 2)
     except MemoryError:
         return refuse(f"out of memory allocating {scene.count:,} particles", 2)
-    print(f"scene {args.scene}: {world.count} particles on {world.device}; stages: "
+    spheres = world.model.n_all - world.count
+    bodies = f" and {world.body_count} bodies ({spheres} spheres)" if world.body_count else ""
+    print(f"scene {args.scene}: {world.count} particles{bodies} on {world.device}; stages: "
           f"{' -> '.join(world.stages)}")
     done, interrupted, t0 = 0, False, time.perf_counter()
     try:
@@ -116,9 +118,11 @@ def _run(args, refuse, out) -> int:
     wall = time.perf_counter() - t0
     timed = max(done - 1, 0)
     rate = timed / wall if wall > 0 else float("inf")
+    # the bodies' spheres are particles to every contact pass: they count
+    counted = f" ({world.count} particles + {spheres} body spheres)" if world.body_count else ""
     print(f"{timed} steps in {wall:.3f} s (after 1 untimed step that loads the kernels; {done} in "
-          f"all): {rate:.1f} steps/s, {rate * world.count:.3g} particle-steps/s, real-time factor "
-          f"{rate * world.dt:.3f}")
+          f"all): {rate:.1f} steps/s, {rate * world.model.n_all:.3g} particle-steps/s{counted}, "
+          f"real-time factor {rate * world.dt:.3f}")
     print(json.dumps(world.stats(), indent=2))
     if out is not None:
         try:
