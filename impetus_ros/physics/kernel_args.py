@@ -58,7 +58,7 @@ def arg_structs(precision: str) -> ArgStructs:
         x: wp.array(dtype=vec3)  # centres of mass: the torque arm
         force: wp.array(dtype=vec3)  # gathered per substep
         torque: wp.array(dtype=vec3)
-        touching: wp.array(dtype=wp.int32)  # spheres in contact, this substep
+        touching: wp.array(dtype=wp.int32)  # spheres in contact this substep, | RELEASE_BIT: being released
 
     @wp.struct
     class SlotArgs:
