@@ -43,7 +43,8 @@ def test_a_collider_pose_topic_moves_and_turns_it_and_bad_poses_are_refused(ros_
     assert {"position", "frame", "orientation"} <= set(node.reject.counts)
     assert np.abs(world.collider_pose("paddle")[0] - before).max() < 0.5  # still where it was heading
     assert peer.get_subscriptions_info_by_topic("/colliders/scoop/pose")
-    assert not peer.get_subscriptions_info_by_topic("/colliders/plate/pose")  # static: no pose topic
+    # static: listened to, so that a pose sent there is refused with the reason (not unheard)
+    assert peer.get_subscriptions_info_by_topic("/colliders/plate/pose")
 
 
 def test_the_wrench_topic_carries_the_weight_on_the_plate(ros_node):

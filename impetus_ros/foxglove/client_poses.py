@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import threading
 
-from impetus_ros.runtime.inputs import CONTROL_SPHERE, KinematicInputs, pose_topic
+from impetus_ros.runtime.inputs import KinematicInputs, pose_topic
 from impetus_ros.runtime.pose_gate import PoseRefused
 
 from . import schemas
@@ -19,10 +19,8 @@ class ClientPoses:
     def __init__(self, inputs: KinematicInputs, frame_id: str, counts: dict):
         """``counts``: where poses_accepted and poses_rejected are counted (the view's counts)."""
         self.inputs, self.frame_id, self.counts = inputs, frame_id, counts
-        names = inputs.names
-        if CONTROL_SPHERE not in names:  # listened to always: a scene without the ball says so
-            names = [CONTROL_SPHERE, *names]
-        self.topics = {"/" + pose_topic(n): n for n in names}  # topic: collider name
+        # static colliders' topics too: a pose sent there is refused and counted, not dropped
+        self.topics = {"/" + pose_topic(n): n for n in inputs.listened}  # topic: collider name
         self.last_rejection = ""
         self._lock = threading.Lock()
         self._pending: dict[str, StampedPose] = {}  # collider name: its newest pose

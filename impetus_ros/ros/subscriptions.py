@@ -1,12 +1,13 @@
-"""Pose topics of the kinematic colliders: one PoseStamped subscription each (control_sphere/pose
-for the control ball, colliders/<name>/pose for the others); every pose goes through the
-runtime's KinematicInputs (its collider's PoseGate, then the World), and a refusal goes to the
-throttled log."""
+"""Pose topics of the colliders: one PoseStamped subscription each (control_sphere/pose for the
+control ball, colliders/<name>/pose for the others); every pose goes through the runtime's
+KinematicInputs (its collider's PoseGate, then the World), and a refusal goes to the throttled
+log. A static collider's topic is listened to as well, so a pose sent there is refused with the
+reason instead of vanishing unheard."""
 from __future__ import annotations
 
 from geometry_msgs.msg import PoseStamped
 
-from impetus_ros.runtime.inputs import CONTROL_SPHERE, KinematicInputs, pose_topic
+from impetus_ros.runtime.inputs import KinematicInputs, pose_topic
 from impetus_ros.runtime.pose_gate import PoseRefused
 
 from .guards import guarded
@@ -16,13 +17,15 @@ class PoseSubscriptions:
     def __init__(self, node, inputs: KinematicInputs, frame_id, reject):
         """``frame_id``: () -> the frame poses must be in; ``reject(kind, text)``: the throttled log."""
         self.node, self.inputs, self.frame_id, self.reject = node, inputs, frame_id, reject
-        names = inputs.names
-        if CONTROL_SPHERE not in names:  # control_sphere/pose always: a scene without the ball says so
-            names = [CONTROL_SPHERE, *names]
-        for name in names:
+        for name in inputs.listened:
             topic = pose_topic(name)
             node.create_subscription(PoseStamped, topic,
                                      guarded(node, topic, lambda msg, n=name: self.on_pose(n, msg)), 10)
+        static = inputs.static_names
+        if static:
+            node.get_logger().info(
+                f"static colliders take no pose: {', '.join(static)} (a pose on "
+                f"{', '.join(pose_topic(n) for n in static)} is refused)")
 
     def on_pose(self, name: str, msg: PoseStamped):
         pos, o, stamp = msg.pose.position, msg.pose.orientation, msg.header.stamp

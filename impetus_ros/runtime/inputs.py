@@ -29,13 +29,26 @@ def follows_orientation(name: str) -> bool:
 class KinematicInputs:
     def __init__(self, world, sim_time: float):
         self.world = world
-        self.gates = {s.name: PoseGate(sim_time) for s in world.collider_specs
+        self.gates = {s.name: PoseGate(s.name, sim_time) for s in world.collider_specs
                       if s.mode == "kinematic"}
 
     @property
     def names(self) -> list[str]:
         """The kinematic colliders, in index order."""
         return list(self.gates)
+
+    @property
+    def static_names(self) -> list[str]:
+        """The colliders that take no pose, in index order."""
+        return [n for n in self.world.collider_names if n not in self.gates]
+
+    @property
+    def listened(self) -> list[str]:
+        """Every collider whose pose topic a front end listens to: the static ones too (their
+        poses are refused with the reason, not dropped unheard), and control_sphere always (a
+        scene without the ball says so)."""
+        names = self.world.collider_names
+        return names if CONTROL_SPHERE in names else [CONTROL_SPHERE, *names]
 
     def restart(self, sim_time: float):
         for gate in self.gates.values():
@@ -47,8 +60,10 @@ class KinematicInputs:
         PoseRefused says why a pose is not followed."""
         gate = self.gates.get(name)
         if gate is None:
-            raise PoseRefused("scene", f"collider {name!r} is not kinematic" if name in
-                              self.world.collider_names else f"this scene has no {name}")
+            if name in self.world.collider_names:
+                raise PoseRefused("static", f"collider {name!r} is static: it takes no pose "
+                                            f"(mode: kinematic in the scene makes it movable)")
+            raise PoseRefused("scene", f"this scene has no {name}")
         p = np.asarray(position, dtype=np.float64)
         here, _ = self.world.collider_pose(name)
         velocity = gate.check(p, stamp, frame_id, expected_frame, here, sim_time)

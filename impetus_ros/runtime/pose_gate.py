@@ -37,9 +37,11 @@ class _Accepted:
 
 
 class PoseGate:
-    """One kinematic collider's gate: the last accepted pose and the hold timer."""
+    """One kinematic collider's gate: the last accepted pose and the hold timer. ``name``: the
+    collider's, for the refusals' words."""
 
-    def __init__(self, sim_time: float = 0.0):
+    def __init__(self, name: str, sim_time: float = 0.0):
+        self.name = name
         self.restart(sim_time)
 
     def restart(self, sim_time: float):
@@ -52,7 +54,8 @@ class PoseGate:
               here: np.ndarray, sim_time: float) -> np.ndarray:
         """The collider's velocity for this pose (``here``: where it is now), or PoseRefused
         saying why not."""
-        if frame_id and frame_id.lstrip("/") != expected_frame.lstrip("/"):  # tf2 drops a leading /
+        # An empty frame_id is no frame at all, not "the expected one": refused like any other.
+        if frame_id.lstrip("/") != expected_frame.lstrip("/"):  # tf2 drops a leading /
             raise PoseRefused("frame", f"frame_id {frame_id!r}, expected {expected_frame!r}")
         p = np.asarray(position, dtype=np.float64)
         try:
@@ -64,7 +67,7 @@ class PoseGate:
         if interval is not None:
             velocity = (p - self._last.position) / interval
             try:
-                limits.SPEED.check(float(np.linalg.norm(velocity)), "implied speed")
+                limits.SPEED.check(float(np.linalg.norm(velocity)), f"{self.name}'s implied speed")
             except ValueError as exc:
                 raise PoseRefused("speed", f"{exc} (stamps {interval:.3g} s apart)") from None
             return velocity
@@ -76,9 +79,9 @@ class PoseGate:
         context = (f"{jump:.3g} m in {elapsed:.3g} s of simulation time since the "
                    f"{'last accepted pose' if self._last else 'start or reset'}; stamp {unusable}")
         if jump > 0.0 and elapsed <= 0.0:
-            raise PoseRefused("speed", f"the collider cannot jump with no simulation time elapsed ({context})")
+            raise PoseRefused("speed", f"{self.name} cannot jump with no simulation time elapsed ({context})")
         try:
-            limits.SPEED.check(jump / elapsed if jump > 0.0 else 0.0, "implied speed")
+            limits.SPEED.check(jump / elapsed if jump > 0.0 else 0.0, f"{self.name}'s implied speed")
         except ValueError as exc:
             raise PoseRefused("speed", f"{exc} ({context})") from None
         return np.zeros(3)
@@ -112,7 +115,7 @@ class PoseGate:
         s = float(np.linalg.norm(turn[:3]))
         omega = (turn[:3] / s * 2.0 * math.atan2(s, turn[3]) if s > 1e-15 else 2.0 * turn[:3]) / interval
         try:
-            limits.ANGULAR_SPEED.check(float(np.linalg.norm(omega)), "implied angular speed")
+            limits.ANGULAR_SPEED.check(float(np.linalg.norm(omega)), f"{self.name}'s implied angular speed")
         except ValueError as exc:
             raise PoseRefused("speed", f"{exc} (stamps {interval:.3g} s apart)") from None
         return q, omega
