@@ -2,6 +2,7 @@
 The fixtures that start the node in-process are in conftest.py."""
 from pathlib import Path
 
+REPO = Path(__file__).resolve().parents[1]
 SCENE = str(Path(__file__).parent / "scenes" / "small_box.yaml")
 
 

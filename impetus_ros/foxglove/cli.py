@@ -11,6 +11,8 @@ import signal
 import sys
 from pathlib import Path
 
+from impetus_ros.runtime.frame_id import frame_id_refusal
+
 from impetus_ros.warp_setup import announce_scene_kernels
 
 DEFAULT_SCENE = Path(__file__).resolve().parents[2] / "config" / "default.yaml"
@@ -26,6 +28,10 @@ def main(argv=None) -> int:
     ap.add_argument("--publish-hz", type=float, default=30.0)
     ap.add_argument("--frame-id", default="world")
     args = ap.parse_args(argv)
+    why = frame_id_refusal(args.frame_id)
+    if why:  # sim_node's rule, checked before the World is built
+        print(f"impetus-foxglove: --frame-id {args.frame_id!r}: {why}", file=sys.stderr)
+        return 2
     import warp as wp
     wp.config.log_level = wp.LOG_WARNING  # no banner; set before the physics initialises Warp
     try:

@@ -20,6 +20,7 @@ import numpy as np
 from foxglove.websocket import ServerListener
 
 from impetus_ros.runtime import health
+from impetus_ros.runtime.frame_id import frame_id_refusal
 from impetus_ros.runtime.inputs import KinematicInputs
 from impetus_ros.runtime.pacing import MAX_TICK_WALL, Pacer, RealTimeDue
 from impetus_ros.runtime.scene_markers import SPEED_COLOUR_MAX, marker_diameter, scene_shapes
@@ -44,6 +45,9 @@ class LiveView:
                  frame_id: str = "world", name: str = "impetus_ros"):
         if not 0.1 <= publish_hz <= 1000:
             raise ValueError(f"publish_hz: must be within 0.1 .. 1000, got {publish_hz:g}")
+        why = frame_id_refusal(frame_id)
+        if why:
+            raise ValueError(why)
         self.world, self.host, self.port, self.name = world, host, port, name
         self.publish_period = 1.0 / publish_hz
         self.frame_id = frame_id
@@ -189,7 +193,7 @@ class LiveView:
         values = {"particles": st["particles"], "device": world.device,
                   "real_time_factor": f"{window.rtf:.3f}", "sim_time": f"{world.time:.4f}",
                   "dt": world.dt, "steps_done": counts["steps"], "steps_skipped": counts["skipped"],
-                  "kinetic_energy": f"{st['kinetic_energy']:.6g}",
+                  **health.motion(st),
                   "poses_accepted": counts["poses_accepted"],
                   "poses_rejected": counts["poses_rejected"], "last_rejection": self.last_rejection}
         return Status("impetus_ros: physics (foxglove)", level, message, world.device, values)

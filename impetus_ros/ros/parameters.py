@@ -14,6 +14,7 @@ from rclpy.exceptions import InvalidParameterTypeException, ParameterException
 from rclpy.parameter import Parameter
 
 from impetus_ros.physics import limits
+from impetus_ros.runtime.frame_id import frame_id_refusal
 
 from .outputs import MARKERS_DEFAULT_MAX_PARTICLES, RELIABILITY
 
@@ -156,8 +157,8 @@ def refusal(params: list[Parameter], world) -> str | None:
     """Why this change (all of ``params`` at once, as they will be) is refused, else None.
     rclpy has already checked types, read-only and the descriptor ranges."""
     for p in params:
-        if p.name == "frame_id" and not p.value.strip():
-            return "frame_id must not be empty"
+        if p.name == "frame_id" and frame_id_refusal(p.value):
+            return frame_id_refusal(p.value)
         if p.name == "use_sim_time" and p.value:
             return USE_SIM_TIME_REFUSED
     settings = world_settings(params)

@@ -255,7 +255,7 @@ class SimNode(Node):
             "real_time_factor": f"{window.rtf:.3f}", "sim_time": f"{self.sim_time:.4f}",
             "dropped_particles": st["dropped_particles"],
             "max_penetration": f"{st['max_penetration']:.6g}",
-            "kinetic_energy": f"{st['kinetic_energy']:.6g}",
+            **health.motion(st),
             "bodies": st["bodies"], "body_kinetic_energy": f"{st['body_kinetic_energy']:.6g}",
             "stages": " -> ".join(world.stages),
             "rejected_poses": ", ".join(f"{k}: {n}" for k, n in sorted(self.reject.counts.items())),

@@ -1,6 +1,6 @@
 """What a front end reports about the simulation: the real-time factor over the last window, the
-steps skipped in it, the fault that stopped stepping, and the level and message they add up to
-(the DiagnosticStatus levels)."""
+steps skipped in it, how the world moves (energy, fastest speed), the fault that stopped stepping,
+and the level and message they add up to (the DiagnosticStatus levels)."""
 from __future__ import annotations
 
 import time
@@ -45,6 +45,13 @@ class Health:
         self._window = (now, sim_time)
         requested, done = pacer.take_counts()
         return Window(wall, requested, done, self.rtf)
+
+
+def motion(stats: dict) -> dict[str, str]:
+    """The /diagnostics figures of how the world moves, from World.stats(): its kinetic energy and
+    its fastest speed (m/s), which both front ends report alike."""
+    return {"kinetic_energy": f"{stats['kinetic_energy']:.6g}",
+            "max_speed": f"{stats['max_speed']:.6g}"}
 
 
 def warnings(window: Window, budget_s: float, dropped_particles: int) -> list[str]:
