@@ -1,5 +1,6 @@
 """sim_node's publishing side: particles/poses, particles/cloud (encoded on the simulation's
-device), particles/markers (a stride-decimated SPHERE_LIST and the rigid bodies, encoded on the host),
+device), particles/markers (the particles' SPHERE_LIST and the rigid bodies, one stride keeping all their
+spheres within max_markers, encoded on the host),
 and bodies/poses (the rigid bodies' centre-of-mass poses, when the scene has bodies).
 
 The big messages take three steps, none of which waits for the physics:
@@ -16,7 +17,6 @@ Another published PoseArray or cloud is one ``add_stream`` call with a source of
 """
 from __future__ import annotations
 
-import math
 import time
 from dataclasses import dataclass, field
 from typing import Callable
@@ -27,6 +27,7 @@ from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import PointCloud2
 from visualization_msgs.msg import MarkerArray
 
+from impetus_ros.runtime.marker_budget import drawn_count, marker_stride, sphere_lists
 from impetus_ros.runtime.scene_markers import SPEED_COLOUR_MAX, marker_diameter, scene_shapes
 from impetus_ros.wire.device_encoder import (DeviceEncoder, Layout, Slot, cloud_layout,
                                              marker_points, pose_layout)
@@ -34,8 +35,9 @@ from impetus_ros.wire.markers import marker_array
 
 from .handoff import HandOff
 
-# Above this many particles markers are off unless asked for: RViz draws a SPHERE_LIST of tens of
-# thousands slowly; particles/cloud (PointCloud2) carries every particle for viewers and stacks.
+# Above this many spheres to draw (particles and bodies' together) markers are off unless asked
+# for: RViz draws tens of thousands slowly; particles/cloud (PointCloud2) carries every particle
+# for viewers and stacks.
 MARKERS_DEFAULT_MAX_PARTICLES = 20_000
 RELIABILITY = {"reliable": ReliabilityPolicy.RELIABLE, "best_effort": ReliabilityPolicy.BEST_EFFORT}
 
@@ -75,6 +77,7 @@ class Outputs:
             self.add_stream("bodies", PoseArray, "bodies/poses", pose_layout(), self._bodies)
         self.pub_markers = node.create_publisher(MarkerArray, "particles/markers", self.qos)
         self.marker_diameter = marker_diameter(world.radius)  # fixed per scene
+        self.sphere_lists = sphere_lists(world)  # spheres in each SPHERE_LIST, fixed per scene
         self.marker_stride = 1
         self._error_logged = False
         # colliders/<name>/wrench: what the grains push each collider with, averaged over the
@@ -151,19 +154,20 @@ class Outputs:
 
     def _markers(self, stamp, frame_id: str, max_markers: int) -> bytes:
         world = self.world
-        self.marker_stride = max(1, math.ceil(world.count / max_markers))
+        self.marker_stride = marker_stride(self.sphere_lists, max_markers)
         if world.count:
             points, colors = marker_points(world.device_arrays(), world.count, self.marker_stride,
                                            SPEED_COLOUR_MAX, world.device)
         else:
             points, colors = np.zeros((0, 3)), np.zeros((0, 4), np.float32)
         return marker_array(stamp, frame_id, points, self.marker_diameter, colors,
-                            scene_shapes(world))
+                            scene_shapes(world, stride=self.marker_stride))
 
     def diagnostics(self) -> dict:
         """For /diagnostics: how the big messages go out and what each last cost."""
         out = {"publish_path": "rcl zero-copy thread" if self.handoff.zero_copy else "publish(bytes) thread",
-               "marker_stride": self.marker_stride}
+               "marker_stride": self.marker_stride,
+               "marker_spheres": drawn_count(self.sphere_lists, self.marker_stride)}
         for k, s in self.streams.items():
             out[f"{k}_encode_ms"] = f"{1e3 * s.encode_seconds:.3f}"
             out[f"{k}_handoff_ms"] = f"{1e3 * self.handoff.seconds.get(k, 0.0):.3f}"

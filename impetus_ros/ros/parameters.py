@@ -15,6 +15,7 @@ from rclpy.parameter import Parameter
 
 from impetus_ros.physics import limits
 from impetus_ros.runtime.frame_id import frame_id_refusal
+from impetus_ros.runtime.marker_budget import sphere_lists
 
 from .outputs import MARKERS_DEFAULT_MAX_PARTICLES, RELIABILITY
 
@@ -53,6 +54,7 @@ def _limit(rule: limits.Range, text: str) -> ParameterDescriptor:
 def _descriptors(world) -> dict[str, tuple[object, ParameterDescriptor]]:
     """name: (default, descriptor) of every parameter that may change while running."""
     g = limits.GRAVITY_COMPONENT
+    spheres = sum(sphere_lists(world))
     return {
         "rate_hz": (50.0, _double(1.0, 1000.0, "physics timer rate, Hz (wall time)")),
         "dt": (world.dt, _limit(limits.DT, "physics step, s; checked with restitution against "
@@ -75,13 +77,15 @@ def _descriptors(world) -> dict[str, tuple[object, ParameterDescriptor]]:
             description="publish particles/poses (geometry_msgs/PoseArray, every particle)")),
         "publish_cloud": (True, ParameterDescriptor(
             description="publish particles/cloud (sensor_msgs/PointCloud2: x y z speed, every particle)")),
-        "publish_markers": (world.count <= MARKERS_DEFAULT_MAX_PARTICLES, ParameterDescriptor(
-            description=f"publish particles/markers (SPHERE_LIST); default off above "
-                        f"{MARKERS_DEFAULT_MAX_PARTICLES} particles (RViz draws that many spheres "
-                        f"slowly; particles/cloud has them all)")),
+        "publish_markers": (spheres <= MARKERS_DEFAULT_MAX_PARTICLES, ParameterDescriptor(
+            description=f"publish particles/markers (SPHERE_LISTs); default off above "
+                        f"{MARKERS_DEFAULT_MAX_PARTICLES} spheres to draw, the particles' and the "
+                        f"bodies' together (RViz draws that many slowly; particles/cloud has every "
+                        f"particle)")),
         "max_markers": (MARKERS_DEFAULT_MAX_PARTICLES, ParameterDescriptor(
-            description="at most this many spheres in the SPHERE_LIST: every k-th particle "
-                        "(never decimates poses or cloud)",
+            description="at most this many spheres in the SPHERE_LISTs, the particles' and the "
+                        "bodies' together: every k-th of each list, its first kept (each body "
+                        "keeps one even below the bound); never decimates poses or cloud",
             integer_range=[IntegerRange(from_value=1, to_value=limits.MAX_PARTICLES, step=1)])),
     }
 

@@ -112,11 +112,13 @@ class SimNode(Node):
             f"{world.count} particles on {world.device}, dt {world.dt:g} s x {world.substeps} "
             f"substep(s); stages: {' -> '.join(world.stages) or 'none'}; Fast DDS publication: "
             f"{publication_mode()}")
-        if world.count > MARKERS_DEFAULT_MAX_PARTICLES and not self._p("publish_markers"):
+        spheres = sum(self.outputs.sphere_lists)
+        if spheres > MARKERS_DEFAULT_MAX_PARTICLES and not self._p("publish_markers"):
             self.get_logger().info(
-                f"particles/markers off: {world.count} particles exceed {MARKERS_DEFAULT_MAX_PARTICLES}, "
-                f"a SPHERE_LIST RViz draws slowly; particles/cloud (PointCloud2) carries every "
-                f"particle (publish_markers:=true with max_markers decimates the spheres)")
+                f"particles/markers off: {spheres} spheres to draw (particles and bodies) exceed "
+                f"{MARKERS_DEFAULT_MAX_PARTICLES}, which RViz draws slowly; particles/cloud "
+                f"(PointCloud2) carries every particle (publish_markers:=true with max_markers "
+                f"decimates the spheres)")
 
     @property
     def rtf(self) -> float:

@@ -17,13 +17,14 @@ def marker_diameter(radius: np.ndarray) -> float:
     return 2.0 * float(np.median(radius)) if len(radius) else 0.0
 
 
-def scene_shapes(world, body_state: dict | None = None) -> list[ShapeMarker]:
+def scene_shapes(world, body_state: dict | None = None, stride: int = 1) -> list[ShapeMarker]:
     """Bodies, the control ball, planes, then the other colliders: the order sim_node's
-    particles/markers keeps. ``body_state``: World.body_state() when the caller has it already."""
+    particles/markers keeps. ``body_state``: World.body_state() when the caller has it already;
+    ``stride``: a body drawn as its spheres shows every stride-th (marker_budget.py)."""
     bodies = []
     if world.body_count:
         state = world.body_state() if body_state is None else body_state
-        bodies = body_markers(world.body_shapes, state, world.body_spheres())
+        bodies = body_markers(world.body_shapes, state, world.body_spheres(), stride)
     colliders = collider_markers(world.collider_specs,
                                  [world.collider_pose(n) for n in world.collider_names])
     own = [m for m in colliders if m.ns != COLLIDERS]
