@@ -146,6 +146,8 @@ def test_the_control_ball_is_still_driven_on_its_own_topic_unrotated(drive):
     (["--spin-rate", "1e7"], "--spin-rate must be finite and at most 1e+06"),
     (["--orientation", "0", "0", "0", "0"], "--orientation must be a non-zero quaternion"),
     (["--orientation", "0", "inf", "0", "1"], "--orientation must be a non-zero quaternion"),
+    (["--frame-id", ""], "--frame-id '': frame_id must not be empty"),  # sim_node refuses such poses
+    (["--frame-id", "/"], "--frame-id '/': frame_id '/' names no frame"),
 ])
 def test_bad_options_are_refused_by_name(argv, words, capsys):
     with pytest.raises(SystemExit):

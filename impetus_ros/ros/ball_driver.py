@@ -28,6 +28,7 @@ from rclpy.parameter import Parameter
 from rclpy.utilities import remove_ros_args
 
 from impetus_ros.physics import limits
+from impetus_ros.runtime.frame_id import frame_id_refusal
 from impetus_ros.runtime.inputs import CONTROL_SPHERE, pose_topic
 
 PATHS = ("circle", "line", "figure8", "loop", "hold")
@@ -155,6 +156,9 @@ def parse(argv):
         if abs(far) > limits.COORDINATE.hi:
             ap.error(f"--{name}: the {args.path} path reaches {far:g} m (--{name} {centre:g} and --size "
                      f"{args.size:g}), beyond +-{limits.COORDINATE.hi:g} m")
+    why = frame_id_refusal(args.frame_id)
+    if why:  # sim_node refuses every pose that names no frame
+        ap.error(f"--frame-id {args.frame_id!r}: {why}")
     if not limits.COLLIDER_NAME.fullmatch(args.collider):
         ap.error(f"--collider must be a collider name (letters, digits and underscores, not starting "
                  f"with a digit, at most 64 characters), got {args.collider!r}")
