@@ -8,7 +8,8 @@ centre-of-mass pose; only for a scene with bodies), /diagnostics (DiagnosticArra
 
 A client may advertise /control_sphere/pose or /colliders/<name>/pose (geometry_msgs/PoseStamped,
 cdr) and publish on it: the poses move that kinematic collider under the node's rules (the
-runtime's PoseGate: frame, coordinate range, implied speeds, a hold after 0.5 s without a pose).
+runtime's PoseGate: frame, coordinate range, implied speeds, a hold after 0.5 s without a pose);
+a pose for a static collider is refused and counted like any other refusal.
 The stepping, its wall budget and the health figures are the runtime's too, as sim_node's.
 """
 from __future__ import annotations
