@@ -8,9 +8,9 @@ PYTEST_ARGS ?=
 
 # The tests that step Worlds or launch kernels: `make test-gpu` runs them on a CUDA device.
 PHYSICS_TESTS := $(addprefix test/test_,$(addsuffix .py,\
-	bucket_grid cell_order cloud_device collider_shapes colliders energy_momentum friction_rolling grids \
-	impacts_and_release neighbour_list particle_sums piles precision_stages restitution \
-	rigid_bodies stability stability_matrix step_graphs))
+	body_release bucket_grid cell_order cloud_device collider_shapes colliders control_sphere_api \
+	energy_momentum friction_rolling grids impacts_and_release neighbour_list particle_sums piles \
+	precision_stages restitution rigid_bodies stability stability_matrix step_graphs))
 GPU     ?= cuda:0
 
 .PHONY: venv lint test test-gpu demo bench freeze clean

@@ -107,20 +107,9 @@ class Renderer:
         centres = wp.array(positions if n else np.zeros((1, 3), np.float32), dtype=wp.vec3,
                            device=dev)
         radii_wp = wp.array(radii if n else np.ones(1, np.float32), dtype=float, device=dev)
-        occ = Occupancy()
         if n:
             grid.build(centres, step)
-            lo = positions.min(axis=0) - reach
-            extent = positions.max(axis=0) + reach - lo
-            occ.size = max(step, float(extent.max()) / OCCUPANCY_CELLS)
-            dims = np.clip(np.ceil(extent / occ.size).astype(int), 1, OCCUPANCY_CELLS)
-            occ.lower = wp.vec3(*lo)
-            occ.cells = wp.zeros(tuple(int(v) for v in dims), dtype=wp.uint8, device=dev)
-            wp.launch(mark_occupied_cells, dim=n, inputs=[centres, radii_wp, occ], device=dev)
-        else:
-            occ.size = 1.0
-            occ.lower = wp.vec3(0.0)
-            occ.cells = wp.zeros((1, 1, 1), dtype=wp.uint8, device=dev)
+        occ = self._occupancy(positions, centres, radii_wp, reach, step)
         bounds = frame.bounds()
         lower, upper = self.extent or bounds or (np.zeros(3) - 1.0, np.zeros(3) + 1.0)
         size = float(np.linalg.norm(upper - lower)) or 1.0
@@ -134,22 +123,8 @@ class Renderer:
         light = LIGHT / np.linalg.norm(LIGHT)
         wall_top = (float(upper @ floor.normal + floor.offset) + 0.1 * size) if floor else 0.0
 
-        def arr(rows, dtype):
-            return wp.array(np.asarray(rows, np.float32), dtype=dtype, device=dev)
-
-        solids = Solids()
-        shown = frame.solids
-        solids.kinds = wp.array(np.array([Solid.KINDS.index(b.kind) for b in shown], np.int32),
-                                dtype=int, device=dev)
-        solids.centres = arr([b.centre for b in shown] or np.zeros((0, 3)), wp.vec3)
-        solids.rotations = arr([b.rotation for b in shown] or np.zeros((0, 3, 3)), wp.mat33)
-        solids.halves = arr([b.scale / 2.0 for b in shown] or np.zeros((0, 3)), wp.vec3)
-        solids.reaches = arr([np.linalg.norm(b.scale / 2.0) for b in shown], float)
-        solids.colors = arr([b.color for b in shown] or np.zeros((0, 3)), wp.vec3)
-        around = [(b.centre - b.half_extent(), b.centre + b.half_extent()) for b in shown]
-        solids.lower = wp.vec3(*(np.min([lo for lo, _ in around], axis=0) if shown else np.zeros(3)))
-        solids.upper = wp.vec3(*(np.max([hi for _, hi in around], axis=0) if shown else np.zeros(3)))
-
+        arr = self._array
+        solids = self._solids(frame.solids)
         meshes = Meshes()
         mesh_ids = self._meshes.ids(frame.meshes)
         meshes.ids = wp.array(np.array(mesh_ids, np.uint64), dtype=wp.uint64, device=dev)
@@ -177,6 +152,42 @@ class Renderer:
             self.surfaces])
         self._shown = np.flatnonzero(ok)
         return self.image.numpy().copy()  # on the CPU numpy() is a view the next frame overwrites
+
+    def _array(self, rows, dtype) -> wp.array:
+        return wp.array(np.asarray(rows, np.float32), dtype=dtype, device=self.device)
+
+    def _occupancy(self, positions, centres, radii_wp, reach: float, step: float) -> Occupancy:
+        """The coarse grid of cells that hold a sphere, which rays cross in big steps elsewhere."""
+        occ, dev, n = Occupancy(), self.device, len(positions)
+        if not n:
+            occ.size = 1.0
+            occ.lower = wp.vec3(0.0)
+            occ.cells = wp.zeros((1, 1, 1), dtype=wp.uint8, device=dev)
+            return occ
+        lo = positions.min(axis=0) - reach
+        extent = positions.max(axis=0) + reach - lo
+        occ.size = max(step, float(extent.max()) / OCCUPANCY_CELLS)
+        dims = np.clip(np.ceil(extent / occ.size).astype(int), 1, OCCUPANCY_CELLS)
+        occ.lower = wp.vec3(*lo)
+        occ.cells = wp.zeros(tuple(int(v) for v in dims), dtype=wp.uint8, device=dev)
+        wp.launch(mark_occupied_cells, dim=n, inputs=[centres, radii_wp, occ], device=dev)
+        return occ
+
+    def _solids(self, shown) -> Solids:
+        """The frame's boxes, cylinders and ellipsoids as the kernel reads them."""
+        arr = self._array
+        solids = Solids()
+        solids.kinds = wp.array(np.array([Solid.KINDS.index(b.kind) for b in shown], np.int32),
+                                dtype=int, device=self.device)
+        solids.centres = arr([b.centre for b in shown] or np.zeros((0, 3)), wp.vec3)
+        solids.rotations = arr([b.rotation for b in shown] or np.zeros((0, 3, 3)), wp.mat33)
+        solids.halves = arr([b.scale / 2.0 for b in shown] or np.zeros((0, 3)), wp.vec3)
+        solids.reaches = arr([np.linalg.norm(b.scale / 2.0) for b in shown], float)
+        solids.colors = arr([b.color for b in shown] or np.zeros((0, 3)), wp.vec3)
+        around = [(b.centre - b.half_extent(), b.centre + b.half_extent()) for b in shown]
+        solids.lower = wp.vec3(*(np.min([lo for lo, _ in around], axis=0) if shown else np.zeros(3)))
+        solids.upper = wp.vec3(*(np.max([hi for _, hi in around], axis=0) if shown else np.zeros(3)))
+        return solids
 
     def sphere_at_pixels(self) -> np.ndarray:
         """(H, W) index into the last frame's spheres of the one each pixel shows, -1 for none."""
