@@ -275,9 +275,10 @@ class Stepper:
                   inputs=[solver.bad, solver.travel, dropped if dropped is not None else solver.dummy_i32,
                           builds, self._status])
         step, i, kind, travel, drops, rebuilds = self._status.numpy()
-        ids = solver.slot_ids()
-        if step != INT_MAX and ids is not None and i < model.count:
-            i = ids[int(i)]
+        if step != INT_MAX and i < model.count:  # a fault names the particle, not its slot
+            ids = solver.slot_ids()  # a copy of every slot's id: only when there is a fault
+            if ids is not None:
+                i = ids[int(i)]
         self.fault = (int(step), int(i), int(kind))
         if solver.cell_order is not None and rebuilds - self._builds_at_reorder >= REORDER_AFTER_REBUILDS:
             self.reorder_due = True
