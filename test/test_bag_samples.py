@@ -54,12 +54,14 @@ def killed_copy(bag: Path, dst: Path) -> int:
 
 
 @contextmanager
-def small_filesystem(path: Path, size: str):
-    """A tmpfs of `size` mounted at `path`: a real filesystem that fills up (ENOSPC). Skips the test
-    where mounting is not allowed (not root), so a fresh CI machine still passes."""
+def small_filesystem(path: Path, size: str, read_only: bool = False):
+    """A tmpfs of `size` mounted at `path`: a real filesystem that fills up (ENOSPC), or refuses
+    every write (`read_only`). Skips the test where mounting is not allowed (not root), so a fresh
+    CI machine still passes."""
     path.mkdir(parents=True)
+    options = f"ro,size={size}" if read_only else f"size={size}"
     try:
-        r = subprocess.run(["mount", "-t", "tmpfs", "-o", f"size={size}", "tmpfs", str(path)],
+        r = subprocess.run(["mount", "-t", "tmpfs", "-o", options, "tmpfs", str(path)],
                            capture_output=True, text=True)
     except FileNotFoundError:
         pytest.skip("a small full filesystem needs the mount command")

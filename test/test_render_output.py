@@ -3,8 +3,6 @@ rendered, a failure while writing (a full disk) is one line naming the output an
 nothing half-written is left (an earlier movie of that name survives). Also where the movie goes
 by default: beside the bag, not inside it."""
 import os
-import subprocess
-from contextlib import contextmanager
 
 import pytest
 from test_bag_samples import fill, small_filesystem
@@ -19,21 +17,6 @@ SMALL = ["--fps", "5", "--size", "96x64", "--quiet"]
 @pytest.fixture(scope="module")
 def run(tmp_path_factory):
     return write_run(tmp_path_factory.mktemp("render_output") / "run", seconds=0.4)
-
-
-@contextmanager
-def read_only_filesystem(path):
-    """A read-only tmpfs mounted at `path`; skips where mounting is not allowed."""
-    path.mkdir(parents=True)
-    r = subprocess.run(["mount", "-t", "tmpfs", "-o", "ro,size=64k", "tmpfs", str(path)],
-                       capture_output=True, text=True)
-    if r.returncode:
-        pytest.skip(f"a read-only filesystem needs mount privileges: {r.stderr.strip()}")
-    try:
-        yield path
-    finally:
-        if subprocess.run(["umount", str(path)], capture_output=True).returncode:
-            subprocess.run(["umount", "-l", str(path)], capture_output=True)
 
 
 def no_rendering(monkeypatch):
@@ -72,7 +55,7 @@ def test_a_disk_that_fills_up_while_writing_is_one_line_and_keeps_the_old_movie(
 @pytest.mark.parametrize("suffix", [".gif", ".mp4"])
 def test_a_read_only_directory_is_refused_before_rendering(run, tmp_path, suffix, capfd,
                                                            monkeypatch):
-    with read_only_filesystem(tmp_path / "ro") as ro:
+    with small_filesystem(tmp_path / "ro", "64k", read_only=True) as ro:
         no_rendering(monkeypatch)
         movie = ro / f"movie{suffix}"
         rc = main(["render", str(run), "-o", str(movie), *SMALL])
