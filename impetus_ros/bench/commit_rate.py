@@ -12,6 +12,7 @@ CUDA, the device memory the world holds per particle. Cases:
   tilted   the same lattice without the ball under gravity tilted 30 deg: the whole block flows
   rolling  pile with rolling friction 0.1 (needs a commit with rolling resistance)
   hertz    pile with hertz_mindlin, E 5 MPa, nu 0.3, max_separation_speed 1 m/s (idem)
+  tilted_rolling  tilted with rolling friction 0.1 (idem)
 """
 import argparse
 import dataclasses
@@ -27,14 +28,15 @@ TILT = math.radians(30.0)
 
 
 def world_for(case: str, points, device: str) -> World:
-    s = scene(points, "dem", "sorted", device=device, ball=case != "tilted")
-    if case == "rolling":
+    tilted = case.startswith("tilted")
+    s = scene(points, "dem", "sorted", device=device, ball=not tilted)
+    if case in ("rolling", "tilted_rolling"):
         s = dataclasses.replace(s, rolling_friction=0.1)
     elif case == "hertz":
         s = dataclasses.replace(s, contact_model="hertz_mindlin", youngs_modulus=5.0e6,
                                 poisson_ratio=0.3, max_separation_speed=1.0)
     w = World.from_scene(s)
-    if case == "tilted":
+    if tilted:
         w.set_gravity([9.81 * math.sin(TILT), 0.0, -9.81 * math.cos(TILT)])
     return w
 
@@ -43,7 +45,7 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("label")
     ap.add_argument("sizes", nargs="+", type=int)
-    ap.add_argument("--cases", nargs="+", default=["pile"], choices=["pile", "tilted", "rolling", "hertz"])
+    ap.add_argument("--cases", nargs="+", default=["pile"], choices=["pile", "tilted", "rolling", "hertz", "tilted_rolling"])
     args = ap.parse_args()
     device = "cuda:0" if wp.is_cuda_available() else "cpu"
     for n in args.sizes:
