@@ -25,6 +25,7 @@ from impetus_ros.bench.throughput import RADIUS, lattice, run_world, scene  # no
 from impetus_ros.physics import World  # noqa: E402
 
 TILT = math.radians(30.0)
+CASES = ("pile", "tilted", "rolling", "hertz", "tilted_rolling")
 
 
 def world_for(case: str, points, device: str) -> World:
@@ -45,7 +46,7 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("label")
     ap.add_argument("sizes", nargs="+", type=int)
-    ap.add_argument("--cases", nargs="+", default=["pile"], choices=["pile", "tilted", "rolling", "hertz", "tilted_rolling"])
+    ap.add_argument("--cases", nargs="+", default=["pile"], choices=CASES)
     args = ap.parse_args()
     device = "cuda:0" if wp.is_cuda_available() else "cpu"
     for n in args.sizes:
