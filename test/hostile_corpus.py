@@ -201,8 +201,8 @@ CASES = [
     ("recursive-list", "world: {gravity: &g [0, 0, *g]}\nparticles: []\n", r"alias \*\w at line 1 is used inside its own anchor", 2),
     ("recursive-merge", "world: &w {<<: *w}\nparticles: []\n", r"alias \*\w at line 1 is used inside its own anchor", 2),
     ("20-aliases-of-1M-block-ok-keys",
-     "particles: [&b " + block(upper="[2.02, 2.02, 2.02]", radius="0.01", spacing="0.02") + ", "
-     + ", ".join(["*b"] * 19) + "]\n", r"particles: 2\d,\d{3},\d{3} particles .*more than 16,777,216", 2),
+     "particles: [&b " + block(upper="[4.82, 4.82, 4.82]", radius="0.01", spacing="0.02") + ", "
+     + ", ".join(["*b"] * 19) + "]\n", r"particles: 27\d,\d{3},\d{3} particles .*more than 268,435,456", 2),
     ("flat-list-1M", "a: [" + "0, " * 1_000_000 + "]\nparticles: []\n", r"YAML nodes", 2),
     ("flat-particles-1M", "particles: [" + "0, " * 1_000_000 + "]\n", r"YAML nodes", 2),
     ("mapping-600k-keys", "\n".join(f"k{i}: 0" for i in range(600_000)) + "\n", r"YAML nodes", 2),
@@ -354,9 +354,9 @@ CASES = [
     ("spacing-negative", scene(particle=block(spacing="-1")), r"particles\[0\]\.block\.spacing: must be >= 1e-05", 2),
     ("block-1e27", scene(particle=block(lower="[-1e4, -1e4, -1e4]", upper="[1e4, 1e4, 1e4]", radius="1e-5",
                                         spacing="1e-5", mass="1e-3")),
-     r"particles\[0\]\.block: .* particles, more than 16,777,216", 2),
+     r"particles\[0\]\.block: .* particles, more than 268,435,456", 2),
     ("block-1e12", scene(particle=block(lower="[-10, -10, -10]", upper="[10, 10, 10]", radius="0.001")),
-     r"particles\[0\]\.block: .* particles, more than 16,777,216", 2),
+     r"particles\[0\]\.block: .* particles, more than 268,435,456", 2),
     ("block-10M-memory", scene(particle=block(upper="[2.16, 2.16, 2.16]", radius="0.005", spacing="0.01"),
                                extra="collisions: {particles: false}"),
      r"particles\[0\]\.block: 10,077,696 particles need .* GiB, more than the .* available", 2),
@@ -374,7 +374,7 @@ CASES = [
 
     # ---- random generators ---------------------------------------------------------------------
     ("count-float", scene(particle=rand(count="1e12")), r"particles\[0\]\.random\.count: must be an integer", 2),
-    ("count-1e12", scene(particle=rand(count="1000000000000")), r"particles\[0\]\.random\.count: must be <= 16777216", 2),
+    ("count-1e12", scene(particle=rand(count="1000000000000")), r"particles\[0\]\.random\.count: must be <= 268435456", 2),
     ("count-negative", scene(particle=rand(count="-1")), r"particles\[0\]\.random\.count: must be >= 0", 2),
     ("count-word", scene(particle=rand(count="many")), r"particles\[0\]\.random\.count: must be an integer", 2),
     ("count-10M-memory", scene(particle=rand(count="10000000"), extra="collisions: {particles: false}"),
@@ -384,8 +384,8 @@ CASES = [
     ("random-radius-zero", scene(particle=rand(radius="0")), r"particles\[0\]\.random\.radius: must be >= 1e-05", 2),
     ("random-upper-1e39", scene(particle=rand(upper="[1e39, 1, 1]")), r"particles\[0\]\.random\.upper\[0\]: must be <= 10000", 2),
     ("random-count-missing", scene(particle=rand(count=None)), r"particles\[0\]\.random\.count: required key is missing", 2),
-    ("two-randoms-over-max", scene(particles=f"[{rand(count='9000000')}, {rand(count='9000000')}]"),
-     r"particles: 18,000,000 particles in all, more than 16,777,216", 2),
+    ("two-randoms-over-max", scene(particles=f"[{rand(count='150000000')}, {rand(count='150000000')}]"),
+     r"particles: 300,000,000 particles in all, more than 268,435,456", 2),
 
     # ---- mesh bodies: one line, no warning beside it ---------------------------------------------
     ("mesh-body-doubled-triangle", _mesh_body("v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\nf 1 3 2\n"),

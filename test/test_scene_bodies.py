@@ -40,7 +40,7 @@ def test_the_documented_box_body_loads_with_the_solid_box_mass():
     b = s.bodies
     assert b.position.shape == (1, 3) and np.allclose(b.position, [[0, 0, 0.2]])
     assert b.orientation.shape == (1, 4) and b.velocity.shape == b.angular_velocity.shape == (1, 3)
-    assert b.friction.shape == (1,) and math.isnan(b.friction[0])
+    assert b.material.shape == (1,) and b.material[0] == 0  # the default material
 
 
 def test_density_defaults_to_the_material_and_mass_scales_the_inertia():
@@ -120,12 +120,14 @@ def test_grid_with_a_count_that_fills_no_lattice_exactly():
 def test_random_copies_lie_in_the_box_with_random_orientations_and_the_seed_repeats_them():
     item = {"box": dict(BOX), "count": 50, "random": {"lower": [-1, -2, 0], "upper": [1, 2, 3]},
             "orientation": "random", "velocity": [1, 0, 0], "material": {"friction": 0.7}}
-    b = load_scene(scene(item)).bodies
+    s = load_scene(scene(item))
+    b = s.bodies
     assert b.count == 50
     assert np.all(b.position >= [-1, -2, 0]) and np.all(b.position <= [1, 2, 3])
     assert np.allclose(np.linalg.norm(b.orientation, axis=1), 1.0, rtol=1e-12)
     assert len(np.unique(np.round(b.orientation, 9), axis=0)) == 50
-    assert np.all(b.velocity == [1, 0, 0]) and np.all(b.friction == 0.7)
+    assert np.all(b.velocity == [1, 0, 0]) and np.all(b.material == 1)
+    assert s.material(1).friction == 0.7 and s.material(1).restitution == s.restitution  # one copy for all
     again = load_scene(scene(item)).bodies
     assert np.array_equal(again.position, b.position) and np.array_equal(again.orientation, b.orientation)
     other = load_scene(scene(item, world={"device": "cpu", "seed": 7})).bodies
@@ -178,7 +180,7 @@ def mesh_body(file, **g):
     ([body(colour="red")], r"^bodies\[0\]\.colour: unknown key \(allowed: angular_velocity, box"),
     ([body(box={**BOX, "radius": 0.01})], r"^bodies\[0\]\.box\.radius: unknown key"),
     ([body(box={"size": [0.1, 0.1, 0.1]})], r"^bodies\[0\]\.box\.sphere_radius: required key is missing"),
-    ([body(material={"restitution": 0.9})], r"^bodies\[0\]\.material\.restitution: not a per-body setting"),
+    ([body(material={"restitution": 0.9})], r"^bodies\[0\]\.material\.restitution: not an inline setting of a body: name a material"),
     ([body(material={"friction": -1})], r"^bodies\[0\]\.material\.friction: must be >= 0"),
     ([body(), body(velocity=[1e5, 0, 0])], r"^bodies\[1\]\.velocity: speed must be <= 10000"),
     ([body(angular_velocity=[0, 0, 1e7])], r"^bodies\[0\]\.angular_velocity: angular speed must be"),
@@ -229,7 +231,8 @@ def test_spheres_and_particles_share_one_budget():
                     "bodies": [{**one, "count": n, "random": {"lower": [0, 0, 0], "upper": [1, 1, 1]}}]})
     two = {"box": {"size": [0.04, 0.02, 0.02], "sphere_radius": 0.01}}
     with pytest.raises(SceneError, match=r"^bodies\[0\]\.box\.sphere_radius: a 2 x 1 x 1 lattice: 2 spheres, "
-                                         r"more than the 1 the sphere budget leaves for each of 8,388,609 copies"):
+                                         rf"more than the 1 the sphere budget leaves for each of "
+                                         f"{n // 2 + 1:,} copies"):
         load_scene({"bodies": [{**two, "count": n // 2 + 1, "random": {"lower": [0, 0, 0], "upper": [1, 1, 1]}}]})
     # a lattice past the budget is refused before it is built
     with pytest.raises(SceneError, match=r"^bodies\[0\]\.box\.sphere_radius: a 50000 x 50000 x 50000 lattice"):

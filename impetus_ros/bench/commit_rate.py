@@ -13,11 +13,14 @@ CUDA, the device memory the world holds per particle. Cases:
   rolling  pile with rolling friction 0.1 (needs a commit with rolling resistance)
   hertz    pile with hertz_mindlin, E 5 MPa, nu 0.3, max_separation_speed 1 m/s (idem)
   tilted_rolling  tilted with rolling friction 0.1 (idem)
+  two_materials   pile with every other grain of a named copy of the material: the cost of the
+                  material table (needs a commit with named materials)
 """
 import argparse
 import dataclasses
 import math
 
+import numpy as np
 import warp as wp
 
 wp.config.quiet = True
@@ -25,7 +28,7 @@ from impetus_ros.bench.throughput import RADIUS, lattice, run_world, scene  # no
 from impetus_ros.physics import World  # noqa: E402
 
 TILT = math.radians(30.0)
-CASES = ("pile", "tilted", "rolling", "hertz", "tilted_rolling")
+CASES = ("pile", "tilted", "rolling", "hertz", "tilted_rolling", "two_materials")
 
 
 def world_for(case: str, points, device: str) -> World:
@@ -36,6 +39,9 @@ def world_for(case: str, points, device: str) -> World:
     elif case == "hertz":
         s = dataclasses.replace(s, contact_model="hertz_mindlin", youngs_modulus=5.0e6,
                                 poisson_ratio=0.3, max_separation_speed=1.0)
+    if case == "two_materials":
+        s = dataclasses.replace(s, materials=(dataclasses.replace(s.material(0), name="copy"),),
+                                particle_material=(np.arange(s.count) % 2).astype(np.int32))
     w = World.from_scene(s)
     if tilted:
         w.set_gravity([9.81 * math.sin(TILT), 0.0, -9.81 * math.cos(TILT)])
@@ -47,6 +53,7 @@ def main() -> None:
     ap.add_argument("label")
     ap.add_argument("sizes", nargs="+", type=int)
     ap.add_argument("--cases", nargs="+", default=["pile"], choices=CASES)
+    ap.add_argument("--steps", type=int, default=2048, help="timed steps (a multiple of 64)")
     args = ap.parse_args()
     device = "cuda:0" if wp.is_cuda_available() else "cpu"
     for n in args.sizes:
@@ -55,7 +62,7 @@ def main() -> None:
             before = wp.get_mempool_used_mem_current(device) if device != "cpu" else 0
             w = world_for(case, points, device)
             held = (wp.get_mempool_used_mem_current(device) - before) if device != "cpu" else 0
-            r = run_world(w, points, device, 2048)
+            r = run_world(w, points, device, args.steps)
             print(f"{args.label} {case} N={len(points)} pps={r['pps']:.4e} substeps={r['substeps']} "
                   f"B/particle={held / len(points):.0f} stages={r['stages']} "
                   f"nb={r['neighbours_start']:.2f}->{r['neighbours_end']:.2f} "

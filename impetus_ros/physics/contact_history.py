@@ -1,7 +1,8 @@
 """Each particle's open contacts, kept on the device from step to step (kernels/history.py uses
 them): the tangential spring of friction and the moment of rolling resistance.
 
-A particle has ``slots`` entries; entry k of particle i is at k * stride + i. Its key names the
+A particle has ``slots`` entries; entry k of particle i is at [k, i] (2-D: more than 2^31 entries
+in all stay addressable, and neighbouring threads read neighbouring entries). Its key names the
 partner: the partner's storage slot (>= 0: particles and bodies' spheres), -2 - p for plane p,
 -2 - planes - c for collider c, -1 for a free entry. The cell order permutes the loose particles'
 storage slots; ``permute`` moves their entries with them and renames every key that names one, so
@@ -33,22 +34,22 @@ def make_permute_kernels(precision: str):
 
     @wp.kernel(module="unique")
     def gather(order: wp.array(dtype=wp.int32), new_of_old: wp.array(dtype=wp.int32), count: int,
-               stride: int, slots: int, rolling: int, key: wp.array(dtype=wp.int32),
-               spring: wp.array(dtype=vec3), roll: wp.array(dtype=vec3),
-               key_out: wp.array(dtype=wp.int32), spring_out: wp.array(dtype=vec3),
-               roll_out: wp.array(dtype=vec3)):
+               slots: int, rolling: int, key: wp.array2d(dtype=wp.int32),
+               spring: wp.array2d(dtype=vec3), roll: wp.array2d(dtype=vec3),
+               key_out: wp.array2d(dtype=wp.int32), spring_out: wp.array2d(dtype=vec3),
+               roll_out: wp.array2d(dtype=vec3)):
         s = wp.tid()  # the new slot; bodies' spheres (>= count) keep theirs
         o = s
         if s < count:
             o = order[s]
         for k in range(slots):
-            held = key[k * stride + o]
+            held = key[k, o]
             if held >= 0 and held < count:
                 held = new_of_old[held]
-            key_out[k * stride + s] = held
-            spring_out[k * stride + s] = spring[k * stride + o]
+            key_out[k, s] = held
+            spring_out[k, s] = spring[k, o]
             if rolling != 0:
-                roll_out[k * stride + s] = roll[k * stride + o]
+                roll_out[k, s] = roll[k, o]
 
     return new_slot_of, gather
 
@@ -58,10 +59,10 @@ class ContactHistory:
         self.total, self.slots, self.rolling = int(total), int(slots), bool(rolling)
         self.precision, self.device = precision, device
         vec3 = wp.types.vector(3, scalar_type(precision))
-        size = max(self.slots * self.total, 1)
-        self.key = wp.full(size, FREE, dtype=wp.int32, device=device)
-        self.spring = wp.zeros(size, dtype=vec3, device=device)
-        self.roll = wp.zeros(size if rolling else 1, dtype=vec3, device=device)
+        shape = (self.slots, max(self.total, 1))
+        self.key = wp.full(shape, FREE, dtype=wp.int32, device=device)
+        self.spring = wp.zeros(shape, dtype=vec3, device=device)
+        self.roll = wp.zeros(shape if rolling else (1, 1), dtype=vec3, device=device)
         self.full = wp.zeros(1, dtype=wp.int32, device=device)
 
     @property
@@ -78,7 +79,7 @@ class ContactHistory:
         """The step's HistoryArgs; ``update`` False: the step reads the history and changes
         nothing (a dry run)."""
         return fill(struct_type, key=self.key, spring=self.spring, roll=self.roll, slots=self.slots,
-                    stride=self.total, update=int(update), full=self.full)
+                    update=int(update), full=self.full)
 
     def permute(self, order: wp.array, count: int):
         """The loose particles moved: new slot s holds what old slot ``order[s]`` held (s < count)."""
@@ -86,7 +87,7 @@ class ContactHistory:
         new_of_old = wp.empty(max(count, 1), dtype=wp.int32, device=self.device)
         wp.launch(new_slot_of, dim=count, inputs=[order, new_of_old], device=self.device)
         out = [wp.empty_like(a) for a in (self.key, self.spring, self.roll)]
-        wp.launch(gather, dim=self.total, inputs=[order, new_of_old, count, self.total, self.slots,
+        wp.launch(gather, dim=self.total, inputs=[order, new_of_old, count, self.slots,
                                                   int(self.rolling), self.key, self.spring, self.roll,
                                                   *out], device=self.device)
         for mine, new in zip((self.key, self.spring, self.roll), out):  # recorded launches keep these arrays
@@ -98,9 +99,9 @@ class ContactHistory:
 
     def open_contacts(self, ids: np.ndarray | None = None) -> dict:
         """Host copy, for tests and diagnostics: {(particle slot, key): (spring, roll)}."""
-        key = self.key.numpy().reshape(self.slots, self.total)
-        spring = self.spring.numpy().reshape(self.slots, self.total, 3)
-        roll = self.roll.numpy().reshape(self.slots, self.total, 3) if self.rolling else None
+        key = self.key.numpy()
+        spring = self.spring.numpy()
+        roll = self.roll.numpy() if self.rolling else None
         out = {}
         for k, i in zip(*np.nonzero(key != FREE)):
             out[(int(i), int(key[k, i]))] = (spring[k, i], None if roll is None else roll[k, i])

@@ -24,6 +24,7 @@ class ArgStructs:
     sums: type
     pairs: type
     history: type
+    material: type
 
 
 @functools.lru_cache(maxsize=None)
@@ -31,6 +32,19 @@ def arg_structs(precision: str) -> ArgStructs:
     scalar = scalar_type(precision)
     vec3 = wp.types.vector(3, scalar)
     quat = wp.types.quaternion(scalar)
+
+    @wp.struct
+    class Material:
+        """The law of one contact: a material table entry (material_table.py), or the scene's."""
+        zeta: scalar  # damping ratio (of the normal model: contact_law.py)
+        e: scalar  # restitution
+        mu: scalar  # sliding friction
+        mu_roll: scalar  # rolling friction (EPSD)
+        k: scalar  # linear: normal stiffness (N/m)
+        kt_ratio: scalar  # linear: tangential / normal stiffness
+        e_star: scalar  # hertz_mindlin: effective Young's and shear moduli E*, G*
+        g_star: scalar
+        boff: int  # its bounce table's offset (linear law)
 
     @wp.struct
     class ColliderArgs:
@@ -73,7 +87,7 @@ def arg_structs(precision: str) -> ArgStructs:
     @wp.struct
     class NeighbourArgs:
         count: wp.array(dtype=wp.int32)  # candidates of each particle; > capacity: walk the grid
-        items: wp.array(dtype=wp.int32)  # capacity entries a particle
+        items: wp.array2d(dtype=wp.int32)  # [particle, k]: capacity entries a particle
         capacity: int
         head: wp.array(dtype=wp.int32)  # neighbours/buckets.py: the grid the list was built from
         next_of: wp.array(dtype=wp.int32)
@@ -95,7 +109,7 @@ def arg_structs(precision: str) -> ArgStructs:
         inv_mass: wp.array(dtype=scalar)
         inv_inertia: wp.array(dtype=scalar)
         inv_mass_t: wp.array(dtype=scalar)  # tangential inverse mass at a contact point
-        friction: wp.array(dtype=scalar)  # own friction coefficient, -1: the material's
+        material: wp.array(dtype=wp.int32)  # its material (the table's row), with a material table
 
     @wp.struct
     class StepOutputs:
@@ -129,6 +143,9 @@ def arg_structs(precision: str) -> ArgStructs:
         v_cap: scalar  # the speed an overlap no approach explains is released at
         v_rest: scalar  # approach speeds below this are resting contacts
         bounce: wp.array(dtype=scalar)  # the hard core's bounce tables (contact_law.py)
+        table: wp.array(dtype=Material)  # material_table.py: row (particle's material) x column
+        columns: int  # entries a row: materials, then the planes, then each collider
+        plane_column: int
 
     @wp.struct
     class Particle:
@@ -141,7 +158,7 @@ def arg_structs(precision: str) -> ArgStructs:
         inv_mass: scalar
         inv_mass_t: scalar
         inv_inertia: scalar
-        mu: scalar  # its friction coefficient
+        row: int  # its material's first entry in the material table
         share: scalar  # its contacts last step: the limits are split over them
         releasing: int  # being released from an overlap no approach explains
         body: int  # its rigid body, -1 for a loose particle
@@ -165,17 +182,16 @@ def arg_structs(precision: str) -> ArgStructs:
     @wp.struct
     class HistoryArgs:
         """Each particle's contact history (contact_history.py): slot k of particle i is entry
-        k * stride + i (neighbouring threads read neighbouring entries)."""
-        key: wp.array(dtype=wp.int32)  # the partner: its slot, or a plane's / collider's code; -1 free
-        spring: wp.array(dtype=vec3)  # tangential spring displacement (m)
-        roll: wp.array(dtype=vec3)  # rolling resistance moment (N m)
+        [k, i] (neighbouring threads read neighbouring entries)."""
+        key: wp.array2d(dtype=wp.int32)  # the partner: its slot, or a plane's / collider's code; -1 free
+        spring: wp.array2d(dtype=vec3)  # tangential spring displacement (m)
+        roll: wp.array2d(dtype=vec3)  # rolling resistance moment (N m)
         slots: int
-        stride: int
         update: int  # 0: read only (a dry run)
         full: wp.array(dtype=wp.int32)  # contacts that found no free slot
 
     return ArgStructs(ColliderArgs, BodyArgs, SlotArgs, NeighbourArgs, ParticleArgs, StepOutputs,
-                      ContactLaw, Particle, ContactSums, PairRecord, HistoryArgs)
+                      ContactLaw, Particle, ContactSums, PairRecord, HistoryArgs, Material)
 
 
 def fill(struct_type, **values):

@@ -74,21 +74,27 @@ RUNAWAY_SPEED = 10.0 * SPEED.hi
 # Device names: the scene's world.device, World(device=...) and sim_node's device parameter
 DEVICE_NAME = re.compile(r"auto|cpu|cuda(:[0-9]{1,3})?")
 
-MAX_PARTICLES = 1 << 24  # 16.7 M: ~10 GB of device state, model and neighbour list
+# Particles and bodies' spheres of one scene. Device memory bounds it first on any card there is
+# (the World checks it); past this some int32 counts would not fit (the cell order's sort keys are
+# 2 N, a launch is at most 2^31 threads).
+MAX_PARTICLES = 1 << 28
 MAX_SLOTS = 1 << 28  # slots-grid cells x slots per cell (1 GiB of int32; the memory check applies too)
 MAX_SUBSTEPS = 10000  # per step, automatic or explicit: beyond it a step never ends in practice
-# Device arrays a particle needs: both state buffers (~112 B in float32), the model (~24 B), the
-# neighbour list (~150 B: 32 entries, where it was built, the bucket chain), the cell order and
-# the outputs' particle-order copies (~70 B), and the bucket table (32-256 B a particle, by how the
-# count rounds to a power-of-two table; float64 adds ~90 B).
+# Device arrays a particle needs besides its contact history (contact_history.py counts that):
+# both state buffers (~112 B in float32), the model (~24 B), the neighbour list (~150 B: 32
+# entries, where it was built, the bucket chain), the cell order and the outputs' particle-order
+# copies (~70 B), and the bucket table (32-256 B a particle, by how the count rounds to a
+# power-of-two table; float64 adds ~90 B).
 BYTES_PER_PARTICLE = 600
 
 # ---- scene files (read by the scene loader only) ----------------------------------------------
 SPACING = Range(RADIUS.lo, 2.0 * COORDINATE.hi, "m")  # of a block lattice (below r: deep overlaps, allowed)
 CELL_SIZE = Range(0.0, 2.0 * COORDINATE.hi, "m", lo_open=True)  # of a slots-grid cell
 MAX_SEED = 2 ** 32 - 1  # 32 bits: what np.random.seed (and most RNGs' seeding) takes
-# Host memory per particle beyond BYTES_PER_PARTICLE, measured on a CPU run of 1M particles: the
-# scene's float64 columns (~130 B), World's host copies (~90 B) and a stats() call (~190 B).
+# Host memory per particle besides the device arrays (on the CPU those are host memory too),
+# measured on a CPU run of 1M particles: the scene's float64 columns (~130 B), World's host copies
+# (~90 B) and a stats() call (~190 B). Scene files are checked against it before anything is
+# built; the World checks its device's memory before it allocates there.
 HOST_BYTES_PER_PARTICLE = 450
 RUNTIME_ADDRESS_SPACE = 512 << 20  # what Warp maps when it initialises (LLVM for CPU kernels: ~360 MB)
 MAX_SCENE_BYTES = 16 << 20  # a scene file is read whole: no larger than this

@@ -13,9 +13,11 @@ import warp as wp
 
 from . import limits
 from .colliders import Colliders
+from .contact_history import HISTORY_SLOTS
 from .kernel_args import scalar_type
 from .rigid_bodies import RigidBodies
 from .scene import Scene, SceneError
+from .scene.budget import device_budget, memory_available
 
 log = logging.getLogger("impetus_ros.physics")
 
@@ -55,25 +57,34 @@ def make_colliders(scene: Scene, precision: str, device: str) -> Colliders:
 class ParticleConstants:
     """The per-particle constants on the device: ``radius``, ``inv_mass``, ``inv_inertia``,
     ``inv_mass_t`` (the tangential inverse mass at a contact point, friction's stick limit: 1/m +
-    r^2/I for a loose sphere; the body pass writes its spheres' every substep) and ``friction``
-    (a body's own coefficient, -1 where the material's applies)."""
+    r^2/I for a loose sphere; the body pass writes its spheres' every substep) and ``material``
+    (its index in scene.materials, 0 the default; one entry where the scene has one material)."""
 
-    NAMES = ("radius", "inv_mass", "inv_inertia", "inv_mass_t", "friction")
+    NAMES = ("radius", "inv_mass", "inv_inertia", "inv_mass_t")
 
-    def __init__(self, values: dict, scalar, np_dtype, device: str):
+    def __init__(self, values: dict, material: np.ndarray | None, scalar, np_dtype, device: str):
         # what reset writes back (the cell order permutes the arrays with the state)
         self.initial = {name: values[name].astype(np_dtype) for name in self.NAMES}
         for name in self.NAMES:
             setattr(self, name, wp.array(self.initial[name], dtype=scalar, device=device))
+        self.initial_material = (np.zeros(1, np.int32) if material is None else material.astype(np.int32))
+        self.material = wp.array(self.initial_material, dtype=wp.int32, device=device)
+        self.per_particle_material = material is not None
 
     @property
     def arrays(self) -> list:
-        """The arrays, in NAMES order (the order the cell order gathers them in)."""
+        """The float arrays, in NAMES order (the order the cell order gathers them in)."""
         return [getattr(self, name) for name in self.NAMES]
+
+    @property
+    def int_arrays(self) -> list:
+        """The integer arrays the cell order gathers."""
+        return [self.material] if self.per_particle_material else []
 
     def reset(self):
         for name in self.NAMES:
             getattr(self, name).assign(self.initial[name])
+        self.material.assign(self.initial_material)
 
 
 class Model:
@@ -95,6 +106,7 @@ class Model:
         # Rigid bodies' spheres are particles after the loose ones, each with its share of the
         # body's mass (rigid_bodies.py); the contact passes see them all alike.
         self.bodies = None
+        self.check_device_memory(n + (scene.bodies.sphere_count if scene.bodies is not None else 0))
         if scene.bodies is not None and scene.bodies.count:
             if scene.solver != "dem":
                 raise SceneError("bodies: rigid bodies need world.solver: dem (the impulse "
@@ -106,16 +118,18 @@ class Model:
         self.mass_all = np.concatenate([self.mass, self.bodies.sphere_mass]) if spheres else self.mass
         self.radius_all = np.concatenate([self.radius, self.bodies.sphere_radius]) if spheres else self.radius
         inertia = 0.4 * self.mass_all * self.radius_all ** 2  # solid sphere, 2/5 m r^2
-        # own friction coefficients (bodies' material overrides), -1 where material.friction applies
-        own = np.full(self.n_all, -1.0)
-        if self.bodies is not None:
-            body_mu = scene.bodies.friction[self.bodies.sphere_body]
-            own[n:] = np.where(np.isnan(body_mu), -1.0, body_mu)
-        self.max_own_friction = float(own.max()) if len(own) else -1.0
+        # each particle's material (the material table's row), where the scene has more than one
+        material = None
+        if scene.materials or scene.material_pairs:
+            material = np.zeros(self.n_all, dtype=np.int32)
+            if scene.particle_material is not None:
+                material[:n] = scene.particle_material
+            if self.bodies is not None:
+                material[n:] = scene.bodies.material[self.bodies.sphere_body]
         self.constants = ParticleConstants(
             {"radius": self.radius_all, "inv_mass": 1.0 / self.mass_all,
-             "inv_inertia": 1.0 / inertia, "inv_mass_t": 3.5 / self.mass_all, "friction": own},
-            self.scalar, np_dtype, dev)
+             "inv_inertia": 1.0 / inertia, "inv_mass_t": 3.5 / self.mass_all},
+            material, self.scalar, np_dtype, dev)
         self.num_planes = len(scene.planes)
         self.planes = wp.array(scene.planes.astype(np_dtype).reshape(-1, 4), dtype=self.vec4,
                                device=dev) if self.num_planes else wp.zeros(1, dtype=self.vec4, device=dev)
@@ -123,6 +137,27 @@ class Model:
         self.r_min = float(self.radius_all.min()) if self.n_all else 1.0
         self.has_pairs = scene.particle_collisions and self.n_all > 1
         self.colliders = make_colliders(scene, self.precision, dev)
+
+    def device_bytes_per_particle(self) -> int:
+        """What the device holds per particle: the engine's arrays, the contact history (dem) and
+        a material index where the scene has more than one."""
+        scene = self.scene
+        scalar = 8 if self.precision == "float64" else 4
+        per = limits.BYTES_PER_PARTICLE + (90 if scalar == 8 else 0)
+        if scene.solver == "dem":
+            rolling = scene.rolling_friction > 0 or any(m.rolling_friction > 0 for m in scene.materials) or any(
+                np.isfinite(r.rolling_friction) and r.rolling_friction > 0 for r in scene.material_pairs)
+            per += HISTORY_SLOTS * (4 + 3 * scalar + (3 * scalar if rolling else 0))
+        return per + (4 if scene.materials or scene.material_pairs else 0)
+
+    def check_device_memory(self, count: int):
+        """SceneError (key particles) before anything is allocated when the device cannot hold
+        ``count`` particles."""
+        if self.device == "cpu":
+            free = memory_available()
+        else:
+            free = wp.get_device(self.device).free_memory
+        device_budget(count, self.device_bytes_per_particle(), self.device, free)
 
     def warn_hopeless(self, stiffness: float, gravity: np.ndarray):
         """Say at load when a scene will run, but hopelessly slowly or wrongly."""

@@ -8,6 +8,8 @@ import warp as wp
 from . import limits
 from .contact_law import (BOUNCE_TABLE_SIZE, bounce_table, damping_for_restitution,
                           hertz_damping_for_restitution, hertz_impact_stiffness, hertz_moduli)
+from .kernel_args import arg_structs
+from .material_table import ContactMaterial, columns, contact_materials
 
 # A sphere's tangential (and rolling) modes at a contact point are faster than its normal one by
 # these factors on the stiffness: 1/m + r^2/I = 3.5/m (friction); EPSD's k_r = 2.25 mu_r^2 r^2 k
@@ -18,9 +20,11 @@ ROLLING_MODE = 2.25 / 0.4
 
 class Settings:
     """Scene-wide contact material and step settings. The step kernel reads the bounce tables from
-    ``bounce`` (a fixed device array, so recorded launches keep it) and the rest as scalars."""
+    ``bounce`` and, in a scene of more than one material, every contact's law from ``table``
+    (fixed device arrays, so recorded launches keep them), the rest as scalars."""
 
     def __init__(self, scene, colliders, precision_np, device: str):
+        self.scene = scene
         self.dt = float(scene.dt)
         self.gravity = np.array(scene.gravity, dtype=np.float64)
         self.restitution = scene.restitution
@@ -36,9 +40,16 @@ class Settings:
         self._zeta_for = None
         self._colliders = colliders
         # the hard core's bounce tables: the scene's restitution first, then one per collider with
-        # its own
+        # its own, or one per entry of the material table
         own_e = [c.restitution for c in colliders.specs if np.isfinite(c.restitution)]
         scalar = wp.float64 if precision_np == np.float64 else wp.float32
+        self.columns = 0
+        self.table = None  # one material: the kernel's scalars say it all
+        if scene.materials or scene.material_pairs:
+            self.columns = columns(scene, colliders.specs)
+            self._struct = arg_structs("float64" if precision_np == np.float64 else "float32").material
+            self.table = wp.zeros(self.columns * (1 + len(scene.materials)), dtype=self._struct, device=device)
+            own_e = own_e + [None] * self.table.shape[0]
         self.bounce = wp.zeros((1 + len(own_e)) * BOUNCE_TABLE_SIZE, dtype=scalar, device=device)
         self.apply_materials()
 
@@ -73,24 +84,53 @@ class Settings:
             zeta.append(self.zeta(ec))
             mu.append(float(c.friction) if np.isfinite(c.friction) else -1.0)
             boff.append(offset_of.get(ec, 0))
+        if self.table is not None:
+            self._fill_table(tables, offset_of)
         flat = np.concatenate(tables)
         self.bounce[: len(flat)].assign(flat.astype(self._np))
         self._colliders.set_materials(np.array(e), np.array(zeta), np.array(mu), np.array(boff))
 
-    def stiffest(self, m_eff: float, r_eff: float, wall: bool) -> float:
+    def contact_materials(self, restitution: float | None = None) -> list[ContactMaterial]:
+        """The material table's entries as the world runs now, or at this default restitution
+        (material_table.py)."""
+        e = self.restitution if restitution is None else restitution
+        return contact_materials(self.scene, self._colliders.specs, e, self.friction)
+
+    def _fill_table(self, tables: list, offset_of: dict):
+        entries = self.contact_materials()
+        rows = np.zeros(len(entries), dtype=self._struct.numpy_dtype())
+        for i, cm in enumerate(entries):
+            if cm.e != self.restitution and cm.e not in offset_of:
+                offset_of[cm.e] = len(tables) * BOUNCE_TABLE_SIZE
+                tables.append(bounce_table(cm.e))
+            rows[i] = (self.zeta(cm.e), cm.e, cm.mu, cm.mu_roll, cm.k, cm.kt_ratio, cm.e_star, cm.g_star,
+                       offset_of.get(cm.e, 0))
+        self.table.assign(rows)
+
+    def laws(self, restitution: float | None = None) -> list[ContactMaterial]:
+        """Every kind of contact the scene has, now or at this default restitution: the table's
+        entries, or the one material against a particle and against a wall."""
+        if self.table is not None:
+            return self.contact_materials(restitution)
+        m = self.moduli
+        e = self.restitution if restitution is None else restitution
+        return [ContactMaterial(e, self.friction, self.rolling_friction, self.stiffness,
+                                self.kt_ratio, m["e_wall" if wall else "e_pair"], m["g_wall" if wall else "g_pair"],
+                                wall) for wall in (False, True)]
+
+    def stiffest(self, law: ContactMaterial, m_eff: float, r_eff: float) -> float:
         """The stiffness whose linear oscillator is as fast as the fastest mode of a contact of
-        this effective mass and radius (normal, tangential, rolling): what the stable step
+        this law, effective mass and radius (normal, tangential, rolling): what the stable step
         follows. Hertz's stiffness grows with the overlap: it is taken at the deepest overlap of
         an impact at max_separation_speed (faster impacts meet the hard core)."""
         if self.hertz:
-            m = self.moduli
-            kn = hertz_impact_stiffness(m["e_wall" if wall else "e_pair"], r_eff, m_eff, self.v_cap)
-            kt_ratio = 4.0 * m["g_wall" if wall else "g_pair"] / m["e_wall" if wall else "e_pair"]
+            kn = hertz_impact_stiffness(law.e_star, r_eff, m_eff, self.v_cap)
+            kt_ratio = 4.0 * law.g_star / law.e_star
         else:
-            kn, kt_ratio = self.stiffness, self.kt_ratio
+            kn, kt_ratio = law.k, law.kt_ratio
         # A pair's tangential mass is half its normal one, like its normal mass: same factors.
         # Friction counts even while it is 0 (it may be turned on); linear's default 2/7 is 1.
-        modes = [1.0, round(kt_ratio * TANGENTIAL_MODE, 12), ROLLING_MODE * self.rolling_friction ** 2]
+        modes = [1.0, round(kt_ratio * TANGENTIAL_MODE, 12), ROLLING_MODE * law.mu_roll ** 2]
         return kn * max(modes)
 
     @staticmethod
@@ -110,7 +150,7 @@ class Settings:
         return float(new_dt), float(e), float(mu), g
 
     def update(self, dt: float, restitution: float, friction: float, gravity: np.ndarray):
-        changed = restitution != self.restitution
+        changed = restitution != self.restitution or (self.table is not None and friction != self.friction)
         self.dt, self.restitution, self.friction, self.gravity = dt, restitution, friction, gravity.copy()
         if changed:
             self.apply_materials()

@@ -64,13 +64,14 @@ class Solver:
         # dem's contacts keep their springs (friction can be turned on while it runs)
         dem = model.scene.solver == "dem"
         self.history = ContactHistory(model.n_all if dem else 0, model.precision, dev,
-                                      rolling=dem and settings.rolling_friction > 0.0)
+                                      rolling=dem and max(law.mu_roll for law in settings.laws()) > 0.0)
         self.penetration = wp.zeros(max(model.n_all, 1), dtype=model.scalar, device=dev)
         self.bad = wp.array(list(NO_FAULT), dtype=wp.int32, device=dev)  # step, particle, kind
         self.travel = wp.zeros(1, dtype=model.scalar, device=dev)
         self.pairs = wp.zeros(1, dtype=wp.vec2i, device=dev)
         self.pair_count = wp.zeros(1, dtype=wp.int32, device=dev)
         self.dummy_i32 = wp.zeros(1, dtype=wp.int32, device=dev)
+        self._dummy_2d = wp.zeros((1, 1), dtype=wp.int32, device=dev)
         self._dummy_vec3 = wp.zeros(1, dtype=model.vec3, device=dev)
         # the step's BodyArgs (its arrays are fixed; without bodies, dummies no sphere refers to)
         body_structs = arg_structs(model.precision).bodies
@@ -79,6 +80,9 @@ class Solver:
             x=self._dummy_vec3, force=self._dummy_vec3, torque=self._dummy_vec3,
             touching=self.dummy_i32))
         self._launches = {}  # recorded step launches, per (variant, source, destination buffer)
+        # the material table (a one-entry dummy where the scene has one material)
+        self._table = settings.table if settings.table is not None else wp.zeros(
+            1, dtype=arg_structs(model.precision).material, device=dev)
 
     # ---- what a step runs ---------------------------------------------------------------------
     def variant(self, record_pairs: bool = False) -> Variant:
@@ -86,16 +90,16 @@ class Solver:
         planes = model.num_planes > 0
         colliders = model.colliders
         kinds = colliders.kinds
-        own_mu = max([model.max_own_friction] + [float(c.friction) for c in colliders.specs
-                                                 if np.isfinite(c.friction)])
+        laws = settings.laws()
         return Variant(
             solver=model.scene.solver, precision=model.precision,
             planes=planes, colliders=kinds, particles=model.has_pairs,
-            friction=(settings.friction > 0.0 or own_mu > 0.0)
+            friction=(max(law.mu for law in laws) > 0.0 or any(
+                float(c.friction) > 0.0 for c in colliders.specs if np.isfinite(c.friction)))
             and (planes or bool(kinds) or model.has_pairs),  # needs a contact
             neighbours=model.scene.neighbours if model.has_pairs else "none",
             record_pairs=record_pairs, bodies=model.bodies is not None,
-            materials=model.max_own_friction >= 0.0,
+            materials=settings.table is not None,
             hertz=model.scene.solver == "dem" and settings.contact_model == "hertz_mindlin",
             rolling=self.history.rolling)
 
@@ -166,7 +170,8 @@ class Solver:
         law = fill(arg_structs(model.precision).law, k=S(s.stiffness), kt_ratio=S(s.kt_ratio),
                    mu_roll=S(s.rolling_friction), zeta=S(s.zeta()), e=S(s.restitution),
                    mu=S(s.friction), gravity=model.vec3(*s.gravity), dt=S(dt), v_cap=S(s.v_cap),
-                   v_rest=S(v_rest), bounce=s.bounce, **moduli)
+                   v_rest=S(v_rest), bounce=s.bounce, table=self._table, columns=s.columns,
+                   plane_column=s.columns - 1 - model.colliders.count, **moduli)
         return {"law": law}
 
     def _fixed_args(self, src: State, dst: State, update: bool = True) -> dict:
@@ -176,7 +181,7 @@ class Solver:
         return {
             "src": fill(structs.particles, x=src.x, v=src.v, w=src.w, q=src.q, ncontact=src.ncontact,
                         clock=src.clock, radius=c.radius, inv_mass=c.inv_mass,
-                        inv_inertia=c.inv_inertia, inv_mass_t=c.inv_mass_t, friction=c.friction),
+                        inv_inertia=c.inv_inertia, inv_mass_t=c.inv_mass_t, material=c.material),
             "dst": fill(structs.outputs, x=dst.x, v=dst.v, w=dst.w, q=dst.q, ncontact=dst.ncontact,
                         clock=dst.clock, stale=dst.stale, penetration=self.penetration,
                         bad=self.bad, travel=self.travel),
@@ -185,7 +190,7 @@ class Solver:
             "slots": self._slot_args(structs.slots),
             "bod": self._bod,
             "nbr": (self.neighbours.kernel_args(structs.neighbours) if self.neighbours else fill(
-                structs.neighbours, count=self.dummy_i32, items=self.dummy_i32, capacity=0,
+                structs.neighbours, count=self.dummy_i32, items=self._dummy_2d, capacity=0,
                 head=self.dummy_i32, next_of=self.dummy_i32, inv_cell=S(1.0), mask=0,
                 x_built=self._dummy_vec3, half_skin=S(0.0))),
             "rec": fill(structs.pairs, pairs=self.pairs, count=self.pair_count),
@@ -206,7 +211,8 @@ class Solver:
     def reorder(self, src: State, dst: State):
         """Write the loose particles' state (and their constants) in the grid's cell order into
         ``dst``, which the caller then makes the current buffer; the list is rebuilt next."""
-        self.cell_order.apply(self.neighbours.grid, src, dst, self.model.constants.arrays)
+        self.cell_order.apply(self.neighbours.grid, src, dst, self.model.constants.arrays,
+                              self.model.constants.int_arrays)
         if self.history.total:
             self.history.permute(self.cell_order.order, self.model.count)
         wp.copy(dst.clock, src.clock)  # the step count travels with the state

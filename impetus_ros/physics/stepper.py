@@ -90,15 +90,18 @@ class Stepper:
             return math.inf
         m = float(model.mass_all.min())
         r = model.r_min  # the lightest and the smallest: the stiffest contacts of either law
-        m_eff = 0.5 * m if model.has_pairs else m  # two of the lightest particles
-        limit = critical_dt(settings.stiffest(m_eff, 0.5 * r if model.has_pairs else r, wall=False),
-                            m_eff, settings.zeta(restitution))
-        k_wall = settings.stiffest(m, r, wall=True)
-        if model.num_planes or model.colliders.count:
-            limit = min(limit, critical_dt(k_wall, m, settings.zeta(restitution)))
-        for c in model.colliders.specs:  # a collider's own restitution damps its contacts
-            if np.isfinite(c.restitution):
-                limit = min(limit, critical_dt(k_wall, m, settings.zeta(float(c.restitution))))
+        walls = bool(model.num_planes or model.colliders.count)
+        own_e = [float(c.restitution) for c in model.colliders.specs if np.isfinite(c.restitution)]
+        limit = math.inf
+        for law in settings.laws(restitution):
+            if law.wall and not walls:
+                continue
+            # two of the lightest particles (a pair's stiffest contact needs particle contacts)
+            m_eff, r_eff = (m, r) if law.wall or not model.has_pairs else (0.5 * m, 0.5 * r)
+            k = settings.stiffest(law, m_eff, r_eff)
+            # a collider's own restitution damps its contacts (a table holds it already)
+            es = [law.e] + (own_e if law.wall and settings.table is None else [])
+            limit = min([limit] + [critical_dt(k, m_eff, settings.zeta(e)) for e in es])
         return limit
 
     def choose_substeps(self, requested: int | None, dt: float,

@@ -68,8 +68,8 @@ def _descriptors(world) -> dict[str, tuple[object, ParameterDescriptor]]:
             description="header.frame_id of published messages; expected on control poses; "
                         "non-empty")),
         "publish_clock": (True, ParameterDescriptor(description="publish simulation time on /clock")),
-        "restitution": (world.restitution, _limit(limits.RESTITUTION, "material restitution")),
-        "friction": (world.friction, _limit(limits.FRICTION, "Coulomb friction coefficient")),
+        "restitution": (world.restitution, _limit(limits.RESTITUTION, "restitution of the default material")),
+        "friction": (world.friction, _limit(limits.FRICTION, "Coulomb friction coefficient of the default material")),
         "gravity": ([float(c) for c in world.gravity], ParameterDescriptor(
             description=f"gravity vector: 3 values, each {g.text()}")),
         "paused": (False, ParameterDescriptor(description="stop stepping")),

@@ -37,11 +37,11 @@ ROLLING_STIFFNESS = 2.25
 def make_contact_funcs(precision: str, dem: bool, friction: bool, materials: bool,
                        hertz: bool = False, rolling: bool = False):
     """The contact functions of one solver (dem or impulse), with or without friction, rolling
-    resistance and per-particle friction coefficients, with the linear or the Hertz normal law
-    (what is off is not compiled)."""
+    resistance and a material table (material_table.py: more than one material), with the linear
+    or the Hertz normal law (what is off is not compiled)."""
     scalar = scalar_type(precision)
     vec3 = wp.types.vector(3, scalar)
-    DEM, FRICTION, MATERIALS = dem, friction, materials and friction
+    DEM, FRICTION, MATERIALS = dem, friction, materials
     HERTZ = dem and hertz
     ROLLING = dem and rolling
     HISTORY = dem and (friction or rolling)
@@ -50,7 +50,7 @@ def make_contact_funcs(precision: str, dem: bool, friction: bool, materials: boo
     HARD_CORE = scalar(HARD_CORE_FRACTION)
     structs = arg_structs(precision)
     ParticleArgs, ContactLaw, Particle = structs.particles, structs.law, structs.particle
-    HistoryArgs = structs.history
+    HistoryArgs, Material = structs.history, structs.material
     history_slot, tangential_force, rolling_moment, _ = make_history_funcs(precision)
 
     @wp.struct
@@ -66,16 +66,7 @@ def make_contact_funcs(precision: str, dem: bool, friction: bool, materials: boo
         mt_eff: scalar  # tangential effective mass at the contact point
         r_eff: scalar  # R*
         i_roll: scalar  # the rolling inertia (EPSD)
-        e_star: scalar  # E*, G* (hertz_mindlin)
-        g_star: scalar
         key: int  # the partner, for the history
-
-    @wp.struct
-    class Material:
-        zeta: scalar
-        e: scalar
-        mu: scalar
-        boff: int  # its bounce table's offset (linear law)
 
     @wp.func
     def coincident_normal(i: int, j: int):
@@ -91,13 +82,30 @@ def make_contact_funcs(precision: str, dem: bool, friction: bool, materials: boo
         return vec3(scalar(d[0]), scalar(d[1]), scalar(d[2])) * s
 
     @wp.func
-    def normal_stiffness(c: Touch, law: ContactLaw):
+    def normal_stiffness(c: Touch, mat: Material):
         """(secant, tangent) stiffness of the normal law at this overlap: F_el = secant * delta,
         the dashpot and the substeps follow the tangent."""
         if wp.static(HERTZ):
-            secant = scalar(4.0 / 3.0) * c.e_star * wp.sqrt(c.r_eff * c.delta)
+            secant = scalar(4.0 / 3.0) * mat.e_star * wp.sqrt(c.r_eff * c.delta)
             return secant, scalar(1.5) * secant
-        return law.k, law.k
+        return mat.k, mat.k
+
+    @wp.func
+    def material(law: ContactLaw, zeta: scalar, e: scalar, mu: scalar, boff: int, e_star: scalar,
+                 g_star: scalar):
+        """The scene's one material (no table), with this contact's damping, restitution,
+        friction, bounce table and moduli."""
+        m = Material()
+        m.zeta = zeta
+        m.e = e
+        m.mu = mu
+        m.mu_roll = law.mu_roll
+        m.k = law.k
+        m.kt_ratio = law.kt_ratio
+        m.e_star = e_star
+        m.g_star = g_star
+        m.boff = boff
+        return m
 
     @wp.func
     def contact_response(c: Touch, mat: Material, share: scalar, releasing: int, law: ContactLaw,
@@ -115,7 +123,7 @@ def make_contact_funcs(precision: str, dem: bool, friction: bool, materials: boo
         vn = wp.dot(c.vrel, n)  # > 0: separating
         fn = zero
         flags = int(0)
-        kn, sn = normal_stiffness(c, law)
+        kn, sn = normal_stiffness(c, mat)
         if wp.static(DEM):
             fn = kn * delta - scalar(2.0) * mat.zeta * wp.sqrt(sn * m_eff) * vn
             # speed^2 the spring would give back undamped (Hertz: 2/5 of F delta, not 1/2)
@@ -166,18 +174,18 @@ def make_contact_funcs(precision: str, dem: bool, friction: bool, materials: boo
             slot, found, used = history_slot(h, i, c.key, used)
             if wp.static(FRICTION):
                 vt = c.vcp - n * wp.dot(c.vcp, n)
-                kt = law.kt_ratio * law.k
+                kt = mat.kt_ratio * mat.k
                 if wp.static(HERTZ):
-                    kt = scalar(8.0) * c.g_star * wp.sqrt(c.r_eff * delta)
+                    kt = scalar(8.0) * mat.g_star * wp.sqrt(c.r_eff * delta)
                 # the normal law's damping ratio, of the contact point's own tangential mode
                 # (its mass counts the rotation: 2/7 m for a sphere on a wall)
                 ct = scalar(2.0) * mat.zeta * wp.sqrt(kt * c.mt_eff)
                 ft = tangential_force(h, i, slot, found, n, vt, kt, ct, mat.mu * fn, dt)
             if wp.static(ROLLING):
-                kr = scalar(ROLLING_STIFFNESS) * law.mu_roll * law.mu_roll * c.r_eff * c.r_eff * sn
+                kr = scalar(ROLLING_STIFFNESS) * mat.mu_roll * mat.mu_roll * c.r_eff * c.r_eff * sn
                 cr = scalar(2.0 * ROLLING_DAMPING) * wp.sqrt(c.i_roll * kr)
                 mr = rolling_moment(h, i, slot, found, n, c.w_rel, kr, cr,
-                                    law.mu_roll * c.r_eff * fn, dt)
+                                    mat.mu_roll * c.r_eff * fn, dt)
         elif wp.static(FRICTION and not DEM):
             vt = c.vcp - n * wp.dot(c.vcp, n)
             s = wp.length(vt)
@@ -196,8 +204,7 @@ def make_contact_funcs(precision: str, dem: bool, friction: bool, materials: boo
     def pair_contact(me: Particle, j: int, src: ParticleArgs, law: ContactLaw, h: HistoryArgs,
                      used: int):
         """Contact of particle ``me`` with particle j: (force or impulse, torque, overlap, flags,
-        used history slots). With per-body materials the pair's friction is the mean of i's and
-        j's (``friction[j]``, or the material's where it is -1)."""
+        used history slots), in the scene's material or (with a material table) the pair's."""
         i = me.i
         xi = me.x
         ri = me.r
@@ -229,8 +236,6 @@ def make_contact_funcs(precision: str, dem: bool, friction: bool, materials: boo
         c.m_eff = one / (me.inv_mass + jm)
         c.mt_eff = one / (me.inv_mass_t + src.inv_mass_t[j])
         c.r_eff = ri * rj / (ri + rj)
-        c.e_star = law.e_pair
-        c.g_star = law.g_pair
         c.key = j
         if wp.static(ROLLING):
             c.i_roll = one / (one / rolling_inertia(me.inv_mass, src.inv_inertia[i], ri)
@@ -241,16 +246,10 @@ def make_contact_funcs(precision: str, dem: bool, friction: bool, materials: boo
         releasing = int(0)  # both sides see the same: momentum is conserved
         if ((nci | ncj) & RELEASE_BIT) != 0:
             releasing = int(1)
-        mat = Material()
-        mat.zeta = law.zeta
-        mat.e = law.e
-        mat.mu = law.mu
-        mat.boff = 0
         if wp.static(MATERIALS):
-            mu_j = src.friction[j]
-            if mu_j < zero:
-                mu_j = law.mu
-            mat.mu = scalar(0.5) * (me.mu + mu_j)
+            mat = law.table[me.row + src.material[j]]
+        else:
+            mat = material(law, law.zeta, law.e, law.mu, 0, law.e_pair, law.g_pair)
         fn, ft, mr, flags, used = contact_response(c, mat, share, releasing, law, h, i, used)
         return fn + ft, wp.cross(n * (-ai), ft) + mr, delta, flags, used
 
@@ -271,22 +270,11 @@ def make_contact_funcs(precision: str, dem: bool, friction: bool, materials: boo
         c.m_eff = one / me.inv_mass
         c.mt_eff = one / me.inv_mass_t
         c.r_eff = ri
-        c.e_star = law.e_wall
-        c.g_star = law.g_wall
         c.key = key
         if wp.static(ROLLING):
             c.i_roll = rolling_inertia(me.inv_mass, me.inv_inertia, ri)
         fn, ft, mr, flags, used = contact_response(c, mat, me.share, me.releasing, law, h, me.i, used)
         return fn + ft, wp.cross(n * (-ri), ft) + mr, flags, used
-
-    @wp.func
-    def material(zeta: scalar, e: scalar, mu: scalar, boff: int):
-        m = Material()
-        m.zeta = zeta
-        m.e = e
-        m.mu = mu
-        m.boff = boff
-        return m
 
     return SimpleNamespace(pair_contact=pair_contact, fixed_body_contact=fixed_body_contact,
                            material=material, HISTORY=HISTORY)

@@ -31,7 +31,7 @@ def make_history_funcs(precision: str):
         slot = int(-1)
         free = int(-1)
         for k in range(h.slots):
-            held = h.key[k * h.stride + i]
+            held = h.key[k, i]
             if held == key:
                 slot = k
             elif held == FREE and free < 0 and ((used >> k) & 1) == 0:
@@ -41,7 +41,7 @@ def make_history_funcs(precision: str):
             slot = free
             if slot >= 0:
                 if h.update != 0:
-                    h.key[slot * h.stride + i] = key
+                    h.key[slot, i] = key
             elif h.update != 0:
                 wp.atomic_add(h.full, 0, 1)
         if slot >= 0:
@@ -83,12 +83,12 @@ def make_history_funcs(precision: str):
         is shortened to the limit (sliding, no damping). Force on i."""
         xi = vec3(zero, zero, zero)
         if found:
-            xi = onto_plane(h.spring[slot * h.stride + i], n)
+            xi = onto_plane(h.spring[slot, i], n)
         xi = xi + vt * dt
         scale, ft = coulomb_capped(xi * (-kt), vt * (-ct), cap)
         xi = xi * scale
         if slot >= 0 and h.update != 0:
-            h.spring[slot * h.stride + i] = xi
+            h.spring[slot, i] = xi
         return ft
 
     @wp.func
@@ -101,12 +101,12 @@ def make_history_funcs(precision: str):
         wt = w_rel - n * wp.dot(w_rel, n)  # twisting about n is not rolling
         m = vec3(zero, zero, zero)
         if found:
-            m = onto_plane(h.roll[slot * h.stride + i], n)
+            m = onto_plane(h.roll[slot, i], n)
         m = m - wt * (kr * dt)
         scale, out = coulomb_capped(m, wt * (-cr), cap)
         m = m * scale
         if slot >= 0 and h.update != 0:
-            h.roll[slot * h.stride + i] = m
+            h.roll[slot, i] = m
         return out
 
     @wp.func
@@ -115,8 +115,7 @@ def make_history_funcs(precision: str):
         if h.update != 0:
             for k in range(h.slots):
                 if ((used >> k) & 1) == 0:
-                    e = k * h.stride + i
-                    if h.key[e] != FREE:
-                        h.key[e] = FREE
+                    if h.key[k, i] != FREE:
+                        h.key[k, i] = FREE
 
     return history_slot, tangential_force, rolling_moment, forget_open

@@ -41,7 +41,7 @@ class Variant:
     neighbours: str  # "verlet_list" | "slots" | "none" (without particle contacts)
     record_pairs: bool = False  # test hook: also list every contact pair found
     bodies: bool = False  # particles from first_sphere on are rigid bodies' spheres
-    materials: bool = False  # some particles have their own friction coefficient
+    materials: bool = False  # more than one material: contacts look their law up in a table
     hertz: bool = False  # dem: Hertz-Mindlin normal and tangential laws (else linear)
     rolling: bool = False  # dem: rolling resistance
 
@@ -56,7 +56,7 @@ class Variant:
                                  *((f"{k}_colliders", True) for k in self.colliders),
                                  ("particles", self.particles), ("friction", self.friction),
                                  ("rolling", self.rolling), ("hertz", self.hertz),
-                                 ("bodies", self.bodies)) if on]
+                                 ("materials", self.materials), ("bodies", self.bodies)) if on]
         return f"{self.solver}_step[{'+'.join(parts) or 'free'}]"
 
 
@@ -72,7 +72,7 @@ def make_step_kernel(var: Variant, max_registers: int | None = MAX_REGISTERS):
     LIST = var.neighbours == "verlet_list"
     RECORD = var.record_pairs
     BODIES = var.bodies
-    MATERIALS = var.materials and var.friction
+    MATERIALS = var.materials
     zero = scalar(0.0)
     HARD_CORE = scalar(HARD_CORE_FRACTION)
     structs = arg_structs(var.precision)
@@ -141,10 +141,9 @@ def make_step_kernel(var: Variant, max_registers: int | None = MAX_REGISTERS):
         me.inv_mass = src.inv_mass[i]
         me.inv_mass_t = src.inv_mass_t[i]  # the contact point's tangential inverse mass
         me.inv_inertia = src.inv_inertia[i]
-        me.mu = law.mu  # i's friction coefficient: the scene's, or its body's own
-        if wp.static(MATERIALS):
-            if src.friction[i] >= zero:
-                me.mu = src.friction[i]
+        me.row = int(0)
+        if wp.static(MATERIALS):  # i's row of the material table
+            me.row = src.material[i] * law.columns
         if wp.static(not DEM):
             me.v = me.v + law.gravity * law.dt  # impulses act on the velocity after this step's gravity
         nc_i = src.ncontact[i]
@@ -176,9 +175,12 @@ def make_step_kernel(var: Variant, max_registers: int | None = MAX_REGISTERS):
             n = vec3(pl[0], pl[1], pl[2])
             delta = me.r - (wp.dot(n, me.x) + pl[3])
             if delta > zero:
+                if wp.static(MATERIALS):
+                    mat = law.table[me.row + law.plane_column]
+                else:
+                    mat = material(law, law.zeta, law.e, law.mu, 0, law.e_wall, law.g_wall)
                 fb, tb, fl, used = fixed_body_contact(me, n, delta, me.v, vec3(zero, zero, zero), law,
-                                                      material(law.zeta, law.e, me.mu, 0),
-                                                      plane_key(p), hist, out.used)
+                                                      mat, plane_key(p), hist, out.used)
                 out = add_fixed(out, fb, tb, delta, fl)
                 out.used = used
         return out
@@ -194,7 +196,7 @@ def make_step_kernel(var: Variant, max_registers: int | None = MAX_REGISTERS):
         listed = nbr.count[i]
         if listed <= nbr.capacity:  # the list holds no pair of one body's spheres
             for s in range(listed):
-                out = add_neighbour(me, nbr.items[i * nbr.capacity + s], src, law, hist, out, rec)
+                out = add_neighbour(me, nbr.items[i, s], src, law, hist, out, rec)
         else:  # more than the list holds: walk the buckets the list was built from
             home = cell_of(me.x, nbr.inv_cell)
             for nb in range(27):  # a flat loop: 27 inlined copies of the contact code otherwise
@@ -256,15 +258,18 @@ def make_step_kernel(var: Variant, max_registers: int | None = MAX_REGISTERS):
                         arm = xi - n * ri - xc  # the contact point, from the collider's origin
                         v_surface = col.v[c] + wp.cross(col.w[c], arm)
                         kinematic = col.driven[c]
-                        mu_c = me.mu
-                        if col.mu[c] >= zero:
-                            mu_c = col.mu[c]
+                        if wp.static(MATERIALS):
+                            mat = law.table[me.row + law.plane_column + 1 + c]
+                        else:
+                            mu_c = law.mu
+                            if col.mu[c] >= zero:
+                                mu_c = col.mu[c]
+                            mat = material(law, col.zeta[c], col.e[c], mu_c, col.boff[c], law.e_wall, law.g_wall)
                         # An overlap no approach explains (at load, after a teleport) is released
                         # at v_cap like any other; a kinematic collider that overruns the particle
                         # meanwhile is held off by the hard stop below.
                         fb, tb, fl, used = fixed_body_contact(
-                            me, n, delta, me.v - v_surface, col.w[c], law,
-                            material(col.zeta[c], col.e[c], mu_c, col.boff[c]),
+                            me, n, delta, me.v - v_surface, col.w[c], law, mat,
                             collider_key(c, num_planes), hist, sums.used)
                         sums.used = used
                         if kinematic != 0:

@@ -61,6 +61,15 @@ def make_order_kernels(precision: str):
         dst[s] = src[o]
 
     @wp.kernel(module="unique")
+    def gather_ints(order: wp.array(dtype=wp.int32), count: int, src: wp.array(dtype=wp.int32),
+                    dst: wp.array(dtype=wp.int32)):
+        s = wp.tid()
+        o = s
+        if s < count:
+            o = order[s]
+        dst[s] = src[o]
+
+    @wp.kernel(module="unique")
     def gather_ids(order: wp.array(dtype=wp.int32), ids: wp.array(dtype=wp.int32),
                    ids_out: wp.array(dtype=wp.int32)):
         s = wp.tid()
@@ -79,7 +88,7 @@ def make_order_kernels(precision: str):
         q_out[k] = q[s]
         r_out[k] = r[s]
 
-    return bucket_keys, gather_state, gather_scalars, gather_ids, to_particle_order
+    return bucket_keys, gather_state, gather_scalars, gather_ints, gather_ids, to_particle_order
 
 
 class CellOrder:
@@ -88,13 +97,14 @@ class CellOrder:
     def __init__(self, count: int, total: int, precision: str, device):
         self.count, self.total = int(count), int(total)
         self.precision, self.device = precision, device
-        (self._keys_of, self._gather_state, self._gather_scalars, self._gather_ids,
+        (self._keys_of, self._gather_state, self._gather_scalars, self._gather_ints, self._gather_ids,
          self._to_particle_order) = make_order_kernels(precision)
         self._keys = wp.zeros(2 * self.count, dtype=wp.int32, device=device)
         self._order = wp.zeros(2 * self.count, dtype=wp.int32, device=device)
         self.ids = wp.array(np.arange(self.count, dtype=np.int32), device=device)
         self._ids_next = wp.zeros_like(self.ids)
         self._scratch = wp.zeros(max(self.total, 1), dtype=scalar_type(precision), device=device)
+        self._int_scratch = None  # made when an int array is first gathered
         self.permuted = False  # False: slot k holds particle k
         self._slot_of_id = None  # host copy of the inverse, made when first asked for
         self._out = None
@@ -121,9 +131,10 @@ class CellOrder:
         """The last ``apply``'s permutation: new slot s holds old slot order[s] (first count)."""
         return self._order
 
-    def apply(self, grid, src, dst, scalars: list):
+    def apply(self, grid, src, dst, scalars: list, ints: list = ()):
         """Permute state ``src`` into ``dst`` in the bucket order of ``grid`` (a BucketGrid; ties
-        keep their slot order), and each per-particle array of ``scalars`` in place."""
+        keep their slot order), and each per-particle array of ``scalars`` and ``ints`` (int32)
+        in place."""
         n, dev = self.count, self.device
         wp.launch(self._keys_of, dim=n, inputs=[src.x, grid.inv_cell, grid.mask, self._keys,
                                                 self._order], device=dev)
@@ -135,6 +146,12 @@ class CellOrder:
             wp.launch(self._gather_scalars, dim=self.total, inputs=[self._order, n, a, self._scratch],
                       device=dev)
             wp.copy(a, self._scratch, count=self.total)
+        for a in ints:
+            if self._int_scratch is None:
+                self._int_scratch = wp.zeros(max(self.total, 1), dtype=wp.int32, device=dev)
+            wp.launch(self._gather_ints, dim=self.total, inputs=[self._order, n, a, self._int_scratch],
+                      device=dev)
+            wp.copy(a, self._int_scratch, count=self.total)
         wp.launch(self._gather_ids, dim=n, inputs=[self._order, self.ids, self._ids_next], device=dev)
         self.ids, self._ids_next = self._ids_next, self.ids
         self.permuted = True

@@ -65,7 +65,7 @@ def make_list_kernels(precision: str, bodies: bool):
                            radius: wp.array(dtype=scalar), skin: scalar, head: wp.array(dtype=wp.int32),
                            next_of: wp.array(dtype=wp.int32), inv_cell: scalar, mask: int,
                            bod: BodyArgs, capacity: int, x_built: wp.array(dtype=vec3),
-                           count: wp.array(dtype=wp.int32), items: wp.array(dtype=wp.int32),
+                           count: wp.array(dtype=wp.int32), items: wp.array2d(dtype=wp.int32),
                            builds: wp.array(dtype=wp.int32)):
         if stale[0] == 0:
             return
@@ -80,7 +80,6 @@ def make_list_kernels(precision: str, bodies: bool):
             if i >= bod.first_sphere:
                 bi = bod.sphere_body[i - bod.first_sphere]
         c = cell_of(xi, inv_cell)
-        first = i * capacity
         n = int(0)
         for k in range(27):  # a flat loop: 27 copies of the body would be unrolled otherwise
             j = head[bucket_around(c, k, mask)]
@@ -94,18 +93,18 @@ def make_list_kernels(precision: str, bodies: bool):
                     d = xi - x[j]
                     if not same and wp.dot(d, d) < reach * reach:
                         if n < capacity:
-                            items[first + n] = j
+                            items[i, n] = j
                         n += 1
                 j = next_of[j]
         count[i] = n  # > capacity: the step walks the grid for i
         # insertion sort by slot: the same list whatever order the buckets were filled in
         for a in range(1, wp.min(n, capacity)):
-            v = items[first + a]
+            v = items[i, a]
             b = a - 1
-            while b >= 0 and items[first + b] > v:
-                items[first + b + 1] = items[first + b]
+            while b >= 0 and items[i, b] > v:
+                items[i, b + 1] = items[i, b]
                 b -= 1
-            items[first + b + 1] = v
+            items[i, b + 1] = v
 
     return flag_spheres, lower_flags, refresh_neighbours
 
@@ -131,7 +130,8 @@ class NeighbourList:
         self.grid = BucketGrid(count, cell, hash_dim_for(count), precision, device)
         self.x_built = wp.zeros(count, dtype=vec3, device=device)
         self.count = wp.zeros(count, dtype=wp.int32, device=device)
-        self.items = wp.zeros(count * self.capacity, dtype=wp.int32, device=device)
+        # 2-D: more than 2^31 entries in all stay addressable
+        self.items = wp.zeros((count, self.capacity), dtype=wp.int32, device=device)
         self.builds = wp.zeros(1, dtype=wp.int32, device=device)
         # Conditional graph nodes for the rebuild (CUDA); off once a graph holding one failed to
         # instantiate (the rebuild kernels then return at once when nothing moved enough).

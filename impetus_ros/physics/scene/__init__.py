@@ -28,6 +28,8 @@ from .bodies import Bodies, parse_bodies
 from .budget import check_particle_budget
 from .colliders import parse_colliders, parse_control_sphere
 from .file import SceneError, load_yaml, read_text
+from .materials import (CONTACT_MODELS, Material, PairRule, material_index, parse_material,
+                        parse_materials, parse_pairs)
 from .particles import parse_particles, sphere_mass
 from .readers import (FINITE, boolean, check_column, choice, device_name, direction, fail, in_range,
                       integer, mapping, quote, ranged, vector)
@@ -43,11 +45,6 @@ NEIGHBOURS = ("verlet_list", "slots")
 # world.grid, the old key, and what each of its values selects
 OLD_GRID_KEY = {"sorted": "verlet_list", "slots": "slots"}
 PRECISIONS = ("float32", "float64")
-# material.model: the linear spring-dashpot (k_n, k_t = ratio x k_n) or Hertz-Mindlin (from E and nu)
-CONTACT_MODELS = ("linear", "hertz_mindlin")
-# The material keys only one contact model reads: a key of the other model is refused
-_MODEL_KEYS = {"linear": ("stiffness", "tangential_stiffness_ratio"),
-               "hertz_mindlin": ("youngs_modulus", "poisson_ratio")}
 
 
 @dataclass
@@ -94,6 +91,21 @@ class Scene:
     bodies: Bodies | None = None  # rigid bodies (scene.bodies); None: the scene has none
     colliders: tuple = ()  # ColliderSpecs (scene.colliders): the control sphere's first, then file order
     deprecations: tuple = ()  # what the file wrote in a deprecated way, said once it loaded
+    # materials besides the default one (index i + 1; the default, 0, is the fields above), the
+    # pairs' overrides, and each particle's material (None: all the default one)
+    materials: tuple[Material, ...] = ()
+    material_pairs: tuple[PairRule, ...] = ()
+    particle_material: np.ndarray | None = None
+
+    def material(self, index: int) -> Material:
+        """Material ``index``: 0 the default (from the fields above), i + 1 materials[i]."""
+        if index == 0:
+            return Material(name="default", model=self.contact_model, restitution=self.restitution,
+                            friction=self.friction, rolling_friction=self.rolling_friction,
+                            stiffness=self.stiffness, tangential_stiffness_ratio=self.tangential_stiffness_ratio,
+                            youngs_modulus=self.youngs_modulus, poisson_ratio=self.poisson_ratio,
+                            density=self.density)
+        return self.materials[index - 1]
 
     @property
     def count(self) -> int:
@@ -104,17 +116,19 @@ class Scene:
         """The neighbour search under its old name (world.grid): sorted (the Verlet list) or slots."""
         return {new: old for old, new in OLD_GRID_KEY.items()}[self.neighbours]
 
-    def with_particles(self, position, radius, mass=None, velocity=None) -> "Scene":
-        """A copy with these particles instead (arrays, for programs that build big scenes;
-        mass defaults to the material density). The scene file's rules apply to every particle."""
+    def with_particles(self, position, radius, mass=None, velocity=None, material: str | None = None) -> "Scene":
+        """A copy with these particles instead (arrays, for programs that build big scenes; all of
+        the default material or the one named; mass defaults to its density). The scene file's
+        rules apply to every particle."""
         x = np.asarray(position, dtype=np.float64).reshape(-1, 3)
         n = len(x)
         check_particle_budget(n, "particles")
+        k = 0 if material is None else material_index(material, "material", self.materials)
         r = np.broadcast_to(np.asarray(radius, dtype=np.float64), (n,)).copy()
         check_column(x, limits.COORDINATE, lambda i, k: f"particles[{i}].position[{k}]")
         check_column(r, limits.RADIUS, lambda i, k: f"particles[{i}].radius")
         if mass is None:
-            m = sphere_mass(self.density, r)
+            m = sphere_mass(self.material(k).density, r)
             check_column(m, limits.MASS, lambda i, k: f"particles[{i}]",
                          "mass (from material.density and the radius) ")
         else:
@@ -125,7 +139,8 @@ class Scene:
         speed = np.hypot(np.hypot(v[:, 0], v[:, 1]), v[:, 2])  # hypot: no overflow for 1e300
         check_column(speed, limits.SPEED, lambda i, k: f"particles[{i}].velocity", "speed ")
         return replace(self, position=x, velocity=v, angular_velocity=np.zeros((n, 3)),
-                       orientation=np.tile([0.0, 0.0, 0.0, 1.0], (n, 1)), radius=r, mass=m)
+                       orientation=np.tile([0.0, 0.0, 0.0, 1.0], (n, 1)), radius=r, mass=m,
+                       particle_material=np.full(n, k, dtype=np.int32) if k else None)
 
 
 def load_scene(source: str | Path | dict, **world_overrides) -> Scene:
@@ -151,11 +166,10 @@ def load_scene(source: str | Path | dict, **world_overrides) -> Scene:
 
 # ---- the schema ---------------------------------------------------------------------------------
 
-_TOP = {"world", "material", "particles", "bodies", "planes", "control_sphere", "collisions", "colliders"}
+_TOP = {"world", "material", "materials", "material_pairs", "particles", "bodies", "planes", "control_sphere",
+        "collisions", "colliders"}
 _WORLD = {"gravity", "dt", "solver", "neighbours", "grid", "precision", "device", "seed", "substeps",
           "max_separation_speed", "slots_grid"}
-_MATERIAL = {"model", "restitution", "friction", "stiffness", "tangential_stiffness_ratio", "youngs_modulus",
-             "poisson_ratio", "rolling_friction", "density"}
 
 
 def _parse(raw: Any, name: str, overrides: dict, base_dir: Path) -> Scene:
@@ -170,25 +184,32 @@ def _parse(raw: Any, name: str, overrides: dict, base_dir: Path) -> Scene:
     world.update(overrides)
     mapping(world, "world", _WORLD)
     notes = []
-    settings = _settings(world, mapping(raw.get("material", {}), "material", _MATERIAL), notes)
+    settings = _world(world, notes)
+    default = parse_material(raw.get("material", {}), "material")
+    named = list(parse_materials(raw.get("materials"), default))
+    pairs = parse_pairs(raw.get("material_pairs"), tuple(named))
+    settings.update(_material(default))
     settings.update(
         planes=_planes(raw.get("planes", []) or []),
         control_sphere=parse_control_sphere(raw.get("control_sphere")),
         particle_collisions=boolean(mapping(raw.get("collisions", {}) or {}, "collisions", {"particles"})
                                     .get("particles", True), "collisions.particles"),
     )
+    names = tuple(named)  # what material: NAME may refer to (bodies may derive more)
     colliders = parse_colliders(raw.get("colliders"), "colliders", base_dir,  # checked before allocating
-                                control_sphere=settings["control_sphere"])
-    arrays = parse_particles(raw.get("particles", []), "particles", settings["density"], settings["seed"])
+                                control_sphere=settings["control_sphere"], materials=names)
+    arrays = parse_particles(raw.get("particles", []), "particles", default, settings["seed"], names)
+    own = arrays.pop("material")
     # A generator of its own, so adding bodies leaves a seed's particles as they were
-    bodies = parse_bodies(raw.get("bodies"), "bodies", settings["density"], base_dir,
-                          np.random.default_rng([settings["seed"], 1]), len(arrays["radius"]))
+    bodies = parse_bodies(raw.get("bodies"), "bodies", default, base_dir,
+                          np.random.default_rng([settings["seed"], 1]), len(arrays["radius"]), named)
     return Scene(**settings, **arrays, source=name, raw=raw, bodies=bodies, colliders=colliders,
-                 deprecations=tuple(notes))
+                 deprecations=tuple(notes), materials=tuple(named), material_pairs=pairs,
+                 particle_material=own if own.any() else None)
 
 
-def _settings(world: dict, mat: dict, notes: list) -> dict:
-    """The ``world:`` and ``material:`` keys as Scene fields."""
+def _world(world: dict, notes: list) -> dict:
+    """The ``world:`` keys as Scene fields."""
     substeps = world.get("substeps", "auto")
     return dict(
         gravity=vector(world.get("gravity", [0.0, 0.0, -9.81]), "world.gravity", limits.GRAVITY_COMPONENT),
@@ -203,39 +224,16 @@ def _settings(world: dict, mat: dict, notes: list) -> dict:
         max_separation_speed=ranged(world.get("max_separation_speed", 10.0),
                                     "world.max_separation_speed", limits.MAX_SEPARATION_SPEED),
         slots=_slots(world.get("slots_grid", {})),
-        **_material(mat),
     )
 
 
-def _material(mat: dict) -> dict:
-    """The ``material:`` keys as Scene fields; a key of the contact model not chosen is refused."""
-    model = choice(mat.get("model", "linear"), "material.model", CONTACT_MODELS)
-    other = CONTACT_MODELS[1 - CONTACT_MODELS.index(model)]
-    for key in _MODEL_KEYS[other]:
-        if key in mat:
-            if model == "hertz_mindlin":
-                why = ("material.model is hertz_mindlin (its stiffness comes from youngs_modulus and "
-                       "poisson_ratio): remove the key, or write model: linear")
-            elif "model" in mat:
-                why = "material.model is linear: remove the key, or write model: hertz_mindlin"
-            else:
-                why = "material.model is not given and the default is linear: add model: hertz_mindlin"
-            fail(f"material.{key}", f"is a {other} key, but {why}")
-    return dict(
-        restitution=ranged(mat.get("restitution", 0.5), "material.restitution", limits.RESTITUTION),
-        friction=ranged(mat.get("friction", 0.3), "material.friction", limits.FRICTION),
-        stiffness=ranged(mat.get("stiffness", 1.0e5), "material.stiffness", limits.STIFFNESS),
-        density=ranged(mat.get("density", 1000.0), "material.density", limits.DENSITY),
-        contact_model=model,
-        tangential_stiffness_ratio=ranged(mat.get("tangential_stiffness_ratio", 2.0 / 7.0),
-                                          "material.tangential_stiffness_ratio",
-                                          limits.TANGENTIAL_STIFFNESS_RATIO),
-        youngs_modulus=ranged(mat.get("youngs_modulus", 5.0e7), "material.youngs_modulus",
-                              limits.YOUNGS_MODULUS),
-        poisson_ratio=ranged(mat.get("poisson_ratio", 0.3), "material.poisson_ratio", limits.POISSON_RATIO),
-        rolling_friction=ranged(mat.get("rolling_friction", 0.0), "material.rolling_friction",
-                                limits.ROLLING_FRICTION),
-    )
+def _material(mat: Material) -> dict:
+    """The default material as the Scene's fields."""
+    return dict(restitution=mat.restitution, friction=mat.friction, stiffness=mat.stiffness,
+                density=mat.density, contact_model=mat.model,
+                tangential_stiffness_ratio=mat.tangential_stiffness_ratio,
+                youngs_modulus=mat.youngs_modulus, poisson_ratio=mat.poisson_ratio,
+                rolling_friction=mat.rolling_friction)
 
 
 def _neighbours(world: dict, notes: list) -> str:

@@ -22,6 +22,7 @@ from .. import limits
 from . import body_shapes
 from .budget import check_particle_budget
 from .particles import random_positions
+from .materials import Material, derived, material_index
 from .readers import (fail, file_name, frozen, in_range, integer, mapping, quaternion, quote, ranged,
                       vector, velocity)
 
@@ -44,7 +45,7 @@ class Bodies:
     orientation: np.ndarray  # (B, 4) unit quaternions x y z w
     velocity: np.ndarray  # (B, 3)
     angular_velocity: np.ndarray  # (B, 3) world frame
-    friction: np.ndarray  # (B,) per-body friction override, NaN where none
+    material: np.ndarray  # (B,) int32 material index (scene.materials: 0 the default one)
 
     @property
     def count(self) -> int:
@@ -75,17 +76,20 @@ class _Item:
     orientation: np.ndarray | None  # (4,), or None: uniform random
     velocity: np.ndarray
     angular_velocity: np.ndarray
-    friction: float  # NaN: the scene's material.friction
+    material: int  # material index
 
 
-def parse_bodies(items: Any, path: str, density: float, base_dir: Path, rng: np.random.Generator,
-                 particles: int) -> Bodies | None:
+def parse_bodies(items: Any, path: str, default: Material, base_dir: Path, rng: np.random.Generator,
+                 particles: int, materials: list | None = None) -> Bodies | None:
     """The ``bodies:`` list as Bodies, or None when there is none (absent or empty).
 
-    ``density`` is the scene's material.density (an item's default), ``base_dir`` the directory
-    relative mesh files are found in, ``rng`` draws random placements and orientations, and
-    ``particles`` is the scene's particle count: spheres and particles share one budget.
+    ``default`` is the scene's material: (an item's unless it names one of ``materials``, the
+    named ones; an inline ``material: {friction: F}`` appends a copy with that friction to the
+    list), its density an item's default. ``base_dir`` is the directory relative mesh files are
+    found in, ``rng`` draws random placements and orientations, and ``particles`` is the scene's
+    particle count: spheres and particles share one budget.
     """
+    materials = [] if materials is None else materials
     if items is None:
         return None
     if not isinstance(items, list):
@@ -94,13 +98,13 @@ def parse_bodies(items: Any, path: str, density: float, base_dir: Path, rng: np.
     spheres = 0
     for i, item in enumerate(items):
         left = limits.MAX_PARTICLES - particles - spheres
-        it = _item(item, f"{path}[{i}]", density, Path(base_dir), left)
+        it = _item(item, f"{path}[{i}]", default, materials, Path(base_dir), left)
         spheres += it.count * len(it.shape.sphere_radii)
         parsed.append(it)
     if not parsed:
         return None
     check_particle_budget(particles + spheres, path)
-    shapes, position, orientation, velocity, angular_velocity, friction = [], [], [], [], [], []
+    shapes, position, orientation, velocity, angular_velocity, material = [], [], [], [], [], []
     for it in parsed:  # in order, from one generator: a seed gives the same scene
         shapes.extend([it.shape] * it.count)
         position.append(it.place(rng))
@@ -108,9 +112,9 @@ def parse_bodies(items: Any, path: str, density: float, base_dir: Path, rng: np.
                            else np.tile(it.orientation, (it.count, 1)))
         velocity.append(np.tile(it.velocity, (it.count, 1)))
         angular_velocity.append(np.tile(it.angular_velocity, (it.count, 1)))
-        friction.append(np.full(it.count, it.friction))
+        material.append(np.full(it.count, it.material, dtype=np.int32))
     return Bodies(tuple(shapes), np.concatenate(position), np.concatenate(orientation),
-                  np.concatenate(velocity), np.concatenate(angular_velocity), np.concatenate(friction))
+                  np.concatenate(velocity), np.concatenate(angular_velocity), np.concatenate(material))
 
 
 def _random_quaternions(rng: np.random.Generator, n: int) -> np.ndarray:
@@ -123,7 +127,7 @@ def _random_quaternions(rng: np.random.Generator, n: int) -> np.ndarray:
     return q / norm
 
 
-def _item(item: Any, path: str, density: float, base_dir: Path, left: int) -> _Item:
+def _item(item: Any, path: str, default: Material, materials: list, base_dir: Path, left: int) -> _Item:
     item = mapping(item, path, _ITEM)
     kinds = [k for k in _GENERATORS if k in item]
     if len(kinds) != 1:
@@ -144,10 +148,11 @@ def _item(item: Any, path: str, density: float, base_dir: Path, left: int) -> _I
                        limits.ANGULAR_SPEED, "angular speed ")
     if "density" in item and "mass" in item:
         fail(f"{path}.mass", "not with density: give one of them (the inertia follows from either)")
-    rho = ranged(item["density"], f"{path}.density", limits.DENSITY) if "density" in item else density
+    material = _material(item.get("material"), f"{path}.material", default, materials)
+    own_density = (default if material == 0 else materials[material - 1]).density
+    rho = ranged(item["density"], f"{path}.density", limits.DENSITY) if "density" in item else own_density
     mass = ranged(item["mass"], f"{path}.mass", limits.MASS) if "mass" in item else None
     inertia = _inertia(item["inertia"], f"{path}.inertia") if "inertia" in item else None
-    friction = _friction(item.get("material"), f"{path}.material")
 
     if count > left:  # every body has a sphere at least
         _over_budget(path, count, 1)
@@ -168,7 +173,7 @@ def _item(item: Any, path: str, density: float, base_dir: Path, left: int) -> _I
     com = geometry.center_of_mass
     shape = BodyShape(kind, params, frozen(geometry.centers - com), frozen(geometry.radii), float(mass),
                       frozen(inertia), frozen(-com))
-    return _Item(shape, count, place, orientation, linear, angular, friction)
+    return _Item(shape, count, place, orientation, linear, angular, material)
 
 
 def _over_budget(path: str, count: int, spheres: int):
@@ -298,11 +303,18 @@ def _moments(p) -> str:
     return "[" + ", ".join(f"{x:.6g}" for x in p) + "]"
 
 
-def _friction(mat: Any, path: str) -> float:
+def _material(mat: Any, path: str, default: Material, materials: list) -> int:
+    """A body's ``material:``: a name, or an inline {friction: F} (the default material with that
+    friction)."""
     if mat is None:
-        return math.nan
+        return 0
+    if isinstance(mat, str):
+        return material_index(mat, path, tuple(materials))
     if isinstance(mat, dict) and "restitution" in mat:
-        fail(f"{path}.restitution", "not a per-body setting: contact damping follows the scene's "
-                                    "material.restitution for every contact")
+        fail(f"{path}.restitution", "not an inline setting of a body: name a material of "
+                                    "materials: with its restitution (or give the pair's in material_pairs)")
     mat = mapping(mat, path, {"friction"})
-    return ranged(mat["friction"], f"{path}.friction", limits.FRICTION) if "friction" in mat else math.nan
+    if "friction" not in mat:
+        return 0
+    friction = ranged(mat["friction"], f"{path}.friction", limits.FRICTION)
+    return derived(materials, 0, friction, default, path)

@@ -1,6 +1,7 @@
 """The particle budget: a scene's particles (and the spheres of its bodies) are counted and their
-memory checked against what this process can still allocate, before anything is allocated, so a
-hostile scene is refused in bounded time and memory.
+host memory checked against what this process can still allocate, before anything is allocated,
+so a hostile scene is refused in bounded time and memory (the World checks its device's memory
+before it allocates there: ``device_budget``).
 """
 from __future__ import annotations
 
@@ -40,11 +41,20 @@ def memory_available() -> int | None:
 
 
 def check_particle_budget(count: int, path: str) -> None:
-    """Refuses ``count`` particles (naming ``path``) past MAX_PARTICLES or past the memory left."""
+    """Refuses ``count`` particles (naming ``path``) past MAX_PARTICLES or past the host memory left."""
     if count > limits.MAX_PARTICLES:
         fail(path, f"{count:,} particles, more than {limits.MAX_PARTICLES:,}")
-    need = count * (limits.BYTES_PER_PARTICLE + limits.HOST_BYTES_PER_PARTICLE)
+    need = count * limits.HOST_BYTES_PER_PARTICLE
     avail = memory_available()
     if avail is not None and need > avail:
         fail(path, f"{count:,} particles need {need / 2 ** 30:.2f} GiB, more than the "
                    f"{max(avail, 0) / 2 ** 30:.2f} GiB of memory available")
+
+
+def device_budget(count: int, per_particle: int, device: str, free: int | None) -> None:
+    """Refuses ``count`` particles whose device arrays (``per_particle`` bytes each) do not fit
+    the ``free`` bytes of ``device`` (None: unknown)."""
+    need = count * per_particle
+    if free is not None and need > free:
+        fail("particles", f"{count:,} particles need {need / 2 ** 30:.2f} GiB on {device} "
+                          f"({per_particle} B each), more than the {max(free, 0) / 2 ** 30:.2f} GiB free there")

@@ -21,6 +21,7 @@ import numpy as np
 
 from .. import limits
 from .mesh_file import MeshError, read_mesh
+from .materials import material_index
 from .readers import choice, fail, file_name, frozen, mapping, quaternion, quote, ranged, vector, velocity
 
 KINDS = ("sphere", "box", "capsule", "cylinder", "mesh")
@@ -44,6 +45,9 @@ class ColliderSpec:
     triangles: np.ndarray | None = None  # mesh: (T, 3) int32; closed meshes wound outward
     closed: bool = True  # mesh: has an inside (watertight, every part wound one way around a volume); analytic: True
     velocity: np.ndarray = field(default_factory=lambda: frozen(np.zeros(3)))  # (3,) initial, world frame
+    # its named material (scene.materials index, 0 the default); -1: none, a rigid surface that
+    # takes the touching particle's material (with the restitution and friction above, if given)
+    material: int = -1
 
 
 _ITEM = {"name", "shape", "position", "orientation", "mode", "material"}
@@ -77,12 +81,13 @@ def control_sphere_collider(ball: dict) -> ColliderSpec:
 
 
 def parse_colliders(items: Any, path: str, base_dir: Path, *,
-                    control_sphere: dict | None = None) -> tuple[ColliderSpec, ...]:
+                    control_sphere: dict | None = None, materials: tuple = ()) -> tuple[ColliderSpec, ...]:
     """The scene's colliders: its ``control_sphere`` (from parse_control_sphere) first if it has
     one, then the ``colliders:`` list in file order (empty when absent or empty).
 
-    ``base_dir`` is the directory relative mesh files are found in. No listed collider may take
-    the control sphere's name while the scene has one.
+    ``base_dir`` is the directory relative mesh files are found in, ``materials`` the scene's
+    named materials (``material: NAME``). No listed collider may take the control sphere's name
+    while the scene has one.
     """
     out, seen = [], {}
     if control_sphere is not None:
@@ -95,23 +100,23 @@ def parse_colliders(items: Any, path: str, base_dir: Path, *,
     if len(items) > limits.MAX_COLLIDERS:  # the listed ones: the control sphere comes on top
         fail(path, f"{len(items):,} colliders, more than {limits.MAX_COLLIDERS}")
     for i, item in enumerate(items):
-        spec = _collider(item, f"{path}[{i}]", Path(base_dir), seen)
+        spec = _collider(item, f"{path}[{i}]", Path(base_dir), seen, materials)
         seen[spec.name] = f"{path}[{i}]"
         out.append(spec)
     return tuple(out)
 
 
-def _collider(item: Any, path: str, base_dir: Path, seen: dict[str, str]) -> ColliderSpec:
+def _collider(item: Any, path: str, base_dir: Path, seen: dict[str, str], materials: tuple) -> ColliderSpec:
     item = mapping(item, path, _ITEM, {"name", "shape", "position"})
     name = _name(item["name"], f"{path}.name", seen)
     kind, params, mesh = _shape(item["shape"], f"{path}.shape", base_dir)
     position = vector(item["position"], f"{path}.position", limits.COORDINATE)
     orientation = quaternion(item.get("orientation", _IDENTITY), f"{path}.orientation")
     mode = choice(item.get("mode", "static"), f"{path}.mode", MODES)
-    restitution, friction = _material(item.get("material"), f"{path}.material")
+    material, restitution, friction = _material(item.get("material"), f"{path}.material", materials)
     vertices, triangles, closed = mesh if mesh else (None, None, True)
     return ColliderSpec(name, kind, params, frozen(position), frozen(orientation), mode,
-                        restitution, friction, vertices, triangles, closed)
+                        restitution, friction, vertices, triangles, closed, material=material)
 
 
 def _name(v: Any, path: str, seen: dict[str, str]) -> str:
@@ -163,11 +168,16 @@ def load_collider_mesh(file: Path, scale: float, path: str) -> tuple[np.ndarray,
     return frozen(mesh.vertices), frozen(mesh.faces, np.int32), mesh.closed
 
 
-def _material(mat: Any, path: str) -> tuple[float, float]:
+def _material(mat: Any, path: str, materials: tuple) -> tuple[int, float, float]:
+    """(material index or -1, restitution, friction; NaN: not given) of a collider's ``material:``:
+    a name of the scene's materials, or an inline {restitution?, friction?} over the touching
+    particle's material."""
     if mat is None:
-        return math.nan, math.nan
+        return -1, math.nan, math.nan
+    if isinstance(mat, str):
+        return material_index(mat, path, materials), math.nan, math.nan
     mat = mapping(mat, path, {"restitution", "friction"})
     restitution = (ranged(mat["restitution"], f"{path}.restitution", limits.RESTITUTION)
                    if "restitution" in mat else math.nan)
     friction = ranged(mat["friction"], f"{path}.friction", limits.FRICTION) if "friction" in mat else math.nan
-    return restitution, friction
+    return -1, restitution, friction

@@ -13,24 +13,28 @@ import numpy as np
 
 from .. import limits
 from .budget import check_particle_budget
+from .materials import Material, material_index
 from .readers import fail, in_range, integer, mapping, quaternion, ranged, vector, velocity
 
 COLUMNS = {"position": (0, 3), "velocity": (0, 3), "angular_velocity": (0, 3),  # name: empty shape
-           "orientation": (0, 4), "radius": (0,), "mass": (0,)}
-_SPHERE = {"position", "velocity", "angular_velocity", "orientation", "radius", "mass"}
-_BLOCK = {"lower", "upper", "radius", "jitter", "spacing", "velocity", "mass"}
-_RANDOM = {"count", "lower", "upper", "radius", "velocity", "mass"}
+           "orientation": (0, 4), "radius": (0,), "mass": (0,), "material": (0,)}
+_SPHERE = {"position", "velocity", "angular_velocity", "orientation", "radius", "mass", "material"}
+_BLOCK = {"lower", "upper", "radius", "jitter", "spacing", "velocity", "mass", "material"}
+_RANDOM = {"count", "lower", "upper", "radius", "velocity", "mass", "material"}
 
 
-def parse_particles(items: Any, path: str, density: float, seed: int) -> dict[str, np.ndarray]:
-    """The ``particles:`` list as the columns of COLUMNS, one row a particle, in file order.
+def parse_particles(items: Any, path: str, default: Material, seed: int,
+                    materials: tuple[Material, ...] = ()) -> dict[str, np.ndarray]:
+    """The ``particles:`` list as the columns of COLUMNS, one row a particle, in file order
+    (``material``: each particle's material index, 0 the default one).
 
-    ``density`` is the scene's material.density (the mass of an item without one), ``seed`` the
+    ``default`` is the scene's material: (an item without ``material: NAME`` is of it, and its
+    density gives the mass of an item without one), ``materials`` the named ones, ``seed`` the
     scene's world.seed (jitter and random clouds draw from it).
     """
     if not isinstance(items, list):
         fail(path, f"must be a list, got {type(items).__name__}")
-    specs = [_particle_item(item, f"{path}[{i}]", density) for i, item in enumerate(items)]
+    specs = [_particle_item(item, f"{path}[{i}]", default, materials) for i, item in enumerate(items)]
     total = sum(s.count for s in specs)
     if total > limits.MAX_PARTICLES:
         fail(path, f"{total:,} particles in all, more than {limits.MAX_PARTICLES:,}")
@@ -39,8 +43,10 @@ def parse_particles(items: Any, path: str, density: float, seed: int) -> dict[st
     check_particle_budget(total, path)
     rng = np.random.default_rng(seed)
     parts = [s.build(rng) for s in specs]
-    return {c: (parts[0][c] if len(parts) == 1 else np.concatenate([p[c] for p in parts]))
-            if parts else np.zeros(empty) for c, empty in COLUMNS.items()}
+    out = {c: (parts[0][c] if len(parts) == 1 else np.concatenate([p[c] for p in parts]))
+           if parts else np.zeros(empty) for c, empty in COLUMNS.items()}
+    out["material"] = out["material"].astype(np.int32)
+    return out
 
 
 def sphere_mass(density, radius):
@@ -66,14 +72,23 @@ def _masses(item: dict, path: str, radius: float, density: float):
     return lambda r: sphere_mass(density, r)
 
 
-def _particle_item(item: Any, path: str, density: float) -> _Spec:
+def _material_of(item: dict, path: str, default: Material, materials: tuple) -> tuple[int, float]:
+    """(material index, its density) of an item: its ``material: NAME``, else the default."""
+    if "material" not in item:
+        return 0, default.density
+    k = material_index(item["material"], f"{path}.material", materials)
+    return k, (default if k == 0 else materials[k - 1]).density
+
+
+def _particle_item(item: Any, path: str, default: Material, materials: tuple = ()) -> _Spec:
     if isinstance(item, dict) and "block" in item:
         mapping(item, path, {"block"})
-        return _generated(item["block"], f"{path}.block", _BLOCK, density, "block")
+        return _generated(item["block"], f"{path}.block", _BLOCK, default, materials, "block")
     if isinstance(item, dict) and "random" in item:
         mapping(item, path, {"random"})
-        return _generated(item["random"], f"{path}.random", _RANDOM, density, "random")
+        return _generated(item["random"], f"{path}.random", _RANDOM, default, materials, "random")
     item = mapping(item, path, _SPHERE, {"position", "radius"})
+    mat, density = _material_of(item, path, default, materials)
     position = vector(item["position"], f"{path}.position", limits.COORDINATE)
     radius = ranged(item["radius"], f"{path}.radius", limits.RADIUS)
     q = quaternion(item.get("orientation", [0, 0, 0, 1]), f"{path}.orientation")
@@ -85,13 +100,15 @@ def _particle_item(item: Any, path: str, density: float) -> _Spec:
         "orientation": q[None],
         "radius": np.array([radius]),
         "mass": _masses(item, path, radius, density)(np.array([radius])),
+        "material": np.array([mat]),
     }
     return _Spec(1, lambda rng: columns, path)
 
 
-def _generated(g: Any, path: str, allowed: set, density: float, kind: str) -> _Spec:
+def _generated(g: Any, path: str, allowed: set, default: Material, materials: tuple, kind: str) -> _Spec:
     required = {"lower", "upper", "radius"} | ({"count"} if kind == "random" else set())
     g = mapping(g, path, allowed, required)
+    mat, density = _material_of(g, path, default, materials)
     lower = vector(g["lower"], f"{path}.lower", limits.COORDINATE)
     upper = vector(g["upper"], f"{path}.upper", limits.COORDINATE)
     for i in range(3):
@@ -123,6 +140,7 @@ def _generated(g: Any, path: str, allowed: set, density: float, kind: str) -> _S
             "orientation": np.tile([0.0, 0.0, 0.0, 1.0], (n, 1)),
             "radius": np.full(n, r),
             "mass": masses(np.full(n, r)),
+            "material": np.full(n, mat),
         }
     return _Spec(count, build, path if kind == "block" else f"{path}.count")
 

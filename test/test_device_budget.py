@@ -1,0 +1,27 @@
+"""The World checks its device's free memory against what the scene holds there per particle
+before it allocates anything on it."""
+import pytest
+
+from impetus_ros.physics import World, load_scene
+from impetus_ros.physics import model as model_module
+from impetus_ros.physics.scene import SceneError
+
+SCENE = {"world": {"device": "cpu"}, "material": {"rolling_friction": 0.1},
+         "particles": [{"block": {"lower": [0, 0, 0], "upper": [0.42, 0.42, 0.2], "radius": 0.01}}]}
+
+
+def test_a_world_its_device_cannot_hold_is_refused_with_both_figures(monkeypatch):
+    scene = load_scene(SCENE)
+    monkeypatch.setattr(model_module, "memory_available", lambda: 1 << 20)
+    with pytest.raises(SceneError, match=r"^particles: 4,410 particles need 0.00 GiB on cpu \(9\d\d B each\), "
+                                         r"more than the 0.00 GiB free there"):
+        World.from_scene(scene)
+
+
+def test_the_figure_counts_the_history_and_rolling_springs():
+    base = World.from_scene(load_scene(dict(SCENE, material={})))
+    rolling = World.from_scene(load_scene(SCENE))
+    per, per_rolling = base.model.device_bytes_per_particle(), rolling.model.device_bytes_per_particle()
+    assert per_rolling - per == 12 * 12  # a 3 x float32 moment in each of 12 entries
+    held = rolling.solver.history.nbytes / rolling.count
+    assert held == per_rolling - 600  # the history arrays are what the figure says beyond the engine's
