@@ -1,14 +1,20 @@
 """impetus-sim: run a scene headless (no ROS) and print throughput and stats.
 
-Exit codes: 0 ran; 2 the scene or --out was refused (one line on stderr naming the key or path);
-3 the simulation faulted (one line naming the step and the particle); 130 Ctrl-C (what ran so far
-is reported, and written to --out).
+    impetus-sim --scene S [--steps N] [--out state.npz]
+    impetus-sim --scene S --settle [--max-seconds T] [--until-kinetic-energy E] --save bed.npz
+
+--settle steps until the bed is at rest (kinetic energy per particle below E) or T simulated
+seconds have passed, then --save writes the whole world (World.save_state: a scene's
+world.initial_state starts from it). Exit codes: 0 ran; 2 the scene, --out or --save was refused
+(one line on stderr naming the key or path); 3 the simulation faulted (one line naming the step
+and the particle); 130 Ctrl-C (what ran so far is reported, and written to --out / --save).
 """
 from __future__ import annotations
 
 import argparse
 import json
 import logging
+import math
 import os
 import signal
 import sys
@@ -21,6 +27,10 @@ from impetus_ros.warp_setup import add_verbose_option, announce_scene_kernels
 
 from .scene import SceneError, load_scene
 
+SETTLE_MAX_SECONDS = 10.0  # --settle's default --max-seconds (simulated)
+SETTLE_SPEED = 1.0e-3  # m/s: the mean particle at this speed sets --settle's default energy
+SETTLE_CHECK = 0.01  # s simulated between --settle's energy checks
+
 
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(prog="impetus-sim", description=__doc__,
@@ -29,10 +39,26 @@ def main(argv=None) -> int:
     ap.add_argument("--steps", type=int, default=1000, help="physics steps of world.dt")
     ap.add_argument("--device", default=None, help="override world.device (cpu, cuda, cuda:N)")
     ap.add_argument("--out", default=None, help="write the final state to this .npz file")
+    ap.add_argument("--settle", action="store_true",
+                    help="step until the bed is at rest (or --max-seconds), instead of --steps")
+    ap.add_argument("--max-seconds", type=float, default=SETTLE_MAX_SECONDS,
+                    help=f"--settle: stop after this much simulated time (default {SETTLE_MAX_SECONDS:g} s)")
+    ap.add_argument("--until-kinetic-energy", type=float, default=None, metavar="E",
+                    help="--settle: at rest below this kinetic energy per particle, J (default: "
+                         f"that of the mean particle at {SETTLE_SPEED * 1e3:g} mm/s)")
+    ap.add_argument("--save", default=None, help="write the whole world here at the end (a saved "
+                    "world: World.from_state, world.initial_state)")
     add_verbose_option(ap)
     args = ap.parse_args(argv)
     if args.steps < 0:
         ap.error(f"--steps must be >= 0, got {args.steps}")
+    if not args.settle and (args.until_kinetic_energy is not None or args.max_seconds != SETTLE_MAX_SECONDS):
+        ap.error("--max-seconds and --until-kinetic-energy go with --settle")
+    if args.settle and not (math.isfinite(args.max_seconds) and args.max_seconds > 0):
+        ap.error(f"--max-seconds must be a positive number of seconds, got {args.max_seconds:g}")
+    if args.until_kinetic_energy is not None and not (args.until_kinetic_energy >= 0
+                                                       and math.isfinite(args.until_kinetic_energy)):
+        ap.error(f"--until-kinetic-energy must be a finite energy >= 0 J, got {args.until_kinetic_energy:g}")
     _log_to_stdout()
 
     def refuse(exc: BaseException, code: int) -> int:
@@ -51,6 +77,13 @@ def main(argv=None) -> int:
             out = _open_output(args.out)
         except OSError as exc:
             print(f"impetus-sim: cannot write {args.out}: {exc.strerror or exc}", file=sys.stderr)
+            return 2
+    if args.save is not None:  # checked now: a bed that cannot be saved is not settled first
+        from .snapshot import check_writable
+        try:
+            check_writable(args.save or ".")
+        except OSError as exc:
+            print(f"impetus-sim: cannot write --save {args.save}: {exc}", file=sys.stderr)
             return 2
     try:
         return _run(args, refuse, out)
@@ -92,6 +125,10 @@ def _run(args, refuse, out) -> int:
     bodies = f" and {world.body_count} bodies ({spheres} spheres)" if world.body_count else ""
     print(f"scene {args.scene}: {world.count} particles{bodies} on {world.device}; stages: "
           f"{' -> '.join(world.stages)}")
+    if world.started_from:
+        print(f"state from {world.started_from}")
+    if args.settle:
+        return _settle(args, world, refuse, out)
     done, interrupted, t0 = 0, False, time.perf_counter()
     try:
         if args.steps:
@@ -124,6 +161,12 @@ def _run(args, refuse, out) -> int:
           f"all): {rate:.1f} steps/s, {rate * world.model.n_all:.3g} particle-steps/s{counted}, "
           f"real-time factor {rate * world.dt:.3f}")
     print(json.dumps(world.stats(), indent=2))
+    code = _write(args, world, out)
+    return code or (130 if interrupted else 0)
+
+
+def _write(args, world, out) -> int:
+    """--out (the particles' state) and --save (the whole world); 2 where one fails."""
     if out is not None:
         try:
             np.savez(out, time=world.time, **world.state())
@@ -132,7 +175,52 @@ def _run(args, refuse, out) -> int:
             print(f"impetus-sim: cannot write {args.out}: {exc.strerror or exc}", file=sys.stderr)
             return 2
         print(f"state written to {args.out}")
-    return 130 if interrupted else 0
+    if args.save:
+        try:
+            path = world.save_state(args.save)
+        except (OSError, ValueError) as exc:
+            print(f"impetus-sim: cannot write --save {args.save}: {exc}", file=sys.stderr)
+            return 2
+        print(f"world saved to {path} ({path.stat().st_size / 2 ** 20:.1f} MiB)")
+    return 0
+
+
+def _settle(args, world, refuse, out) -> int:
+    """Step in chunks of SETTLE_CHECK simulated seconds until the kinetic energy per particle is
+    below the threshold or --max-seconds have passed; a bar shows the energy and the time."""
+    from tqdm import tqdm
+
+    from .world import SimulationFault
+    n = max(world.model.n_all, 1)
+    limit = args.until_kinetic_energy
+    if limit is None:
+        limit = 0.5 * float(world.model.mass_all.mean()) * SETTLE_SPEED ** 2 if world.model.n_all else 0.0
+    chunk = max(1, round(SETTLE_CHECK / world.dt))
+    print(f"settling: until the kinetic energy is below {limit:.3g} J a particle, or "
+          f"{args.max_seconds:g} s simulated", flush=True)
+    t0, start, why, interrupted = time.perf_counter(), world.time, None, False
+    total = round(args.max_seconds, 6)
+    bar = tqdm(total=total, unit="s", file=sys.stdout, dynamic_ncols=True, mininterval=1.0,
+               bar_format="{l_bar}{bar}| {n:.3g}/{total:g} s sim [{elapsed}<{remaining}]{postfix}")
+    try:
+        while why is None:
+            world.step(chunk)
+            e = world.stats()["kinetic_energy"] / n
+            bar.update(round(min(world.time - start, total) - bar.n, 6))
+            bar.set_postfix_str(f"KE {e:.3g} J/particle")
+            if e < limit:
+                why = f"at rest: kinetic energy {e:.3g} J a particle, below {limit:.3g}"
+            elif world.time - start >= args.max_seconds - 0.5 * world.dt:
+                why = f"--max-seconds {args.max_seconds:g} reached: kinetic energy still {e:.3g} J a particle"
+    except SimulationFault as exc:
+        bar.close()
+        return refuse(exc, 3)
+    except KeyboardInterrupt:
+        signal.signal(signal.SIGINT, signal.SIG_IGN)
+        interrupted, why = True, "interrupted"
+    bar.close()
+    print(f"settled {world.time - start:.4g} s simulated in {time.perf_counter() - t0:.1f} s wall: {why}")
+    return _write(args, world, out) or (130 if interrupted else 0)
 
 
 def _log_to_stdout():

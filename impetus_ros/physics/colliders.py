@@ -128,6 +128,24 @@ class Colliders:
         self._last_wrench = np.zeros((self.count, 2, 3))
         self._dirty = True
 
+    def host_state(self) -> dict:
+        """The host's poses, velocities, last set poses and wrench sums (a saved world)."""
+        return {"x": self.x.copy(), "q": self.q.copy(), "v": self.v.copy(), "w": self.w.copy(),
+                "taken": self._taken.copy(), "last_wrench": self._last_wrench.copy(),
+                "taken_time": self._taken_time.copy(),
+                "set": [None if s is None else [s[0], list(map(float, s[1])), list(map(float, s[2]))]
+                        for s in self._set]}
+
+    def restore_host_state(self, d: dict):
+        """Back to a ``host_state``; the device poses follow at the next upload."""
+        self.x, self.q, self.v, self.w = (np.asarray(d[k], dtype=np.float64).copy() for k in "xqvw")
+        self._taken = np.asarray(d["taken"], dtype=np.float64).copy()
+        self._last_wrench = np.asarray(d["last_wrench"], dtype=np.float64).copy()
+        self._taken_time = np.asarray(d["taken_time"], dtype=np.float64).copy()
+        self._set = [None if s is None else (s[0], np.array(s[1]), np.array(s[2])) for s in d["set"]]
+        self._dirty = True
+        self.upload()
+
     def set_pose(self, name: str, time: float, position, orientation=None, velocity=None,
                  angular_velocity=None):
         """Pose a kinematic collider; None velocities: from this pose and the last one."""

@@ -75,7 +75,7 @@ class Solver:
         self._dummy_vec3 = wp.zeros(1, dtype=model.vec3, device=dev)
         # the step's BodyArgs (its arrays are fixed; without bodies, dummies no sphere refers to)
         body_structs = arg_structs(model.precision).bodies
-        self._bod = (model.bodies.kernel_args(body_structs) if model.bodies is not None else fill(
+        self.body_args = (model.bodies.kernel_args(body_structs) if model.bodies is not None else fill(
             body_structs, first_sphere=model.count, sphere_body=self.dummy_i32,
             x=self._dummy_vec3, force=self._dummy_vec3, torque=self._dummy_vec3,
             touching=self.dummy_i32))
@@ -138,7 +138,7 @@ class Solver:
         history is read, not changed (a dry run)."""
         if self.neighbours is not None:  # builds its own grid, only when the list is rebuilt
             self.neighbours.refresh(src.x, self.model.constants.radius, src.stale, dst.stale,
-                                    self._bod, cache=cache)
+                                    self.body_args, cache=cache)
         elif self.grid is not None:
             self.grid.build(src.x)
         varying = self._varying_args(dt)
@@ -188,7 +188,7 @@ class Solver:
             "planes": model.planes, "num_planes": model.num_planes,
             "col": model.colliders.kernel_args(structs.colliders),
             "slots": self._slot_args(structs.slots),
-            "bod": self._bod,
+            "bod": self.body_args,
             "nbr": (self.neighbours.kernel_args(structs.neighbours) if self.neighbours else fill(
                 structs.neighbours, count=self.dummy_i32, items=self._dummy_2d, capacity=0,
                 head=self.dummy_i32, next_of=self.dummy_i32, inv_cell=S(1.0), mask=0,

@@ -149,6 +149,22 @@ class Stepper:
                      else f"capped at {MAX_SUBSTEPS}: contacts may be missed")
         self.substeps = n
 
+    # ---- a saved world ------------------------------------------------------------------------
+    def host_state(self) -> dict:
+        """What the next step call depends on besides the device arrays (its substeps, the
+        cell order's cadence)."""
+        return {"base_substeps": self.base_substeps, "substeps": self.substeps, "max_speed": self.max_speed,
+                "reorder_due": self.reorder_due, "builds_at_reorder": int(self._builds_at_reorder),
+                "dropped": self.dropped}
+
+    def restore_host_state(self, d: dict, substeps: bool = True):
+        """Back to a ``host_state``; ``substeps`` False keeps this world's own (a new dt)."""
+        if substeps:
+            self.base_substeps, self.substeps = int(d["base_substeps"]), int(d["substeps"])
+        self.max_speed, self.reorder_due = float(d["max_speed"]), bool(d["reorder_due"])
+        self._builds_at_reorder, self.dropped = int(d["builds_at_reorder"]), int(d["dropped"])
+        self.fault = NO_FAULT
+
     # ---- start ----------------------------------------------------------------------------------
     def reset(self):
         """Back to the scene's initial state (see World.reset)."""

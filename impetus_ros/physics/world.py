@@ -8,7 +8,7 @@ from pathlib import Path
 import numpy as np
 import warp as wp
 
-from . import limits
+from . import limits, snapshot
 from .faults import NonFiniteStateError, RunawayStateError, SimulationFault, raise_fault
 from .model import build_model, resolve_device
 from .particle_sums import ParticleSums
@@ -28,6 +28,9 @@ class World(BodiesView):
                  launch: LaunchSettings | None = None):
         wp.init()
         self.launch = launch or LaunchSettings()
+        bed = None  # world.initial_state: the saved world the particles and bodies come from
+        if scene.initial_state is not None:
+            scene, bed = snapshot.bed_scene(scene)
         self.scene = scene
         self.device = resolve_device(device or scene.device)
         self.model = model = build_model(scene, self.device)
@@ -40,7 +43,10 @@ class World(BodiesView):
         self._sums = ParticleSums(self.device)
         self._state_version = 0  # counts the changes of the state (steps, resets)
         self._gathered = None  # (state version, device_arrays in particle order)
+        self._snapshot = None  # (entries, path, whole) of the saved world this one starts from
         model.warn_hopeless(self.settings.stiffness, self.settings.gravity)
+        if bed is not None:
+            self._snapshot = (bed, str(scene.initial_state), False)
         self.reset()
         self.warn_initial_overlaps()
 
@@ -49,6 +55,34 @@ class World(BodiesView):
                    launch: LaunchSettings | None = None, **world_overrides) -> "World":
         scene = source if isinstance(source, Scene) else load_scene(source, **world_overrides)
         return cls(scene, device=device, launch=launch)
+
+    @classmethod
+    def from_state(cls, path: str | Path, device: str | None = None,
+                   launch: LaunchSettings | None = None) -> "World":
+        """The world saved by ``save_state`` in ``path``, on ``device`` (None: the one it was
+        saved on, or the CPU where this machine has no CUDA); it continues bit for bit on the same
+        device and precision, and ``reset`` returns to it. snapshot.SnapshotError says why a file
+        is refused."""
+        data = snapshot.read(path)
+        scene = snapshot.scene_of(data, path)
+        try:
+            world = cls(scene, device=device or snapshot.saved_device(data), launch=launch)
+        except SceneError as exc:
+            raise snapshot.SnapshotError(f"{path}: {exc}") from None
+        world._snapshot = (data, str(path), True)
+        snapshot.apply(world, data, path)
+        world._state_version += 1
+        return world
+
+    def save_state(self, path: str | Path) -> Path:
+        """Write everything needed to continue (snapshot.py) to ``path``; its absolute path.
+        OSError (naming the path) where it cannot be written, ValueError for a faulted world."""
+        return snapshot.save(self, path)
+
+    @property
+    def started_from(self) -> str | None:
+        """The saved world this one started from (from_state, or world.initial_state), or None."""
+        return None if self._snapshot is None else self._snapshot[1]
 
     # ---- settings -----------------------------------------------------------------------------
     dt = property(lambda self: self.settings.dt)
@@ -117,10 +151,13 @@ class World(BodiesView):
 
     # ---- stepping -----------------------------------------------------------------------------
     def reset(self):
-        """Back to the scene's initial state; ``time`` restarts at 0."""
+        """Back to the scene's initial state (a loaded world: the saved one); ``time`` restarts
+        at 0 (a loaded world: the saved time)."""
         self._state_version += 1
         self.steps, self.time = 0, 0.0
         self.stepper.reset()
+        if self._snapshot is not None:  # loaded from a saved world: back to it, history and all
+            snapshot.apply(self, *self._snapshot)
 
     def step(self, n: int = 1):
         """Advance ``n`` steps of ``dt`` (each made of ``substeps`` kernel launches).
@@ -196,6 +233,13 @@ class World(BodiesView):
                 self._gathered = (self._state_version, order.in_particle_order(*arrays))
             return dict(self._gathered[1])
         return dict(zip(("position", "velocity", "orientation", "radius"), arrays))
+
+    def particle_materials(self) -> np.ndarray:
+        """Each loose particle's material: 0 the default, i + 1 scene.materials[i]."""
+        c = self.model.constants
+        if not c.per_particle_material:
+            return np.zeros(self.count, dtype=np.int32)
+        return self._in_particle_order(c.material.numpy()[: self.count]).copy()
 
     def positions(self) -> np.ndarray:
         return self._in_particle_order(self.stepper.a.x.numpy()[: self.count])

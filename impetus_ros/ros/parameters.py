@@ -14,6 +14,7 @@ from rclpy.exceptions import InvalidParameterTypeException, ParameterException
 from rclpy.parameter import Parameter
 
 from impetus_ros.physics import limits
+from impetus_ros.physics.snapshot import check_writable
 from impetus_ros.runtime.frame_id import frame_id_refusal
 from impetus_ros.runtime.marker_budget import sphere_lists
 
@@ -82,6 +83,9 @@ def _descriptors(world) -> dict[str, tuple[object, ParameterDescriptor]]:
                         f"{MARKERS_DEFAULT_MAX_PARTICLES} spheres to draw, the particles' and the "
                         f"bodies' together (RViz draws that many slowly; particles/cloud has every "
                         f"particle)")),
+        "snapshot_dir": ("", ParameterDescriptor(
+            description="directory ~/save_state writes saved worlds to (empty: the node's working "
+                        "directory); refused unless a file can be written there")),
         "max_markers": (MARKERS_DEFAULT_MAX_PARTICLES, ParameterDescriptor(
             description="at most this many spheres in the SPHERE_LISTs, the particles' and the "
                         "bodies' together: every k-th of each list, its first kept (each body "
@@ -92,7 +96,7 @@ def _descriptors(world) -> dict[str, tuple[object, ParameterDescriptor]]:
 
 NAMES = ("scene", "device", "qos_reliability", "cloud_radius", "rate_hz", "dt", "steps_per_tick",
          "publish_rate_hz", "frame_id", "publish_clock", "restitution", "friction", "gravity",
-         "paused", "publish_poses", "publish_cloud", "publish_markers", "max_markers")
+         "paused", "publish_poses", "publish_cloud", "publish_markers", "max_markers", "snapshot_dir")
 
 
 def _declare(node, name: str, default, descriptor: ParameterDescriptor):
@@ -148,6 +152,11 @@ def declare_runtime(node, world) -> list[Parameter]:
     return [node.get_parameter(name) for name in descriptors]
 
 
+def snapshot_path(directory: str, name: str) -> Path:
+    """Where ~/save_state writes ``name`` for the snapshot_dir parameter ``directory``."""
+    return Path(directory or ".").expanduser().absolute() / name
+
+
 def world_settings(params: list[Parameter]) -> dict:
     """World.configure keyword arguments for the physics parameters among ``params``."""
     out = {}
@@ -165,6 +174,11 @@ def refusal(params: list[Parameter], world) -> str | None:
             return frame_id_refusal(p.value)
         if p.name == "use_sim_time" and p.value:
             return USE_SIM_TIME_REFUSED
+        if p.name == "snapshot_dir":
+            try:
+                check_writable(snapshot_path(p.value, "probe.npz"))
+            except OSError as exc:
+                return f"snapshot_dir: {exc}"
     settings = world_settings(params)
     if settings:
         try:

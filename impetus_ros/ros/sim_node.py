@@ -107,11 +107,12 @@ class SimNode(Node):
         self.create_service(Trigger, "~/reset", guarded_service(self, "~/reset", self._on_reset))
         self.create_service(SetBool, "~/pause", guarded_service(self, "~/pause", self._on_pause))
         self.create_service(Trigger, "~/step", guarded_service(self, "~/step", self._on_step))
+        self.create_service(Trigger, "~/save_state", guarded_service(self, "~/save_state", self._on_save_state))
         self.diag_timer = self._timer(1.0, self.publish_diagnostics, "diagnostics")
         self.get_logger().info(
             f"{world.count} particles on {world.device}, dt {world.dt:g} s x {world.substeps} "
             f"substep(s); stages: {' -> '.join(world.stages) or 'none'}; Fast DDS publication: "
-            f"{publication_mode()}")
+            f"{publication_mode()}" + (f"; state from {world.started_from}" if world.started_from else ""))
         spheres = sum(self.outputs.sphere_lists)
         if spheres > MARKERS_DEFAULT_MAX_PARTICLES and not self._p("publish_markers"):
             self.get_logger().info(
@@ -272,8 +273,24 @@ class SimNode(Node):
         self.world.reset()
         self.fault = None
         self.inputs.restart(self.sim_time)
+        start = f"the saved world {self.world.started_from}" if self.world.started_from else "the scene's initial state"
         response.success, response.message = True, (
-            f"reset to the scene's initial state; simulation time continues at {self.sim_time:.4f} s")
+            f"reset to {start}; simulation time continues at {self.sim_time:.4f} s")
+        return response
+
+    def _on_save_state(self, request, response):
+        """The whole world to snapshot_dir (between ticks: the step has finished on the device)."""
+        if self.fault:
+            response.success, response.message = False, f"not saved: {self.fault}"
+            return response
+        path = parameters.snapshot_path(self._p("snapshot_dir"),
+                                        f"{self.get_name()}_t{self.sim_time:.4f}s_step{self.world.steps}.npz")
+        try:
+            written = self.world.save_state(path)
+        except (OSError, ValueError) as exc:
+            response.success, response.message = False, f"not saved: {exc}"
+            return response
+        response.success, response.message = True, str(written)
         return response
 
     def _on_pause(self, request, response):

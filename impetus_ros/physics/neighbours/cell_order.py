@@ -109,6 +109,11 @@ class CellOrder:
         self._slot_of_id = None  # host copy of the inverse, made when first asked for
         self._out = None
 
+    def restore(self, permuted: bool):
+        """The ids were written back (a saved world): whether they are a permutation yet."""
+        self.permuted = bool(permuted)
+        self._slot_of_id = None
+
     def reset(self):
         self.ids.assign(np.arange(self.count, dtype=np.int32))
         self.permuted = False

@@ -162,6 +162,15 @@ class NeighbourList:
             for cmd in rebuild:
                 cmd.launch()
 
+    def rebuild_as_built(self, radius: wp.array, body_args):
+        """The list and its grid again from ``x_built`` (a saved world keeps only where the list
+        was built): the same list, and the rebuild count as it was."""
+        builds = self.builds.numpy().copy()
+        flag = wp.ones(1, dtype=wp.int32, device=self.device)
+        spare = wp.zeros(1, dtype=wp.int32, device=self.device)
+        self.refresh(wp.clone(self.x_built), radius, flag, spare, body_args, cache=False)
+        self.builds.assign(builds)
+
     def flag_spheres(self, x: wp.array, first: int, stale: wp.array):
         """Raise ``stale`` if a body's sphere (slots ``first`` on, as placed in ``x``) moved half the skin."""
         if len(x) > first:

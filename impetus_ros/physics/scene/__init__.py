@@ -31,7 +31,7 @@ from .file import SceneError, load_yaml, read_text
 from .materials import (CONTACT_MODELS, Material, PairRule, material_index, parse_material,
                         parse_materials, parse_pairs)
 from .particles import parse_particles, sphere_mass
-from .readers import (FINITE, boolean, check_column, choice, device_name, direction, fail, in_range,
+from .readers import (FINITE, boolean, check_column, choice, device_name, direction, fail, file_name, in_range,
                       integer, mapping, quote, ranged, vector)
 
 log = logging.getLogger("impetus_ros.physics")
@@ -96,6 +96,8 @@ class Scene:
     materials: tuple[Material, ...] = ()
     material_pairs: tuple[PairRule, ...] = ()
     particle_material: np.ndarray | None = None
+    # world.initial_state: a saved world (snapshot.py) its particles and bodies come from
+    initial_state: Path | None = None
 
     def material(self, index: int) -> Material:
         """Material ``index``: 0 the default (from the fields above), i + 1 materials[i]."""
@@ -143,10 +145,11 @@ class Scene:
                        particle_material=np.full(n, k, dtype=np.int32) if k else None)
 
 
-def load_scene(source: str | Path | dict, **world_overrides) -> Scene:
-    """Read a scene from a YAML path or a dict; ``world_overrides`` replace ``world.*`` keys."""
+def load_scene(source: str | Path | dict, *, base_dir: Path | None = None, **world_overrides) -> Scene:
+    """Read a scene from a YAML path or a dict; ``world_overrides`` replace ``world.*`` keys;
+    ``base_dir``: where a dict's relative mesh files are (default: the working directory)."""
     if isinstance(source, dict):
-        raw, name, base_dir = source, "<dict>", Path.cwd()
+        raw, name, base_dir = source, "<dict>", Path(base_dir) if base_dir is not None else Path.cwd()
     else:
         name, base_dir = str(source), Path(source).absolute().parent  # mesh files are found here
         try:
@@ -169,13 +172,18 @@ def load_scene(source: str | Path | dict, **world_overrides) -> Scene:
 _TOP = {"world", "material", "materials", "material_pairs", "particles", "bodies", "planes", "control_sphere",
         "collisions", "colliders"}
 _WORLD = {"gravity", "dt", "solver", "neighbours", "grid", "precision", "device", "seed", "substeps",
-          "max_separation_speed", "slots_grid"}
+          "max_separation_speed", "slots_grid", "initial_state"}
 
 
 def _parse(raw: Any, name: str, overrides: dict, base_dir: Path) -> Scene:
     if not isinstance(raw, dict):
         raise SceneError(f"the top level must be a mapping, got {type(raw).__name__}")
-    raw = mapping(raw, "", _TOP, set() if "bodies" in raw else {"particles"})
+    bed = isinstance(raw.get("world"), dict) and "initial_state" in raw["world"]
+    raw = mapping(raw, "", _TOP, set() if "bodies" in raw or bed else {"particles"})
+    for key in ("particles", "bodies"):
+        if bed and key in raw:
+            fail(key, "comes from world.initial_state (the saved world's particles and bodies): "
+                      "remove the key, or world.initial_state")
     world = dict(mapping(raw.get("world", {}), "world", _WORLD))
     overrides = {k: v for k, v in overrides.items() if v is not None}
     if overrides.keys() & {"grid", "neighbours"}:  # either key replaces the file's choice
@@ -185,6 +193,7 @@ def _parse(raw: Any, name: str, overrides: dict, base_dir: Path) -> Scene:
     mapping(world, "world", _WORLD)
     notes = []
     settings = _world(world, notes)
+    settings["initial_state"] = _initial_state(world, base_dir)
     default = parse_material(raw.get("material", {}), "material")
     named = list(parse_materials(raw.get("materials"), default))
     pairs = parse_pairs(raw.get("material_pairs"), tuple(named))
@@ -234,6 +243,19 @@ def _material(mat: Material) -> dict:
                 tangential_stiffness_ratio=mat.tangential_stiffness_ratio,
                 youngs_modulus=mat.youngs_modulus, poisson_ratio=mat.poisson_ratio,
                 rolling_friction=mat.rolling_friction)
+
+
+def _initial_state(world: dict, base_dir: Path) -> Path | None:
+    """world.initial_state: a saved world's file, relative to the scene file (its content is
+    checked when the World is built)."""
+    if "initial_state" not in world:
+        return None
+    name = file_name(world["initial_state"], "world.initial_state")
+    p = (base_dir / name).expanduser().absolute()
+    if not p.is_file():
+        fail("world.initial_state", f"{p}: {'not a regular file' if p.exists() else 'no such file'}"
+                                    " (a saved world: impetus-sim --settle --save, or World.save_state)")
+    return p
 
 
 def _neighbours(world: dict, notes: list) -> str:

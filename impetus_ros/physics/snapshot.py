@@ -1,0 +1,306 @@
+"""Saved worlds: one .npz file (numpy's zip of arrays, read without pickle) holding everything a
+world needs to go on — the scene it came from, the particles' and bodies' state as the device
+keeps it (storage order, contact history, the neighbour list's build positions), the colliders'
+poses, the settings, time and step count — so a world loaded on the same device and precision
+continues bit for bit as the one that saved.
+
+Entries (all numpy arrays; strings are 0-d unicode arrays):
+  format, version             "impetus_world", FORMAT_VERSION
+  meta                        JSON: time, steps, the settings, the stepper's substep state
+  scene/raw, scene/base_dir   the scene's mapping as JSON (mesh files are found from base_dir)
+  scene/materials             JSON: the default and named materials and pairs as the world has them
+  particles/*                 the loose particles in particle order (what a reset returns to)
+  bodies/*                    each body's state in the scene's frame
+  device/<name>               every array the step reads and writes, as the device holds it
+  colliders/*                 poses, velocities and wrench sums (float64, host)
+"""
+from __future__ import annotations
+
+import dataclasses
+import json
+import os
+import tempfile
+import zipfile
+from pathlib import Path
+
+import numpy as np
+import warp as wp
+
+from .faults import NO_FAULT
+from .scene import SceneError, load_scene
+from .scene.materials import Material, PairRule
+
+FORMAT = "impetus_world"
+FORMAT_VERSION = 1
+
+
+class SnapshotError(ValueError):
+    """A file that is not a saved world this version can load (the message says why)."""
+
+
+def _device_arrays(world) -> dict[str, wp.array]:
+    """Every device array whose value the next step depends on, by a stable name."""
+    st, solver, model = world.stepper, world.solver, world.model
+    c, h = model.constants, solver.history
+    out = {"a.x": st.a.x, "a.v": st.a.v, "a.w": st.a.w, "a.q": st.a.q, "a.ncontact": st.a.ncontact,
+           "a.stale": st.a.stale, "a.clock": st.a.clock, "b.stale": st.b.stale, "b.clock": st.b.clock,
+           "radius": c.radius, "inv_mass": c.inv_mass, "inv_inertia": c.inv_inertia,
+           "inv_mass_t": c.inv_mass_t, "material": c.material, "penetration": solver.penetration,
+           "history.key": h.key, "history.spring": h.spring, "history.roll": h.roll,
+           "history.full": h.full}
+    if solver.cell_order is not None:
+        out["order.ids"] = solver.cell_order.ids
+    if solver.neighbours is not None:
+        out["list.x_built"] = solver.neighbours.x_built
+        out["list.builds"] = solver.neighbours.builds
+    if model.bodies is not None:
+        b = model.bodies
+        for name in ("x", "q", "v", "w", "momentum", "q_scene", "force", "torque", "_touching", "_touching_now"):
+            out[f"bodies.{name}"] = getattr(b, name)
+    if model.colliders.count:
+        out["colliders.impulse"] = model.colliders.impulse_d
+        out["colliders.moment"] = model.colliders.moment_d
+    return out
+
+
+def _materials_json(scene) -> str:
+    return json.dumps({"default": dataclasses.asdict(scene.material(0)),
+                       "named": [dataclasses.asdict(m) for m in scene.materials],
+                       "pairs": [dataclasses.asdict(r) for r in scene.material_pairs]})
+
+
+def check_writable(path: str | Path) -> Path:
+    """The absolute path, once it is known a file can be written there (a directory that exists
+    and takes a file; the path itself not a directory or a device): before any work is done."""
+    p = Path(path).expanduser().absolute()
+    if p.exists() and not p.is_file():
+        raise OSError(f"{p}: not a regular file (a directory or a device)")
+    if not p.parent.is_dir():
+        raise OSError(f"{p.parent}: no such directory")
+    try:
+        with tempfile.NamedTemporaryFile(dir=p.parent, prefix=".impetus-", suffix=".tmp"):
+            pass
+    except OSError as exc:
+        raise OSError(f"{p.parent}: cannot write there ({exc.strerror or exc})") from None
+    return p
+
+
+def save(world, path: str | Path) -> Path:
+    """Write ``world`` to ``path`` (written beside it, then renamed: a failed write leaves any
+    earlier file whole). ValueError for a world that faulted."""
+    if world.stepper.fault != NO_FAULT:
+        raise ValueError("the world has faulted: its state cannot be trusted, so it is not saved "
+                         "(reset it first)")
+    target = check_writable(path)
+    scene, st = world.scene, world.stepper
+    cols = world.colliders
+    host = cols.host_state()
+    meta = {"time": world.time, "steps": world.steps, "device": world.device, "precision": world.precision,
+            "dt": world.dt, "restitution": world.restitution, "friction": world.friction,
+            "gravity": [float(g) for g in world.gravity], "stepper": st.host_state(),
+            "permuted": bool(world.solver.cell_order is not None and world.solver.cell_order.permuted),
+            "count": world.count, "n_all": world.model.n_all, "bodies": world.body_count,
+            "colliders": cols.count, "collider_set": host["set"],
+            "collider_taken_time": [float(t) for t in host["taken_time"]]}
+    entries = {"format": np.array(FORMAT), "version": np.array(FORMAT_VERSION),
+               "meta": np.array(json.dumps(meta)),
+               "scene/raw": np.array(json.dumps(scene.raw)),
+               "scene/base_dir": np.array(str(_base_dir(scene))),
+               "scene/materials": np.array(_materials_json(scene))}
+    state = world.state()
+    for key in ("position", "velocity", "angular_velocity", "orientation", "radius", "mass"):
+        entries[f"particles/{key}"] = state[key]
+    if world.model.constants.per_particle_material:
+        entries["particles/material"] = world.particle_materials()
+    if world.body_count:
+        for key, value in world.bodies.state().items():
+            entries[f"bodies/{key}"] = value
+    for name, array in _device_arrays(world).items():
+        entries[f"device/{name}"] = array.numpy()
+    for name in ("x", "q", "v", "w", "taken", "last_wrench"):
+        entries[f"colliders/{name}"] = host[name]
+    fd, tmp = tempfile.mkstemp(dir=target.parent, prefix=f".{target.name}.", suffix=".tmp")
+    try:
+        with os.fdopen(fd, "wb") as f:
+            np.savez(f, **entries)
+        os.replace(tmp, target)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+    return target
+
+
+def _base_dir(scene) -> Path:
+    source = Path(scene.source)
+    return source.absolute().parent if scene.source != "<dict>" and source.exists() else Path.cwd()
+
+
+def read(path: str | Path) -> dict[str, np.ndarray]:
+    """The file's entries; SnapshotError for anything but a whole saved world of this version."""
+    p = Path(path)
+    try:
+        with np.load(p, allow_pickle=False) as z:
+            data = {k: z[k] for k in z.files}
+    except FileNotFoundError:
+        raise SnapshotError(f"{p}: no such file") from None
+    except IsADirectoryError:
+        raise SnapshotError(f"{p}: a directory, not a saved world") from None
+    except (zipfile.BadZipFile, EOFError, ValueError, OSError) as exc:
+        why = "truncated or damaged" if isinstance(exc, (zipfile.BadZipFile, EOFError)) else str(exc)[:200]
+        raise SnapshotError(f"{p}: not a readable saved world ({why})") from None
+    if str(data.get("format", "")) != FORMAT:
+        raise SnapshotError(f"{p}: not a saved impetus world (an .npz without format = {FORMAT!r})")
+    version = int(data["version"]) if "version" in data else -1
+    if version != FORMAT_VERSION:
+        newer = "a newer" if version > FORMAT_VERSION else "an older"
+        raise SnapshotError(f"{p}: saved by {newer} impetus_ros (format version {version}; this one "
+                            f"reads {FORMAT_VERSION})")
+    return data
+
+
+def scene_of(data: dict, path: str | Path):
+    """The saved world's Scene: its file's mapping, its materials as the world had them, and
+    its particles and bodies as they were when saved."""
+    raw = json.loads(str(data["scene/raw"]))
+    scene = load_scene(raw, base_dir=Path(str(data["scene/base_dir"])))
+    mats = json.loads(str(data["scene/materials"]))
+    d = mats["default"]
+    scene = dataclasses.replace(
+        scene, restitution=d["restitution"], friction=d["friction"], stiffness=d["stiffness"],
+        density=d["density"], contact_model=d["model"], tangential_stiffness_ratio=d["tangential_stiffness_ratio"],
+        youngs_modulus=d["youngs_modulus"], poisson_ratio=d["poisson_ratio"], rolling_friction=d["rolling_friction"],
+        materials=tuple(Material(**m) for m in mats["named"]),
+        material_pairs=tuple(PairRule(**r) for r in mats["pairs"]))
+    p = {k.split("/", 1)[1]: v for k, v in data.items() if k.startswith("particles/")}
+    scene = dataclasses.replace(
+        scene, position=p["position"].astype(np.float64), velocity=p["velocity"].astype(np.float64),
+        angular_velocity=p["angular_velocity"].astype(np.float64),
+        orientation=p["orientation"].astype(np.float64), radius=p["radius"], mass=p["mass"],
+        particle_material=p["material"].astype(np.int32) if "material" in p else None)
+    meta = json.loads(str(data["meta"]))
+    bodies = scene.bodies.count if scene.bodies is not None else 0
+    if bodies != meta["bodies"]:
+        raise SnapshotError(f"{path}: its scene makes {bodies} bodies, the saved world had {meta['bodies']}")
+    if bodies:
+        b = {k.split("/", 1)[1]: v.astype(np.float64) for k, v in data.items() if k.startswith("bodies/")}
+        scene = dataclasses.replace(scene, bodies=dataclasses.replace(
+            scene.bodies, position=b["position"], orientation=b["orientation"], velocity=b["velocity"],
+            angular_velocity=b["angular_velocity"]))
+    return scene
+
+
+# What a world started from a saved bed (world.initial_state) takes from the file: the particles'
+# and bodies' state, not the colliders' or the settings (the scene gives those)
+_BED_SKIPS = ("colliders.",)
+
+
+def apply(world, data: dict, path: str | Path, whole: bool = True):
+    """Put the saved state into ``world`` (built from ``scene_of`` the same data); ``whole``
+    False: only the particles and bodies (a bed: ``bed_scene``), with time, steps and the
+    settings the world's own, and the contacts with colliders forgotten where the scene's
+    colliders are not the saved ones."""
+    meta = json.loads(str(data["meta"]))
+    colliders = meta["colliders"] if whole else world.colliders.count
+    if (meta["count"], meta["n_all"], colliders) != (world.count, world.model.n_all, world.colliders.count):
+        raise SnapshotError(f"{path}: the saved world has {meta['count']} particles, {meta['n_all']} in all "
+                            f"and {meta['colliders']} colliders; its scene made {world.count}, "
+                            f"{world.model.n_all} and {world.colliders.count}")
+    if meta["precision"] != world.precision:
+        raise SnapshotError(f"{path}: saved in {meta['precision']}, loading in {world.precision}")
+    if whole:
+        world.configure(dt=meta["dt"], restitution=meta["restitution"], friction=meta["friction"],
+                        gravity=meta["gravity"])
+    solver, st = world.solver, world.stepper
+    for name, array in _device_arrays(world).items():
+        if not whole and name.startswith(_BED_SKIPS):
+            continue
+        saved = data.get(f"device/{name}")
+        want = tuple(array.shape) + tuple(getattr(array.dtype, "_shape_", ()))
+        if saved is None or saved.shape != want:
+            raise SnapshotError(f"{path}: device/{name} is missing or has another shape "
+                                f"({None if saved is None else saved.shape} for {want})")
+        array.assign(saved)
+    if not whole:
+        _forget_colliders(world, data)
+    if solver.cell_order is not None:
+        solver.cell_order.restore(meta["permuted"])
+    if solver.neighbours is not None:  # the list and its grid as they were built
+        solver.neighbours.rebuild_as_built(world.model.constants.radius, solver.body_args)
+    st.restore_host_state(meta["stepper"], substeps=whole)
+    if not whole:  # a new run from the bed: its own time, steps and colliders
+        st.a.clock.zero_()
+        st.b.clock.zero_()
+        return
+    world.colliders.restore_host_state({
+        **{name: data[f"colliders/{name}"] for name in ("x", "q", "v", "w", "taken", "last_wrench")},
+        "set": meta["collider_set"], "taken_time": meta["collider_taken_time"]})
+    world.time, world.steps = float(meta["time"]), int(meta["steps"])
+
+
+def _forget_colliders(world, data: dict):
+    """A bed under other colliders than it was saved with: its contacts with the saved colliders
+    (history keys below the planes') are not these colliders' contacts."""
+    saved = json.loads(str(data["scene/raw"]))
+    raw = world.scene.raw
+    if [saved.get("colliders"), saved.get("control_sphere")] == [raw.get("colliders"), raw.get("control_sphere")]:
+        return
+    key = world.solver.history.key
+    k = key.numpy()
+    k[k <= -2 - world.model.num_planes] = -1
+    key.assign(k)
+
+
+# The material keys it may change: what sets damping and sliding, not the overlaps the bed rests on
+BED_MATERIAL_KEYS_FREE = ("restitution", "friction", "rolling_friction")
+
+
+def bed_scene(scene):
+    """(the Scene with its particles and bodies from world.initial_state, the file's entries):
+    SceneError naming the key where the scene and the saved world disagree on what the bed's
+    overlaps depend on (the precision, the solver, the materials' stiffness and density, the
+    planes)."""
+    path = scene.initial_state
+    try:
+        data = read(path)
+        saved = scene_of(data, path)
+    except (SnapshotError, SceneError) as exc:
+        raise SceneError(f"world.initial_state: {exc}") from None
+    for key in ("precision", "solver", "neighbours"):
+        if getattr(scene, key) != getattr(saved, key):
+            raise SceneError(f"world.{key}: {getattr(scene, key)}, but the saved world "
+                             f"(world.initial_state) ran {getattr(saved, key)}")
+    names = [m.name for m in scene.materials]
+    if names != [m.name for m in saved.materials]:
+        raise SceneError(f"materials: {', '.join(names) or 'none'}, but the saved world "
+                         f"(world.initial_state) has {', '.join(m.name for m in saved.materials) or 'none'}")
+    for i in range(1 + len(scene.materials)):
+        mine, theirs = scene.material(i), saved.material(i)
+        where = "material" if i == 0 else f"materials.{mine.name}"
+        for field in dataclasses.fields(mine):
+            if field.name in BED_MATERIAL_KEYS_FREE + ("name",):
+                continue
+            a, b = getattr(mine, field.name), getattr(theirs, field.name)
+            if a != b:
+                key = "model" if field.name == "model" else field.name
+                raise SceneError(f"{where}.{key}: {a:g} differs from the saved world's {b:g} "
+                                 f"(world.initial_state): the bed settled on it" if isinstance(a, float) else
+                                 f"{where}.{key}: {a} differs from the saved world's {b} (world.initial_state)")
+    if not np.array_equal(scene.planes, saved.planes):
+        raise SceneError("planes: differ from the saved world's (world.initial_state): the bed rests on them")
+    # the scene's own mapping with the bed's bodies in it, so a world saved later needs no bed file
+    raw = dict(scene.raw, world={k: v for k, v in scene.raw["world"].items() if k != "initial_state"},
+               particles=[])
+    if "bodies" in saved.raw:
+        raw["bodies"] = saved.raw["bodies"]
+    bed = dataclasses.replace(scene, position=saved.position, velocity=saved.velocity,
+                              angular_velocity=saved.angular_velocity, orientation=saved.orientation,
+                              radius=saved.radius, mass=saved.mass, particle_material=saved.particle_material,
+                              bodies=saved.bodies, raw=raw)
+    return bed, data
+
+
+def saved_device(data: dict) -> str:
+    """The device the world was saved on where this machine has it, else the CPU."""
+    device = json.loads(str(data["meta"]))["device"]
+    return "cpu" if device.startswith("cuda") and wp.get_cuda_device_count() == 0 else device
+

@@ -1,0 +1,177 @@
+"""Saved worlds: a world loaded from its file continues bit for bit as the one that saved it (CPU,
+float32 and float64, with contact history, the cell order, bodies, a moving collider and more
+than one material), reset returns to the saved state, and bad files are refused with the reason."""
+import json
+import zipfile
+
+import numpy as np
+import pytest
+
+from impetus_ros.physics import World
+from impetus_ros.physics.snapshot import SnapshotError
+
+
+def scene(precision: str) -> dict:
+    return {
+        "world": {"dt": 2e-4, "precision": precision, "device": "cpu", "seed": 4, "max_separation_speed": 1.0},
+        "material": {"stiffness": 3e3, "restitution": 0.4, "friction": 0.5, "rolling_friction": 0.05,
+                     "density": 1000.0},
+        "materials": {"heavy": {"density": 3000.0, "friction": 0.3}},
+        "planes": [{"normal": [0, 0, 1]}],
+        "particles": [{"block": {"lower": [-0.04, -0.04, 0.0], "upper": [0.04, 0.04, 0.05], "radius": 0.005,
+                                 "jitter": 0.3}},
+                      {"block": {"lower": [-0.04, -0.04, 0.05], "upper": [0.04, 0.04, 0.07], "radius": 0.005,
+                                 "jitter": 0.3, "material": "heavy"}}],
+        "bodies": [{"box": {"size": [0.03, 0.02, 0.02], "sphere_radius": 0.005}, "position": [0.0, 0.0, 0.1],
+                    "material": "heavy"}],
+        "colliders": [{"name": "rake", "shape": {"capsule": {"radius": 0.006, "length": 0.04}},
+                       "position": [-0.06, 0.0, 0.02], "orientation": [0.7071068, 0, 0, 0.7071068],
+                       "mode": "kinematic"}],
+    }
+
+
+def everything(w: World) -> dict:
+    out = {k: v.copy() for k, v in w.state().items()}
+    if w.bodies is not None:
+        out.update({f"body_{k}": v for k, v in w.bodies.state().items()})
+    out["open"] = sorted((repr(k), tuple(s.tolist()), None if r is None else tuple(r.tolist()))
+                         for k, (s, r) in w.open_contacts().items())
+    if "rake" in w.collider_names:
+        out["rake"] = np.concatenate(w.collider_pose("rake"))
+    out["time"], out["steps"], out["substeps"] = w.time, w.steps, w.substeps
+    return out
+
+
+def assert_same(a: dict, b: dict):
+    assert a.keys() == b.keys()
+    for k in a:
+        if isinstance(a[k], np.ndarray):
+            np.testing.assert_array_equal(a[k], b[k], err_msg=k)
+        else:
+            assert a[k] == b[k], k
+
+
+@pytest.mark.parametrize("precision", ["float32", "float64"])
+def test_a_loaded_world_continues_bit_for_bit(tmp_path, precision):
+    w = World.from_scene(scene(precision))
+    w.set_collider_pose("rake", [-0.06, 0.0, 0.02], velocity=[0.2, 0.0, 0.0])
+    w.step(150)  # the pile falls, the cell order has sorted it, the rake has started through it
+    assert w.open_contacts() and w.solver.cell_order.permuted
+    path = w.save_state(tmp_path / "bed.npz")
+    loaded = World.from_state(path)
+    for n in (1, 37, 100):  # across list rebuilds, reorders and the rake's motion
+        w.step(n)
+        loaded.step(n)
+        assert_same(everything(w), everything(loaded))
+    assert w.stats() == loaded.stats()
+
+
+def test_reset_returns_to_the_saved_world(tmp_path):
+    w = World.from_scene(scene("float32"))
+    w.step(60)
+    saved = everything(w)
+    loaded = World.from_state(w.save_state(tmp_path / "bed.npz"))
+    loaded.step(40)
+    loaded.reset()
+    assert_same(everything(loaded), saved)
+    w.step(25)
+    loaded.step(25)
+    assert_same(everything(loaded), everything(w))
+
+
+def test_the_file_is_the_state_and_little_more(tmp_path):
+    w = World.from_scene(scene("float32"))
+    w.step(5)
+    path = w.save_state(tmp_path / "bed.npz")
+    with zipfile.ZipFile(path) as z:
+        names = {n.removesuffix(".npy") for n in z.namelist()}
+    assert {"format", "version", "meta", "scene/raw", "device/history.spring", "device/a.x"} <= names
+    device_bytes = sum(a.capacity for a in __import__("impetus_ros.physics.snapshot", fromlist=["x"])
+                       ._device_arrays(w).values())
+    assert path.stat().st_size < 1.6 * device_bytes  # the device arrays, the particles once more in particle order
+
+
+def test_bad_files_are_refused_with_the_reason(tmp_path):
+    w = World.from_scene(scene("float32"))
+    good = w.save_state(tmp_path / "bed.npz")
+    data = good.read_bytes()
+    (tmp_path / "cut.npz").write_bytes(data[: len(data) // 2])
+    with pytest.raises(SnapshotError, match=r"cut\.npz: not a readable saved world \(truncated or damaged\)"):
+        World.from_state(tmp_path / "cut.npz")
+    np.savez(tmp_path / "other.npz", position=np.zeros((3, 3)))
+    with pytest.raises(SnapshotError, match=r"other\.npz: not a saved impetus world"):
+        World.from_state(tmp_path / "other.npz")
+    with np.load(good) as z:
+        entries = {k: z[k] for k in z.files}
+    entries["version"] = np.array(99)
+    np.savez(tmp_path / "newer.npz", **entries)
+    with pytest.raises(SnapshotError, match=r"newer\.npz: saved by a newer impetus_ros \(format version 99"):
+        World.from_state(tmp_path / "newer.npz")
+    with pytest.raises(SnapshotError, match=r"missing\.npz: no such file"):
+        World.from_state(tmp_path / "missing.npz")
+    for bad, why in ((tmp_path, "not a regular file"), (tmp_path / "no" / "bed.npz", "no such directory")):
+        with pytest.raises(OSError, match=why):
+            w.save_state(bad)
+    assert good.read_bytes() == data  # nothing written over
+
+
+def test_a_faulted_world_is_not_saved(tmp_path):
+    w = World.from_scene(scene("float32"))
+    w.stepper.fault = (3, 0, 1)
+    with pytest.raises(ValueError, match="faulted"):
+        w.save_state(tmp_path / "bad.npz")
+    assert not (tmp_path / "bad.npz").exists()
+    json.dumps(w.scene.raw)  # a scene mapping is JSON
+
+
+def bed_file(tmp_path):
+    """A small bed settled 0.1 s on its floor (no bodies, no colliders), saved."""
+    s = scene("float32")
+    del s["bodies"], s["colliders"]
+    w = World.from_scene(s)
+    w.step(500)
+    return w, w.save_state(tmp_path / "bed.npz")
+
+
+def test_a_scene_starts_from_a_saved_bed(tmp_path):
+    w, path = bed_file(tmp_path)
+    s = scene("float32")
+    del s["particles"], s["bodies"]
+    s["world"]["initial_state"] = "bed.npz"  # relative to the scene file
+    s["material"]["restitution"] = 0.2  # may differ: damping, not the overlaps the bed rests on
+    (tmp_path / "run.yaml").write_text(json.dumps(s))
+    run = World.from_scene(tmp_path / "run.yaml")
+    assert run.started_from == str(path) and run.time == 0.0 and run.steps == 0
+    assert run.restitution == 0.2 and run.collider_names == ["rake"]
+    np.testing.assert_array_equal(run.positions(), w.positions())
+    assert everything(run)["open"] == everything(w)["open"]  # the bed's springs, not a fresh start
+    run.step(20)
+    run.reset()  # back to the bed
+    np.testing.assert_array_equal(run.positions(), w.positions())
+    # a world saved from it needs no bed file
+    again = run.save_state(tmp_path / "again.npz")
+    path.unlink()
+    np.testing.assert_array_equal(World.from_state(again).positions(), w.positions())
+
+
+@pytest.mark.parametrize("change,match", [
+    (lambda s: s["material"].update(stiffness=6e3),
+     r"^material\.stiffness: 6000 differs from the saved world's 3000 \(world\.initial_state\)"),
+    (lambda s: s["materials"]["heavy"].update(density=2000.0),
+     r"^materials\.heavy\.density: 2000 differs from the saved world's 3000"),
+    (lambda s: s["world"].update(precision="float64"),
+     r"^world\.precision: float64, but the saved world \(world\.initial_state\) ran float32"),
+    (lambda s: s.update(planes=[]), r"^planes: differ from the saved world's"),
+    (lambda s: s.update(particles=[{"position": [0, 0, 1], "radius": 0.01}]),
+     r"^particles: comes from world\.initial_state"),
+    (lambda s: s["world"].update(initial_state="nope.npz"), r"^world\.initial_state: .*nope\.npz: no such file"),
+])
+def test_a_scene_that_does_not_fit_its_bed_is_refused(tmp_path, change, match):
+    _, path = bed_file(tmp_path)
+    s = scene("float32")
+    del s["particles"], s["bodies"], s["colliders"]
+    s["world"]["initial_state"] = str(path)
+    change(s)
+    from impetus_ros.physics.scene import SceneError
+    with pytest.raises(SceneError, match=match):
+        World.from_scene(s)
