@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from impetus_ros.physics import World
-from impetus_ros.physics.snapshot import SnapshotError
+from impetus_ros.physics.snapshot import SnapshotError, device_arrays_nbytes
 
 
 def scene(precision: str) -> dict:
@@ -86,9 +86,8 @@ def test_the_file_is_the_state_and_little_more(tmp_path):
     with zipfile.ZipFile(path) as z:
         names = {n.removesuffix(".npy") for n in z.namelist()}
     assert {"format", "version", "meta", "scene/raw", "device/history.spring", "device/a.x"} <= names
-    device_bytes = sum(a.capacity for a in __import__("impetus_ros.physics.snapshot", fromlist=["x"])
-                       ._device_arrays(w).values())
-    assert path.stat().st_size < 1.6 * device_bytes  # the device arrays, the particles once more in particle order
+    device_bytes = device_arrays_nbytes(w)
+    assert path.stat().st_size < 1.2 * device_bytes  # the device arrays, and radius and mass in float64
 
 
 def test_bad_files_are_refused_with_the_reason(tmp_path):

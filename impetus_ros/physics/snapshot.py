@@ -9,7 +9,8 @@ Entries (all numpy arrays; strings are 0-d unicode arrays):
   meta                        JSON: time, steps, the settings, the stepper's substep state
   scene/raw, scene/base_dir   the scene's mapping as JSON (mesh files are found from base_dir)
   scene/materials             JSON: the default and named materials and pairs as the world has them
-  particles/*                 the loose particles in particle order (what a reset returns to)
+  particles/*                 the loose particles' radius and mass (float64, as the scene made them)
+                              and material, in particle order
   bodies/*                    each body's state in the scene's frame
   device/<name>               every array the step reads and writes, as the device holds it
   colliders/*                 poses, velocities and wrench sums (float64, host)
@@ -63,6 +64,11 @@ def _device_arrays(world) -> dict[str, wp.array]:
     return out
 
 
+def device_arrays_nbytes(world) -> int:
+    """Bytes of the device arrays a saved world holds."""
+    return sum(a.capacity for a in _device_arrays(world).values())
+
+
 def _materials_json(scene) -> str:
     return json.dumps({"default": dataclasses.asdict(scene.material(0)),
                        "named": [dataclasses.asdict(m) for m in scene.materials],
@@ -107,9 +113,7 @@ def save(world, path: str | Path) -> Path:
                "scene/raw": np.array(json.dumps(scene.raw)),
                "scene/base_dir": np.array(str(_base_dir(scene))),
                "scene/materials": np.array(_materials_json(scene))}
-    state = world.state()
-    for key in ("position", "velocity", "angular_velocity", "orientation", "radius", "mass"):
-        entries[f"particles/{key}"] = state[key]
+    entries["particles/radius"], entries["particles/mass"] = world.radius, world.mass  # float64, as built
     if world.model.constants.per_particle_material:
         entries["particles/material"] = world.particle_materials()
     if world.body_count:
@@ -172,12 +176,18 @@ def scene_of(data: dict, path: str | Path):
         materials=tuple(Material(**m) for m in mats["named"]),
         material_pairs=tuple(PairRule(**r) for r in mats["pairs"]))
     p = {k.split("/", 1)[1]: v for k, v in data.items() if k.startswith("particles/")}
-    scene = dataclasses.replace(
-        scene, position=p["position"].astype(np.float64), velocity=p["velocity"].astype(np.float64),
-        angular_velocity=p["angular_velocity"].astype(np.float64),
-        orientation=p["orientation"].astype(np.float64), radius=p["radius"], mass=p["mass"],
-        particle_material=p["material"].astype(np.int32) if "material" in p else None)
     meta = json.loads(str(data["meta"]))
+    n = meta["count"]
+    # the loose particles' state in particle order, from the device arrays in storage order
+    slot_of = np.arange(n)
+    if meta["permuted"]:
+        slot_of = np.empty(n, dtype=np.int64)
+        slot_of[data["device/order.ids"]] = np.arange(n)
+    state = {key: data[f"device/a.{k}"][:n][slot_of].astype(np.float64)
+             for key, k in (("position", "x"), ("velocity", "v"), ("angular_velocity", "w"), ("orientation", "q"))}
+    scene = dataclasses.replace(
+        scene, **state, radius=p["radius"], mass=p["mass"],
+        particle_material=p["material"].astype(np.int32) if "material" in p else None)
     bodies = scene.bodies.count if scene.bodies is not None else 0
     if bodies != meta["bodies"]:
         raise SnapshotError(f"{path}: its scene makes {bodies} bodies, the saved world had {meta['bodies']}")
