@@ -159,6 +159,15 @@ def read(path: str | Path) -> dict[str, np.ndarray]:
         newer = "a newer" if version > FORMAT_VERSION else "an older"
         raise SnapshotError(f"{p}: saved by {newer} impetus_ros (format version {version}; this one "
                             f"reads {FORMAT_VERSION})")
+    missing = [k for k in ("meta", "scene/raw", "scene/base_dir", "scene/materials", "particles/radius",
+                           "particles/mass", "device/a.x") if k not in data]
+    if missing:
+        raise SnapshotError(f"{p}: not a whole saved world (no {', '.join(missing)})")
+    try:
+        for k in ("meta", "scene/raw", "scene/materials"):
+            json.loads(str(data[k]))
+    except ValueError:
+        raise SnapshotError(f"{p}: not a whole saved world ({k} is not JSON)") from None
     return data
 
 

@@ -64,8 +64,8 @@ class World(BodiesView):
         device and precision, and ``reset`` returns to it. snapshot.SnapshotError says why a file
         is refused."""
         data = snapshot.read(path)
-        scene = snapshot.scene_of(data, path)
         try:
+            scene = snapshot.scene_of(data, path)
             world = cls(scene, device=device or snapshot.saved_device(data), launch=launch)
         except SceneError as exc:
             raise snapshot.SnapshotError(f"{path}: {exc}") from None
