@@ -52,3 +52,26 @@ def test_a_save_that_cannot_be_written_is_refused_before_settling(tmp_path):
         assert r.returncode == 2 and why in r.stderr and "settling" not in r.stdout, (r.stdout, r.stderr)
     r = run(["--scene", "s.yaml", "--steps", "5", "--max-seconds", "3"], tmp_path)
     assert r.returncode == 2 and "go with --settle" in r.stderr
+
+
+def test_save_may_not_write_over_the_scene_or_out(tmp_path):
+    (tmp_path / "s.yaml").write_text(SCENE)
+    r = run(["--scene", "s.yaml", "--settle", "--save", "s.yaml"], tmp_path)
+    assert r.returncode == 2 and "is also --scene" in r.stderr
+    assert (tmp_path / "s.yaml").read_text() == SCENE
+    r = run(["--scene", "s.yaml", "--steps", "3", "--out", "b.npz", "--save", "b.npz"], tmp_path)
+    assert r.returncode == 2 and "is also --out" in r.stderr
+    r = run(["--scene", "s.yaml", "--settle", "--steps", "3"], tmp_path)
+    assert r.returncode == 2 and "--steps does not go with --settle" in r.stderr
+
+
+def test_a_bed_that_does_not_fit_is_one_line_and_exit_2(tmp_path):
+    (tmp_path / "s.yaml").write_text(SCENE)
+    settled = run(["--scene", "s.yaml", "--settle", "--max-seconds", "0.01", "--save", "bed.npz"], tmp_path)
+    assert settled.returncode == 0, settled.stderr
+    bad = SCENE.replace("stiffness: 3.0e3", "stiffness: 5.0e3").replace(
+        "world: {dt: 2.0e-4, device: cpu}", "world: {dt: 2.0e-4, device: cpu, initial_state: bed.npz}")
+    (tmp_path / "r.yaml").write_text(bad.split("particles:")[0])
+    r = run(["--scene", "r.yaml", "--steps", "3"], tmp_path)
+    assert r.returncode == 2 and "Traceback" not in r.stderr, r.stderr
+    assert "material.stiffness: 5000 differs from the saved world's 3000" in r.stderr

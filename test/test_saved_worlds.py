@@ -174,3 +174,60 @@ def test_a_scene_that_does_not_fit_its_bed_is_refused(tmp_path, change, match):
     from impetus_ros.physics.scene import SceneError
     with pytest.raises(SceneError, match=match):
         World.from_scene(s)
+
+
+def bed_scene_dict(path) -> dict:
+    s = scene("float32")
+    del s["particles"], s["bodies"], s["colliders"]
+    s["world"]["initial_state"] = str(path)
+    return s
+
+
+def test_a_bed_runs_with_rolling_friction_or_a_pair_it_did_not_have(tmp_path):
+    s = scene("float32")
+    s["material"]["rolling_friction"] = 0.0
+    del s["colliders"]
+    s["bodies"][0]["material"] = {"friction": 0.9}  # a body's own material comes with the bed
+    w = World.from_scene(s)
+    w.step(100)
+    path = w.save_state(tmp_path / "bed.npz")
+    for change in ({"rolling_friction": 0.1}, {}):
+        b = bed_scene_dict(path)
+        b["material"].update({"rolling_friction": 0.0, **change})
+        b["material_pairs"] = [{"materials": ["default", "heavy"], "friction": 0.2}]
+        run = World.from_scene(b)
+        np.testing.assert_array_equal(run.positions(), w.positions())
+        assert run.body_count == 1
+        run.step(10)
+
+
+def test_a_dict_scene_with_numpy_numbers_is_saved(tmp_path):
+    s = scene("float32")
+    s["world"]["dt"] = np.float32(2e-4)
+    s["bodies"][0]["position"] = [np.float64(0.0), np.float32(0.0), np.float64(0.1)]
+    w = World.from_scene(s)
+    w.step(3)
+    path = w.save_state(tmp_path / "bed.npz")
+    assert World.from_state(path).steps == 3
+    assert oct(path.stat().st_mode & 0o077) != "0o0"  # readable beside its owner, as open() would make it
+
+
+@pytest.mark.parametrize("damage,match", [
+    (lambda e: e.pop("device/a.v"), r"not a whole saved world"),
+    (lambda e: e.__setitem__("particles/mass", np.zeros_like(e["particles/mass"])), r"particles/mass\[0\] = 0"),
+    (lambda e: e.__setitem__("device/order.ids", np.zeros_like(e["device/order.ids"])), r"not a permutation"),
+    (lambda e: e.__setitem__("device/material", np.full_like(e["device/material"], 7)), r"outside the file's 2"),
+    (lambda e: e.__setitem__("meta", np.array(json.dumps({**json.loads(str(e["meta"])), "time": float("nan")}))),
+     r"time nan"),
+    (lambda e: e.__setitem__("meta", np.array("[1, 2]")), r"meta is not a mapping"),
+])
+def test_a_damaged_file_is_refused_with_the_reason(tmp_path, damage, match):
+    w = World.from_scene(scene("float32"))
+    w.step(5)
+    good = w.save_state(tmp_path / "bed.npz")
+    with np.load(good) as z:
+        entries = {k: z[k] for k in z.files}
+    damage(entries)
+    np.savez(tmp_path / "bad.npz", **entries)
+    with pytest.raises(SnapshotError, match=match):
+        World.from_state(tmp_path / "bad.npz")

@@ -18,6 +18,8 @@ def test_save_state_then_start_from_it_and_reset_to_it(ros_node, tmp_path):
     saved_positions = node.world.positions().copy()
     r = call(peer, spin_until, Trigger, "/sim_node/save_state", Trigger.Request())
     assert r.success and r.message.startswith(str(tmp_path)) and r.message.endswith(".npz"), r.message
+    again = call(peer, spin_until, Trigger, "/sim_node/save_state", Trigger.Request())
+    assert again.success and again.message != r.message  # a second save of the paused state is kept too
     loaded = World.from_state(r.message)
     np.testing.assert_array_equal(loaded.positions(), saved_positions)
     assert loaded.steps == node.world.steps

@@ -36,12 +36,12 @@ def main(argv=None) -> int:
     ap = argparse.ArgumentParser(prog="impetus-sim", description=__doc__,
                                  formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--scene", required=True, help="scene YAML file")
-    ap.add_argument("--steps", type=int, default=1000, help="physics steps of world.dt")
+    ap.add_argument("--steps", type=int, default=None, help="physics steps of world.dt (default 1000)")
     ap.add_argument("--device", default=None, help="override world.device (cpu, cuda, cuda:N)")
     ap.add_argument("--out", default=None, help="write the final state to this .npz file")
     ap.add_argument("--settle", action="store_true",
                     help="step until the bed is at rest (or --max-seconds), instead of --steps")
-    ap.add_argument("--max-seconds", type=float, default=SETTLE_MAX_SECONDS,
+    ap.add_argument("--max-seconds", type=float, default=None,
                     help=f"--settle: stop after this much simulated time (default {SETTLE_MAX_SECONDS:g} s)")
     ap.add_argument("--until-kinetic-energy", type=float, default=None, metavar="E",
                     help="--settle: at rest below this kinetic energy per particle, J (default: "
@@ -50,12 +50,21 @@ def main(argv=None) -> int:
                     "world: World.from_state, world.initial_state)")
     add_verbose_option(ap)
     args = ap.parse_args(argv)
-    if args.steps < 0:
+    if args.steps is not None and args.steps < 0:
         ap.error(f"--steps must be >= 0, got {args.steps}")
-    if not args.settle and (args.until_kinetic_energy is not None or args.max_seconds != SETTLE_MAX_SECONDS):
+    if not args.settle and (args.until_kinetic_energy is not None or args.max_seconds is not None):
         ap.error("--max-seconds and --until-kinetic-energy go with --settle")
+    if args.settle and args.steps is not None:
+        ap.error("--steps does not go with --settle (it steps until the bed is at rest, or --max-seconds)")
+    args.steps = 1000 if args.steps is None else args.steps
+    args.max_seconds = SETTLE_MAX_SECONDS if args.max_seconds is None else args.max_seconds
     if args.settle and not (math.isfinite(args.max_seconds) and args.max_seconds > 0):
         ap.error(f"--max-seconds must be a positive number of seconds, got {args.max_seconds:g}")
+    if args.save is not None and args.save:
+        same = [name for name, other in (("--scene", args.scene), ("--out", args.out))
+                if other and os.path.abspath(other) == os.path.abspath(args.save)]
+        if same:
+            ap.error(f"--save {args.save} is also {same[0]}: it would be written over")
     if args.until_kinetic_energy is not None and not (args.until_kinetic_energy >= 0
                                                        and math.isfinite(args.until_kinetic_energy)):
         ap.error(f"--until-kinetic-energy must be a finite energy >= 0 J, got {args.until_kinetic_energy:g}")
@@ -195,7 +204,7 @@ def _settle(args, world, refuse, out) -> int:
     limit = args.until_kinetic_energy
     if limit is None:
         limit = 0.5 * float(world.model.mass_all.mean()) * SETTLE_SPEED ** 2 if world.model.n_all else 0.0
-    chunk = max(1, round(SETTLE_CHECK / world.dt))
+    chunk = max(1, round(min(SETTLE_CHECK, args.max_seconds) / world.dt))
     print(f"settling: until the kinetic energy is below {limit:.3g} J a particle, or "
           f"{args.max_seconds:g} s simulated", flush=True)
     t0, start, why, interrupted = time.perf_counter(), world.time, None, False

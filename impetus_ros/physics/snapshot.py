@@ -27,9 +27,10 @@ from pathlib import Path
 import numpy as np
 import warp as wp
 
+from . import limits
 from .faults import NO_FAULT
 from .scene import SceneError, load_scene
-from .scene.materials import Material, PairRule
+from .scene.materials import Material, PairRule, is_material_name
 
 FORMAT = "impetus_world"
 FORMAT_VERSION = 1
@@ -75,6 +76,13 @@ def _materials_json(scene) -> str:
                        "pairs": [dataclasses.asdict(r) for r in scene.material_pairs]})
 
 
+def _plain(value):
+    """JSON for the numpy values a dict scene may hold (load_scene takes them)."""
+    if isinstance(value, (np.generic, np.ndarray)):
+        return value.tolist()
+    raise TypeError(f"a scene value of type {type(value).__name__} cannot be saved")
+
+
 def check_writable(path: str | Path) -> Path:
     """The absolute path, once it is known a file can be written there (a directory that exists
     and takes a file; the path itself not a directory or a device): before any work is done."""
@@ -110,7 +118,7 @@ def save(world, path: str | Path) -> Path:
             "collider_taken_time": [float(t) for t in host["taken_time"]]}
     entries = {"format": np.array(FORMAT), "version": np.array(FORMAT_VERSION),
                "meta": np.array(json.dumps(meta)),
-               "scene/raw": np.array(json.dumps(scene.raw)),
+               "scene/raw": np.array(json.dumps(scene.raw, default=_plain)),
                "scene/base_dir": np.array(str(_base_dir(scene))),
                "scene/materials": np.array(_materials_json(scene))}
     entries["particles/radius"], entries["particles/mass"] = world.radius, world.mass  # float64, as built
@@ -127,11 +135,21 @@ def save(world, path: str | Path) -> Path:
     try:
         with os.fdopen(fd, "wb") as f:
             np.savez(f, **entries)
+        os.chmod(tmp, _mode_for(target))  # mkstemp's 0600 would keep others from reading a bed
         os.replace(tmp, target)
     except BaseException:
         Path(tmp).unlink(missing_ok=True)
         raise
     return target
+
+
+def _mode_for(target: Path) -> int:
+    """The file's own mode when it is replaced, else what open() would give a new one."""
+    if target.exists():
+        return target.stat().st_mode & 0o777
+    umask = os.umask(0)
+    os.umask(umask)
+    return 0o666 & ~umask
 
 
 def _base_dir(scene) -> Path:
@@ -149,12 +167,19 @@ def read(path: str | Path) -> dict[str, np.ndarray]:
         raise SnapshotError(f"{p}: no such file") from None
     except IsADirectoryError:
         raise SnapshotError(f"{p}: a directory, not a saved world") from None
-    except (zipfile.BadZipFile, EOFError, ValueError, OSError) as exc:
-        why = "truncated or damaged" if isinstance(exc, (zipfile.BadZipFile, EOFError)) else str(exc)[:200]
+    except (zipfile.BadZipFile, EOFError, ValueError, OSError, TypeError, AttributeError) as exc:
+        why = ("truncated or damaged" if isinstance(exc, (zipfile.BadZipFile, EOFError))
+               else "not an .npz archive" if isinstance(exc, (ValueError, TypeError, AttributeError))
+               else str(exc)[:200])
         raise SnapshotError(f"{p}: not a readable saved world ({why})") from None
-    if str(data.get("format", "")) != FORMAT:
+    if not isinstance(data, dict):
+        raise SnapshotError(f"{p}: not a readable saved world (not an .npz archive)")
+    if data.get("format") is None or data["format"].shape != () or str(data["format"]) != FORMAT:
         raise SnapshotError(f"{p}: not a saved impetus world (an .npz without format = {FORMAT!r})")
-    version = int(data["version"]) if "version" in data else -1
+    v = data.get("version")
+    version = int(v) if v is not None and v.shape == () and v.dtype.kind in "iu" else -1
+    if version < 0:
+        raise SnapshotError(f"{p}: not a saved impetus world (no format version it can read)")
     if version != FORMAT_VERSION:
         newer = "a newer" if version > FORMAT_VERSION else "an older"
         raise SnapshotError(f"{p}: saved by {newer} impetus_ros (format version {version}; this one "
@@ -168,7 +193,38 @@ def read(path: str | Path) -> dict[str, np.ndarray]:
             json.loads(str(data[k]))
     except ValueError:
         raise SnapshotError(f"{p}: not a whole saved world ({k} is not JSON)") from None
+    _check_values(data, p)
     return data
+
+
+def _check_values(data: dict, p: Path):
+    """What a damaged or hand-made file could hold that would step wrongly instead of failing."""
+    meta = json.loads(str(data["meta"]))
+    if not isinstance(meta, dict):
+        raise SnapshotError(f"{p}: not a whole saved world (meta is not a mapping)")
+    n = meta.get("count")
+    if not isinstance(n, int) or isinstance(n, bool) or n < 0:
+        raise SnapshotError(f"{p}: not a whole saved world (meta.count {n!r})")
+    t = meta.get("time")
+    if not isinstance(t, (int, float)) or not np.isfinite(t):
+        raise SnapshotError(f"{p}: not a whole saved world (time {t!r})")
+    for key, rule in (("radius", limits.RADIUS), ("mass", limits.MASS)):
+        v = data[f"particles/{key}"]
+        if v.shape != (n,) or v.dtype.kind != "f":
+            raise SnapshotError(f"{p}: particles/{key} has shape {v.shape}, dtype {v.dtype}: not {n} values")
+        bad = ~np.isfinite(v) | (v < rule.lo) | (v > rule.hi)
+        if bad.any():
+            i = int(np.argmax(bad))
+            raise SnapshotError(f"{p}: particles/{key}[{i}] = {v[i]:g} is outside {rule.text()}")
+    ids = data.get("device/order.ids")
+    if meta.get("permuted") and (ids is None or not np.array_equal(np.sort(ids), np.arange(n))):
+        raise SnapshotError(f"{p}: device/order.ids is not a permutation of the {n} particles")
+    mats = json.loads(str(data["scene/materials"]))
+    count = 1 + len(mats.get("named", [])) if isinstance(mats, dict) else 1
+    for key in ("particles/material", "device/material"):
+        m = data.get(key)
+        if m is not None and m.size > 1 and (m.dtype.kind not in "iu" or m.min() < 0 or m.max() >= count):
+            raise SnapshotError(f"{p}: {key} names materials outside the file's {count}")
 
 
 def scene_of(data: dict, path: str | Path):
@@ -211,6 +267,9 @@ def scene_of(data: dict, path: str | Path):
 # What a world started from a saved bed (world.initial_state) takes from the file: the particles'
 # and bodies' state, not the colliders' or the settings (the scene gives those)
 _BED_SKIPS = ("colliders.",)
+# ... and what a bed scene may hold in another shape: the rolling springs (rolling friction turned
+# on or off: they start at zero, or are dropped) and the material index (a pair the bed had not)
+_BED_MAY_RESHAPE = ("history.roll", "material")
 
 
 def apply(world, data: dict, path: str | Path, whole: bool = True):
@@ -235,6 +294,8 @@ def apply(world, data: dict, path: str | Path, whole: bool = True):
             continue
         saved = data.get(f"device/{name}")
         want = tuple(array.shape) + tuple(getattr(array.dtype, "_shape_", ()))
+        if not whole and name in _BED_MAY_RESHAPE and saved is not None and saved.shape != want:
+            continue  # rolling resistance turned on or off, a table the bed had not: start afresh
         if saved is None or saved.shape != want:
             raise SnapshotError(f"{path}: device/{name} is missing or has another shape "
                                 f"({None if saved is None else saved.shape} for {want})")
@@ -284,14 +345,20 @@ def bed_scene(scene):
         saved = scene_of(data, path)
     except (SnapshotError, SceneError) as exc:
         raise SceneError(f"world.initial_state: {exc}") from None
+    except (KeyError, TypeError, ValueError, IndexError, AttributeError) as exc:
+        raise SceneError(f"world.initial_state: {path}: not a whole saved world "
+                         f"({type(exc).__name__}: {str(exc)[:200]})") from None
     for key in ("precision", "solver", "neighbours"):
         if getattr(scene, key) != getattr(saved, key):
             raise SceneError(f"world.{key}: {getattr(scene, key)}, but the saved world "
                              f"(world.initial_state) ran {getattr(saved, key)}")
     names = [m.name for m in scene.materials]
-    if names != [m.name for m in saved.materials]:
+    # a body's inline friction made a material of its own, after the named ones: it comes with the bed
+    saved_names = [m.name for m in saved.materials if is_material_name(m.name)]
+    if names != saved_names:
         raise SceneError(f"materials: {', '.join(names) or 'none'}, but the saved world "
-                         f"(world.initial_state) has {', '.join(m.name for m in saved.materials) or 'none'}")
+                         f"(world.initial_state) has {', '.join(saved_names) or 'none'} (in this order)")
+    scene = dataclasses.replace(scene, materials=scene.materials + saved.materials[len(names):])
     for i in range(1 + len(scene.materials)):
         mine, theirs = scene.material(i), saved.material(i)
         where = "material" if i == 0 else f"materials.{mine.name}"

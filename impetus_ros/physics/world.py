@@ -47,7 +47,12 @@ class World(BodiesView):
         model.warn_hopeless(self.settings.stiffness, self.settings.gravity)
         if bed is not None:
             self._snapshot = (bed, str(scene.initial_state), False)
-        self.reset()
+            try:
+                self.reset()
+            except (KeyError, TypeError, ValueError, IndexError, RuntimeError) as exc:
+                raise SceneError(f"world.initial_state: {exc}") from None
+        else:
+            self.reset()
         self.warn_initial_overlaps()
 
     @classmethod
@@ -67,10 +72,16 @@ class World(BodiesView):
         try:
             scene = snapshot.scene_of(data, path)
             world = cls(scene, device=device or snapshot.saved_device(data), launch=launch)
+            world._snapshot = (data, str(path), True)
+            snapshot.apply(world, data, path)
+        except snapshot.SnapshotError:
+            raise
         except SceneError as exc:
             raise snapshot.SnapshotError(f"{path}: {exc}") from None
-        world._snapshot = (data, str(path), True)
-        snapshot.apply(world, data, path)
+        except (KeyError, TypeError, ValueError, IndexError, ZeroDivisionError, AttributeError,
+                RuntimeError) as exc:  # a file damaged past what read() checks
+            raise snapshot.SnapshotError(f"{path}: not a whole saved world "
+                                         f"({type(exc).__name__}: {str(exc)[:200]})") from None
         world._state_version += 1
         return world
 

@@ -283,8 +283,12 @@ class SimNode(Node):
         if self.fault:
             response.success, response.message = False, f"not saved: {self.fault}"
             return response
-        path = parameters.snapshot_path(self._p("snapshot_dir"),
-                                        f"{self.get_name()}_t{self.sim_time:.4f}s_step{self.world.steps}.npz")
+        stem = f"{self.get_name()}_t{self.sim_time:.4f}s_step{self.world.steps}"
+        path = parameters.snapshot_path(self._p("snapshot_dir"), f"{stem}.npz")
+        k = 1
+        while path.exists():  # two saves of one paused state: keep both
+            k += 1
+            path = path.with_name(f"{stem}_{k}.npz")
         try:
             written = self.world.save_state(path)
         except (OSError, ValueError) as exc:

@@ -176,6 +176,8 @@ def _material(mat: Any, path: str, materials: tuple) -> tuple[int, float, float]
         return -1, math.nan, math.nan
     if isinstance(mat, str):
         return material_index(mat, path, materials), math.nan, math.nan
+    if not isinstance(mat, dict):
+        fail(path, f"must be a material's name or a mapping of restitution and friction, got {quote(mat)}")
     mat = mapping(mat, path, {"restitution", "friction"})
     restitution = (ranged(mat["restitution"], f"{path}.restitution", limits.RESTITUTION)
                    if "restitution" in mat else math.nan)

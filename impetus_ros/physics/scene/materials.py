@@ -60,6 +60,11 @@ class PairRule:
     rolling_friction: float
 
 
+def is_material_name(name: str) -> bool:
+    """A name materials: may give (a body's inline friction makes one named by its key path)."""
+    return bool(_NAME.fullmatch(name)) and name != DEFAULT
+
+
 def parse_material(mat: Any, path: str, base: Material | None = None, name: str = DEFAULT) -> Material:
     """One material mapping; the keys it leaves out are ``base``'s (the built-in defaults for
     the default material). A key of the contact model not chosen is refused."""
