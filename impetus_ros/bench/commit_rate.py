@@ -6,8 +6,9 @@ one after the other on one card:
     PYTHONPATH=$PWD     python impetus_ros/bench/commit_rate.py new 100000 1000000 --cases pile tilted rolling hertz
 
 Run by path, not with -m: the package it times is the one PYTHONPATH names. Each line is a
-bench/throughput.py row (the same lattice, 2048 timed steps) with its sanity figures and, on
-CUDA, the device memory the world holds per particle. Cases:
+bench/throughput.py row (the same lattice, 2048 timed steps) with its sanity figures and the
+device memory the world holds per particle (CUDA: what Warp's memory pool gave it; CPU: its
+arrays, summed). Cases:
   pile     the throughput bench's "dem sorted" row (floor, resting ball, friction 0.3, linear law)
   tilted   the same lattice without the ball under gravity tilted 30 deg: the whole block flows
   rolling  pile with rolling friction 0.1 (needs a commit with rolling resistance)
@@ -48,6 +49,24 @@ def world_for(case: str, points, device: str) -> World:
     return w
 
 
+def arrays_bytes(obj, seen=None, depth: int = 0) -> int:
+    """Bytes of every Warp array the World holds (walking its objects), for the CPU, where no
+    memory pool counts them; each array once."""
+    seen = set() if seen is None else seen
+    if id(obj) in seen or depth > 6:
+        return 0
+    seen.add(id(obj))
+    if isinstance(obj, wp.array):
+        return obj.capacity
+    if isinstance(obj, dict):
+        return sum(arrays_bytes(v, seen, depth + 1) for v in obj.values())
+    if isinstance(obj, (list, tuple, set)):
+        return sum(arrays_bytes(v, seen, depth + 1) for v in obj)
+    if type(obj).__module__.startswith("impetus_ros") and hasattr(obj, "__dict__"):
+        return sum(arrays_bytes(v, seen, depth + 1) for v in vars(obj).values())
+    return 0
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("label")
@@ -63,6 +82,8 @@ def main() -> None:
             w = world_for(case, points, device)
             held = (wp.get_mempool_used_mem_current(device) - before) if device != "cpu" else 0
             r = run_world(w, points, device, args.steps)
+            if device == "cpu":  # no pool: the arrays the world holds after its steps
+                held = arrays_bytes(w)
             print(f"{args.label} {case} N={len(points)} pps={r['pps']:.4e} substeps={r['substeps']} "
                   f"B/particle={held / len(points):.0f} stages={r['stages']} "
                   f"nb={r['neighbours_start']:.2f}->{r['neighbours_end']:.2f} "
