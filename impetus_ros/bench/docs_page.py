@@ -65,6 +65,12 @@ BENCHES = (
      "PYTHONPATH=/tmp/old python impetus_ros/bench/commit_rate.py old 1000000  # then the same with the new tree",
      "The default pile's rate in two commits' trees, one after the other on one card, for a change "
      "that must not cost speed (the physics reshape)."),
+    ("contact_cost", "What contact history costs",
+     "PYTHONPATH=/tmp/old python impetus_ros/bench/commit_rate.py old 20000 --cases pile tilted --steps 256  "
+     "# then the new tree with --cases pile tilted rolling tilted_rolling two_materials hertz",
+     "The step with contact history (tangential springs, rolling resistance, the material table) "
+     "against the commit before it, both trees in one run on one device, with the memory the world "
+     "holds per particle."),
     ("accuracy", "Error against run time", "python -m impetus_ros.bench.accuracy [--only incline,tumble]",
      "Each scene's error against its analytic answer (rebound, pair, rolling, oblique impact, "
      "tumbling body, box on an incline) or, for the piles, against float64 at a quarter of the "
