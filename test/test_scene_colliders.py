@@ -157,7 +157,7 @@ def test_the_shipped_meshes_and_the_scoop_scene():
     (collider(material={"restitution": 1.5}), "colliders[0].material.restitution", "<= 1"),
     (collider(material={"friction": -1}), "colliders[0].material.friction", ">= 0"),
     (collider(material={"stiffness": 1e4}), "colliders[0].material.stiffness", "unknown key"),
-    (collider(material=0.3), "colliders[0].material", "must be a mapping"),
+    (collider(material=0.3), "colliders[0].material", "must be a material's name or a mapping of restitution"),
     ("sphere", "colliders[0]", "must be a mapping"),
 ])
 def test_bad_input_names_its_key_path(item, path, words):
