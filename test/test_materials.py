@@ -200,6 +200,8 @@ BASE = {"particles": [{"position": [0, 0, 0], "radius": 0.01}]}
      r"^materials\.steel\.model: is linear, but material\.model is hertz_mindlin: every material"),
     ({"materials": {"steel": {"model": "linear", "poisson_ratio": 0.3}}},
      r"^materials\.steel\.poisson_ratio: is a hertz_mindlin key, but materials\.steel\.model is linear"),
+    ({"material": {"model": "hertz_mindlin"}, "materials": {"steel": {"stiffness": 5e4}}},
+     r"^materials\.steel\.stiffness: is a linear key, but its model is the default material's, hertz_mindlin"),
     ({"materials": {"default": {}}}, r"^materials\.default: 'default' is the name of material:"),
     ({"materials": {"9lives": {}}}, r"^materials: a material name must be a word"),
     ({"materials": [{"friction": 1}]}, r"^materials: must be a mapping of names to materials, got list"),

@@ -75,7 +75,8 @@ def parse_material(mat: Any, path: str, base: Material | None = None, name: str 
     for key in MODEL_KEYS[other]:
         if key in mat:
             if model == "hertz_mindlin":
-                why = (f"{path}.model is hertz_mindlin (its stiffness comes from youngs_modulus and "
+                which = f"{path}.model is" if "model" in mat or base is None else "its model is the default material's,"
+                why = (f"{which} hertz_mindlin (its stiffness comes from youngs_modulus and "
                        "poisson_ratio): remove the key, or write model: linear")
             elif "model" in mat:
                 why = f"{path}.model is linear: remove the key, or write model: hertz_mindlin"
