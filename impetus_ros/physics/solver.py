@@ -211,8 +211,8 @@ class Solver:
     def reorder(self, src: State, dst: State):
         """Write the loose particles' state (and their constants) in the grid's cell order into
         ``dst``, which the caller then makes the current buffer; the list is rebuilt next."""
-        self.cell_order.apply(self.neighbours.grid, src, dst, self.model.constants.arrays,
-                              self.model.constants.int_arrays)
+        self.cell_order.apply(self.neighbours.grid, src, dst,
+                              self.model.constants.arrays + self.model.constants.int_arrays)
         if self.history.total:
             self.history.permute(self.cell_order.order, self.model.count)
         wp.copy(dst.clock, src.clock)  # the step count travels with the state

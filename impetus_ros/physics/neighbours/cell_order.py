@@ -51,23 +51,19 @@ def make_order_kernels(precision: str):
         q_out[s] = q[o]
         nc_out[s] = nc[o]
 
-    @wp.kernel(module="unique")
-    def gather_scalars(order: wp.array(dtype=wp.int32), count: int, src: wp.array(dtype=scalar),
-                       dst: wp.array(dtype=scalar)):
-        s = wp.tid()
-        o = s
-        if s < count:
-            o = order[s]
-        dst[s] = src[o]
+    def gather_of(dtype):
+        """dst[s] = src[order[s]] for the loose particles, src[s] for the bodies' spheres."""
+        @wp.kernel(module="unique")
+        def gather(order: wp.array(dtype=wp.int32), count: int, src: wp.array(dtype=dtype),
+                   dst: wp.array(dtype=dtype)):
+            s = wp.tid()
+            o = s
+            if s < count:
+                o = order[s]
+            dst[s] = src[o]
+        return gather
 
-    @wp.kernel(module="unique")
-    def gather_ints(order: wp.array(dtype=wp.int32), count: int, src: wp.array(dtype=wp.int32),
-                    dst: wp.array(dtype=wp.int32)):
-        s = wp.tid()
-        o = s
-        if s < count:
-            o = order[s]
-        dst[s] = src[o]
+    gather_scalars, gather_ints = gather_of(scalar), gather_of(wp.int32)
 
     @wp.kernel(module="unique")
     def gather_ids(order: wp.array(dtype=wp.int32), ids: wp.array(dtype=wp.int32),
@@ -103,8 +99,10 @@ class CellOrder:
         self._order = wp.zeros(2 * self.count, dtype=wp.int32, device=device)
         self.ids = wp.array(np.arange(self.count, dtype=np.int32), device=device)
         self._ids_next = wp.zeros_like(self.ids)
-        self._scratch = wp.zeros(max(self.total, 1), dtype=scalar_type(precision), device=device)
-        self._int_scratch = None  # made when an int array is first gathered
+        # per dtype, where a per-particle array is gathered before it is copied back (int32: made
+        # when one is first gathered)
+        scalar = scalar_type(precision)
+        self._scratch = {scalar: wp.zeros(max(self.total, 1), dtype=scalar, device=device)}
         self.permuted = False  # False: slot k holds particle k
         self._slot_of_id = None  # host copy of the inverse, made when first asked for
         self._out = None
@@ -136,10 +134,10 @@ class CellOrder:
         """The last ``apply``'s permutation: new slot s holds old slot order[s] (first count)."""
         return self._order
 
-    def apply(self, grid, src, dst, scalars: list, ints: list = ()):
+    def apply(self, grid, src, dst, arrays: list):
         """Permute state ``src`` into ``dst`` in the bucket order of ``grid`` (a BucketGrid; ties
-        keep their slot order), and each per-particle array of ``scalars`` and ``ints`` (int32)
-        in place."""
+        keep their slot order), and each per-particle array of ``arrays`` (the world's scalar or
+        int32) in place."""
         n, dev = self.count, self.device
         wp.launch(self._keys_of, dim=n, inputs=[src.x, grid.inv_cell, grid.mask, self._keys,
                                                 self._order], device=dev)
@@ -147,16 +145,13 @@ class CellOrder:
         wp.launch(self._gather_state, dim=self.total, inputs=[
             self._order, n, src.x, src.v, src.w, src.q, src.ncontact,
             dst.x, dst.v, dst.w, dst.q, dst.ncontact], device=dev)
-        for a in scalars:
-            wp.launch(self._gather_scalars, dim=self.total, inputs=[self._order, n, a, self._scratch],
-                      device=dev)
-            wp.copy(a, self._scratch, count=self.total)
-        for a in ints:
-            if self._int_scratch is None:
-                self._int_scratch = wp.zeros(max(self.total, 1), dtype=wp.int32, device=dev)
-            wp.launch(self._gather_ints, dim=self.total, inputs=[self._order, n, a, self._int_scratch],
-                      device=dev)
-            wp.copy(a, self._int_scratch, count=self.total)
+        for a in arrays:
+            kernel = self._gather_ints if a.dtype == wp.int32 else self._gather_scalars
+            scratch = self._scratch.get(a.dtype)
+            if scratch is None:
+                scratch = self._scratch[a.dtype] = wp.zeros(max(self.total, 1), dtype=a.dtype, device=dev)
+            wp.launch(kernel, dim=self.total, inputs=[self._order, n, a, scratch], device=dev)
+            wp.copy(a, scratch, count=self.total)
         wp.launch(self._gather_ids, dim=n, inputs=[self._order, self.ids, self._ids_next], device=dev)
         self.ids, self._ids_next = self._ids_next, self.ids
         self.permuted = True
