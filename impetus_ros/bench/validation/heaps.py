@@ -39,16 +39,14 @@ and the means are compared with DT's (goal: < 1 degree) and with the seeds' scat
 """
 from __future__ import annotations
 
-import argparse
 import math
-import subprocess
 import sys
 import time
 from pathlib import Path
 
 import numpy as np
 
-RESULTS = Path(__file__).resolve().parents[1] / "results"
+from .sweep import header, publish, start
 
 D = 0.01  # sphere diameter, m
 R = D / 2
@@ -257,13 +255,6 @@ def dt_summary(runs: list) -> dict:
     return {"dts": dts, "stat": stat, "pairs": pairs}
 
 
-def header(device: str, command: str) -> str:
-    commit = subprocess.run(["git", "rev-parse", "--short", "HEAD"], capture_output=True, text=True,
-                            cwd=Path(__file__).parent).stdout.strip() or "?"
-    return (f"Device **{device}**, commit {commit}, {time.strftime('%Y-%m-%d %H:%M')}, "
-            f"`{command}`")
-
-
 def report(rows: list, dtc: dict, runs: list, device: str, command: str, total_s: float, quick: bool,
            sweep_s: float, dt_s: float) -> str:
     lines = [
@@ -455,17 +446,9 @@ def run_dt_check(device: str = "cpu", seeds=DT_SEEDS, factors=DT_FACTORS, **kw) 
 
 
 def main(argv=None) -> int:
-    p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    p.add_argument("--quick", action="store_true", help="the sweeps' ends and the dt check only")
-    p.add_argument("--device", default="cpu", help="cpu | cuda | cuda:N")
-    p.add_argument("--out", type=Path, default=RESULTS)
-    args = p.parse_args(argv)
-    import warp as wp
-    wp.config.quiet = True
-    wp.init()
-    device = "cpu" if args.device == "cpu" else wp.get_device(args.device).name
-    command = "python -m impetus_ros.bench.validation.heaps" + (" --quick" if args.quick else "") + \
-        (f" --device {args.device}" if args.device != "cpu" else "")
+    sw = start("impetus_ros.bench.validation.heaps", __doc__.split("\n\n")[0],
+               "the sweeps' ends and the dt check only", "heaps", argv)
+    args = sw.args
     cases = CASES if not args.quick else [(0.2, 0.05), (0.4, 0.05), (0.6, 0.05), (0.4, 0.0)]
     t0 = time.perf_counter()
     rows = []
@@ -476,15 +459,9 @@ def main(argv=None) -> int:
     sweep_s = time.perf_counter() - t0
     runs, dtc = run_dt_check(args.device)
     total = time.perf_counter() - t0
-    args.out.mkdir(parents=True, exist_ok=True)
-    stem = "heaps_" + ("cpu" if device == "cpu" else wp.get_device(args.device).name.replace(" ", "_"))
-    text = report(rows, dtc, runs, device if device == "cpu" else wp.get_device(args.device).name,
-                  command, total, args.quick, sweep_s, total - sweep_s)
-    (args.out / f"{stem}.md").write_text(text)
-    plot(rows, runs, dtc, args.out / f"{stem}.png")
-    print(text)
+    text = report(rows, dtc, runs, sw.device, sw.command, total, args.quick, sweep_s, total - sweep_s)
+    publish(sw, text, lambda png: plot(rows, runs, dtc, png))
     return 0
-
 
 if __name__ == "__main__":
     sys.exit(main())

@@ -26,16 +26,14 @@ in its lower half.
 """
 from __future__ import annotations
 
-import argparse
 import math
-import subprocess
 import sys
 import time
 from pathlib import Path
 
 import numpy as np
 
-RESULTS = Path(__file__).resolve().parents[1] / "results"
+from .sweep import header, publish, start
 
 D = 0.01  # sphere diameter, m
 R = D / 2
@@ -166,12 +164,6 @@ def fit_beverloo(rows: list, thick: int = THICK) -> dict:
             "fitted": [r["orifice"] for r in rows]}
 
 
-def header(device: str, command: str) -> str:
-    commit = subprocess.run(["git", "rev-parse", "--short", "HEAD"], capture_output=True, text=True,
-                            cwd=Path(__file__).parent).stdout.strip() or "?"
-    return f"Device **{device}**, commit {commit}, {time.strftime('%Y-%m-%d %H:%M')}, `{command}`"
-
-
 def report(rows: list, janssen: list, fit: dict, device: str, command: str, total_s: float) -> str:
     lines = [
         header(device, command), "",
@@ -273,17 +265,9 @@ def plot(rows: list, janssen: list, fit: dict, path: Path):
 
 
 def main(argv=None) -> int:
-    p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    p.add_argument("--quick", action="store_true", help="three orifices, no fill-height check")
-    p.add_argument("--device", default="cpu", help="cpu | cuda | cuda:N")
-    p.add_argument("--out", type=Path, default=RESULTS)
-    args = p.parse_args(argv)
-    import warp as wp
-    wp.config.quiet = True
-    wp.init()
-    name = "cpu" if args.device == "cpu" else wp.get_device(args.device).name
-    command = "python -m impetus_ros.bench.validation.hopper" + (" --quick" if args.quick else "") + \
-        (f" --device {args.device}" if args.device != "cpu" else "")
+    sw = start("impetus_ros.bench.validation.hopper", __doc__.split("\n\n")[0],
+               "three orifices, no fill-height check", "hopper", argv)
+    args = sw.args
     t0 = time.perf_counter()
     rows = []
     for o in (ORIFICES if not args.quick else ORIFICES[1:]):
@@ -292,14 +276,9 @@ def main(argv=None) -> int:
     janssen = [] if args.quick else [run_silo(JANSSEN[0], JANSSEN[1], DT, args.device)]
     fit = fit_beverloo(rows)
     total = time.perf_counter() - t0
-    args.out.mkdir(parents=True, exist_ok=True)
-    stem = "hopper_" + ("cpu" if name == "cpu" else name.replace(" ", "_"))
-    text = report(rows, janssen, fit, name, command, total)
-    (args.out / f"{stem}.md").write_text(text)
-    plot(rows, janssen, fit, args.out / f"{stem}.png")
-    print(text)
+    text = report(rows, janssen, fit, sw.device, sw.command, total)
+    publish(sw, text, lambda png: plot(rows, janssen, fit, png))
     return 0
-
 
 if __name__ == "__main__":
     sys.exit(main())
