@@ -94,6 +94,12 @@ def contact_materials(scene: Scene, colliders, restitution: float, friction: flo
     return out
 
 
+def rolling_resistance(scene: Scene) -> bool:
+    """Whether any contact of the scene resists rolling (a material's or a pair's coefficient)."""
+    return (scene.rolling_friction > 0 or any(m.rolling_friction > 0 for m in scene.materials)
+            or any(r.rolling_friction > 0 for r in scene.material_pairs))  # NaN: the pair says nothing
+
+
 def columns(scene: Scene, colliders) -> int:
     """Entries in one row of the table."""
     return 1 + len(scene.materials) + 1 + len(colliders)

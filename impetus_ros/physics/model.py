@@ -14,6 +14,7 @@ import warp as wp
 from . import limits
 from .colliders import Colliders
 from .contact_history import HISTORY_SLOTS
+from .material_table import rolling_resistance
 from .kernel_args import scalar_type
 from .rigid_bodies import RigidBodies
 from .scene import Scene, SceneError
@@ -145,9 +146,7 @@ class Model:
         scalar = 8 if self.precision == "float64" else 4
         per = limits.BYTES_PER_PARTICLE + (90 if scalar == 8 else 0)
         if scene.solver == "dem":
-            rolling = scene.rolling_friction > 0 or any(m.rolling_friction > 0 for m in scene.materials) or any(
-                np.isfinite(r.rolling_friction) and r.rolling_friction > 0 for r in scene.material_pairs)
-            per += HISTORY_SLOTS * (4 + 3 * scalar + (3 * scalar if rolling else 0))
+            per += HISTORY_SLOTS * (4 + 3 * scalar + (3 * scalar if rolling_resistance(scene) else 0))
         return per + (4 if scene.materials or scene.material_pairs else 0)
 
     def check_device_memory(self, count: int):

@@ -8,6 +8,7 @@ import numpy as np
 import warp as wp
 
 from .contact_history import ContactHistory
+from .material_table import rolling_resistance
 from .neighbours.cell_order import CellOrder
 from .faults import NO_FAULT
 from .neighbours.slots import SlotsGrid
@@ -64,7 +65,7 @@ class Solver:
         # dem's contacts keep their springs (friction can be turned on while it runs)
         dem = model.scene.solver == "dem"
         self.history = ContactHistory(model.n_all if dem else 0, model.precision, dev,
-                                      rolling=dem and max(law.mu_roll for law in settings.laws()) > 0.0)
+                                      rolling=dem and rolling_resistance(model.scene))
         self.penetration = wp.zeros(max(model.n_all, 1), dtype=model.scalar, device=dev)
         self.bad = wp.array(list(NO_FAULT), dtype=wp.int32, device=dev)  # step, particle, kind
         self.travel = wp.zeros(1, dtype=model.scalar, device=dev)
