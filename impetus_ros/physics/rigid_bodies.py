@@ -142,6 +142,12 @@ class RigidBodies:
         self.w.assign(w.astype(dt))
         self.momentum.assign(quat.rotate(q, self._moments * quat.rotate(quat.conjugate(q), w)).astype(dt))
 
+    def device_state(self) -> dict[str, wp.array]:
+        """Every device array of the bodies that changes as they step (a saved world holds them)."""
+        return {"x": self.x, "q": self.q, "v": self.v, "w": self.w, "momentum": self.momentum,
+                "q_scene": self.q_scene, "force": self.force, "torque": self.torque,
+                "_touching": self._touching, "_touching_now": self._touching_now}
+
     def state(self) -> dict[str, np.ndarray]:
         return {"position": self.x.numpy().copy(), "orientation": self.q_scene.numpy().copy(),
                 "velocity": self.v.numpy().copy(), "angular_velocity": self.w.numpy().copy(),

@@ -56,9 +56,7 @@ def _device_arrays(world) -> dict[str, wp.array]:
         out["list.x_built"] = solver.neighbours.x_built
         out["list.builds"] = solver.neighbours.builds
     if model.bodies is not None:
-        b = model.bodies
-        for name in ("x", "q", "v", "w", "momentum", "q_scene", "force", "torque", "_touching", "_touching_now"):
-            out[f"bodies.{name}"] = getattr(b, name)
+        out.update({f"bodies.{name}": a for name, a in model.bodies.device_state().items()})
     if model.colliders.count:
         out["colliders.impulse"] = model.colliders.impulse_d
         out["colliders.moment"] = model.colliders.moment_d
