@@ -17,6 +17,7 @@ Entries (all numpy arrays; strings are 0-d unicode arrays):
 """
 from __future__ import annotations
 
+import contextlib
 import dataclasses
 import json
 import os
@@ -38,6 +39,27 @@ FORMAT_VERSION = 1
 
 class SnapshotError(ValueError):
     """A file that is not a saved world this version can load (the message says why)."""
+
+
+# What a file damaged past read()'s checks can make go wrong while it is turned into a world
+DAMAGE = (KeyError, TypeError, ValueError, IndexError, ZeroDivisionError, AttributeError, RuntimeError)
+
+
+@contextlib.contextmanager
+def refusals(path, bed: bool):
+    """Whatever a saved world's file makes go wrong inside, as one error naming it: SnapshotError
+    (World.from_state), or SceneError at world.initial_state (a scene's bed)."""
+    try:
+        yield
+    except (SnapshotError, SceneError) as exc:
+        if bed:
+            raise SceneError(f"world.initial_state: {exc}") from None
+        if isinstance(exc, SnapshotError):
+            raise
+        raise SnapshotError(f"{path}: {exc}") from None
+    except DAMAGE as exc:
+        why = f"{path}: not a whole saved world ({type(exc).__name__}: {str(exc)[:200]})"
+        raise (SceneError(f"world.initial_state: {why}") if bed else SnapshotError(why)) from None
 
 
 def _device_arrays(world) -> dict[str, wp.array]:
@@ -338,14 +360,9 @@ def bed_scene(scene):
     overlaps depend on (the precision, the solver, the materials' stiffness and density, the
     planes)."""
     path = scene.initial_state
-    try:
+    with refusals(path, bed=True):
         data = read(path)
         saved = scene_of(data, path)
-    except (SnapshotError, SceneError) as exc:
-        raise SceneError(f"world.initial_state: {exc}") from None
-    except (KeyError, TypeError, ValueError, IndexError, AttributeError) as exc:
-        raise SceneError(f"world.initial_state: {path}: not a whole saved world "
-                         f"({type(exc).__name__}: {str(exc)[:200]})") from None
     for key in ("precision", "solver", "neighbours"):
         if getattr(scene, key) != getattr(saved, key):
             raise SceneError(f"world.{key}: {getattr(scene, key)}, but the saved world "

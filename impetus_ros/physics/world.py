@@ -3,6 +3,7 @@ that steps one into the other and the Stepper that runs step calls (substeps, re
 faults). Everything it answers is in particle order and in SI units."""
 from __future__ import annotations
 
+import contextlib
 from pathlib import Path
 
 import numpy as np
@@ -47,11 +48,7 @@ class World(BodiesView):
         model.warn_hopeless(self.settings.stiffness, self.settings.gravity)
         if bed is not None:
             self._snapshot = (bed, str(scene.initial_state), False)
-            try:
-                self.reset()
-            except (KeyError, TypeError, ValueError, IndexError, RuntimeError) as exc:
-                raise SceneError(f"world.initial_state: {exc}") from None
-        else:
+        with snapshot.refusals(scene.initial_state, bed=True) if bed is not None else contextlib.nullcontext():
             self.reset()
         self.warn_initial_overlaps()
 
@@ -69,19 +66,11 @@ class World(BodiesView):
         device and precision, and ``reset`` returns to it. snapshot.SnapshotError says why a file
         is refused."""
         data = snapshot.read(path)
-        try:
+        with snapshot.refusals(path, bed=False):
             scene = snapshot.scene_of(data, path)
             world = cls(scene, device=device or snapshot.saved_device(data), launch=launch)
             world._snapshot = (data, str(path), True)
             snapshot.apply(world, data, path)
-        except snapshot.SnapshotError:
-            raise
-        except SceneError as exc:
-            raise snapshot.SnapshotError(f"{path}: {exc}") from None
-        except (KeyError, TypeError, ValueError, IndexError, ZeroDivisionError, AttributeError,
-                RuntimeError) as exc:  # a file damaged past what read() checks
-            raise snapshot.SnapshotError(f"{path}: not a whole saved world "
-                                         f"({type(exc).__name__}: {str(exc)[:200]})") from None
         world._state_version += 1
         return world
 
