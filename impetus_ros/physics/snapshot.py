@@ -30,6 +30,7 @@ import warp as wp
 
 from . import limits
 from .faults import NO_FAULT
+from .neighbours.cell_order import slots_of
 from .scene import SceneError, load_scene
 from .scene.materials import Material, PairRule, is_material_name
 
@@ -264,10 +265,7 @@ def scene_of(data: dict, path: str | Path):
     meta = json.loads(str(data["meta"]))
     n = meta["count"]
     # the loose particles' state in particle order, from the device arrays in storage order
-    slot_of = np.arange(n)
-    if meta["permuted"]:
-        slot_of = np.empty(n, dtype=np.int64)
-        slot_of[data["device/order.ids"]] = np.arange(n)
+    slot_of = slots_of(data["device/order.ids"]) if meta["permuted"] else np.arange(n)
     state = {key: data[f"device/a.{k}"][:n][slot_of].astype(np.float64)
              for key, k in (("position", "x"), ("velocity", "v"), ("angular_velocity", "w"), ("orientation", "q"))}
     scene = dataclasses.replace(

@@ -20,6 +20,13 @@ from ..kernel_args import scalar_type
 from .buckets import make_bucket_funcs
 
 
+def slots_of(ids: np.ndarray) -> np.ndarray:
+    """The inverse of a storage order: slots_of(ids)[k] is the slot holding particle k."""
+    inverse = np.empty(len(ids), dtype=np.int64)
+    inverse[ids] = np.arange(len(ids))
+    return inverse
+
+
 @functools.lru_cache(maxsize=None)
 def make_order_kernels(precision: str):
     scalar = scalar_type(precision)
@@ -124,9 +131,7 @@ class CellOrder:
         if not self.permuted:
             return None
         if self._slot_of_id is None:
-            inverse = np.empty(self.count, dtype=np.int64)
-            inverse[self.ids.numpy()] = np.arange(self.count)
-            self._slot_of_id = inverse
+            self._slot_of_id = slots_of(self.ids.numpy())
         return self._slot_of_id
 
     @property
