@@ -15,8 +15,8 @@ from impetus_ros.bag.recorder import DEFAULT_TOPICS, Recorder
 from impetus_ros.ros.sim_node import SimNode
 
 SCENE = str(Path(__file__).parent / "scenes" / "sensors_small.yaml")
-TOPICS = ["/sensors/eye/depth", "/sensors/eye/camera_info", "/sensors/eye/pose", "/sensors/bed/height",
-          "/sensors/bed/info"]
+TOPICS = ["/sensors/eye/depth", "/sensors/eye/camera_info", "/sensors/eye/pose", "/sensors/eye/points",
+          "/sensors/bed/height", "/sensors/bed/info"]
 
 
 @pytest.fixture(scope="module")
@@ -56,5 +56,13 @@ def test_impetus_bag_sensors_writes_the_frames(recorded, tmp_path, capsys):
     height = np.load(tmp_path / "bed_height.npz")
     assert depth["frames"].shape[1:] == (24, 32) and height["frames"].shape[1:] == (30, 30)
     assert len(depth["times"]) >= 3 and np.all(np.diff(depth["times"]) > 0)
+    # the camera's organized cloud: one point per pixel, z its depth in the frame of the same time
+    points = np.load(tmp_path / "eye_points.npz")
+    assert points["frames"].shape[1:] == (24, 32, 3) and "eye_points.png" not in out
+    same = np.intersect1d(points["times"], depth["times"])
+    assert len(same) >= 1
+    t = same[-1]
+    np.testing.assert_array_equal(points["frames"][points["times"] == t][0][..., 2],
+                                  depth["frames"][depth["times"] == t][0])
     # the height map: grains (r 15 mm) on the floor, under the falling ball
     assert 0.0 <= height["frames"].min() and np.median(height["frames"][-1]) <= 0.0301

@@ -396,17 +396,20 @@ def test_a_scene_with_sensors_serves_their_images_and_geometry():
         c = FoxgloveClient(view.port)
         try:
             topics = ["/sensors/eye/depth", "/sensors/eye/camera_info", "/sensors/eye/pose",
-                      "/sensors/bed/height", "/sensors/bed/info"]
+                      "/sensors/eye/points", "/sensors/bed/height", "/sensors/bed/info"]
             c.wait_channels(topics)
             assert c.channels["/sensors/eye/depth"]["schemaName"] == "sensor_msgs/msg/Image"
             assert c.channels["/sensors/bed/info"]["schemaName"] == "nav_msgs/msg/MapMetaData"
+            assert c.channels["/sensors/eye/points"]["schemaName"] == "sensor_msgs/msg/PointCloud2"
             c.subscribe("/sensors/eye/depth", 1)
             c.subscribe("/sensors/eye/camera_info", 2)
             c.subscribe("/sensors/bed/height", 3)
+            c.subscribe("/sensors/eye/points", 4)
             log_time, raw = c.receive("/sensors/eye/depth", timeout=20)
             depth = deserialize_message(raw, Image)
             info = deserialize_message(c.receive("/sensors/eye/camera_info", timeout=20)[1], CameraInfo)
             height = decode_32fc1(deserialize_message(c.receive("/sensors/bed/height", timeout=20)[1], Image))
+            points = deserialize_message(c.receive("/sensors/eye/points", timeout=20)[1], PointCloud2)
         finally:
             c.close()
     assert log_time == depth.header.stamp.sec * 10**9 + depth.header.stamp.nanosec
@@ -414,3 +417,6 @@ def test_a_scene_with_sensors_serves_their_images_and_geometry():
     assert img.shape == (24, 32) and depth.header.frame_id == "eye_optical" and np.isfinite(img).all()
     assert (info.width, info.height) == (32, 24)
     assert height.shape == (30, 30) and 0.0 <= height.min()
+    assert (points.height, points.width, points.header.frame_id) == (24, 32, "eye_optical")
+    z = np.frombuffer(bytes(points.data), "<f4").reshape(24, 32, 3)[..., 2]
+    assert np.isfinite(z).all() and 0.0 < z.min()

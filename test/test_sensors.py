@@ -223,6 +223,31 @@ def test_a_camera_attached_to_a_collider_moves_with_it(make_world):
     np.testing.assert_allclose(w.sensor_image("wrist"), 0.75, rtol=1e-5)
 
 
+def test_a_camera_s_points_are_its_depths_unprojected_and_lie_on_what_it_sees(make_world):
+    """The organized cloud of a tilted camera over a floor: each pixel's point is its depth along
+    the pinhole ray, and in the world it lies on the floor; pixels without a return are NaN."""
+    pitch = quaternions.from_matrix(np.array([[math.cos(-0.6), 0, math.sin(-0.6)], [0, 1, 0],
+                                              [-math.sin(-0.6), 0, math.cos(-0.6)]]).T)
+    w = make_world(scene(
+        [{"position": [5, 5, 5], "radius": 0.01}], planes=FLOOR,
+        sensors=[{"name": "tilt", "depth_camera": {"width": 24, "height": 18, "horizontal_fov": 1.6,
+                                                    "far": 20.0},
+                  "position": [0.1, 0.2, 0.7], "orientation": list(pitch), "rate_hz": 10}]))
+    depth, points = w.sensor_image("tilt"), w.sensor_points("tilt")
+    assert points.shape == (18, 24, 3) and points.dtype == np.float32
+    rays = pixel_rays(24, 18, 1.6)
+    hit = np.isfinite(depth)
+    assert hit.any() and (~hit).any()
+    np.testing.assert_array_equal(np.isfinite(points).all(-1), hit)
+    assert np.isnan(points[~hit]).all()
+    np.testing.assert_allclose(points[hit], (depth[..., None] * rays / rays[..., 2:3])[hit], rtol=1e-6)
+    eye, rot = optical_frame_of([0.1, 0.2, 0.7], pitch)
+    world_points = points[hit] @ rot.T + eye
+    np.testing.assert_allclose(world_points[:, 2], 0.0, atol=3e-5)
+    with pytest.raises(KeyError, match="no depth camera named 'bed'"):
+        w.sensor_points("bed")
+
+
 def test_the_optical_frame_looks_along_the_camera_body_x():
     _, q = optical_quaternion([0, 0, 0], DOWN)
     m = quaternions.to_matrix(q)

@@ -8,7 +8,7 @@ import pytest
 from geometry_msgs.msg import PoseStamped
 from nav_msgs.msg import MapMetaData
 from rclpy.parameter import Parameter
-from sensor_msgs.msg import CameraInfo, Image
+from sensor_msgs.msg import CameraInfo, Image, PointCloud2
 
 from impetus_ros.physics import quaternions
 from impetus_ros.wire.image import decode_32fc1
@@ -21,12 +21,13 @@ def stamp_s(msg):
     return msg.header.stamp.sec + 1e-9 * msg.header.stamp.nanosec
 
 
-def test_a_depth_camera_publishes_its_image_info_and_pose(ros_node):
+def test_a_depth_camera_publishes_its_image_info_pose_and_points(ros_node):
     node, peer, spin_until = ros_node(SCENE, steps_per_tick=10)  # 5 ms a tick, 20 Hz: every 10 ticks
     depth = collect(peer, Image, "/sensors/eye/depth")
     info = collect(peer, CameraInfo, "/sensors/eye/camera_info")
     pose = collect(peer, PoseStamped, "/sensors/eye/pose")
-    assert spin_until(lambda: len(depth) >= 4 and len(info) >= 4 and len(pose) >= 4, 60.0)
+    points = collect(peer, PointCloud2, "/sensors/eye/points")
+    assert spin_until(lambda: len(depth) >= 4 and len(info) >= 4 and len(pose) >= 4 and len(points) >= 4, 60.0)
     img = decode_32fc1(depth[-1])
     assert img.shape == (24, 32) and depth[-1].header.frame_id == "eye_optical"
     # the ball sits at 0.5 m (and falls): the camera 6 cm below it looks down onto grains at <= 3 cm
@@ -45,6 +46,13 @@ def test_a_depth_camera_publishes_its_image_info_and_pose(ros_node):
     m = quaternions.to_matrix([p.orientation.x, p.orientation.y, p.orientation.z, p.orientation.w])
     np.testing.assert_allclose(m[:, 2], [0, 0, -1], atol=1e-6)
     assert pose[-1].header.frame_id == "world"
+    # the organized cloud of the same frames: one point per pixel, z the pixel's depth
+    by_stamp = {stamp_s(m): decode_32fc1(m) for m in depth}
+    cloud = next(c for c in reversed(points) if stamp_s(c) in by_stamp)
+    assert (cloud.height, cloud.width, cloud.header.frame_id, cloud.is_dense) == (24, 32, "eye_optical", False)
+    xyz = np.frombuffer(bytes(cloud.data), "<f4").reshape(24, 32, 3)
+    np.testing.assert_array_equal(xyz[..., 2], by_stamp[stamp_s(cloud)])
+    np.testing.assert_allclose(xyz[0, 0, :2], (np.array([0, 0]) - [15.5, 11.5]) * xyz[0, 0, 2] / f, rtol=1e-5)
 
 
 def test_a_height_map_publishes_the_world_s_heights_and_its_grid(ros_node):

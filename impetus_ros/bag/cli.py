@@ -8,8 +8,9 @@
     impetus-bag reindex BAG              rebuild a killed recording (no metadata.yaml, MCAP cut
                                          off) from its complete MCAP chunks into BAG_reindexed
     impetus-bag render BAG [-o out.mp4]  a movie of the run (see impetus-bag render --help)
-    impetus-bag sensors BAG [--out DIR]  each sensor's depth images or height maps: NAME_KIND.npz
-                                         (times, frames) and NAME_KIND.png (the last frame)
+    impetus-bag sensors BAG [--out DIR]  each sensor's depth images, points or height maps:
+                                         NAME_KIND.npz (times, frames) and, of an image,
+                                         NAME_KIND.png (the last frame)
 
 A bag that cannot be read ends in one line on stderr that names it, says why and what to do
 (exit status 2).
@@ -43,8 +44,8 @@ def parser() -> argparse.ArgumentParser:
     sub.add_parser("reindex", help="rebuild a killed recording from its complete MCAP chunks "
                    "into BAG_reindexed").add_argument("bag", type=Path)
     add_render_parser(sub)
-    p = sub.add_parser("sensors", help="each sensor's frames (depth images, height maps) as .npz, "
-                       "the last one as .png")
+    p = sub.add_parser("sensors", help="each sensor's frames (depth images, points, height maps) as "
+                       ".npz, an image's last one as .png")
     p.add_argument("bag", type=Path)
     p.add_argument("--out", type=Path, default=None, help="directory for the files (default: BAG)")
     return ap
@@ -60,7 +61,7 @@ def run(args) -> None:
         for f in written:
             print(f"wrote {f}")
         if not written:
-            print(f"impetus-bag: {args.bag} holds no sensor images (sensors/<name>/depth or height)")
+            print(f"impetus-bag: {args.bag} holds no sensor frames (sensors/<name>/depth, points or height)")
     elif args.cmd == "plot":
         for f in plot(args.bag, args.times, args.out):
             print(f"wrote {f}")

@@ -38,6 +38,17 @@ class SensorsView:
             raise KeyError(f"no sensor named {name!r} (sensors: {', '.join(self.sensors.names) or 'none'})")
         return self.sensors.render(name).numpy().copy()
 
+    def sensor_points(self, name: str) -> np.ndarray:
+        """Depth camera ``name``'s view now as points (H, W, 3) float32 in its optical frame (z
+        forward, x right, y down), NaN where a pixel has no return: the organized cloud its
+        ``points`` topic carries. KeyError for a name the scene has no depth camera of."""
+        if not isinstance(name, str) or self.sensors.specs.get(name) is None \
+                or self.sensors.specs[name].kind != "depth_camera":
+            cameras = [n for n, s in self.sensors.specs.items() if s.kind == "depth_camera"]
+            raise KeyError(f"no depth camera named {name!r} (depth cameras: {', '.join(cameras) or 'none'})")
+        self.sensors.render(name)
+        return self.sensors.points(name).numpy().copy()
+
     def render_depth(self, position, orientation=(0.0, 0.0, 0.0, 1.0), *, width: int = 640,
                      height: int = 480, horizontal_fov: float = 1.047, near: float = 0.01,
                      far: float = 100.0) -> np.ndarray:

@@ -1,7 +1,7 @@
 """sim_node's sensors: each of the scene's ``sensors:`` on topics of its own (runtime/sensor_frames.py
 names them), rendered on the simulation's device when its period of simulation time has passed
 and only for the topics someone subscribes to; stamped with the simulation time of the state it
-shows. Images go out from the hand-off thread (outputs.py), the small messages at once."""
+shows. Images and clouds go out from the hand-off thread (outputs.py), the small messages at once."""
 from __future__ import annotations
 
 import time
@@ -9,12 +9,13 @@ import time
 import numpy as np
 from geometry_msgs.msg import PoseStamped
 from nav_msgs.msg import MapMetaData
-from sensor_msgs.msg import CameraInfo, Image
+from sensor_msgs.msg import CameraInfo, Image, PointCloud2
 
-from impetus_ros.runtime.sensor_frames import IMAGE, SensorSchedule, sensor_messages, topics_of
+from impetus_ros.runtime.sensor_frames import IMAGE, POINT_CLOUD2, SensorSchedule, sensor_messages, topics_of
 
-MSG_TYPES = {IMAGE: Image, "sensor_msgs/msg/CameraInfo": CameraInfo,
+MSG_TYPES = {IMAGE: Image, POINT_CLOUD2: PointCloud2, "sensor_msgs/msg/CameraInfo": CameraInfo,
              "geometry_msgs/msg/PoseStamped": PoseStamped, "nav_msgs/msg/MapMetaData": MapMetaData}
+BIG = (Image, PointCloud2)  # published from the hand-off thread, with the images' QoS
 
 
 class SensorOutputs:
@@ -29,7 +30,7 @@ class SensorOutputs:
             pubs = {}
             for topic, msgtype in topics_of(spec).items():
                 key = topic.rsplit("/", 1)[-1]
-                pubs[key] = node.create_publisher(MSG_TYPES[msgtype], topic, qos if msgtype == IMAGE else 10)
+                pubs[key] = node.create_publisher(MSG_TYPES[msgtype], topic, qos if MSG_TYPES[msgtype] in BIG else 10)
                 self.published[f"{spec.name}/{key}"] = 0
             self._pubs[spec.name] = pubs
 
@@ -49,7 +50,7 @@ class SensorOutputs:
             self.render_seconds = time.perf_counter() - t0
 
     def _send(self, counter: str, publisher, data: bytes):
-        if publisher.msg_type is Image:  # a big one: published from the hand-off thread
+        if publisher.msg_type in BIG:
             def done():
                 self.published[counter] += 1
             self.handoff.submit(f"sensors/{counter}", publisher, np.frombuffer(data, np.uint8), done)

@@ -8,7 +8,8 @@ names), by kind:
 - depth camera NAME: sensors/NAME/depth (Image 32FC1, metres along the optical axis, NaN where
   nothing is within near .. far) and sensors/NAME/camera_info (CameraInfo), both in frame
   NAME_optical (z forward, x right, y down); sensors/NAME/pose (PoseStamped: that frame in
-  frame_id, since tf2 is not on this graph).
+  frame_id, since tf2 is not on this graph); sensors/NAME/points (PointCloud2, organized like the
+  image: x y z of each pixel in NAME_optical, NaN where it has no return).
 - height map NAME: sensors/NAME/height (Image 32FC1 in frame_id, row r at y = lower_y +
   (r + 1/2) resolution, column c at x likewise) and sensors/NAME/info (nav_msgs/MapMetaData:
   its resolution, cells and lower corner as a map's origin).
@@ -18,13 +19,15 @@ from __future__ import annotations
 import math
 
 from impetus_ros.sensors.poses import optical_quaternion
+from impetus_ros.wire.depth_points import depth_points
 from impetus_ros.wire.image import image_32fc1
 from impetus_ros.wire.sensor_messages import camera_info, map_meta_data, pose_stamped
 
 IMAGE = "sensor_msgs/msg/Image"
+POINT_CLOUD2 = "sensor_msgs/msg/PointCloud2"
 TOPICS = {  # kind: {topic key: message type}
     "depth_camera": {"depth": IMAGE, "camera_info": "sensor_msgs/msg/CameraInfo",
-                     "pose": "geometry_msgs/msg/PoseStamped"},
+                     "pose": "geometry_msgs/msg/PoseStamped", "points": POINT_CLOUD2},
     "height_map": {"height": IMAGE, "info": "nav_msgs/msg/MapMetaData"},
 }
 
@@ -59,13 +62,17 @@ class SensorSchedule:
 
 def sensor_messages(rig, name: str, stamp: tuple[int, int], frame_id: str, wanted) -> dict[str, bytes]:
     """{topic key: CDR bytes} of sensor ``name`` for the world now, for the keys in ``wanted``
-    (the image is rendered only when it or its camera_info is wanted; the pose is cheap)."""
+    (the image is rendered once, only when it or its points are wanted; the rest is cheap)."""
     spec = rig.specs[name]
     out = {}
     if spec.kind == "depth_camera":
         optical = optical_frame_id(name)
-        if "depth" in wanted:
-            out["depth"] = image_32fc1(stamp, optical, rig.render(name).numpy())
+        if "depth" in wanted or "points" in wanted:
+            image = rig.render(name)
+            if "depth" in wanted:
+                out["depth"] = image_32fc1(stamp, optical, image.numpy())
+            if "points" in wanted:
+                out["points"] = depth_points(stamp, optical, rig.points(name).numpy())
         if "camera_info" in wanted:
             p = spec.params
             out["camera_info"] = camera_info(stamp, optical, p.width, p.height, p.intrinsics()).getvalue()

@@ -10,7 +10,7 @@ import warp as wp
 from impetus_ros.physics.scene.sensors import DepthCameraSpec
 
 from .geometry import WorldGeometry
-from .kernels import depth_pixels
+from .kernels import depth_pixels, depth_points
 from .poses import optical_frame
 
 
@@ -18,6 +18,7 @@ class DepthCamera:
     def __init__(self, spec: DepthCameraSpec, device):
         self.spec = spec
         self.image = wp.zeros((spec.height, spec.width), dtype=float, device=device)
+        self.points = wp.zeros((spec.height, spec.width), dtype=wp.vec3, device=device)
 
     def render(self, geometry: WorldGeometry, position, orientation) -> wp.array:
         """The depth image (H, W) on the device of the camera body at (position, orientation x y
@@ -29,3 +30,11 @@ class DepthCamera:
             g.spheres, g.solids, g.meshes, g.planes, wp.vec3(*eye), wp.mat33(*rot.astype(np.float32).ravel()),
             float(k[0, 0]), float(k[0, 2]), float(k[1, 2]), spec.near, spec.far, self.image])
         return self.image
+
+    def unproject(self) -> wp.array:
+        """The last render's points (H, W) of vec3 in the optical frame, NaN where a pixel has no
+        return; overwritten by the next call."""
+        k = self.spec.intrinsics()
+        wp.launch(depth_points, dim=(self.spec.height, self.spec.width), device=self.image.device,
+                  inputs=[self.image, float(k[0, 0]), float(k[0, 2]), float(k[1, 2]), self.points])
+        return self.points

@@ -103,6 +103,16 @@ def depth_pixels(spheres: Spheres, solids: Solids, meshes: Meshes, planes: wp.ar
 
 
 @wp.kernel
+def depth_points(depth: wp.array2d(dtype=float), focal: float, cx: float, cy: float,
+                 points: wp.array2d(dtype=wp.vec3)):
+    """points[v, u]: pixel (u, v)'s point in the optical frame, z its depth, NaN where it has none
+    (K's inverse: x = (u - cx) z / f, y = (v - cy) z / f)."""
+    v, u = wp.tid()
+    z = depth[v, u]
+    points[v, u] = wp.vec3((float(u) - cx) * z / focal, (float(v) - cy) * z / focal, z)
+
+
+@wp.kernel
 def height_cells(spheres: Spheres, solids: Solids, meshes: Meshes, planes: wp.array(dtype=wp.vec4),
                  x0: float, y0: float, resolution: float, top: float, floor: float,
                  height: wp.array2d(dtype=float)):

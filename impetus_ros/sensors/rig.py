@@ -43,3 +43,7 @@ class SensorRig:
         if isinstance(r, DepthCamera):
             return r.render(self.geometry, *self.pose(name))
         return r.render(self.geometry)
+
+    def points(self, name: str) -> wp.array:
+        """Depth camera ``name``'s last render as points (H, W) of vec3 in its optical frame."""
+        return self._renderers[name].unproject()

@@ -30,14 +30,15 @@ def point_step(with_radius: bool) -> int:
     return 4 * len(fields(with_radius))
 
 
-def prefix(stamp: tuple[int, int], frame_id: str, n: int, with_radius: bool) -> CdrWriter:
-    """Everything before the point bytes, the encapsulation header and data's length included."""
-    step = point_step(with_radius)
+def layout_prefix(stamp: tuple[int, int], frame_id: str, height: int, width: int,
+                  names: tuple[str, ...]) -> CdrWriter:
+    """Everything before the point bytes of a height x width cloud of float32 fields ``names``
+    (offsets 4 i, point_step 4 len(names)), the encapsulation header and data's length included."""
+    step = 4 * len(names)
     w = CdrWriter()
     w.header(*stamp, frame_id)
-    w.u32(1)  # height
-    w.u32(n)  # width
-    names = fields(with_radius)
+    w.u32(height)
+    w.u32(width)
     w.u32(len(names))
     for i, name in enumerate(names):  # PointField: name, offset, datatype, count
         w.string(name)
@@ -46,9 +47,14 @@ def prefix(stamp: tuple[int, int], frame_id: str, n: int, with_radius: bool) -> 
         w.u32(1)
     w.boolean(False)  # is_bigendian
     w.u32(step)  # point_step
-    w.u32(step * n)  # row_step
-    w.u32(step * n)  # data: uint8[] length, then the bytes (alignment 1)
+    w.u32(step * width)  # row_step
+    w.u32(step * width * height)  # data: uint8[] length, then the bytes (alignment 1)
     return w
+
+
+def prefix(stamp: tuple[int, int], frame_id: str, n: int, with_radius: bool) -> CdrWriter:
+    """Everything before the particles' point bytes (height 1, width n)."""
+    return layout_prefix(stamp, frame_id, 1, n, fields(with_radius))
 
 
 def _checked(positions, speed, radius):
