@@ -3,6 +3,7 @@
 # fits a time budget (BUDGET s, default 330):
 #   contact-history cost: BASE's tree (5a09b35, before history) against this one at 1M spheres
 #   sensors (bench/sensors.py), saved worlds at 1M and the CPU <-> CUDA continuation (snapshot_io)
+#   capacity: CAPACITY spheres (default 100M) resting and stepping, with the memory they take
 # Usage, from the project root, with a Python that has warp:
 #   git archive 5a09b35 | tar -x -C /tmp/base
 #   BASE=/tmp/base PY=python bash impetus_ros/bench/gpu_suite.sh | tee gpu_suite.log
@@ -22,4 +23,5 @@ run env PYTHONPATH=$BASE $PY $BENCH base 1000000 --cases ${BASE_CASES:-pile tilt
 run env PYTHONPATH=$HEAD $PY $BENCH head 1000000 --cases ${HEAD_CASES:-pile tilted tilted_rolling rolling two_materials} --steps 512
 run env PYTHONPATH=$HEAD $PY -m impetus_ros.bench.sensors --sizes 100000 1000000 --repeats 10
 run env PYTHONPATH=$HEAD $PY -m impetus_ros.bench.snapshot_io --sizes 1000000 --cross 20000
+run env PYTHONPATH=$HEAD $PY $BENCH head ${CAPACITY:-100000000} --cases pile --steps 64
 run env PYTHONPATH=$HEAD $PY $BENCH head 1000000 --cases hertz --steps 512
