@@ -6,13 +6,17 @@ import re
 import time
 from pathlib import Path
 
+import numpy as np
 import pytest
 import rclpy
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.parameter import Parameter
 from rosbags.rosbag2 import Reader
 
+from impetus_ros.bag.cli import main as bag_main
 from impetus_ros.bag.recorder import DEFAULT_TOPICS, TYPESTORE, Recorder, main
+from impetus_ros.bag.render import render_still
+from impetus_ros.bag.wrenches import read_wrenches, wrench_lines
 from impetus_ros.ros.sim_node import SimNode
 
 REPO = Path(__file__).resolve().parents[1]
@@ -69,3 +73,43 @@ def test_help_and_docs_list_exactly_the_topics_recorded_by_default(capsys):
     line = re.search(r"records these topics by default: (.*?)\.\s", docs, re.DOTALL)
     assert line, "docs/tools.md: no 'records these topics by default: ...' sentence"
     assert re.findall(r"`([^`]+)`", line.group(1)) == list(DEFAULT_TOPICS)
+
+
+def recorded_rows(bag, name):
+    """(stamp s, fx fy fz tx ty tz) of every message on the collider's topic, read with rosbags."""
+    with Reader(bag) as r:
+        conns = [c for c in r.connections if c.topic == f"/colliders/{name}/wrench"]
+        msgs = [TYPESTORE.deserialize_cdr(raw, WRENCH) for _, _, raw in r.messages(conns)]
+    return np.array([(m.header.stamp.sec + 1e-9 * m.header.stamp.nanosec, m.wrench.force.x, m.wrench.force.y,
+                      m.wrench.force.z, m.wrench.torque.x, m.wrench.torque.y, m.wrench.torque.z) for m in msgs])
+
+
+def test_impetus_bag_wrench_writes_each_collider_s_series(recorded, tmp_path, capsys):
+    bag, names, weight = recorded
+    assert bag_main(["wrench", str(bag), "--out", str(tmp_path)]) == 0
+    out = capsys.readouterr().out
+    for name in names:
+        assert f"{name}_wrench.csv" in out and (tmp_path / f"{name}_wrench.png").is_file()
+        table = np.loadtxt(tmp_path / f"{name}_wrench.csv", delimiter=",", skiprows=1, ndmin=2)
+        rows = recorded_rows(bag, name)
+        rows = rows[np.argsort(rows[:, 0], kind="stable")]
+        np.testing.assert_allclose(table, rows, rtol=1e-8, atol=1e-12)
+        assert np.all(np.diff(table[:, 0]) > 0)
+    plate = np.loadtxt(tmp_path / "plate_wrench.csv", delimiter=",", skiprows=1)
+    assert plate[-1, 3] == pytest.approx(-weight, rel=0.05)  # the plate carries the grains
+
+
+def test_the_movie_writes_each_collider_s_latest_wrench_on_its_frames(recorded):
+    bag, names, weight = recorded
+    series = read_wrenches(bag)
+    last = recorded_rows(bag, "plate")[-1]
+    lines = wrench_lines(series, float(last[0]))
+    assert [line.split(":")[0] for line in lines] == sorted(names)
+    assert f"{last[3]:+.3g}" in next(line for line in lines if line.startswith("plate:"))
+    assert wrench_lines(series, -1.0) == []  # before any message: nothing to show
+    plain = render_still(bag, float(last[0]), size=(320, 180), wrench=False)
+    shown = render_still(bag, float(last[0]), size=(320, 180))
+    changed = np.nonzero(np.any(plain != shown, axis=2))
+    assert len(changed[0]) > 200  # the text and its box
+    # only the top-left panel: 4 lines of text under a tenth of the frame's height each
+    assert changed[0].max() < 0.6 * 180 and changed[0].min() >= 8 and changed[1].min() >= 8

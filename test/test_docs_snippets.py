@@ -21,6 +21,8 @@ from pathlib import Path
 import pytest
 import yaml
 
+from impetus_ros.bag.cli import parser as bag_parser
+
 REPO = Path(__file__).resolve().parents[1]
 PAGES = [REPO / "README.md", *sorted((REPO / "docs").glob("*.md"))]
 BIN = Path(sys.executable).parent
@@ -28,7 +30,7 @@ NO_RUN = "<!-- no-run -->"
 PYTHON, SHELL, YAML = {"python", "py"}, {"bash", "sh", "shell"}, {"yaml", "yml"}
 KNOWN = PYTHON | SHELL | YAML | {"text", "xml", "console"}
 SCRIPTS = {"impetus-sim", "impetus-bag", "impetus-record", "impetus-foxglove", "ball_driver", "sim_node"}
-BAG_COMMANDS = {"info", "plot", "reindex", "render"}
+BAG_COMMANDS = set(next(a for a in bag_parser()._actions if a.choices).choices)  # impetus-bag's own
 SECONDS = 60  # a block's budget on a busy CPU, Warp's kernel compiles included
 
 

@@ -8,6 +8,8 @@
     impetus-bag reindex BAG              rebuild a killed recording (no metadata.yaml, MCAP cut
                                          off) from its complete MCAP chunks into BAG_reindexed
     impetus-bag render BAG [-o out.mp4]  a movie of the run (see impetus-bag render --help)
+    impetus-bag wrench BAG [--out DIR]   each collider's wrench against time: NAME_wrench.csv and
+                                         NAME_wrench.png
     impetus-bag sensors BAG [--out DIR]  each sensor's depth images, points or height maps:
                                          NAME_KIND.npz (times, frames) and, of an image,
                                          NAME_KIND.png (the last frame)
@@ -28,6 +30,7 @@ from .inspect import info, plot
 from .reindex import reindex
 from .render import add_render_parser, run_render
 from .sensors import export
+from .wrenches import export as export_wrenches
 
 
 def parser() -> argparse.ArgumentParser:
@@ -44,6 +47,10 @@ def parser() -> argparse.ArgumentParser:
     sub.add_parser("reindex", help="rebuild a killed recording from its complete MCAP chunks "
                    "into BAG_reindexed").add_argument("bag", type=Path)
     add_render_parser(sub)
+    p = sub.add_parser("wrench", help="each collider's wrench (colliders/<name>/wrench) against time as "
+                       ".csv and .png")
+    p.add_argument("bag", type=Path)
+    p.add_argument("--out", type=Path, default=None, help="directory for the files (default: BAG)")
     p = sub.add_parser("sensors", help="each sensor's frames (depth images, points, height maps) as "
                        ".npz, an image's last one as .png")
     p.add_argument("bag", type=Path)
@@ -62,6 +69,12 @@ def run(args) -> None:
             print(f"wrote {f}")
         if not written:
             print(f"impetus-bag: {args.bag} holds no sensor frames (sensors/<name>/depth, points or height)")
+    elif args.cmd == "wrench":
+        written = export_wrenches(args.bag, args.out)
+        for f in written:
+            print(f"wrote {f}")
+        if not written:
+            print(f"impetus-bag: {args.bag} holds no collider wrench (colliders/<name>/wrench)")
     elif args.cmd == "plot":
         for f in plot(args.bag, args.times, args.out):
             print(f"wrote {f}")

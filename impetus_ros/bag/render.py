@@ -16,6 +16,8 @@ Colliders come from the "colliders" namespace: a CUBE, CYLINDER or SPHERE (a cap
 and two SPHEREs) as that solid, a TRIANGLE_LIST (a mesh collider) as its triangles, each in its
 marker's colour, opaque (the markers' alpha is ignored: a solid surface shades, shadows and hides
 what lies behind it as the bodies' do).
+Each collider's latest `colliders/<name>/wrench` at or before the frame's time is written in the
+frame's top-left corner (force and torque, as the message has them; --no-wrench leaves it out).
 """
 from __future__ import annotations
 
@@ -37,6 +39,7 @@ from impetus_ros.wire.stamp import stamp_of
 
 from . import BagError
 from .reader import CLOUD, MARKERS, POSES, connections, messages, opened
+from .wrenches import read_wrenches, wrench_lines
 
 BODIES_NS = "bodies"
 COLLIDERS_NS = "colliders"
@@ -326,10 +329,12 @@ def camera_for(s: Survey, width: int, height: int, spec: dict) -> Camera:
 
 def render_bag(bag: Path, out: Path | None = None, fps: float = 30.0, size=(1280, 720),
                camera: dict | None = None, color: str = "speed", vmax: float = 1.0,
-               radius: float | None = None, device: str = "auto", progress: bool = True):
-    """Render the bag to `out` (default: BAG.mp4 beside the bag directory). Returns (path
-    written, frames, camera). An output that cannot be written is refused before any frame is
-    rendered; a failure while writing leaves nothing half-written (see movie_output)."""
+               radius: float | None = None, device: str = "auto", progress: bool = True,
+               wrench: bool = True):
+    """Render the bag to `out` (default: BAG.mp4 beside the bag directory), with the colliders'
+    wrenches on each frame unless ``wrench`` is false. Returns (path written, frames, camera).
+    An output that cannot be written is refused before any frame is rendered; a failure while
+    writing leaves nothing half-written (see movie_output)."""
     bag = Path(bag)
     if not (0.1 <= fps <= 240):
         raise BagError(f"--fps {fps:g}: must be within 0.1 .. 240 frames per second")
@@ -342,6 +347,7 @@ def render_bag(bag: Path, out: Path | None = None, fps: float = 30.0, size=(1280
     import warp as wp
     wp.config.log_level = wp.LOG_WARNING  # no banner before the progress bar
     from impetus_ros.render.movie import check_size  # imageio and Warp: only here
+    from impetus_ros.render.overlay import text_panel
     from impetus_ros.render.renderer import Renderer
 
     from .movie_output import MovieOutput, check_output, default_output
@@ -366,6 +372,7 @@ def render_bag(bag: Path, out: Path | None = None, fps: float = 30.0, size=(1280
         raise BagError(f"{bag}: no {MARKERS} (nor a radius field) to take the particle radius "
                        "from: pass --radius")
     times = frame_times(s.first, s.last, fps)
+    wrenches = read_wrenches(bag) if wrench else {}
 
     wp.init()
     dev = ("cuda" if wp.is_cuda_available() else "cpu") if device == "auto" else device
@@ -379,7 +386,7 @@ def render_bag(bag: Path, out: Path | None = None, fps: float = 30.0, size=(1280
                                               disable=not progress, leave=False) as bar:
         try:
             for f in scene_frames(bag, s, times, radius, color, vmax):
-                movie.append(renderer.render(f, cam))
+                movie.append(text_panel(renderer.render(f, cam), wrench_lines(wrenches, f.time)))
                 bar.update()
         except (ValueError, struct.error) as exc:  # a message that is not what its topic says
             raise BagError(f"{bag}: a message cannot be decoded ({exc})") from None
@@ -387,15 +394,17 @@ def render_bag(bag: Path, out: Path | None = None, fps: float = 30.0, size=(1280
 
 
 def render_still(bag: Path, t: float, size=(1280, 720), camera: dict | None = None,
-                 vmax: float = 1.0, device: str = "cpu") -> np.ndarray:
+                 vmax: float = 1.0, device: str = "cpu", wrench: bool = True) -> np.ndarray:
     """One picture of the bag at simulation time t (the latest particles at or before it), with
-    the camera the movie would use."""
+    the camera and the wrenches the movie would show."""
+    from impetus_ros.render.overlay import text_panel
     from impetus_ros.render.renderer import Renderer
     s = survey(bag)
     cam = camera_for(s, *size, camera or {})
     t = min(max(t, s.first), s.last)
     frame = next(scene_frames(bag, s, np.array([t]), s.radius, "speed", vmax))
-    return Renderer(*size, device, extent=(s.lower, s.upper)).render(frame, cam)
+    image = Renderer(*size, device, extent=(s.lower, s.upper)).render(frame, cam)
+    return text_panel(image, wrench_lines(read_wrenches(bag), frame.time) if wrench else [])
 
 
 def add_render_parser(sub) -> None:
@@ -419,6 +428,8 @@ def add_render_parser(sub) -> None:
     p.add_argument("--radius", type=float, default=None,
                    help="particle radius, m (default: from the bag's markers)")
     p.add_argument("--device", default="auto", help="auto, cpu, cuda or cuda:N")
+    p.add_argument("--no-wrench", action="store_true",
+                   help="leave out the colliders' wrenches (colliders/<name>/wrench) written on each frame")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
 
 
@@ -431,6 +442,7 @@ def run_render(args) -> None:
         raise BagError(str(exc)) from None
     start = time.perf_counter()
     path, frames, _ = render_bag(args.bag, args.out, args.fps, size, camera, args.color,
-                                 args.vmax, args.radius, args.device, progress=not args.quiet)
+                                 args.vmax, args.radius, args.device, progress=not args.quiet,
+                                 wrench=not args.no_wrench)
     print(f"impetus-bag: wrote {path}: {frames} frames {size[0]}x{size[1]} at {args.fps:g} fps "
           f"in {time.perf_counter() - start:.1f} s")
