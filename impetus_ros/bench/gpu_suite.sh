@@ -19,9 +19,10 @@ run() { local t; t=$(left); [ "$t" -lt 20 ] && { echo "skip (budget): $*"; retur
 command -v nvidia-smi > /dev/null && nvidia-smi --query-gpu=name,memory.total,memory.free,driver_version --format=csv
 BENCH=$HEAD/impetus_ros/bench/commit_rate.py
 # each case compiles a kernel of its own on a cold cache (tens of seconds): BASE_CASES / HEAD_CASES trim
-run env PYTHONPATH=$BASE $PY $BENCH base 1000000 --cases ${BASE_CASES:-pile tilted} --steps 512
-run env PYTHONPATH=$HEAD $PY $BENCH head 1000000 --cases ${HEAD_CASES:-pile tilted tilted_rolling rolling two_materials} --steps 512
-run env PYTHONPATH=$HEAD $PY -m impetus_ros.bench.sensors --sizes 100000 1000000 --repeats 10
-run env PYTHONPATH=$HEAD $PY -m impetus_ros.bench.snapshot_io --sizes 1000000 --cross 20000
+N=${N:-1000000}  # the size of the cost, sensor and saved-world figures (smaller: a quick check on the CPU)
+run env PYTHONPATH=$BASE $PY $BENCH base $N --cases ${BASE_CASES:-pile tilted} --steps 512
+run env PYTHONPATH=$HEAD $PY $BENCH head $N --cases ${HEAD_CASES:-pile tilted tilted_rolling rolling two_materials} --steps 512
+run env PYTHONPATH=$HEAD $PY -m impetus_ros.bench.sensors --sizes $(( N / 10 )) $N --repeats 10
+run env PYTHONPATH=$HEAD $PY -m impetus_ros.bench.snapshot_io --sizes $N --cross 20000
 run env PYTHONPATH=$HEAD $PY $BENCH head ${CAPACITY:-100000000} --cases pile --steps 64
-run env PYTHONPATH=$HEAD $PY $BENCH head 1000000 --cases hertz --steps 512
+run env PYTHONPATH=$HEAD $PY $BENCH head $N --cases hertz --steps 512

@@ -70,13 +70,15 @@ def main(argv=None):
     ap.add_argument("--cross", type=int, default=0, help="spheres for the CPU <-> CUDA check (0: none)")
     args = ap.parse_args(argv)
     with tempfile.TemporaryDirectory() as d:
-        if args.cross:
-            cross(args.cross, Path(d))
         for n in args.sizes:
             r = run(n, args.device, Path(d))
             print(f"snapshot N={r['n']} save={r['save_s']:.3f}s load={r['load_s']:.3f}s file={r['file_mb']:.1f}MiB "
                   f"device={r['device_mb']:.1f}MiB file/device={r['ratio']:.2f} continues_bit_for_bit={r['same']}",
                   flush=True)
+        if args.cross and not wp.is_cuda_available():
+            print("snapshot cross: skipped, no CUDA device here", flush=True)
+        elif args.cross:
+            cross(args.cross, Path(d))
 
 
 if __name__ == "__main__":
