@@ -156,8 +156,10 @@ def initialize(sim) -> float:
     return time.perf_counter() - t0
 
 
-def advance(sim, seconds: float):
-    sim.DoDynamicsThenSync(seconds)
+def advance(sim, steps: int, dt: float):
+    """Exactly ``steps`` steps: DEME's loop adds its float32 step while its time is below the
+    duration asked for, so a whole number of steps asked for makes one more."""
+    sim.DoDynamicsThenSync((steps - 0.5) * float(np.float32(dt)))
 
 
 # ---- the two measurements -----------------------------------------------------------------------
@@ -198,7 +200,7 @@ def plate_run(deme, gpu: int, raw: dict, bed: Path, name: str, speed: float, dep
         nonlocal sim_time
         fz = 0.0
         for _ in range(reads):
-            advance(sim, (k // reads) * dt)
+            advance(sim, k // reads, dt)
             fz += float(tracker.ContactAcc()[2]) * mass
         fz /= reads
         sim_time += reads * (k // reads) * dt
@@ -252,7 +254,7 @@ def wheel_run(deme, gpu: int, raw: dict, bed: Path, slip: float, travel: float, 
     run = tm.WheelRun(slip, speed, spin, load)
     h = tm.CONTROL_STEPS * dt
     t0 = time.perf_counter()
-    advance(sim, max(1, round(sink_time / h)) * h)
+    advance(sim, max(1, round(sink_time / h)) * tm.CONTROL_STEPS, dt)
     sim_time = max(1, round(sink_time / h)) * h
     run.sinkage_static = surface_at(x0) - (float(tracker.Pos()[2]) - radius)
     sim.ChangeFamily(SINK_FAMILY, DRIVE_FAMILY)
@@ -261,7 +263,7 @@ def wheel_run(deme, gpu: int, raw: dict, bed: Path, slip: float, travel: float, 
     while float(tracker.Pos()[0]) < x0 + travel:
         f, tq = np.zeros(3), 0.0
         for _ in range(reads):
-            advance(sim, (tm.CONTROL_STEPS // reads) * dt)
+            advance(sim, tm.CONTROL_STEPS // reads, dt)
             f += np.asarray(tracker.ContactAcc(), dtype=float) * mass
             tq += float(tracker.ContactAngAccLocal()[1]) * i_axis
         f, tq = f / reads, tq / reads
