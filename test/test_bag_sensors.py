@@ -56,6 +56,12 @@ def test_impetus_bag_sensors_writes_the_frames(recorded, tmp_path, capsys):
     height = np.load(tmp_path / "bed_height.npz")
     assert depth["frames"].shape[1:] == (24, 32) and height["frames"].shape[1:] == (30, 30)
     assert len(depth["times"]) >= 3 and np.all(np.diff(depth["times"]) > 0)
+    # the geometry to use them: the camera's K as its camera_info has it, the height map's grid
+    f = 16.0 / np.tan(0.5)
+    np.testing.assert_allclose(depth["K"], [[f, 0, 15.5], [0, f, 11.5], [0, 0, 1]], rtol=1e-12)
+    assert str(depth["frame_id"]) == "eye_optical" and str(height["frame_id"]) == "world"
+    assert float(height["resolution"]) == pytest.approx(0.01)
+    np.testing.assert_allclose(height["lower"], [-0.15, -0.15])
     # the camera's organized cloud: one point per pixel, z its depth in the frame of the same time
     points = np.load(tmp_path / "eye_points.npz")
     assert points["frames"].shape[1:] == (24, 32, 3) and "eye_points.png" not in out

@@ -113,3 +113,52 @@ def test_the_movie_writes_each_collider_s_latest_wrench_on_its_frames(recorded):
     assert len(changed[0]) > 200  # the text and its box
     # only the top-left panel: 4 lines of text under a tenth of the frame's height each
     assert changed[0].max() < 0.6 * 180 and changed[0].min() >= 8 and changed[1].min() >= 8
+
+
+def test_wrench_refuses_a_bad_bag_or_out_and_creates_nothing(recorded, tmp_path, capsys):
+    bag, _, _ = recorded
+    missing = tmp_path / "typo"
+    assert bag_main(["wrench", str(missing)]) == 2
+    assert "no such bag directory" in capsys.readouterr().err and not missing.exists()
+    a_file = tmp_path / "notes.txt"
+    a_file.write_text("x")
+    assert bag_main(["wrench", str(bag), "--out", str(a_file)]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "not a directory (--out names the directory" in err
+    assert bag_main(["wrench", str(bag), "--out", str(a_file / "sub")]) == 2
+    assert "not a directory" in capsys.readouterr().err
+    assert bag_main(["wrench", str(a_file)]) == 2
+    assert "not a bag directory" in capsys.readouterr().err
+
+
+def test_a_bag_without_wrenches_is_said_with_exit_1_and_nothing_made(tmp_path, capsys):
+    from rosbags.rosbag2 import StoragePlugin, Writer
+
+    bag = tmp_path / "no_wrench"
+    with Writer(bag, version=9, storage_plugin=StoragePlugin.MCAP) as w:
+        w.add_connection("/clock", "rosgraph_msgs/msg/Clock", typestore=TYPESTORE)
+    out = tmp_path / "out"
+    assert bag_main(["wrench", str(bag), "--out", str(out)]) == 1
+    err = capsys.readouterr().err
+    assert "holds no collider wrench" in err and not out.exists()
+    assert bag_main(["sensors", str(bag), "--out", str(out)]) == 1
+    assert "holds no sensor frames" in capsys.readouterr().err and not out.exists()
+
+
+def test_an_export_that_fails_leaves_no_partial_file(tmp_path):
+    from impetus_ros.bag import BagError
+    from impetus_ros.bag.export_files import written
+
+    target = tmp_path / "a.csv"
+    with pytest.raises(BagError, match=f"cannot write {target}: No space left on device"):
+        with written(target) as part:
+            part.write_text("half")
+            raise OSError(28, "No space left on device")
+    with pytest.raises(KeyboardInterrupt):
+        with written(target) as part:
+            part.write_text("half")
+            raise KeyboardInterrupt
+    assert list(tmp_path.iterdir()) == []
+    with written(target) as part:
+        part.write_text("whole")
+    assert target.read_text() == "whole" and list(tmp_path.iterdir()) == [target]

@@ -101,6 +101,8 @@ def test_startup_refusals_as_a_process_are_one_line_and_exit_2(fixed_substeps_sc
         "frame empty": ("frame_id must not be empty", sim_node_process("frame_id:=''")),
         "dt unstable": ("stable limit", sim_node_process(f"dt:={2.0 * limit!r}",
                                                          scene=fixed_substeps_scene)),
+        "a typo": ("no parameter 'devcie' (did you mean device?)", sim_node_process("devcie:=cpu")),
+        "no scene": ("cannot read scene file", sim_node_process(scene="/nonexistent/scene.yaml")),
     }
     try:
         for name, (expect, proc) in cases.items():
@@ -113,6 +115,18 @@ def test_startup_refusals_as_a_process_are_one_line_and_exit_2(fixed_substeps_sc
         for _, proc in cases.values():
             proc.kill()
             proc.wait()
+
+
+def test_arguments_outside_ros_args_are_refused_and_help_says_how():
+    from impetus_ros.ros.sim_node import main
+    run = [sys.executable, "-m", "impetus_ros.ros.sim_node"]
+    out = subprocess.run(run + ["--help"], capture_output=True, text=True, timeout=60)
+    assert out.returncode == 0 and "--ros-args -p NAME:=VALUE" in out.stdout and "-p scene:=FILE" in out.stdout
+    bad = subprocess.run(run + ["--scene", "x.yaml", "--ros-args", "-p", "device:=cpu"], capture_output=True,
+                         text=True, timeout=60)
+    assert bad.returncode == 2 and bad.stderr.count("\n") == 1
+    assert "unknown argument '--scene x.yaml': ROS parameters go after --ros-args" in bad.stderr
+    assert main(["sim_node", "stray"]) == 2  # also where rclpy is not started
 
 
 def test_startup_values_as_a_process_reach_the_physics():

@@ -15,7 +15,8 @@
                                          NAME_KIND.png (the last frame)
 
 A bag that cannot be read ends in one line on stderr that names it, says why and what to do
-(exit status 2).
+(exit status 2); a bag without what `wrench` or `sensors` export, in one line too (exit status 1,
+nothing written).
 """
 from __future__ import annotations
 
@@ -58,23 +59,30 @@ def parser() -> argparse.ArgumentParser:
     return ap
 
 
+class NothingFound(Exception):
+    """A bag without what the command exports: said on stderr, exit status 1 (nothing written)."""
+
+
 def run(args) -> None:
     if args.cmd == "info":
         print(info(args.bag))
     elif args.cmd == "render":
         run_render(args)
     elif args.cmd == "sensors":
-        written = export(args.bag, args.out)
+        notes = []
+        written = export(args.bag, args.out, notes)
         for f in written:
             print(f"wrote {f}")
+        for note in notes:
+            print(f"impetus-bag: {note}", file=sys.stderr)
         if not written:
-            print(f"impetus-bag: {args.bag} holds no sensor frames (sensors/<name>/depth, points or height)")
+            raise NothingFound(f"{args.bag} holds no sensor frames (sensors/<name>/depth, points or height)")
     elif args.cmd == "wrench":
         written = export_wrenches(args.bag, args.out)
         for f in written:
             print(f"wrote {f}")
         if not written:
-            print(f"impetus-bag: {args.bag} holds no collider wrench (colliders/<name>/wrench)")
+            raise NothingFound(f"{args.bag} holds no collider wrench (colliders/<name>/wrench)")
     elif args.cmd == "plot":
         for f in plot(args.bag, args.times, args.out):
             print(f"wrote {f}")
@@ -96,6 +104,9 @@ def main(argv=None) -> int:
         init_warp()  # quiet unless IMPETUS_VERBOSE=1
     try:
         run(args)
+    except NothingFound as exc:
+        print(f"impetus-bag: {exc}", file=sys.stderr)
+        return 1
     except BagError as exc:
         print(f"impetus-bag: {exc}", file=sys.stderr)
         return 2

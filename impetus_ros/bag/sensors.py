@@ -1,7 +1,8 @@
 """The sensors of a recorded run read back: every depth image and height map on sensors/<name>/
 depth|height and every depth camera's organized cloud on sensors/<name>/points as numpy arrays
 with their simulation times, and ``impetus-bag sensors`` writing each topic's frames to an .npz
-(and an image's last frame to a PNG)."""
+with the geometry to use them (frame_id; a camera's K from its camera_info, a height map's
+resolution and lower corner from its info) and an image's last frame to a PNG.""" 
 from __future__ import annotations
 
 from pathlib import Path
@@ -12,11 +13,13 @@ from impetus_ros.wire.cloud import FLOAT32
 from impetus_ros.wire.image import decode_32fc1
 from impetus_ros.wire.stamp import stamp_of
 
+from .export_files import check_export, written
 from .reader import TYPESTORE, opened
 
 IMAGE = "sensor_msgs/msg/Image"
 POINT_CLOUD2 = "sensor_msgs/msg/PointCloud2"
 KINDS = {"depth": IMAGE, "height": IMAGE, "points": POINT_CLOUD2}
+GEOMETRY = {"camera_info": "sensor_msgs/msg/CameraInfo", "info": "nav_msgs/msg/MapMetaData"}
 
 
 def sensor_topics(reader) -> list[str]:
@@ -38,36 +41,76 @@ def organized_points(msg) -> np.ndarray:
 def read_sensor_frames(bag: Path) -> dict[str, tuple[np.ndarray, np.ndarray]]:
     """topic: (simulation times (F,), frames) of every sensor topic: (F, H, W) float32 for an
     image, (F, H, W, 3) for a camera's points."""
+    return {topic: (times, frames) for topic, (times, frames, _) in read_sensors(bag).items()}
+
+
+def read_sensors(bag: Path) -> dict[str, tuple[np.ndarray, np.ndarray, dict]]:
+    """topic: (times, frames, geometry) of every sensor topic; geometry holds frame_id and, where
+    the bag has them, a camera's K (3, 3) from sensors/<name>/camera_info or a height map's
+    resolution and lower corner (x, y) from sensors/<name>/info (their last message)."""
     out = {}
     with opened(bag) as r:
+        geometry = sensor_geometry(r)
         for topic in sensor_topics(r):
-            times, frames = [], []
+            times, frames, frame_id = [], [], ""
             conns = [c for c in r.connections if c.topic == topic]
             for c, _, raw in r.messages(connections=conns):
                 msg = TYPESTORE.deserialize_cdr(raw, c.msgtype)
                 times.append(stamp_of(msg.header.stamp.sec, msg.header.stamp.nanosec))
                 frames.append(organized_points(msg) if c.msgtype == POINT_CLOUD2 else decode_32fc1(msg))
+                frame_id = msg.header.frame_id
             shapes = {f.shape for f in frames}
             if len(shapes) == 1:
-                out[topic] = (np.array(times), np.stack(frames))
+                name = topic.split("/")[2]
+                out[topic] = (np.array(times), np.stack(frames), {"frame_id": frame_id, **geometry.get(name, {})})
     return out
 
 
-def export(bag: Path, out_dir: Path | None = None) -> list[Path]:
-    """<sensor>_<kind>.npz (times, frames) per topic, and <sensor>_<kind>.png (the last frame) per
-    image topic."""
+def sensor_geometry(reader) -> dict[str, dict]:
+    """{sensor name: {"K": ...} or {"resolution": ..., "lower": ...}} from the last camera_info
+    or info message of each sensor in the bag."""
+    out = {}
+    for c in reader.connections:
+        parts = c.topic.split("/")
+        if len(parts) != 4 or parts[1] != "sensors" or GEOMETRY.get(parts[3]) != c.msgtype:
+            continue
+        last = None
+        for _, _, raw in reader.messages(connections=[c]):
+            last = raw
+        if last is None:
+            continue
+        msg = TYPESTORE.deserialize_cdr(last, c.msgtype)
+        if parts[3] == "camera_info":
+            out[parts[2]] = {"K": np.asarray(msg.k, dtype=np.float64).reshape(3, 3)}
+        else:
+            out[parts[2]] = {"resolution": float(msg.resolution),
+                             "lower": np.array([msg.origin.position.x, msg.origin.position.y])}
+    return out
+
+
+def export(bag: Path, out_dir: Path | None = None, notes: list | None = None) -> list[Path]:
+    """<sensor>_<kind>.npz (times, frames, frame_id and the geometry read_sensors finds) per topic,
+    and <sensor>_<kind>.png (the last frame) per image topic; none (and no directory made) where
+    the bag has no sensor topic. A line in ``notes`` for each topic with no return in any frame."""
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
     out_dir = Path(out_dir or bag)
-    out_dir.mkdir(parents=True, exist_ok=True)
-    written = []
-    for topic, (times, frames) in read_sensor_frames(bag).items():
+    check_export(bag, out_dir, "NPZ and PNG files")
+    sensors = read_sensors(bag)
+    if sensors:
+        out_dir.mkdir(parents=True, exist_ok=True)
+    files = []
+    for topic, (times, frames, geometry) in sensors.items():
         _, _, name, kind = topic.split("/")
         stem = out_dir / f"{name}_{kind}"
-        np.savez_compressed(stem.with_suffix(".npz"), times=times, frames=frames)
-        written.append(stem.with_suffix(".npz"))
+        if notes is not None and not np.isfinite(frames).any():
+            notes.append(f"{topic}: no pixel has a return in any of its {len(frames)} frames (all NaN: "
+                         "nothing within near .. far?)")
+        with written(stem.with_suffix(".npz")) as part:
+            np.savez_compressed(part, times=times, frames=frames, **geometry)
+        files.append(stem.with_suffix(".npz"))
         if kind == "points":
             continue
         fig, ax = plt.subplots(figsize=(6, 4.5))
@@ -76,7 +119,8 @@ def export(bag: Path, out_dir: Path | None = None) -> list[Path]:
         fig.colorbar(shown, ax=ax, label="depth along the optical axis, m" if kind == "depth"
                      else "height, m")
         ax.set_title(f"{topic} at t = {times[-1]:.3f} s ({len(frames)} frames)")
-        fig.savefig(stem.with_suffix(".png"), dpi=100)
+        with written(stem.with_suffix(".png")) as part:
+            fig.savefig(part, dpi=100)
         plt.close(fig)
-        written.append(stem.with_suffix(".png"))
-    return written
+        files.append(stem.with_suffix(".png"))
+    return files

@@ -13,6 +13,7 @@ import numpy as np
 
 from impetus_ros.wire.stamp import stamp_of
 
+from .export_files import check_export, written
 from .reader import TYPESTORE, opened
 
 WRENCH = "geometry_msgs/msg/WrenchStamped"
@@ -69,18 +70,22 @@ def wrench_lines(series: dict[str, WrenchSeries], t: float) -> list[str]:
 
 def export(bag: Path, out_dir: Path | None = None) -> list[Path]:
     """<name>_wrench.csv (CSV_HEADER columns) and <name>_wrench.png (force and torque against
-    time) per collider."""
+    time) per collider; none (and no directory made) where the bag has no wrench."""
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
     out_dir = Path(out_dir or bag)
-    out_dir.mkdir(parents=True, exist_ok=True)
-    written = []
-    for name, s in read_wrenches(bag).items():
+    check_export(bag, out_dir, "CSV and PNG files")
+    series = read_wrenches(bag)
+    if series:
+        out_dir.mkdir(parents=True, exist_ok=True)
+    written_files = []
+    for name, s in series.items():
         stem = out_dir / f"{name}_wrench"
-        np.savetxt(stem.with_suffix(".csv"), np.column_stack([s.times, s.force, s.torque]),
-                   delimiter=",", header=CSV_HEADER, comments="", fmt="%.9g")
+        with written(stem.with_suffix(".csv")) as part:
+            np.savetxt(part, np.column_stack([s.times, s.force, s.torque]),
+                       delimiter=",", header=CSV_HEADER, comments="", fmt="%.9g")
         fig, (top, bottom) = plt.subplots(2, 1, sharex=True, figsize=(7, 5))
         for k, axis in enumerate("xyz"):
             top.plot(s.times, s.force[:, k], label=f"F{axis}")
@@ -92,7 +97,8 @@ def export(bag: Path, out_dir: Path | None = None) -> list[Path]:
         bottom.legend(loc="best")
         top.set_title(f"/colliders/{name}/wrench ({len(s.times)} messages)")
         fig.tight_layout()
-        fig.savefig(stem.with_suffix(".png"), dpi=100)
+        with written(stem.with_suffix(".png")) as part:
+            fig.savefig(part, dpi=100)
         plt.close(fig)
-        written += [stem.with_suffix(".csv"), stem.with_suffix(".png")]
-    return written
+        written_files += [stem.with_suffix(".csv"), stem.with_suffix(".png")]
+    return written_files

@@ -43,11 +43,12 @@ def main(argv=None) -> int:
     if not 0 <= args.port <= 65535:
         print(f"impetus-foxglove: --port {args.port}: must be within 0 .. 65535", file=sys.stderr)
         return 2
-    from impetus_ros.physics import World
+    from impetus_ros.physics import World, load_scene
     scene = args.scene or str(installed_scene())
-    announce_scene_kernels()
     try:
-        world = World.from_scene(scene, device=args.device)
+        checked = load_scene(scene)  # a refused scene is said before any kernel compiles
+        announce_scene_kernels()
+        world = World.from_scene(checked, device=args.device)
         view = LiveView(world, args.host, args.port, args.publish_hz, args.frame_id).start()
     except (ValueError, OSError, RuntimeError) as exc:
         print(f"impetus-foxglove: {exc}", file=sys.stderr)

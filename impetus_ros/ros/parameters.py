@@ -156,6 +156,22 @@ def declare_runtime(node, world) -> list[Parameter]:
     return [node.get_parameter(name) for name in descriptors]
 
 
+def unknown_overrides(node) -> str | None:
+    """A startup value (``-p``, a parameters file) for a parameter sim_node does not have, e.g. a
+    typo, which rclpy would keep unused and unsaid: the reason to refuse it, naming the closest."""
+    declared = set(node._parameters) | set(NAMES)  # rclpy keeps what it was given in _parameter_overrides
+    unknown = sorted(n for n in node._parameter_overrides if n not in declared and not n.startswith("qos_overrides."))
+    if not unknown:
+        return None
+    import difflib
+    hints = []
+    for name in unknown:
+        close = difflib.get_close_matches(name, sorted(declared), n=1)
+        hints.append(f"{name!r}" + (f" (did you mean {close[0]}?)" if close else ""))
+    return (f"no parameter {', '.join(hints)}; its parameters are {', '.join(sorted(declared))} "
+            "(docs/ros_interface.md)")
+
+
 def snapshot_path(directory: str, name: str) -> Path:
     """Where ~/save_state writes ``name`` for the snapshot_dir parameter ``directory``."""
     return Path(directory or ".").expanduser().absolute() / name

@@ -27,10 +27,11 @@ from rclpy.exceptions import ParameterException
 from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rclpy.parameter import Parameter
+from rclpy.utilities import remove_ros_args
 from rosgraph_msgs.msg import Clock
 from std_srvs.srv import SetBool, Trigger
 
-from impetus_ros.physics import World
+from impetus_ros.physics import World, load_scene
 from impetus_ros.runtime import health
 from impetus_ros.runtime.inputs import KinematicInputs
 from impetus_ros.runtime.pacing import MAX_TICK_WALL, Pacer, RealTimeDue
@@ -72,9 +73,13 @@ class SimNode(Node):
         self._run_on_wall_time()
         scene, device = parameters.declare_setup(self)
         reliability, cloud_radius = parameters.declare_outputs(self)
-        announce_scene_kernels()
+        unknown = parameters.unknown_overrides(self)  # a typo'd -p, said before the World is made
+        if unknown:
+            raise StartupRefused(f"sim_node: {unknown}")
         try:
-            self.world = World.from_scene(scene, device=device)
+            checked = load_scene(scene)  # a refused scene is said before any kernel compiles
+            announce_scene_kernels()
+            self.world = World.from_scene(checked, device=device)
         except (ValueError, RuntimeError) as exc:  # SceneError, or a device warp cannot open
             raise StartupRefused(f"sim_node: {exc}") from None
         world = self.world
@@ -326,10 +331,33 @@ class SimNode(Node):
         return response
 
 
+USAGE = """usage: sim_node [--ros-args -p NAME:=VALUE ...]
+
+Steps the scene's particle world on a timer and publishes it to ROS. Everything it takes is a ROS
+parameter, given after --ros-args (as `ros2 run impetus_ros sim_node --ros-args ...` passes it):
+  -p scene:=FILE      the scene (default: config/default.yaml)
+  -p device:=cpu      auto | cpu | cuda | cuda:N
+  -p rate_hz:=100.0   ... and the rest: docs/ros_interface.md lists every parameter, topic and
+                      service (a parameter sim_node does not have is refused with the list)"""
+
+
 def main(args=None) -> int:
+    argv = sys.argv if args is None else list(args)
+    try:
+        rest = remove_ros_args(argv)[1:]  # what is left once --ros-args ... is taken out
+    except RCLError as exc:  # malformed --ros-args
+        print(f"sim_node: {exc}", file=sys.stderr)
+        return 2
+    if "-h" in rest or "--help" in rest:
+        print(USAGE)
+        return 0
+    if rest:
+        print(f"sim_node: unknown argument {' '.join(rest)!r}: ROS parameters go after --ros-args, "
+              "e.g. sim_node --ros-args -p scene:=FILE -p device:=cpu (sim_node --help)", file=sys.stderr)
+        return 2
     prefer_asynchronous_publishing()  # before Fast DDS starts (transport.py says why)
     try:
-        rclpy.init(args=args)
+        rclpy.init(args=argv)
     except RCLError as exc:  # malformed --ros-args
         print(f"sim_node: {exc}", file=sys.stderr)
         return 2
