@@ -1,6 +1,6 @@
 # pile_100k.yaml watched by sensors: a 640x480 depth camera at 30 Hz looking down at the bed from
 # one corner, and a height map of the whole floor at 10 Hz (5 mm cells). Topics:
-# sensors/corner/depth, camera_info, pose; sensors/bed/height, info (docs/ros_interface.md).
+# sensors/corner/depth, camera_info, pose, points; sensors/bed/height, info (docs/ros_interface.md).
 world: {dt: 2.5e-4, solver: dem, neighbours: verlet_list}
 material: {restitution: 0.3, friction: 0.4, stiffness: 2.0e3, density: 1000.0}
 particles:

@@ -27,7 +27,10 @@ def init_warp(verbose: bool = False) -> None:
     banner and the module-load lines; the native CUDA-driver notice goes to stderr from C, below
     any Python setting, so it is dropped by pointing file descriptor 2 elsewhere for the call."""
     import warp as wp
+    from warp._src import context
 
+    if context.runtime is not None:
+        return  # started already (by us, or by a program that set Warp up its own way)
     if verbose_requested(verbose):
         wp.config.log_level = wp.LOG_INFO
         wp.init()

@@ -13,6 +13,7 @@ from rclpy.executors import SingleThreadedExecutor
 from rclpy.parameter import Parameter
 from rosbags.rosbag2 import Reader
 
+from impetus_ros.bag import BagError
 from impetus_ros.bag.cli import main as bag_main
 from impetus_ros.bag.recorder import DEFAULT_TOPICS, TYPESTORE, Recorder, main
 from impetus_ros.bag.render import render_still
@@ -113,6 +114,12 @@ def test_the_movie_writes_each_collider_s_latest_wrench_on_its_frames(recorded):
     assert len(changed[0]) > 200  # the text and its box
     # only the top-left panel: 4 lines of text under a tenth of the frame's height each
     assert changed[0].max() < 0.6 * 180 and changed[0].min() >= 8 and changed[1].min() >= 8
+    # one collider's: one line, a smaller panel
+    only = render_still(bag, float(last[0]), size=(320, 180), wrench=["plate"])
+    rows = np.nonzero(np.any(plain != only, axis=2))[0]
+    assert 0 < rows.max() < changed[0].max()
+    with pytest.raises(BagError, match=r"--wrench-of wheel: .* has no colliders/<name>/wrench of it \(it has: "):
+        render_still(bag, float(last[0]), size=(320, 180), wrench=["wheel"])
 
 
 def test_wrench_refuses_a_bad_bag_or_out_and_creates_nothing(recorded, tmp_path, capsys):

@@ -69,3 +69,20 @@ def test_the_kernel_notice_comes_before_the_run(tmp_path):
     assert SCENE_KERNELS_NOTICE in lines
     assert lines.index(SCENE_KERNELS_NOTICE) < next(i for i, s in enumerate(lines)
                                                     if "steps in" in s)
+
+
+def test_the_python_api_starts_quietly_too_unless_warp_was_started_before(tmp_path):
+    scene = tmp_path / "tiny.yaml"
+    scene.write_text(TINY)
+    env = {k: v for k, v in os.environ.items() if k != "IMPETUS_VERBOSE"}
+    program = ("from impetus_ros.physics import World\n"
+               f"w = World.from_scene({str(scene)!r}, device='cpu')\nw.step(2)\nprint('stepped', w.count)\n")
+    quiet = subprocess.run([sys.executable, "-c", program], capture_output=True, text=True, env=env, timeout=240)
+    assert quiet.returncode == 0, quiet.stderr
+    out = quiet.stdout + quiet.stderr
+    assert "stepped" in out and module_lines(out) == [] and "Warp 1.19" not in out
+    # a program that started Warp its own way keeps its settings: the banner and the module lines
+    own = "import warp as wp\nwp.config.log_level = wp.LOG_INFO\nwp.init()\n" + program
+    loud = subprocess.run([sys.executable, "-c", own], capture_output=True, text=True, env=env, timeout=240)
+    assert loud.returncode == 0, loud.stderr
+    assert "Warp 1.19" in loud.stdout + loud.stderr and module_lines(loud.stdout + loud.stderr)

@@ -70,6 +70,8 @@ def test_a_read_only_directory_is_refused_before_rendering(run, tmp_path, suffix
     ("sys", ["Permission denied"]),
     ("proc", ["cannot create a file in /proc"]),
     ("a_pipe", ["not a regular file"]),
+    ("a_directory_of_no_movie_type", ["is a directory"]),
+    ("a_device", ["not a regular file"]),
 ])
 def test_an_output_that_cannot_be_written_is_refused_before_rendering(run, tmp_path, where, words,
                                                                       capfd, monkeypatch):
@@ -78,13 +80,16 @@ def test_an_output_that_cannot_be_written_is_refused_before_rendering(run, tmp_p
     no_rendering(monkeypatch)
     (tmp_path / "file").write_text("not a directory")
     (tmp_path / "dir.mp4").mkdir()
+    (tmp_path / "out").mkdir()
     os.mkfifo(tmp_path / "pipe.mp4")
     movie = {"under_a_file": tmp_path / "file" / "movie.mp4",
              "missing_directory": tmp_path / "nowhere" / "movie.mp4",
              "a_directory": tmp_path / "dir.mp4",
              "sys": "/sys/impetus_render_test.mp4",
              "proc": "/proc/impetus_render_test.gif",
-             "a_pipe": tmp_path / "pipe.mp4"}[where]
+             "a_pipe": tmp_path / "pipe.mp4",
+             "a_directory_of_no_movie_type": tmp_path / "out",
+             "a_device": "/dev/null"}[where]
     before = sorted(p.name for p in tmp_path.iterdir())
     rc = main(["render", str(run), "-o", str(movie), *SMALL])
     one_line(rc, capfd, f"cannot write {movie}", *words)

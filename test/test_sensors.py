@@ -292,6 +292,17 @@ def test_bad_sensors_are_refused_with_their_key_path(sensor, where):
         load_scene(scene([{"position": [0, 0, 0], "radius": 0.01}], sensors=[sensor]))
 
 
+def test_a_field_of_view_in_degrees_is_refused_as_such_and_ranges_have_units():
+    for fov, said in ((60, "is in radians (1 to 170 degrees: 0.017453 .. 2.9671), got 60: 60 degrees is 1.047"),
+                      (3.1, "must be <= 2.96706 rad, got 3.1")):
+        with pytest.raises(SceneError, match=re.escape(said)):
+            load_scene(scene(sensors=[{"name": "a", "rate_hz": 1, "position": [0, 0, 0],
+                                       "depth_camera": dict(CAM, horizontal_fov=fov)}]))
+    with pytest.raises(SceneError, match=re.escape("near: must be > 0 m, got 0")):
+        load_scene(scene(sensors=[{"name": "a", "rate_hz": 1, "position": [0, 0, 0],
+                                   "depth_camera": dict(CAM, near=0)}]))
+
+
 def test_two_sensors_of_one_name_are_refused():
     item = {"name": "cam", "rate_hz": 1, "height_map": HMAP}
     with pytest.raises(SceneError, match=r"sensors\[1\].name: duplicate name 'cam': sensors\[0\]"):

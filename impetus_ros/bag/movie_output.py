@@ -55,14 +55,17 @@ def check_output(out: Path) -> None:
     out = Path(out)
     if out.name in ("", ".", ".."):
         raise cannot_write(out, "not a file name")
-    if out.suffix.lower() not in MOVIE_SUFFIXES:
-        raise BagError(f"{out}: unknown movie type {out.suffix or '(none)'}: use .mp4 "
-                       f"(or {', '.join(VIDEO_SUFFIXES[1:])}) or .gif")
-    try:
+    try:  # what is there first: a directory or a device is that, whatever its name
         if out.is_dir():
             raise cannot_write(out, "is a directory")
         if out.exists() and not out.is_file():
             raise cannot_write(out, "exists and is not a regular file")
+    except OSError as exc:
+        raise cannot_write(out, os_reason(out, exc)) from None
+    if out.suffix.lower() not in MOVIE_SUFFIXES:
+        raise BagError(f"{out}: unknown movie type {out.suffix or '(none)'}: use .mp4 "
+                       f"(or {', '.join(VIDEO_SUFFIXES[1:])}) or .gif")
+    try:
         if not out.parent.exists():
             raise cannot_write(out, f"no such directory {out.parent}")
         probe = partial_path(out)

@@ -330,9 +330,10 @@ def camera_for(s: Survey, width: int, height: int, spec: dict) -> Camera:
 def render_bag(bag: Path, out: Path | None = None, fps: float = 30.0, size=(1280, 720),
                camera: dict | None = None, color: str = "speed", vmax: float = 1.0,
                radius: float | None = None, device: str = "auto", progress: bool = True,
-               wrench: bool = True):
+               wrench: bool | list = True):
     """Render the bag to `out` (default: BAG.mp4 beside the bag directory), with the colliders'
-    wrenches on each frame unless ``wrench`` is false. Returns (path written, frames, camera).
+    wrenches on each frame (``wrench``: True every collider's, a list of names those, in that
+    order; False none). Returns (path written, frames, camera).
     An output that cannot be written is refused before any frame is rendered; a failure while
     writing leaves nothing half-written (see movie_output)."""
     bag = Path(bag)
@@ -372,7 +373,7 @@ def render_bag(bag: Path, out: Path | None = None, fps: float = 30.0, size=(1280
         raise BagError(f"{bag}: no {MARKERS} (nor a radius field) to take the particle radius "
                        "from: pass --radius")
     times = frame_times(s.first, s.last, fps)
-    wrenches = read_wrenches(bag) if wrench else {}
+    wrenches = chosen_wrenches(bag, wrench)
 
     wp.init()
     dev = ("cuda" if wp.is_cuda_available() else "cpu") if device == "auto" else device
@@ -393,8 +394,23 @@ def render_bag(bag: Path, out: Path | None = None, fps: float = 30.0, size=(1280
     return movie.path, movie.frames, cam
 
 
+def chosen_wrenches(bag: Path, wrench: bool | list) -> dict:
+    """The wrench series the frames show: all, the named ones (a BagError for a name the bag has
+    no wrench of), or none."""
+    if not wrench:
+        return {}
+    series = read_wrenches(bag)
+    if wrench is True:
+        return series
+    missing = [n for n in wrench if n not in series]
+    if missing:
+        raise BagError(f"--wrench-of {' '.join(missing)}: {bag} has no colliders/<name>/wrench of "
+                       f"{'it' if len(missing) == 1 else 'them'} (it has: {', '.join(series) or 'none'})")
+    return {n: series[n] for n in wrench}
+
+
 def render_still(bag: Path, t: float, size=(1280, 720), camera: dict | None = None,
-                 vmax: float = 1.0, device: str = "cpu", wrench: bool = True) -> np.ndarray:
+                 vmax: float = 1.0, device: str = "cpu", wrench: bool | list = True) -> np.ndarray:
     """One picture of the bag at simulation time t (the latest particles at or before it), with
     the camera and the wrenches the movie would show."""
     from impetus_ros.render.overlay import text_panel
@@ -404,7 +420,7 @@ def render_still(bag: Path, t: float, size=(1280, 720), camera: dict | None = No
     t = min(max(t, s.first), s.last)
     frame = next(scene_frames(bag, s, np.array([t]), s.radius, "speed", vmax))
     image = Renderer(*size, device, extent=(s.lower, s.upper)).render(frame, cam)
-    return text_panel(image, wrench_lines(read_wrenches(bag), frame.time) if wrench else [])
+    return text_panel(image, wrench_lines(chosen_wrenches(bag, wrench), frame.time))
 
 
 def add_render_parser(sub) -> None:
@@ -428,8 +444,11 @@ def add_render_parser(sub) -> None:
     p.add_argument("--radius", type=float, default=None,
                    help="particle radius, m (default: from the bag's markers)")
     p.add_argument("--device", default="auto", help="auto, cpu, cuda or cuda:N")
-    p.add_argument("--no-wrench", action="store_true",
-                   help="leave out the colliders' wrenches (colliders/<name>/wrench) written on each frame")
+    shown = p.add_mutually_exclusive_group()
+    shown.add_argument("--no-wrench", action="store_true",
+                       help="leave out the colliders' wrenches (colliders/<name>/wrench) written on each frame")
+    shown.add_argument("--wrench-of", nargs="+", metavar="NAME",
+                       help="write only these colliders' wrenches, in this order (default: every one's)")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
 
 
@@ -443,6 +462,6 @@ def run_render(args) -> None:
     start = time.perf_counter()
     path, frames, _ = render_bag(args.bag, args.out, args.fps, size, camera, args.color,
                                  args.vmax, args.radius, args.device, progress=not args.quiet,
-                                 wrench=not args.no_wrench)
+                                 wrench=False if args.no_wrench else (args.wrench_of or True))
     print(f"impetus-bag: wrote {path}: {frames} frames {size[0]}x{size[1]} at {args.fps:g} fps "
           f"in {time.perf_counter() - start:.1f} s")

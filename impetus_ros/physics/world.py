@@ -21,6 +21,7 @@ from .kernels.flags import COUNT_MASK
 from .stepper import LaunchSettings, Stepper
 from .world_bodies import BodiesView
 from .world_sensors import SensorsView
+from impetus_ros.warp_setup import init_warp
 
 __all__ = ["World", "LaunchSettings", "SimulationFault", "NonFiniteStateError",
            "RunawayStateError", "resolve_device"]
@@ -28,7 +29,7 @@ __all__ = ["World", "LaunchSettings", "SimulationFault", "NonFiniteStateError",
 class World(BodiesView, SensorsView):
     def __init__(self, scene: Scene, device: str | None = None,
                  launch: LaunchSettings | None = None):
-        wp.init()
+        init_warp()  # quiet unless IMPETUS_VERBOSE=1 (or Warp was started before: left as it is)
         self.launch = launch or LaunchSettings()
         bed = None  # world.initial_state: the saved world the particles and bodies come from
         if scene.initial_state is not None:

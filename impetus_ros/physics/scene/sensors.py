@@ -33,9 +33,9 @@ _ITEM = {"name", "depth_camera", "height_map", "position", "orientation", "rate_
 _CAMERA = {"width", "height", "horizontal_fov", "near", "far"}
 _HEIGHT = {"lower", "upper", "resolution", "floor"}
 _IDENTITY = (0.0, 0.0, 0.0, 1.0)
-RATE = limits.Range(0.0, 1000.0, lo_open=True)
-FOV = limits.Range(math.radians(1.0), math.radians(170.0))
-DISTANCE = limits.Range(0.0, 1.0e4, lo_open=True)
+RATE = limits.Range(0.0, 1000.0, unit="Hz", lo_open=True)
+FOV = limits.Range(math.radians(1.0), math.radians(170.0), unit="rad")
+DISTANCE = limits.Range(0.0, 1.0e4, unit="m", lo_open=True)
 
 
 @dataclass(frozen=True)
@@ -134,6 +134,10 @@ def depth_camera_spec(c: Any, path: str) -> DepthCameraSpec:
     height = integer(c["height"], f"{path}.height", lo=2, hi=8192)
     if width * height > MAX_PIXELS:
         fail(path, f"{width}x{height} pixels, more than {MAX_PIXELS:,}")
+    if isinstance(c["horizontal_fov"], (int, float)) and 2 * math.pi < c["horizontal_fov"] <= 170:
+        fail(f"{path}.horizontal_fov", f"is in radians (1 to 170 degrees: {FOV.lo:.5g} .. {FOV.hi:.5g}), "
+             f"got {c['horizontal_fov']:g}: {c['horizontal_fov']:g} degrees is "
+             f"{math.radians(c['horizontal_fov']):.4g}")
     fov = ranged(c["horizontal_fov"], f"{path}.horizontal_fov", FOV)
     near = ranged(c.get("near", 0.01), f"{path}.near", DISTANCE)
     far = ranged(c.get("far", 100.0), f"{path}.far", DISTANCE)
