@@ -23,6 +23,7 @@ from __future__ import annotations
 
 import math
 import struct
+import sys
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -384,7 +385,8 @@ def render_bag(bag: Path, out: Path | None = None, fps: float = 30.0, size=(1280
     from tqdm import tqdm
     with MovieOutput(out, fps) as movie, tqdm(total=len(times), unit="frame",
                                               desc=f"render {movie.path.name}",
-                                              disable=not progress, leave=False) as bar:
+                                              disable=not progress or not sys.stderr.isatty(),
+                                              leave=False) as bar:  # no \r lines in a log
         try:
             for f in scene_frames(bag, s, times, radius, color, vmax):
                 movie.append(text_panel(renderer.render(f, cam), wrench_lines(wrenches, f.time)))
