@@ -11,6 +11,7 @@ import tempfile
 VERBOSE_ENV = "IMPETUS_VERBOSE"
 SCENE_KERNELS_NOTICE = "compiling kernels for this scene (once; cached after) ..."
 RENDER_KERNELS_NOTICE = "compiling the renderer's kernels (once) ..."
+WARP_DEFAULT_LOG_LEVEL = 20  # warp.config.log_level as Warp 1.19 ships it (LOG_INFO)
 
 
 def verbose_requested(flag: bool = False) -> bool:
@@ -22,10 +23,12 @@ def add_verbose_option(parser) -> None:
                         help=f"show Warp's start-up and kernel-load lines (also: {VERBOSE_ENV}=1)")
 
 
-def init_warp(verbose: bool = False) -> None:
+def init_warp(verbose: bool = False, library: bool = False) -> None:
     """wp.init() now, quiet unless `verbose` or IMPETUS_VERBOSE: Warp 1.19's log level hides the
     banner and the module-load lines; the native CUDA-driver notice goes to stderr from C, below
-    any Python setting, so it is dropped by pointing file descriptor 2 elsewhere for the call."""
+    any Python setting, so it is dropped by pointing file descriptor 2 elsewhere for the call.
+    ``library``: called from the World, inside someone's program: a log level the program set is
+    kept, and file descriptor 2 (its other threads write there too) is left alone."""
     import warp as wp
     from warp._src import context
 
@@ -33,6 +36,11 @@ def init_warp(verbose: bool = False) -> None:
         return  # started already (by us, or by a program that set Warp up its own way)
     if verbose_requested(verbose):
         wp.config.log_level = wp.LOG_INFO
+        wp.init()
+        return
+    if library:
+        if wp.config.log_level == WARP_DEFAULT_LOG_LEVEL:
+            wp.config.log_level = wp.LOG_WARNING
         wp.init()
         return
     wp.config.log_level = wp.LOG_WARNING

@@ -86,3 +86,8 @@ def test_the_python_api_starts_quietly_too_unless_warp_was_started_before(tmp_pa
     loud = subprocess.run([sys.executable, "-c", own], capture_output=True, text=True, env=env, timeout=240)
     assert loud.returncode == 0, loud.stderr
     assert "Warp 1.19" in loud.stdout + loud.stderr and module_lines(loud.stdout + loud.stderr)
+    # one that only set Warp's log level keeps it
+    level = ("import warp as wp\nwp.config.log_level = wp.LOG_DEBUG\n" + program
+             + "print('level', wp.config.log_level)\n")
+    kept = subprocess.run([sys.executable, "-c", level], capture_output=True, text=True, env=env, timeout=240)
+    assert kept.returncode == 0 and "level 10" in kept.stdout, kept.stderr

@@ -127,6 +127,8 @@ def test_arguments_outside_ros_args_are_refused_and_help_says_how():
     assert bad.returncode == 2 and bad.stderr.count("\n") == 1
     assert "unknown argument '--scene x.yaml': ROS parameters go after --ros-args" in bad.stderr
     assert main(["sim_node", "stray"]) == 2  # also where rclpy is not started
+    assert main(["sim_node", "--ros-args", "-p", "scene:=x", "--help"]) == 0  # help wherever it is
+    assert main(["sim_node", "--ros-args", "--bogus"]) == 2
 
 
 def test_startup_values_as_a_process_reach_the_physics():

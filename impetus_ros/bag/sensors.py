@@ -13,6 +13,7 @@ from impetus_ros.wire.cloud import FLOAT32
 from impetus_ros.wire.image import decode_32fc1
 from impetus_ros.wire.stamp import stamp_of
 
+from . import BagError
 from .export_files import check_export, written
 from .reader import TYPESTORE, opened
 
@@ -44,25 +45,34 @@ def read_sensor_frames(bag: Path) -> dict[str, tuple[np.ndarray, np.ndarray]]:
     return {topic: (times, frames) for topic, (times, frames, _) in read_sensors(bag).items()}
 
 
-def read_sensors(bag: Path) -> dict[str, tuple[np.ndarray, np.ndarray, dict]]:
+def read_sensors(bag: Path, notes: list | None = None) -> dict[str, tuple[np.ndarray, np.ndarray, dict]]:
     """topic: (times, frames, geometry) of every sensor topic; geometry holds frame_id and, where
     the bag has them, a camera's K (3, 3) from sensors/<name>/camera_info or a height map's
-    resolution and lower corner (x, y) from sensors/<name>/info (their last message)."""
+    resolution and lower corner (x, y) from sensors/<name>/info (their last message). A topic
+    whose frames change shape is left out (a line in ``notes`` says so); a message that cannot
+    be read as its kind is a BagError naming the topic."""
     out = {}
     with opened(bag) as r:
         geometry = sensor_geometry(r)
         for topic in sensor_topics(r):
             times, frames, frame_id = [], [], ""
-            conns = [c for c in r.connections if c.topic == topic]
+            kind = KINDS[topic.rsplit("/", 1)[-1]]
+            conns = [c for c in r.connections if c.topic == topic and c.msgtype == kind]
             for c, _, raw in r.messages(connections=conns):
                 msg = TYPESTORE.deserialize_cdr(raw, c.msgtype)
                 times.append(stamp_of(msg.header.stamp.sec, msg.header.stamp.nanosec))
-                frames.append(organized_points(msg) if c.msgtype == POINT_CLOUD2 else decode_32fc1(msg))
+                try:
+                    frames.append(organized_points(msg) if kind == POINT_CLOUD2 else decode_32fc1(msg))
+                except ValueError as exc:  # a layout this reader does not take, or data cut short
+                    raise BagError(f"{bag}: {topic} at t = {times[-1]:.6g} s cannot be read ({exc})") from None
                 frame_id = msg.header.frame_id
             shapes = {f.shape for f in frames}
             if len(shapes) == 1:
                 name = topic.split("/")[2]
                 out[topic] = (np.array(times), np.stack(frames), {"frame_id": frame_id, **geometry.get(name, {})})
+            elif len(shapes) > 1 and notes is not None:
+                notes.append(f"{topic}: left out, its frames change shape "
+                             f"({', '.join('x'.join(map(str, s)) for s in sorted(shapes))})")
     return out
 
 
@@ -98,19 +108,19 @@ def export(bag: Path, out_dir: Path | None = None, notes: list | None = None) ->
 
     out_dir = Path(out_dir or bag)
     check_export(bag, out_dir, "NPZ and PNG files")
-    sensors = read_sensors(bag)
+    sensors = read_sensors(bag, notes)
     if sensors:
         out_dir.mkdir(parents=True, exist_ok=True)
     files = []
     for topic, (times, frames, geometry) in sensors.items():
         _, _, name, kind = topic.split("/")
-        stem = out_dir / f"{name}_{kind}"
-        if notes is not None and not np.isfinite(frames).any():
+        npz, png = out_dir / f"{name}_{kind}.npz", out_dir / f"{name}_{kind}.png"  # a name may hold a dot
+        if notes is not None and frames.size and not np.isfinite(frames).any():
             notes.append(f"{topic}: no pixel has a return in any of its {len(frames)} frames (all NaN: "
                          "nothing within near .. far?)")
-        with written(stem.with_suffix(".npz")) as part:
+        with written(npz) as part:
             np.savez_compressed(part, times=times, frames=frames, **geometry)
-        files.append(stem.with_suffix(".npz"))
+        files.append(npz)
         if kind == "points":
             continue
         fig, ax = plt.subplots(figsize=(6, 4.5))
@@ -119,8 +129,8 @@ def export(bag: Path, out_dir: Path | None = None, notes: list | None = None) ->
         fig.colorbar(shown, ax=ax, label="depth along the optical axis, m" if kind == "depth"
                      else "height, m")
         ax.set_title(f"{topic} at t = {times[-1]:.3f} s ({len(frames)} frames)")
-        with written(stem.with_suffix(".png")) as part:
+        with written(png) as part:
             fig.savefig(part, dpi=100)
         plt.close(fig)
-        files.append(stem.with_suffix(".png"))
+        files.append(png)
     return files

@@ -35,17 +35,19 @@ class WrenchSeries:
 
 
 def read_wrenches(bag: Path) -> dict[str, WrenchSeries]:
-    """{collider name: its series} of every colliders/<name>/wrench topic in the bag. A stamp
-    older than one already read (another run's timeline in the same bag) is left out."""
+    """{collider name: its series} of every colliders/<name>/wrench topic in the bag (its
+    WrenchStamped connections; another type on the topic is not read). The series is the bag's
+    first run: it ends where a stamp goes back in time (a second run recorded into the same bag)."""
     out = {}
     with opened(bag) as r:
-        for topic in sorted({c.topic for c in r.connections if c.msgtype == WRENCH and TOPIC.match(c.topic)}):
+        wrenches = [c for c in r.connections if c.msgtype == WRENCH and TOPIC.match(c.topic)]
+        for topic in sorted({c.topic for c in wrenches}):
             rows = []
-            for c, _, raw in r.messages(connections=[c for c in r.connections if c.topic == topic]):
+            for c, _, raw in r.messages(connections=[c for c in wrenches if c.topic == topic]):
                 m = TYPESTORE.deserialize_cdr(raw, c.msgtype)
                 t = stamp_of(m.header.stamp.sec, m.header.stamp.nanosec)
                 if rows and t < rows[-1][0]:
-                    continue
+                    break
                 f, tq = m.wrench.force, m.wrench.torque
                 rows.append((t, f.x, f.y, f.z, tq.x, tq.y, tq.z))
             if rows:
@@ -82,8 +84,8 @@ def export(bag: Path, out_dir: Path | None = None) -> list[Path]:
         out_dir.mkdir(parents=True, exist_ok=True)
     written_files = []
     for name, s in series.items():
-        stem = out_dir / f"{name}_wrench"
-        with written(stem.with_suffix(".csv")) as part:
+        csv, png = out_dir / f"{name}_wrench.csv", out_dir / f"{name}_wrench.png"  # a name may hold a dot
+        with written(csv) as part:
             np.savetxt(part, np.column_stack([s.times, s.force, s.torque]),
                        delimiter=",", header=CSV_HEADER, comments="", fmt="%.9g")
         fig, (top, bottom) = plt.subplots(2, 1, sharex=True, figsize=(7, 5))
@@ -97,8 +99,8 @@ def export(bag: Path, out_dir: Path | None = None) -> list[Path]:
         bottom.legend(loc="best")
         top.set_title(f"/colliders/{name}/wrench ({len(s.times)} messages)")
         fig.tight_layout()
-        with written(stem.with_suffix(".png")) as part:
+        with written(png) as part:
             fig.savefig(part, dpi=100)
         plt.close(fig)
-        written_files += [stem.with_suffix(".csv"), stem.with_suffix(".png")]
+        written_files += [csv, png]
     return written_files

@@ -29,7 +29,7 @@ __all__ = ["World", "LaunchSettings", "SimulationFault", "NonFiniteStateError",
 class World(BodiesView, SensorsView):
     def __init__(self, scene: Scene, device: str | None = None,
                  launch: LaunchSettings | None = None):
-        init_warp()  # quiet unless IMPETUS_VERBOSE=1 (or Warp was started before: left as it is)
+        init_warp(library=True)  # quiet unless IMPETUS_VERBOSE=1 (a program's own Warp settings kept)
         self.launch = launch or LaunchSettings()
         bed = None  # world.initial_state: the saved world the particles and bodies come from
         if scene.initial_state is not None:

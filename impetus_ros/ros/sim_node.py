@@ -20,7 +20,7 @@ import rclpy
 from builtin_interfaces.msg import Time
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from rcl_interfaces.msg import SetParametersResult
-from rclpy._rclpy_pybind11 import RCLError
+from rclpy._rclpy_pybind11 import RCLError, UnknownROSArgsError
 from rclpy.clock import Clock as RclClock
 from rclpy.clock_type import ClockType
 from rclpy.exceptions import ParameterException
@@ -345,6 +345,12 @@ def main(args=None) -> int:
     argv = sys.argv if args is None else list(args)
     try:
         rest = remove_ros_args(argv)[1:]  # what is left once --ros-args ... is taken out
+    except UnknownROSArgsError as exc:  # e.g. --help after --ros-args
+        if any(a in ("-h", "--help") for a in argv[1:]):
+            print(USAGE)
+            return 0
+        print(f"sim_node: not a ROS argument after --ros-args: {exc} (sim_node --help)", file=sys.stderr)
+        return 2
     except RCLError as exc:  # malformed --ros-args
         print(f"sim_node: {exc}", file=sys.stderr)
         return 2

@@ -490,7 +490,13 @@ def read_results(folder: Path) -> tuple[str, dict]:
     files = sorted(Path(folder).glob("bed_rate_*.json"))
     if not files:
         raise CompareError(f"no bed_rate_*.json in {folder}")
-    docs = sorted((json.loads(f.read_text()) | {"file": f.name} for f in files), key=lambda d: d.get("date", ""))
+    docs = []
+    for f in files:
+        try:
+            docs.append(json.loads(f.read_text()) | {"file": f.name})
+        except (json.JSONDecodeError, TypeError, UnicodeDecodeError) as exc:
+            raise CompareError(f"{f}: not a bed_rate result ({exc})") from None
+    docs.sort(key=lambda d: d.get("date", ""))
     cards = {card_tag(d["card"]): d["card"] for d in docs}
     if len(cards) > 1:
         raise CompareError("refusing to compare rows from different cards: "
@@ -589,8 +595,12 @@ def parse(argv):
         ap.error(f"--steps must be a positive multiple of {CHUNK}")
     if args.settle is None:
         args.settle = SETTLE_TO_REST if args.engine == "settle" else 0.0 if args.beds else SETTLE
-    if not (args.dt > 0 and args.settle >= 0):
-        ap.error("--dt must be positive and --settle not negative")
+    if any(n < 8 for n in args.sizes):
+        ap.error("--sizes: each at least 8 grains (one lattice cell)")
+    if args.beds is not None and not args.beds.is_dir():
+        ap.error(f"--beds {args.beds}: no such directory (make the beds with --engine settle --out DIR)")
+    if not (math.isfinite(args.dt) and math.isfinite(args.settle) and args.dt > 0 and args.settle >= 0):
+        ap.error("--dt must be finite and positive, --settle finite and not negative")
     return args
 
 
