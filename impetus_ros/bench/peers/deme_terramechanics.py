@@ -216,8 +216,14 @@ def plate_run(deme, gpu: int, raw: dict, bed: Path, name: str, speed: float, dep
     for _ in range(max(0, math.floor((bottom0 - surface - tm.APPROACH_TO) / (tm.APPROACH_SPEED * dt * k)))):
         sample(tm.APPROACH_SPEED)
     sim.ChangeFamily(PLATE_FAMILY, PRESS_FAMILY)
+    # a plate DEME does not move (a prescription it ignored) would loop forever: twice the samples
+    # its prescribed speed needs is the bound
+    bound = 2 * math.ceil((bottom0 - surface + depth) / (speed * dt * k)) + 10
     while surface - sample(speed) < depth:
-        pass
+        bound -= 1
+        if bound < 0:
+            raise RuntimeError(f"{name}: DEME's plate is not where its prescribed speed takes it "
+                               f"(underside {surface - run.sinkage[-1]:.4f} m after twice the samples)")
     run.wall_time, run.sim_time = time.perf_counter() - t0, sim_time
     return run, init
 
@@ -260,7 +266,12 @@ def wheel_run(deme, gpu: int, raw: dict, bed: Path, slip: float, travel: float, 
     sim.ChangeFamily(SINK_FAMILY, DRIVE_FAMILY)
     reads = max(1, tm.CONTROL_STEPS // READ_STEPS)
     samples = []
+    bound = 2 * math.ceil(travel / (speed * h)) + 10  # a wheel DEME does not drive would never arrive
     while float(tracker.Pos()[0]) < x0 + travel:
+        bound -= 1
+        if bound < 0:
+            raise RuntimeError(f"slip {slip:g}: DEME's wheel is at x {float(tracker.Pos()[0]):.4f} m after twice "
+                               f"the control periods its prescribed speed needs to reach {x0 + travel:.4f}")
         f, tq = np.zeros(3), 0.0
         for _ in range(reads):
             advance(sim, tm.CONTROL_STEPS // reads, dt)
