@@ -7,6 +7,7 @@ import numpy as np
 import warp as wp
 
 from impetus_ros.physics.neighbours.buckets import hash_dim_for
+from impetus_ros.warp_setup import init_warp
 
 from .camera import Camera
 from .kernels import (BACKGROUND, BALL, FLOOR, MESH, PARTICLE, SOLID, Meshes, Occupancy, Solids,
@@ -109,7 +110,7 @@ class Renderer:
     and caps the walls' height; by default each frame's own bounds."""
 
     def __init__(self, width: int, height: int, device: str = "cpu", extent=None):
-        wp.init()
+        init_warp(library=True)  # quiet, as the World starts it
         self.device = wp.get_device(device)
         self.width, self.height = int(width), int(height)
         self.extent = None if extent is None else (np.asarray(extent[0], float),
