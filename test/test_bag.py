@@ -193,3 +193,26 @@ def test_sigint_closes_the_bag_cleanly(tmp_path):
     assert counts["/particles/poses"] > 0 and counts["/clock"] > 0
     with Reader(bag) as r:  # and it reads back whole
         assert r.message_count == sum(counts.values())
+
+
+def test_a_sigint_whose_interrupt_was_lost_still_closes_the_bag(tmp_path, monkeypatch, capsys):
+    """SIGINT shuts rclpy's context down; when its KeyboardInterrupt is raised inside a finalizer
+    Python drops it, and the recorder's next spin meets the dead context (an RCLError): still a
+    clean stop with the bag closed, exit 0."""
+    from rclpy._rclpy_pybind11 import RCLError
+
+    from impetus_ros.bag import recorder
+
+    calls = []
+
+    def spin_once(node, timeout_sec=None):
+        calls.append(1)
+        if len(calls) == 3:
+            rclpy.shutdown()  # what the SIGINT handler does
+            raise RCLError("failed to create timer: the given context is not valid")
+
+    monkeypatch.setattr(recorder.rclpy, "spin_once", spin_once)
+    bag = tmp_path / "interrupted"
+    assert recorder.main(["impetus-record", "-o", str(bag)]) == 0
+    assert f"impetus-record: wrote {bag}" in capsys.readouterr().out
+    assert (bag / "metadata.yaml").is_file()

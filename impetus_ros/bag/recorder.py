@@ -22,6 +22,7 @@ import time
 from pathlib import Path
 
 import rclpy
+from rclpy._rclpy_pybind11 import RCLError
 from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rclpy.qos import QoSProfile
@@ -168,6 +169,11 @@ def main(argv=None) -> int:
             rclpy.spin_once(rec, timeout_sec=0.1)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
+    except RCLError:
+        if rclpy.ok():
+            raise
+        # SIGINT shut the context down while its KeyboardInterrupt was lost (raised inside a
+        # finalizer, which Python ignores): the next spin met the dead context. A clean stop.
     finally:
         rec.close()
         kept = rec.bag.kept.counts
