@@ -39,14 +39,9 @@ def organized_points(msg) -> np.ndarray:
     return cells[..., :12].copy().view("<f4").reshape(msg.height, msg.width, 3)
 
 
-def read_sensor_frames(bag: Path) -> dict[str, tuple[np.ndarray, np.ndarray]]:
-    """topic: (simulation times (F,), frames) of every sensor topic: (F, H, W) float32 for an
-    image, (F, H, W, 3) for a camera's points."""
-    return {topic: (times, frames) for topic, (times, frames, _) in read_sensors(bag).items()}
-
-
 def read_sensors(bag: Path, notes: list | None = None) -> dict[str, tuple[np.ndarray, np.ndarray, dict]]:
-    """topic: (times, frames, geometry) of every sensor topic; geometry holds frame_id and, where
+    """topic: (simulation times (F,), frames, geometry) of every sensor topic: frames (F, H, W)
+    float32 for an image, (F, H, W, 3) for a camera's points; geometry holds frame_id and, where
     the bag has them, a camera's K (3, 3) from sensors/<name>/camera_info or a height map's
     resolution and lower corner (x, y) from sensors/<name>/info (their last message). A topic
     whose frames change shape is left out (a line in ``notes`` says so); a message that cannot
