@@ -11,7 +11,6 @@ import tempfile
 VERBOSE_ENV = "IMPETUS_VERBOSE"
 SCENE_KERNELS_NOTICE = "compiling kernels for this scene (once; cached after) ..."
 RENDER_KERNELS_NOTICE = "compiling the renderer's kernels (once) ..."
-WARP_DEFAULT_LOG_LEVEL = 20  # warp.config.log_level as Warp 1.19 ships it (LOG_INFO)
 
 
 def verbose_requested(flag: bool = False) -> bool:
@@ -39,7 +38,7 @@ def init_warp(verbose: bool = False, library: bool = False) -> None:
         wp.init()
         return
     if library:
-        if wp.config.log_level == WARP_DEFAULT_LOG_LEVEL:
+        if wp.config.log_level == wp.LOG_INFO:  # Warp's default: the program chose none
             wp.config.log_level = wp.LOG_WARNING
         wp.init()
         return

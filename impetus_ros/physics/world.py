@@ -9,6 +9,8 @@ from pathlib import Path
 import numpy as np
 import warp as wp
 
+from impetus_ros.warp_setup import init_warp
+
 from . import limits, snapshot
 from .faults import NonFiniteStateError, RunawayStateError, SimulationFault, raise_fault
 from .model import build_model, resolve_device
@@ -21,7 +23,6 @@ from .kernels.flags import COUNT_MASK
 from .stepper import LaunchSettings, Stepper
 from .world_bodies import BodiesView
 from .world_sensors import SensorsView
-from impetus_ros.warp_setup import init_warp
 
 __all__ = ["World", "LaunchSettings", "SimulationFault", "NonFiniteStateError",
            "RunawayStateError", "resolve_device"]

@@ -343,20 +343,17 @@ parameter, given after --ros-args (as `ros2 run impetus_ros sim_node --ros-args 
 
 def main(args=None) -> int:
     argv = sys.argv if args is None else list(args)
+    if "-h" in argv[1:] or "--help" in argv[1:]:  # before or after --ros-args
+        print(USAGE)
+        return 0
     try:
         rest = remove_ros_args(argv)[1:]  # what is left once --ros-args ... is taken out
-    except UnknownROSArgsError as exc:  # e.g. --help after --ros-args
-        if any(a in ("-h", "--help") for a in argv[1:]):
-            print(USAGE)
-            return 0
+    except UnknownROSArgsError as exc:
         print(f"sim_node: not a ROS argument after --ros-args: {exc} (sim_node --help)", file=sys.stderr)
         return 2
     except RCLError as exc:  # malformed --ros-args
         print(f"sim_node: {exc}", file=sys.stderr)
         return 2
-    if "-h" in rest or "--help" in rest:
-        print(USAGE)
-        return 0
     if rest:
         print(f"sim_node: unknown argument {' '.join(rest)!r}: ROS parameters go after --ros-args, "
               "e.g. sim_node --ros-args -p scene:=FILE -p device:=cpu (sim_node --help)", file=sys.stderr)

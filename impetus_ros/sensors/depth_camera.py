@@ -25,16 +25,19 @@ class DepthCamera:
         z w); overwritten by the next render."""
         spec, g = self.spec, geometry.current()
         eye, rot = optical_frame(position, orientation)
-        k = spec.intrinsics()
         wp.launch(depth_pixels, dim=(spec.height, spec.width), device=g.device, inputs=[
             g.spheres, g.solids, g.meshes, g.planes, wp.vec3(*eye), wp.mat33(*rot.astype(np.float32).ravel()),
-            float(k[0, 0]), float(k[0, 2]), float(k[1, 2]), spec.near, spec.far, self.image])
+            *self._pinhole(), spec.near, spec.far, self.image])
         return self.image
 
     def unproject(self) -> wp.array:
         """The last render's points (H, W) of vec3 in the optical frame, NaN where a pixel has no
         return; overwritten by the next call."""
-        k = self.spec.intrinsics()
         wp.launch(depth_points, dim=(self.spec.height, self.spec.width), device=self.image.device,
-                  inputs=[self.image, float(k[0, 0]), float(k[0, 2]), float(k[1, 2]), self.points])
+                  inputs=[self.image, *self._pinhole(), self.points])
         return self.points
+
+    def _pinhole(self) -> tuple[float, float, float]:
+        """(f, cx, cy) of K, as the kernels take them."""
+        k = self.spec.intrinsics()
+        return float(k[0, 0]), float(k[0, 2]), float(k[1, 2])

@@ -134,11 +134,11 @@ def depth_camera_spec(c: Any, path: str) -> DepthCameraSpec:
     height = integer(c["height"], f"{path}.height", lo=2, hi=8192)
     if width * height > MAX_PIXELS:
         fail(path, f"{width}x{height} pixels, more than {MAX_PIXELS:,}")
-    if isinstance(c["horizontal_fov"], (int, float)) and 2 * math.pi < c["horizontal_fov"] <= 170:
+    fov = c["horizontal_fov"]
+    if isinstance(fov, (int, float)) and 2 * math.pi < fov <= 170:
         fail(f"{path}.horizontal_fov", f"is in radians (1 to 170 degrees: {FOV.lo:.5g} .. {FOV.hi:.5g}), "
-             f"got {c['horizontal_fov']:g}: {c['horizontal_fov']:g} degrees is "
-             f"{math.radians(c['horizontal_fov']):.4g}")
-    fov = ranged(c["horizontal_fov"], f"{path}.horizontal_fov", FOV)
+             f"got {fov:g}: {fov:g} degrees is {math.radians(fov):.4g}")
+    fov = ranged(fov, f"{path}.horizontal_fov", FOV)
     near = ranged(c.get("near", 0.01), f"{path}.near", DISTANCE)
     far = ranged(c.get("far", 100.0), f"{path}.far", DISTANCE)
     if far <= near:
