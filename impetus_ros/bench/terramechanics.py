@@ -225,10 +225,18 @@ def park(world, keep: str):
             world.stop_collider(name)
 
 
+class Timed:
+    """A run's real-time factor: its simulated seconds (sim_time) over its wall seconds (wall_time)."""
+
+    @property
+    def rtf(self) -> float:
+        return self.sim_time / self.wall_time if self.wall_time > 0 else float("nan")
+
+
 # ---- the plate ----------------------------------------------------------------------------------
 
 @dataclass
-class PlateRun:
+class PlateRun(Timed):
     name: str
     width: float  # b, m (the smaller side)
     length: float
@@ -238,10 +246,6 @@ class PlateRun:
     force_before_contact: float = 0.0  # N: the largest |F_z| while the plate was above every grain
     sim_time: float = 0.0
     wall_time: float = 0.0
-
-    @property
-    def rtf(self) -> float:
-        return self.sim_time / self.wall_time if self.wall_time > 0 else float("nan")
 
 
 def press_plate(world, name: str, speed: float = PLATE_SPEED, depth: float = PLATE_DEPTH,
@@ -335,7 +339,7 @@ def fit_bekker(runs: list[PlateRun], z_from: float = FIT_FROM) -> dict:
 # ---- the wheel ----------------------------------------------------------------------------------
 
 @dataclass
-class WheelRun:
+class WheelRun(Timed):
     slip: float
     speed: float  # v, m/s
     spin: float  # w, rad/s
@@ -348,10 +352,6 @@ class WheelRun:
     sim_time: float = 0.0
     wall_time: float = 0.0
     trace: list = field(default_factory=list)  # (x, DP, T, sinkage) per control period
-
-    @property
-    def rtf(self) -> float:
-        return self.sim_time / self.wall_time if self.wall_time > 0 else float("nan")
 
 
 def drive_wheel(world, slip: float, speed: float = WHEEL_SPEED, load: float = WHEEL_LOAD,
@@ -562,7 +562,7 @@ def main(argv=None) -> int:
     for s in slips:
         if not 0.0 <= s < 1.0:
             ap.error(f"--slips: each must be in [0, 1), got {s:g}")
-    from .results_files import bench_device
+    from .results_files import bench_device, device_tag
     device = bench_device(args.device)
     import warp as wp
     card = "cpu" if device == "cpu" else wp.get_device(device).name
@@ -604,8 +604,7 @@ def main(argv=None) -> int:
                   f"F_z {run.vertical_force:.3g} N, RTF {run.rtf:.3g}", flush=True)
     text = report(card, command, args.scale, world.count, world.dt, world.substeps, plates, bekker, wheels,
                   speed=plate_speed)
-    tag = "cpu" if device == "cpu" else card.replace(" ", "_")
-    stem = (f"terramechanics_{tag}" + (f"_scale{args.scale:g}" if args.scale != 1 else "")
+    stem = (f"terramechanics_{device_tag(device, card)}" + (f"_scale{args.scale:g}" if args.scale != 1 else "")
             + ("_quick" if args.quick else ""))
     args.out.mkdir(parents=True, exist_ok=True)
     (args.out / f"{stem}.md").write_text(text)

@@ -86,7 +86,6 @@ import argparse
 import json
 import math
 import os
-import re
 import subprocess
 import sys
 import tempfile
@@ -97,7 +96,7 @@ from pathlib import Path
 import numpy as np
 
 from .. import terramechanics as tm
-from .deme_terramechanics import RIGID_E, card_name, initialize, material_of
+from .deme_terramechanics import RIGID_E, card_name, card_tag, deme_duration, initialize, keep_jit_cache, material_of
 
 RADIUS = 0.005  # m, every grain
 DT, STEPS, SETTLE = 2e-5, 2048, 0.02  # s, timed steps, s
@@ -353,12 +352,6 @@ def settle_ours(n: int, seconds: float, dt: float, device: str, folder: Path) ->
 
 # ---- DEME ---------------------------------------------------------------------------------------
 
-def deme_duration(steps: int, dt: float) -> float:
-    """What DoDynamics is asked for to make exactly ``steps`` steps: its loop adds the float32
-    step while the time is below the duration (module docstring; deme_terramechanics.advance)."""
-    return (steps - 0.5) * float(np.float32(dt))
-
-
 def deme_solver(deme, gpu: int, b: Bed):
     """DEME holding the bed (deme_terramechanics.new_solver's pattern, this box): (solver, grain
     batch, stirrer batch or None)."""
@@ -446,10 +439,6 @@ def run_deme(deme, gpu: int, b: Bed) -> tuple[dict, object]:
 
 
 # ---- files --------------------------------------------------------------------------------------
-
-def card_tag(card: str) -> str:
-    return re.sub(r"[^A-Za-z0-9._-]", "_", card)  # the card's name, as a file name
-
 
 def fmt(x, spec: str = ".3g") -> str:
     return "—" if x is None else format(x, spec)
@@ -693,6 +682,5 @@ def main(argv=None) -> int:
 
 
 if __name__ == "__main__":
-    # DEME's Initialize JIT-compiles its kernels; this file keeps them between runs (and rows)
-    os.environ.setdefault("DEME_PERSISTENT_JITIFY_CACHE", str(Path(tempfile.gettempdir()) / "deme_jitify.cache"))
+    keep_jit_cache()
     sys.exit(main())

@@ -156,10 +156,15 @@ def initialize(sim) -> float:
     return time.perf_counter() - t0
 
 
+def deme_duration(steps: int, dt: float) -> float:
+    """What DoDynamics is asked for to make exactly ``steps`` steps: DEME's loop adds its float32
+    step while its time is below the duration asked for, so a whole number of steps asked for
+    makes one more."""
+    return (steps - 0.5) * float(np.float32(dt))
+
+
 def advance(sim, steps: int, dt: float):
-    """Exactly ``steps`` steps: DEME's loop adds its float32 step while its time is below the
-    duration asked for, so a whole number of steps asked for makes one more."""
-    sim.DoDynamicsThenSync((steps - 0.5) * float(np.float32(dt)))
+    sim.DoDynamicsThenSync(deme_duration(steps, dt))
 
 
 # ---- the two measurements -----------------------------------------------------------------------
@@ -301,6 +306,15 @@ def card_name(gpu: int) -> str:
     return out or f"cuda:{gpu}"
 
 
+def card_tag(card: str) -> str:
+    return re.sub(r"[^A-Za-z0-9._-]", "_", card)  # the card's name, as a file name
+
+
+def keep_jit_cache() -> None:
+    """DEME's Initialize JIT-compiles its kernels: this file keeps them between runs (and rows)."""
+    os.environ.setdefault("DEME_PERSISTENT_JITIFY_CACHE", str(Path(tempfile.gettempdir()) / "deme_jitify.cache"))
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(prog="python -m impetus_ros.bench.peers.deme_terramechanics", description=__doc__,
                                  formatter_class=argparse.RawDescriptionHelpFormatter)
@@ -363,8 +377,7 @@ def main(argv=None) -> int:
     text += (f"\nDEME Initialize (JIT) per run: {', '.join(f'{t:.1f}' for t in inits)} s, not in the RTF. "
              "This run's scenes are ours rebuilt in DEME (bench/peers/deme_terramechanics.py's docstring "
              "lists what is the same and what differs).\n")
-    tag = re.sub(r"[^A-Za-z0-9._-]", "_", card)  # the card's name, as a file name
-    stem = (f"terramechanics_deme_{tag}" + (f"_scale{args.scale:g}" if args.scale != 1 else "")
+    stem = (f"terramechanics_deme_{card_tag(card)}" + (f"_scale{args.scale:g}" if args.scale != 1 else "")
             + ("_quick" if args.quick else ""))
     args.out.mkdir(parents=True, exist_ok=True)
     (args.out / f"{stem}.md").write_text(text)
@@ -383,5 +396,5 @@ def main(argv=None) -> int:
 
 
 if __name__ == "__main__":
-    os.environ.setdefault("DEME_PERSISTENT_JITIFY_CACHE", str(Path(tempfile.gettempdir()) / "deme_jitify.cache"))
+    keep_jit_cache()
     sys.exit(main())
