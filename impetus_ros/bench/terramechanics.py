@@ -509,6 +509,26 @@ def report(device: str, command: str, scale: float, grains: int, dt: float, subs
     return "\n".join(lines).rstrip("\n") + "\n"
 
 
+def file_stem(prefix: str, scale: float, quick: bool) -> str:
+    """A results file's name without its suffix: the scale and --quick say themselves."""
+    return prefix + (f"_scale{scale:g}" if scale != 1 else "") + ("_quick" if quick else "")
+
+
+def write_files(out: Path, stem: str, text: str, meta: dict, plates, bekker, wheels) -> bool:
+    """<stem>.md (the report ``text``), <stem>.json (``meta``, the Bekker fit, each plate's curve and
+    each wheel's figures) and <stem>.png in ``out``; whether the plot was drawn (matplotlib)."""
+    out.mkdir(parents=True, exist_ok=True)
+    (out / f"{stem}.md").write_text(text)
+    (out / f"{stem}.json").write_text(json.dumps({
+        **meta, "bekker": bekker,
+        "plates": [{"name": r.name, "b": r.width, "l": r.length, "sinkage": r.sinkage, "pressure": r.pressure,
+                    "rtf": r.rtf} for r in plates or []],
+        "wheels": [{k: getattr(r, k) for k in ("slip", "speed", "spin", "load", "drawbar_pull", "torque", "sinkage",
+                                               "sinkage_static", "vertical_force", "sim_time", "wall_time")}
+                   for r in wheels or []]}, indent=1))
+    return draw(out / f"{stem}.png", plates, bekker, wheels)
+
+
 def draw(path: Path, plates, bekker, wheels) -> bool:
     try:
         import matplotlib
@@ -604,19 +624,9 @@ def main(argv=None) -> int:
                   f"F_z {run.vertical_force:.3g} N, RTF {run.rtf:.3g}", flush=True)
     text = report(card, command, args.scale, world.count, world.dt, world.substeps, plates, bekker, wheels,
                   speed=plate_speed)
-    stem = (f"terramechanics_{device_tag(device, card)}" + (f"_scale{args.scale:g}" if args.scale != 1 else "")
-            + ("_quick" if args.quick else ""))
-    args.out.mkdir(parents=True, exist_ok=True)
-    (args.out / f"{stem}.md").write_text(text)
-    (args.out / f"{stem}.json").write_text(json.dumps({
-        "device": device, "card": card, "scale": args.scale, "grains": world.count, "dt": world.dt,
-        "bekker": bekker,
-        "plates": [{"name": r.name, "b": r.width, "l": r.length, "sinkage": r.sinkage, "pressure": r.pressure,
-                    "rtf": r.rtf} for r in plates or []],
-        "wheels": [{k: getattr(r, k) for k in ("slip", "speed", "spin", "load", "drawbar_pull", "torque", "sinkage",
-                                               "sinkage_static", "vertical_force", "sim_time", "wall_time")}
-                   for r in wheels or []]}, indent=1))
-    drawn = draw(args.out / f"{stem}.png", plates, bekker, wheels)
+    stem = file_stem(f"terramechanics_{device_tag(device, card)}", args.scale, args.quick)
+    drawn = write_files(args.out, stem, text, {"device": device, "card": card, "scale": args.scale,
+                                               "grains": world.count, "dt": world.dt}, plates, bekker, wheels)
     print(text)
     print(f"wrote {args.out / (stem + '.md')}" + (" and .png" if drawn else " (no matplotlib: no .png)"))
     return 0

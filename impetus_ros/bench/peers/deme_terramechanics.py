@@ -46,7 +46,6 @@ DEME_PERSISTENT_JITIFY_CACHE to a file to keep it between runs) is timed and lis
 from __future__ import annotations
 
 import argparse
-import json
 import math
 import os
 import re
@@ -377,19 +376,10 @@ def main(argv=None) -> int:
     text += (f"\nDEME Initialize (JIT) per run: {', '.join(f'{t:.1f}' for t in inits)} s, not in the RTF. "
              "This run's scenes are ours rebuilt in DEME (bench/peers/deme_terramechanics.py's docstring "
              "lists what is the same and what differs).\n")
-    stem = (f"terramechanics_deme_{card_tag(card)}" + (f"_scale{args.scale:g}" if args.scale != 1 else "")
-            + ("_quick" if args.quick else ""))
-    args.out.mkdir(parents=True, exist_ok=True)
-    (args.out / f"{stem}.md").write_text(text)
-    (args.out / f"{stem}.json").write_text(json.dumps({
-        "code": f"DEME {version}", "card": card, "scale": args.scale, "grains": len(radii), "dt": dt,
-        "initialize_s": inits, "bekker": bekker,
-        "plates": [{"name": r.name, "b": r.width, "sinkage": r.sinkage, "pressure": r.pressure, "rtf": r.rtf}
-                   for r in plates or []],
-        "wheels": [{k: getattr(r, k) for k in ("slip", "speed", "spin", "load", "drawbar_pull", "torque", "sinkage",
-                                               "sinkage_static", "vertical_force", "sim_time", "wall_time")}
-                   for r in wheels or []]}, indent=1))
-    tm.draw(args.out / f"{stem}.png", plates, bekker, wheels)
+    stem = tm.file_stem(f"terramechanics_deme_{card_tag(card)}", args.scale, args.quick)
+    tm.write_files(args.out, stem, text, {"code": f"DEME {version}", "card": card, "scale": args.scale,
+                                          "grains": len(radii), "dt": dt, "initialize_s": inits},
+                   plates, bekker, wheels)
     print(text)
     print(f"wrote {args.out / (stem + '.md')}")
     return 0
