@@ -105,6 +105,23 @@ BENCHES = (
      "python -m impetus_ros.bench.peers.deme_terramechanics [--scale 0.25 --bed output/beds/sand_bed_scale0.25.npz]",
      "The same plates and wheel on the same bed, run in DEME (bench/peers/deme_terramechanics.py), "
      "for comparison with the terramechanics files of the same card."),
+    ("terramechanics_vs_deme", "Terramechanics: ours against DEME",
+     "python -m impetus_ros.bench.peers.terra_compare OURS.json DEME.json --scatter results/terramechanics_cpu.json",
+     "The two engines' plate-pressure and wheel curves of one card set side by side: each curve's mean "
+     "difference and bias, beside how far ours differs from itself on the same bed on another device "
+     "(the scene's own scatter), against the issue's 10%."),
+    ("bed_rate", "One bed in ours and in DEME",
+     "python -m impetus_ros.bench.peers.bed_rate --engine settle|ours|deme ... ; --compare DIR  "
+     "# or bench/peers/offline/gpu_deme.sh",
+     "Sphere-steps per second of one settled bed of sand (10k, 100k, 1M grains), resting and stirred "
+     "by a sphere, in ours and in DEME on one card from the same grains, with the same steps timed the "
+     "same way and physical sanity columns from each engine."),
+    ("sensors", "Sensors", "python -m impetus_ros.bench.sensors --sizes 100000 1000000",
+     "A 640x480 depth image and a height map of a resting bed against the physics step of the same "
+     "world: the per-state geometry, each render, and both together."),
+    ("snapshot_io", "Saved worlds", "python -m impetus_ros.bench.snapshot_io --sizes 1000000 --cross 20000",
+     "Save and load of a world, the file against the device state, bit-for-bit continuation, and a "
+     "world carried between the CPU and CUDA against the original stepping on."),
     ("stability", "Stability", "python -m impetus_ros.bench.stability",
      "Cases built to break a DEM engine (stiff contacts, a dt past the stable limit, impacts at "
      "100 and 1000 m/s, 200 centres in one cell, coincident centres, extreme radius and mass "
