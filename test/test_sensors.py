@@ -223,6 +223,21 @@ def test_a_camera_attached_to_a_collider_moves_with_it(make_world):
     np.testing.assert_allclose(w.sensor_image("wrist"), 0.75, rtol=1e-5)
 
 
+def test_a_collider_moved_between_renders_is_seen_where_it_now_is(make_world):
+    """The colliders' part of the geometry is kept while no collider moves: a pose set between two
+    renders, with no step between them, must still show."""
+    w = make_world(scene(
+        [{"position": [5, 5, 5], "radius": 0.01}], planes=FLOOR,
+        colliders=[{"name": "block", "shape": {"box": {"size": [0.1, 0.1, 0.04]}}, "position": [-0.2, 0, 0.02],
+                    "mode": "kinematic"}]))
+    look = dict(width=5, height=5, horizontal_fov=0.05)
+    assert w.render_depth([0.2, 0.0, 1.0], DOWN, **look)[2, 2] == pytest.approx(1.0, rel=1e-6)
+    assert w.height_map([0.15, -0.05], [0.25, 0.05], 0.1)[0, 0] == pytest.approx(0.0, abs=1e-6)
+    w.set_collider_pose("block", [0.2, 0.0, 0.02])
+    assert w.render_depth([0.2, 0.0, 1.0], DOWN, **look)[2, 2] == pytest.approx(0.96, rel=1e-5)
+    assert w.height_map([0.15, -0.05], [0.25, 0.05], 0.1)[0, 0] == pytest.approx(0.04, rel=1e-5)
+
+
 def test_a_camera_s_points_are_its_depths_unprojected_and_lie_on_what_it_sees(make_world):
     """The organized cloud of a tilted camera over a floor: each pixel's point is its depth along
     the pinhole ray, and in the world it lies on the floor; pixels without a return are NaN."""

@@ -20,6 +20,7 @@ from .kernel_args import fill, scalar_type
 # Contacts a particle keeps history for: a sphere among equal ones touches at most 12, plus walls.
 # A contact past these has no spring that step and is counted (``overflowed``).
 HISTORY_SLOTS = 12
+MAX_SLOTS = 15  # the step keeps two masks of slots in one int32 (kernels/history.py)
 FREE = -1
 
 
@@ -56,6 +57,8 @@ def make_permute_kernels(precision: str):
 
 class ContactHistory:
     def __init__(self, total: int, precision: str, device, rolling: bool, slots: int = HISTORY_SLOTS):
+        if not 1 <= slots <= MAX_SLOTS:
+            raise ValueError(f"contact history: {slots} slots a particle, the step keeps 1 to {MAX_SLOTS}")
         self.total, self.slots, self.rolling = int(total), int(slots), bool(rolling)
         self.precision, self.device = precision, device
         vec3 = wp.types.vector(3, scalar_type(precision))

@@ -37,13 +37,15 @@ class WorldGeometry:
         self._bounds = wp.zeros(6, dtype=float, device=dev)
         self._grid = wp.HashGrid(*(hash_dim_for(n),) * 3, device=dev)
         self._meshes = MeshCache(dev)
+        self._colliders_at = None  # the collider poses the solids and meshes were built for
+        self._collider_box = ([], [])
         self.reach = world.r_max
         self.spheres = self.solids = self.meshes = self.planes = None
         self.upper = self.lower = np.zeros(3)
 
     def current(self) -> "WorldGeometry":
         """Itself, as the world is now: the spheres rebuilt if the world stepped since, the
-        colliders (a handful, posed from outside between steps too) every time."""
+        colliders (a handful, posed from outside between steps too) if one moved since."""
         if self._version != self.world.state_version:
             self._sphere_box = self._build_spheres()
             self._version = self.world.state_version
@@ -77,8 +79,20 @@ class WorldGeometry:
         return ([lo], [hi]) if n else ([], [])
 
     def _build_rest(self, sphere_lows: list, sphere_highs: list):
-        world, dev = self.world, self.device
-        lows, highs = list(sphere_lows), list(sphere_highs)
+        poses = tuple(np.concatenate(self.world.collider_pose(spec.name)).tobytes()
+                      for spec in self.world.collider_specs)
+        if poses != self._colliders_at:
+            self._build_colliders()
+            self._colliders_at = poses
+        lows = list(sphere_lows) + self._collider_box[0]
+        highs = list(sphere_highs) + self._collider_box[1]
+        self.lower = np.min(lows, axis=0) if lows else np.zeros(3)
+        self.upper = np.max(highs, axis=0) if highs else np.zeros(3)
+
+    def _build_colliders(self):
+        """The solids, meshes and planes as the kernels read them, and the colliders' box."""
+        dev = self.device
+        lows, highs = [], []
         solids, meshes = self._colliders()
         for part in [*solids, *meshes]:
             box = (part.centre - part.half_extent(), part.centre + part.half_extent()) \
@@ -86,14 +100,13 @@ class WorldGeometry:
             if box is not None:
                 lows.append(box[0])
                 highs.append(box[1])
+        self._collider_box = (lows, highs)
         self.solids = solids_struct(solids, dev)
         self.meshes = Meshes()
         self.meshes.ids = wp.array(np.array(self._meshes.ids(meshes), np.uint64), dtype=wp.uint64, device=dev)
         self.meshes.colors = wp.array(np.zeros((len(self.meshes.ids), 3), np.float32), dtype=wp.vec3, device=dev)
-        rows = np.asarray(world.planes, np.float32).reshape(-1, 4)
+        rows = np.asarray(self.world.planes, np.float32).reshape(-1, 4)  # a scene's planes never move
         self.planes = wp.array(rows, dtype=wp.vec4, device=dev)
-        self.lower = np.min(lows, axis=0) if lows else np.zeros(3)
-        self.upper = np.max(highs, axis=0) if highs else np.zeros(3)
 
     def _colliders(self) -> tuple[list[Solid], list[TriangleMesh]]:
         """Each collider at its pose now: spheres, boxes and cylinders as solids (a capsule as its

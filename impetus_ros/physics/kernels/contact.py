@@ -51,7 +51,7 @@ def make_contact_funcs(precision: str, dem: bool, friction: bool, materials: boo
     structs = arg_structs(precision)
     ParticleArgs, ContactLaw, Particle = structs.particles, structs.law, structs.particle
     HistoryArgs, Material = structs.history, structs.material
-    history_slot, tangential_force, rolling_moment, _ = make_history_funcs(precision)
+    history_slot, tangential_force, rolling_moment = make_history_funcs(precision)[:3]
 
     @wp.struct
     class Touch:

@@ -4,8 +4,11 @@ and rolling moment, kept from the step a contact starts until the step it opens.
 A thread reads and writes only its own particle's entries, so the history is one buffer updated
 in place. Both sides of a pair keep their own copy: they start at zero together and are updated
 from the same start-of-step state with opposite signs, so they stay each other's negative.
-A contact is found by its partner's key (see ``contact_history.py``); ``ContactSums.used`` marks
-the slots this step touched and ``forget_open`` frees the others at the end of the step.
+A contact is found by its partner's key (see ``contact_history.py``). ``ContactSums.used`` carries
+two masks: from bit HELD_SHIFT the slots that held a contact when the step began (``held_slots``
+reads the keys once a step), below it the slots this step touched. A contact then looks only at
+the held slots' keys, a new one takes a slot in neither mask, and ``forget_open`` frees the held
+slots this step did not touch, without reading a key again.
 """
 
 import functools
@@ -15,6 +18,8 @@ import warp as wp
 from ..kernel_args import arg_structs, scalar_type
 
 FREE = wp.constant(-1)
+HELD_SHIFT = wp.constant(16)  # ContactHistory keeps slots <= 15: both masks fit a positive int32
+TOUCHED = wp.constant((1 << 16) - 1)
 
 
 @functools.lru_cache(maxsize=None)
@@ -25,20 +30,33 @@ def make_history_funcs(precision: str):
     HistoryArgs = arg_structs(precision).history
 
     @wp.func
+    def held_slots(h: HistoryArgs, i: int):
+        """``used`` at the start of particle i's step: the slots holding a contact, from bit
+        HELD_SHIFT; none touched yet."""
+        held = int(0)
+        for k in range(h.slots):
+            if h.key[k, i] != FREE:
+                held = held | (1 << (k + HELD_SHIFT))
+        return held
+
+    @wp.func
     def history_slot(h: HistoryArgs, i: int, key: int, used: int):
         """(slot, found, used): the slot holding particle i's contact with ``key``, or a free one
         for a new contact (-1 when none is free: the contact then has no history this step)."""
+        held = used >> HELD_SHIFT
         slot = int(-1)
-        free = int(-1)
         for k in range(h.slots):
-            held = h.key[k, i]
-            if held == key:
-                slot = k
-            elif held == FREE and free < 0 and ((used >> k) & 1) == 0:
-                free = k
+            if ((held >> k) & 1) != 0:
+                if h.key[k, i] == key:
+                    slot = k
+                    break
         found = slot >= 0
         if not found:
-            slot = free
+            taken = held | (used & TOUCHED)
+            for k in range(h.slots):
+                if ((taken >> k) & 1) == 0:
+                    slot = k
+                    break
             if slot >= 0:
                 if h.update != 0:
                     h.key[slot, i] = key
@@ -112,10 +130,11 @@ def make_history_funcs(precision: str):
     @wp.func
     def forget_open(h: HistoryArgs, i: int, used: int):
         """Free the slots of particle i's contacts that this step did not see (they opened)."""
-        if h.update != 0:
+        touched = used & TOUCHED
+        opened = (used >> HELD_SHIFT) & (TOUCHED ^ touched)
+        if h.update != 0 and opened != 0:
             for k in range(h.slots):
-                if ((used >> k) & 1) == 0:
-                    if h.key[k, i] != FREE:
-                        h.key[k, i] = FREE
+                if ((opened >> k) & 1) != 0:
+                    h.key[k, i] = FREE
 
-    return history_slot, tangential_force, rolling_moment, forget_open
+    return history_slot, tangential_force, rolling_moment, forget_open, held_slots

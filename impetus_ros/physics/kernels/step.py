@@ -86,7 +86,7 @@ def make_step_kernel(var: Variant, max_registers: int | None = MAX_REGISTERS):
     contact = make_contact_funcs(var.precision, DEM, var.friction, var.materials, var.hertz, var.rolling)
     pair_contact, fixed_body_contact = contact.pair_contact, contact.fixed_body_contact
     material = contact.material
-    forget_open = make_history_funcs(var.precision)[3]
+    forget_open, held_slots = make_history_funcs(var.precision)[3:5]
     collider_distance = make_collider_distance(var.precision, var.colliders)
 
     @wp.func
@@ -231,6 +231,8 @@ def make_step_kernel(var: Variant, max_registers: int | None = MAX_REGISTERS):
         sums.count = int(0)
         sums.flags = int(0)
         sums.used = int(0)
+        if wp.static(HISTORY):
+            sums.used = held_slots(hist, i)
         if wp.static(PLANES):
             sums = plane_contacts(me, planes, num_planes, law, hist, sums)
         if wp.static(PAIRS):
