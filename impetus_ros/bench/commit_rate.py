@@ -32,7 +32,7 @@ TILT = math.radians(30.0)
 CASES = ("pile", "tilted", "rolling", "hertz", "tilted_rolling", "two_materials")
 
 
-def world_for(case: str, points, device: str) -> World:
+def world_for(case: str, points, device: str, launch=None) -> World:
     tilted = case.startswith("tilted")
     s = scene(points, "dem", "sorted", device=device, ball=not tilted)
     if case in ("rolling", "tilted_rolling"):
@@ -43,7 +43,7 @@ def world_for(case: str, points, device: str) -> World:
     if case == "two_materials":
         s = dataclasses.replace(s, materials=(dataclasses.replace(s.material(0), name="copy"),),
                                 particle_material=(np.arange(s.count) % 2).astype(np.int32))
-    w = World.from_scene(s)
+    w = World.from_scene(s, launch=launch)
     if tilted:
         w.set_gravity([9.81 * math.sin(TILT), 0.0, -9.81 * math.cos(TILT)])
     return w
@@ -73,18 +73,25 @@ def main() -> None:
     ap.add_argument("sizes", nargs="+", type=int)
     ap.add_argument("--cases", nargs="+", default=["pile"], choices=CASES)
     ap.add_argument("--steps", type=int, default=2048, help="timed steps (a multiple of 64)")
+    ap.add_argument("--max-registers", type=int, default=None, metavar="R",
+                    help="the step kernel's register cap on CUDA (0: none; default: the engine's)")
     args = ap.parse_args()
     device = "cuda:0" if wp.is_cuda_available() else "cpu"
+    launch = None
+    if args.max_registers is not None:  # only trees that have LaunchSettings take it
+        from impetus_ros.physics.stepper import LaunchSettings
+        launch = LaunchSettings(max_registers=args.max_registers or None)
     for n in args.sizes:
         points = lattice(n, RADIUS)
         for case in args.cases:
             before = wp.get_mempool_used_mem_current(device) if device != "cpu" else 0
-            w = world_for(case, points, device)
+            w = world_for(case, points, device, launch)
             held = (wp.get_mempool_used_mem_current(device) - before) if device != "cpu" else 0
             r = run_world(w, points, device, args.steps)
             if device == "cpu":  # no pool: the arrays the world holds after its steps
                 held = arrays_bytes(w)
-            print(f"{args.label} {case} N={len(points)} pps={r['pps']:.4e} substeps={r['substeps']} "
+            cap = "" if args.max_registers is None else f" max_registers={args.max_registers}"
+            print(f"{args.label} {case}{cap} N={len(points)} pps={r['pps']:.4e} substeps={r['substeps']} "
                   f"B/particle={held / len(points):.0f} stages={r['stages']} "
                   f"nb={r['neighbours_start']:.2f}->{r['neighbours_end']:.2f} "
                   f"low={r['lowest_centre_over_r']:.2f}", flush=True)

@@ -7,7 +7,9 @@ The bed is the throughput bench's lattice (floor, friction), stepped 64 steps fi
 down from above one corner sees the whole top; the height map covers it at one radius a cell.
 "geometry" is the per-state part (spheres to float32, their box, the HashGrid, the occupancy
 grid), paid once per state whichever sensors render it; "depth" and "height" are one render
-each after it, "frame" the two together with the geometry (what a state with both sensors due
+each after it, read back to the host as World.render_depth and World.height_map return them;
+"on device" the same depth render left on the device, as the node renders it before encoding the
+message there; "frame" the two together with the geometry (what a state with both sensors due
 costs). Each figure is the median of --repeats, synchronised.
 """
 from __future__ import annotations
@@ -22,6 +24,8 @@ import warp as wp
 
 from impetus_ros.bench.throughput import RADIUS, lattice, scene
 from impetus_ros.physics import World, quaternions
+from impetus_ros.physics.scene.sensors import depth_camera_spec
+from impetus_ros.sensors.depth_camera import DepthCamera
 
 
 def timed(fn, device, repeats: int) -> float:
@@ -57,6 +61,8 @@ def run(n: int, device: str, repeats: int) -> dict:
         geometry.current()
     t_geom = timed(rebuild, device, repeats)
     t_depth = timed(lambda: w.render_depth(eye, q, **cam), device, repeats)
+    camera = DepthCamera(depth_camera_spec(cam, "bench"), w.device)
+    t_device = timed(lambda: camera.render(geometry, eye, q), device, repeats)
     t_height = timed(lambda: w.height_map(**grid), device, repeats)
 
     def frame():
@@ -67,7 +73,8 @@ def run(n: int, device: str, repeats: int) -> dict:
     t_step = timed(lambda: w.step(64), device, 3) / 64
     depth = w.render_depth(eye, q, **cam)
     cells = int(np.prod(w.height_map(**grid).shape))
-    return {"n": w.count, "geometry_ms": 1e3 * t_geom, "depth_ms": 1e3 * t_depth, "height_ms": 1e3 * t_height,
+    return {"n": w.count, "geometry_ms": 1e3 * t_geom, "depth_ms": 1e3 * t_depth,
+            "depth_device_ms": 1e3 * t_device, "height_ms": 1e3 * t_height,
             "frame_ms": 1e3 * t_frame, "step_ms": 1e3 * t_step, "hit": float(np.isfinite(depth).mean()),
             "cells": cells}
 
@@ -82,7 +89,7 @@ def main(argv=None):
     for n in args.sizes:
         r = run(n, args.device, args.repeats)
         print(f"sensors N={r['n']} on {name}: geometry {r['geometry_ms']:.3f} ms, depth 640x480 "
-              f"{r['depth_ms']:.3f} ms (hit {100 * r['hit']:.0f}%), height map {r['cells']} cells "
+              f"{r['depth_ms']:.3f} ms (on device {r['depth_device_ms']:.3f} ms, hit {100 * r['hit']:.0f}%), height map {r['cells']} cells "
               f"{r['height_ms']:.3f} ms, both with geometry {r['frame_ms']:.3f} ms; physics step "
               f"{r['step_ms']:.3f} ms", flush=True)
 
