@@ -43,7 +43,7 @@ def world_for(case: str, points, device: str, launch=None) -> World:
     if case == "two_materials":
         s = dataclasses.replace(s, materials=(dataclasses.replace(s.material(0), name="copy"),),
                                 particle_material=(np.arange(s.count) % 2).astype(np.int32))
-    w = World.from_scene(s, launch=launch)
+    w = World.from_scene(s) if launch is None else World.from_scene(s, launch=launch)  # older trees: no launch
     if tilted:
         w.set_gravity([9.81 * math.sin(TILT), 0.0, -9.81 * math.cos(TILT)])
     return w
