@@ -39,7 +39,7 @@ def test_every_results_file_is_on_the_page_whole():
 
 
 def test_the_headline_quotes_the_results_file_each_line_names():
-    lines = docs_page.headline(RESULTS)
+    lines = [line for line in docs_page.headline(RESULTS) if "(`throughput_" in line]
     assert 1 <= len(lines) <= 3
     for line in lines:
         name = re.search(r"\(`(throughput_\w+\.md)`\)", line).group(1)
@@ -55,6 +55,26 @@ def test_the_headline_quotes_the_results_file_each_line_names():
         row = rows[sizes.index(max(sizes))]
         assert float(rate) == float(f"{float(row[4]):.2e}")
         assert float(ratio) == round(float(row[5]), 2)
+
+
+def test_the_peer_line_quotes_the_bed_and_force_files_it_names(tmp_path):
+    results = tmp_path / "results"
+    results.mkdir()
+    (results / "bed_rate_Card_X.md").write_text(
+        "# One bed\n\nCodes: DEME 3.0.19, impetus_ros abc1234 (warp 1.19.0).\n\n"
+        "| N | case | ours / DEME |\n|---:|---|---:|\n| 1000 | resting | 9.00 |\n| 5000 | resting | 3.00 |\n\n"
+        "rested longer:\n\n| N | case | ours / DEME |\n|---:|---|---:|\n| 5000 | resting | 2.50 |\n"
+        "| 5000 | stirred | 1.25 |\n")
+    lines = docs_page.peer_lines(results)
+    assert lines == ["- **Card X**, against Chrono DEM-Engine on the same card (commit abc1234): 2.50× its "
+                     "sphere-steps/s on a resting bed of 5,000 grains, 1.25× stirred (`bed_rate_Card_X.md`)."]
+    (results / "terramechanics_vs_deme_Card_X.md").write_text(
+        "| measure | over | difference | bias | scatter (ours vs ours) | goal ≤ 10% |\n|---|---|---:|---:|---:|---|\n"
+        "| plate pressure, plate_narrow (b 4 cm) | z | 14% | 1% | 15% | x |\n| wheel drawbar pull | s | 34% | 34% | — | y |\n")
+    assert docs_page.peer_lines(results)[0].endswith(
+        "1.25× stirred (`bed_rate_Card_X.md`); mean difference of the force curves (ours against itself on another "
+        "device): plate_narrow 14% (15%), wheel drawbar pull 34% (—) (`terramechanics_vs_deme_Card_X.md`).")
+    assert docs_page.peer_lines(RESULTS)  # the committed results have one
 
 
 def test_the_page_follows_a_changed_results_file(tmp_path):

@@ -223,7 +223,35 @@ def headline(results: Path = RESULTS) -> list[str]:
                      + f": {_short(float(best['particle-steps/s']))} particle-steps/s at {n:,} particles,"
                      f" {float(best['ours / example']):.2f}× Warp's `example_dem` on the same particles"
                      f" (`throughput_{tag}.md`).")
-    return lines[:3]
+    return lines[:3] + peer_lines(results)
+
+
+def peer_lines(results: Path = RESULTS) -> list[str]:
+    """One line per card that ran the DEME comparison: the bed's rate ratio at its largest N (the
+    file's last table: the best-settled bed) and each force curve's difference."""
+    lines = []
+    for f in sorted(results.glob("bed_rate_*.md")):
+        tag = device_of(f, "bed_rate")
+        text = f.read_text()
+        rows = [r for r in (tables(text) or [[]])[-1] if "ours / DEME" in r]
+        if not rows:
+            continue
+        n = max(int(r["N"]) for r in rows)
+        ratio = {r["case"]: float(r["ours / DEME"]) for r in rows if int(r["N"]) == n}
+        commit = re.search(r"impetus_ros (\w+)", text)
+        parts = [f"{ratio[k]:.2f}× its sphere-steps/s on a {k} bed of {n:,} grains" if i == 0 else f"{ratio[k]:.2f}× {k}"
+                 for i, k in enumerate(ratio)]
+        line = (f"- **{device_title(tag)}**, against Chrono DEM-Engine on the same card"
+                + (f" (commit {commit.group(1)})" if commit else "") + ": " + ", ".join(parts) + f" (`{f.name}`)")
+        forces = results / f"terramechanics_vs_deme_{tag}.md"
+        measures = [r for t in tables(forces.read_text()) for r in t if "difference" in r] if forces.exists() else []
+        if measures:
+            line += ("; mean difference of the force curves (ours against itself on another device): "
+                     + ", ".join(f"{r['measure'].split(' (')[0].replace('plate pressure, ', '')} {r['difference']}"
+                                 f" ({r.get('scatter (ours vs ours)', '—')})" for r in measures)
+                     + f" (`{forces.name}`)")
+        lines.append(line + ".")
+    return lines
 
 
 def with_headline(readme: str, lines: list[str]) -> str:
