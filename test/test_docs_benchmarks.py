@@ -70,7 +70,8 @@ def test_the_peer_line_quotes_the_bed_and_force_files_it_names(tmp_path):
                      "sphere-steps/s on a resting bed of 5,000 grains, 1.25× stirred (`bed_rate_Card_X.md`)."]
     (results / "terramechanics_vs_deme_Card_X.md").write_text(
         "| measure | over | difference | bias | scatter (ours vs ours) | goal ≤ 10% |\n|---|---|---:|---:|---:|---|\n"
-        "| plate pressure, plate_narrow (b 4 cm) | z | 14% | 1% | 15% | x |\n| wheel drawbar pull | s | 34% | 34% | — | y |\n")
+        "| plate pressure, plate_narrow (b 4 cm) | z | 14% | 1% | 15% | x |\n"
+        "| wheel drawbar pull | s | 34% | 34% | — | y |\n")
     assert docs_page.peer_lines(results)[0].endswith(
         "1.25× stirred (`bed_rate_Card_X.md`); mean difference of the force curves (ours against itself on another "
         "device): plate_narrow 14% (15%), wheel drawbar pull 34% (—) (`terramechanics_vs_deme_Card_X.md`).")

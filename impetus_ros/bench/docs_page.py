@@ -239,8 +239,8 @@ def peer_lines(results: Path = RESULTS) -> list[str]:
         n = max(int(r["N"]) for r in rows)
         ratio = {r["case"]: float(r["ours / DEME"]) for r in rows if int(r["N"]) == n}
         commit = re.search(r"impetus_ros (\w+)", text)
-        parts = [f"{ratio[k]:.2f}× its sphere-steps/s on a {k} bed of {n:,} grains" if i == 0 else f"{ratio[k]:.2f}× {k}"
-                 for i, k in enumerate(ratio)]
+        parts = [f"{ratio[k]:.2f}× its sphere-steps/s on a {k} bed of {n:,} grains" if i == 0
+                 else f"{ratio[k]:.2f}× {k}" for i, k in enumerate(ratio)]
         line = (f"- **{device_title(tag)}**, against Chrono DEM-Engine on the same card"
                 + (f" (commit {commit.group(1)})" if commit else "") + ": " + ", ".join(parts) + f" (`{f.name}`)")
         forces = results / f"terramechanics_vs_deme_{tag}.md"

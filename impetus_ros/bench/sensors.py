@@ -89,7 +89,8 @@ def main(argv=None):
     for n in args.sizes:
         r = run(n, args.device, args.repeats)
         print(f"sensors N={r['n']} on {name}: geometry {r['geometry_ms']:.3f} ms, depth 640x480 "
-              f"{r['depth_ms']:.3f} ms (on device {r['depth_device_ms']:.3f} ms, hit {100 * r['hit']:.0f}%), height map {r['cells']} cells "
+              f"{r['depth_ms']:.3f} ms (on device {r['depth_device_ms']:.3f} ms, hit {100 * r['hit']:.0f}%), "
+              f"height map {r['cells']} cells "
               f"{r['height_ms']:.3f} ms, both with geometry {r['frame_ms']:.3f} ms; physics step "
               f"{r['step_ms']:.3f} ms", flush=True)
 

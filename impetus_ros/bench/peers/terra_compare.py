@@ -14,13 +14,22 @@ wrote on one card from one bed (refused otherwise). Measures, each as a mean ove
 A granular bed of a few thousand grains is one realisation: the same scene run again on another
 device (another rounding, so another grain-by-grain history) gives other curves. --scatter OTHER.json
 (ours on the same bed on another device, e.g. results/terramechanics_cpu.json) puts that spread beside
-each engine-to-engine difference, measured the same way: a difference inside it is not one the scene
-can resolve. The goal column reads the issue's 10%.
+each engine-to-engine difference: the mean |other - ours|, on DEME's scale as the difference is, so
+the two columns read alike. A difference inside it is not one the scene can resolve. The goal
+column reads the issue's 10%.
+
+The files are checked whole before anything is written (one line and exit 2 otherwise): both
+runs of one bed and one card with the same plates and slips, a DEME file as the second argument
+and only there, sinkage rising along each curve, every figure finite; the scatter run on another
+card. The .md and .png are written whole or not at all.
 """
 from __future__ import annotations
 
 import argparse
 import json
+import math
+import os
+import re
 import sys
 from pathlib import Path
 
@@ -39,39 +48,94 @@ class Mismatch(ValueError):
     """The two files are not the same scene on the same card."""
 
 
-def load(path: Path) -> dict:
+def load(path: Path, role: str) -> dict:
+    """The results file at ``path``, checked whole (Mismatch naming the file and the field): a
+    mapping with the card, the bed (grains, dt, scale), plates whose sinkage rises and whose
+    pressures are finite, wheels whose figures are finite. ``role`` "ours" or "DEME": a DEME file
+    names DEME in its `code`, ours does not."""
     try:
         data = json.loads(Path(path).read_text())
     except (OSError, ValueError) as exc:
         raise Mismatch(f"{path}: not a readable results JSON ({exc})") from None
+
+    def fail(where: str, why: str):
+        raise Mismatch(f"{path}: {where}: {why}")
+
+    if not isinstance(data, dict):
+        fail("the file", "not a JSON object (not a terramechanics results file)")
     for key in ("card", "grains", "dt", "plates", "wheels"):
         if key not in data:
-            raise Mismatch(f"{path}: no '{key}' (not a terramechanics results file)")
+            fail(key, "missing (not a terramechanics results file)")
+    if not isinstance(data["card"], str) or not data["card"]:
+        fail("card", f"must be the card's name, got {data['card']!r}")
+    for key in ("grains", "dt", "scale"):
+        if key in data and not _finite(data[key]):
+            fail(key, f"must be a number, got {data[key]!r}")
+    is_deme = "DEME" in str(data.get("code", ""))
+    if (role == "DEME") != is_deme:
+        fail("code", "a DEME run's file is the second argument" if is_deme else "not a DEME run's file")
+    for key in ("plates", "wheels"):
+        if not isinstance(data[key], list) or not all(isinstance(r, dict) for r in data[key]):
+            fail(key, "must be a list of objects")
+    for k, p in enumerate(data["plates"]):
+        where = f"plates[{k}]"
+        if not isinstance(p.get("name"), str) or not _finite(p.get("b")):
+            fail(where, "needs a name and a width b")
+        z, pr = p.get("sinkage"), p.get("pressure")
+        if not (isinstance(z, list) and isinstance(pr, list) and len(z) == len(pr) >= 2):
+            fail(where, "sinkage and pressure must be lists of one length (two points or more)")
+        if not all(_finite(v) for v in z + pr):
+            fail(where, "sinkage and pressure must be finite numbers")
+        if not all(b > a for a, b in zip(z, z[1:])):
+            fail(f"{where}.sinkage", "must rise from sample to sample (one pass down)")
+    for k, w in enumerate(data["wheels"]):
+        for key in ("slip", "drawbar_pull", "torque", "sinkage", "sim_time", "wall_time"):
+            if not _finite(w.get(key)):
+                fail(f"wheels[{k}].{key}", f"must be a finite number, got {w.get(key)!r}")
+        if w["wall_time"] <= 0:
+            fail(f"wheels[{k}].wall_time", f"must be more than 0, got {w['wall_time']!r}")
     return data
+
+
+def _finite(v) -> bool:
+    return isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v)
 
 
 def check_same_scene(a: dict, b: dict, names: tuple[str, str], same_card: bool = True):
     if same_card and a["card"] != b["card"]:
         raise Mismatch(f"{names[0]} ran on {a['card']}, {names[1]} on {b['card']}: compare runs of one card")
+    if not same_card and a["card"] == b["card"]:
+        raise Mismatch(f"{names[1]} ran on {b['card']} as {names[0]} did: the scatter is ours on another device")
     for key in ("grains", "dt", "scale"):
         if a.get(key) != b.get(key):
             raise Mismatch(f"{names[0]} has {key} {a.get(key)}, {names[1]} {b.get(key)}: not the same bed")
+    for key, field in (("plates", "name"), ("wheels", "slip")):
+        mine = sorted(r[field] for r in a[key])
+        theirs = sorted(r[field] for r in b[key])
+        if mine != theirs:
+            raise Mismatch(f"{names[0]} has {key} {mine}, {names[1]} {theirs}: not the same runs")
+    if not a["plates"] and not a["wheels"]:
+        raise Mismatch(f"{names[0]}: no plates and no wheels to compare")
 
 
-def curve_difference(z_a, p_a, z_b, p_b) -> tuple[float, float, tuple[float, float]] | None:
-    """(mean |a - b| / mean b, mean (a - b) / mean b, (z from, z to)) of two p(z) curves on one
-    grid over the sinkage both reached past FIT_FROM; None when they share none."""
-    z_a, p_a, z_b, p_b = (np.asarray(v, float) for v in (z_a, p_a, z_b, p_b))
-    top = min(z_a.max(), z_b.max())
-    if top <= FIT_FROM:
+def curve_difference(z_a, p_a, z_b, p_b, z_s=None, p_s=None):
+    """(mean |a - b| / mean b, mean (a - b) / mean b, (z from, z to), mean |s - a| / mean b or
+    None) of p(z) curves a and b (and s, the scatter run) on one grid over the sinkage all of them
+    reached past FIT_FROM; None when they share none, or b is zero there. Every figure is on b's
+    scale, so the difference and the scatter read alike."""
+    curves = [(np.asarray(z, float), np.asarray(p, float)) for z, p in ((z_a, p_a), (z_b, p_b), (z_s, p_s))
+              if z is not None]
+    low = max([FIT_FROM] + [z.min() for z, _ in curves])
+    top = min(z.max() for z, _ in curves)
+    if top <= low:
         return None
-    grid = np.linspace(FIT_FROM, top, GRID_POINTS)
-    a = np.interp(grid, *_increasing(z_a, p_a))
-    b = np.interp(grid, *_increasing(z_b, p_b))
+    grid = np.linspace(low, top, GRID_POINTS)
+    a, b, *s = (np.interp(grid, *_increasing(z, p)) for z, p in curves)
     scale = np.abs(b).sum()
     if scale == 0:
         return None
-    return float(np.abs(a - b).sum() / scale), float((a - b).sum() / scale), (float(grid[0]), float(top))
+    scatter = float(np.abs(s[0] - a).sum() / scale) if s else None
+    return float(np.abs(a - b).sum() / scale), float((a - b).sum() / scale), (float(low), float(top)), scatter
 
 
 def _increasing(z, p):
@@ -80,21 +144,19 @@ def _increasing(z, p):
 
 
 def plate_rows(ours: dict, deme: dict, scatter: dict | None) -> list[dict]:
+    """A row per plate (Mismatch for one the two runs cannot be compared on)."""
     rows = []
     by_name = {p["name"]: p for p in deme["plates"]}
     other = {p["name"]: p for p in scatter["plates"]} if scatter else {}
     for p in ours["plates"]:
-        d = by_name.get(p["name"])
-        if d is None:
-            continue
-        diff = curve_difference(p["sinkage"], p["pressure"], d["sinkage"], d["pressure"])
+        d, o = by_name[p["name"]], other.get(p["name"], {})
+        diff = curve_difference(p["sinkage"], p["pressure"], d["sinkage"], d["pressure"],
+                                o.get("sinkage"), o.get("pressure"))
         if diff is None:
-            continue
-        row = {"name": p["name"], "b": p["b"], "diff": diff[0], "bias": diff[1], "span": diff[2], "scatter": None}
-        if p["name"] in other:
-            s = curve_difference(other[p["name"]]["sinkage"], other[p["name"]]["pressure"], p["sinkage"], p["pressure"])
-            row["scatter"] = None if s is None else s[0]
-        rows.append(row)
+            raise Mismatch(f"plate {p['name']}: the runs share no sinkage past {1e3 * FIT_FROM:g} mm with "
+                           f"a pressure from DEME: nothing to compare")
+        rows.append({"name": p["name"], "b": p["b"], "diff": diff[0], "bias": diff[1], "span": diff[2],
+                     "scatter": diff[3]})
     return rows
 
 
@@ -102,23 +164,30 @@ def measure_difference(a: list[float], b: list[float]) -> tuple[float, float]:
     """(mean |a - b| / mean |b|, mean (a - b) / mean |b|) over paired points."""
     a, b = np.asarray(a, float), np.asarray(b, float)
     scale = np.abs(b).mean()
+    if scale == 0:
+        raise Mismatch("a DEME wheel figure is 0 at every slip: no scale to compare on")
     return float(np.abs(a - b).mean() / scale), float((a - b).mean() / scale)
 
 
 def wheel_rows(ours: dict, deme: dict, scatter: dict | None) -> tuple[list[float], list[dict]]:
-    """The slips both engines ran, and per measure its difference (and the scatter over the slips
-    the scatter run shares)."""
-    d_at = {round(w["slip"], 6): w for w in deme["wheels"]}
-    s_at = {round(w["slip"], 6): w for w in scatter["wheels"]} if scatter else {}
-    pairs = [(w, d_at[round(w["slip"], 6)]) for w in ours["wheels"] if round(w["slip"], 6) in d_at]
-    slips = [w["slip"] for w, _ in pairs]
+    """The slips, and per measure its difference, bias and scatter (the scatter run against ours
+    over the slips it shares), all on DEME's scale."""
+    d_at = {w["slip"]: w for w in deme["wheels"]}
+    s_at = {w["slip"]: w for w in scatter["wheels"]} if scatter else {}
+    slips = sorted(w["slip"] for w in ours["wheels"])
+    o_at = {w["slip"]: w for w in ours["wheels"]}
     rows = []
-    if not pairs:
+    if not slips:
         return slips, rows
     for key, label, unit, _ in WHEEL_MEASURES:
-        diff, bias = measure_difference([w[key] for w, _ in pairs], [d[key] for _, d in pairs])
-        shared = [(s_at[round(w["slip"], 6)], w) for w, _ in pairs if round(w["slip"], 6) in s_at]
-        spread = measure_difference([s[key] for s, _ in shared], [w[key] for _, w in shared])[0] if shared else None
+        ours_v = [o_at[s][key] for s in slips]
+        deme_v = [d_at[s][key] for s in slips]
+        diff, bias = measure_difference(ours_v, deme_v)
+        shared = [s for s in slips if s in s_at]
+        spread = None
+        if shared:
+            gap = np.abs([s_at[s][key] - o_at[s][key] for s in shared]).mean()
+            spread = float(gap / np.abs([d_at[s][key] for s in shared]).mean())
         rows.append({"key": key, "label": label, "unit": unit, "diff": diff, "bias": bias, "scatter": spread})
     return slips, rows
 
@@ -139,7 +208,7 @@ def report(ours: dict, deme: dict, scatter: dict | None, names: tuple[str, str, 
     plates = plate_rows(ours, deme, scatter)
     slips, wheel = wheel_rows(ours, deme, scatter)
     scatter_note = (f"Scatter: ours again on the same bed on {scatter['card']} (`{names[2]}`), against ours on "
-                    f"{ours['card']}, measured the same way." if scatter else "No scatter run given.")
+                    f"{ours['card']}, on DEME's scale as the difference is." if scatter else "No scatter run given.")
     out = [f"# Ours against DEME on the terramechanics scenes, {ours['card']}", "",
            f"From `{names[0]}` and `{names[1]}` ({deme.get('code', 'DEME')}): {ours['grains']:,} grains, "
            f"dt {ours['dt']:g} s, the same bed and scenes. Difference = the mean over the curve of "
@@ -162,7 +231,8 @@ def report(ours: dict, deme: dict, scatter: dict | None, names: tuple[str, str, 
                 *(f"| {name} | {b['n']:.3f} | {b['k_c']:.4g} | {b['k_phi']:.4g} | {b['r2']:.3f} |"
                   for name, b in (("ours", bo), ("DEME", bd)))]
     if wheel:
-        out += ["", "| slip | DP ours / DEME (N) | torque ours / DEME (N m) | sinkage ours / DEME (mm) | RTF ours / DEME |",
+        out += ["", "| slip | DP ours / DEME (N) | torque ours / DEME (N m) | sinkage ours / DEME (mm) "
+                "| RTF ours / DEME |",
                 "|---:|---|---|---|---|"]
         d_at = {round(w["slip"], 6): w for w in deme["wheels"]}
         for w in ours["wheels"]:
@@ -183,7 +253,9 @@ def draw(path: Path, ours: dict, deme: dict, scatter: dict | None) -> bool:
         import matplotlib.pyplot as plt
     except ImportError:
         return False
-    runs = [("ours", ours, "-"), ("DEME", deme, "--")] + ([("ours, " + scatter["card"], scatter, ":")] if scatter else [])
+    runs = [("ours", ours, "-"), ("DEME", deme, "--")]
+    if scatter:
+        runs.append(("ours, " + scatter["card"], scatter, ":"))
     fig, ax = plt.subplots(1, 3, figsize=(15, 4))
     for label, data, style in runs:
         for k, p in enumerate(data["plates"]):
@@ -200,7 +272,7 @@ def draw(path: Path, ours: dict, deme: dict, scatter: dict | None) -> bool:
         a.legend(fontsize=7)
     fig.suptitle(f"ours vs DEME, {ours['card']}, {ours['grains']:,} grains")
     fig.tight_layout()
-    fig.savefig(path, dpi=110)
+    fig.savefig(path, dpi=110, format="png")
     plt.close(fig)
     return True
 
@@ -214,23 +286,42 @@ def main(argv=None) -> int:
     ap.add_argument("--out", type=Path, default=Path(__file__).resolve().parents[1] / "results")
     args = ap.parse_args(argv)
     try:
-        ours, deme = load(args.ours), load(args.deme)
+        ours, deme = load(args.ours, "ours"), load(args.deme, "DEME")
         check_same_scene(ours, deme, (args.ours.name, args.deme.name))
         scatter = None
         if args.scatter:
-            scatter = load(args.scatter)
+            scatter = load(args.scatter, "ours")
             check_same_scene(ours, scatter, (args.ours.name, args.scatter.name), same_card=False)
         if not args.out.is_dir():
             raise Mismatch(f"--out {args.out}: not a directory")
+        if not os.access(args.out, os.W_OK | os.X_OK):
+            raise Mismatch(f"--out {args.out}: cannot be written")
+        text = report(ours, deme, scatter, (args.ours.name, args.deme.name,
+                                            args.scatter.name if args.scatter else None))
     except Mismatch as exc:
         print(f"terra_compare: {exc}", file=sys.stderr)
         return 2
-    stem = args.out / f"terramechanics_vs_deme_{device_tag('cpu' if ours['card'] == 'cpu' else 'cuda', ours['card'])}"
-    text = report(ours, deme, scatter, (args.ours.name, args.deme.name, args.scatter.name if args.scatter else None))
-    stem.with_suffix(".md").write_text(text)
-    drew = draw(stem.with_suffix(".png"), ours, deme, scatter)
-    print(text + f"wrote {stem}.md" + (" and .png" if drew else ""))
+    stem = args.out / f"terramechanics_vs_deme_{file_tag(ours['card'])}"
+    md, png = stem.with_name(stem.name + ".md"), stem.with_name(stem.name + ".png")
+    try:  # both files whole or neither: each written beside itself, then renamed
+        drew = draw(png.with_name(png.name + ".partial"), ours, deme, scatter)
+        md.with_name(md.name + ".partial").write_text(text)
+        if drew:  # the plot first: a folder in its way stops it before the table is in place
+            png.with_name(png.name + ".partial").replace(png)
+        md.with_name(md.name + ".partial").replace(md)
+    except OSError as exc:
+        for f in (md, png):
+            f.with_name(f.name + ".partial").unlink(missing_ok=True)
+        print(f"terra_compare: cannot write {stem}.md / .png: {exc}", file=sys.stderr)
+        return 2
+    print(text + f"wrote {md}" + (" and .png" if drew else ""))
     return 0
+
+
+def file_tag(card: str) -> str:
+    """The card's name as the results files carry it, with nothing a path could take for a
+    folder or an option."""
+    return re.sub(r"[^A-Za-z0-9_.-]", "_", device_tag("cpu" if card == "cpu" else "cuda", card)).lstrip(".-") or "card"
 
 
 if __name__ == "__main__":
