@@ -16,10 +16,11 @@ Each engine writes DIR/bed_rate_<engine>_<card>.json and prints one line per row
 every bed_rate_*.json in DIR (all from one card, or it refuses) and writes DIR/bed_rate_<card>.md:
 ours beside DEME, row by row (a later file's row replaces an earlier one's).
 
-THE DEME SIDE HAS NOT BEEN RUN YET: it was written where there is no GPU, from the deme wheel's
-own pybind signatures and headers (include/DEM/API.h) and its kernel sources (share/DEME/kernel).
-Its whole call sequence ran here against the real extension on a stand-in CUDA runtime whose
-kernels do nothing (so no figure of it means anything); the first run on a GPU is its test.
+The DEME side was written from the deme wheel's own pybind signatures and headers
+(include/DEM/API.h) and its kernel sources (share/DEME/kernel), and ran on an NVIDIA H200 beside
+ours (results/bed_rate_NVIDIA_H200.md; installed as peers/offline/README.md says). A bed settled
+0.3 s is not at rest at 1M grains (170 R deep): settle it longer (--settle 1.5) for the resting
+rows there.
 
 The bed (`bed`, numpy only but for throughput.lattice: both sides build from it):
   - grains: throughput.lattice(n, R), R = 5 mm (a cubic lattice of spacing 2R, 0.1R jitter, the

@@ -4,10 +4,11 @@ Chrono DEM-Engine (DEME, `pip install "deme[cuda12]"`, written against 3.0.19) o
     python -m impetus_ros.bench.peers.deme_terramechanics [--bed PATH] [--scale S] [--gpu N]
                                                           [--quick] [--only plate|wheel] [--out DIR]
 
-NOT RUN YET: this was written where there is no GPU, from DEME's own Python demos and API (its
-wheel's docstrings, src/demo/pyDEME_WheelDPSimplified.py, python/demos/ball_drop.py); the first
-run on a GPU is its test. Its figures go to results/terramechanics_deme_<card>.md with the same
-tables as ours (terramechanics.report), so the two files compare row by row.
+Written from DEME's own Python demos and API (its wheel's docstrings,
+src/demo/pyDEME_WheelDPSimplified.py, python/demos/ball_drop.py) and run on an NVIDIA H200 (the
+offline install: peers/offline/README.md). Its figures go to results/terramechanics_deme_<card>.md
+with the same tables as ours (terramechanics.report), so the two files compare row by row;
+peers/terra_compare.py sets them side by side.
 
 What is the same as ours, taken from the same files, not restated here:
   - the grains: the saved bed's positions and radii (terramechanics.bed_grains: numpy reads the
