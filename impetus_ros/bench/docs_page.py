@@ -110,6 +110,10 @@ BENCHES = (
      "The two engines' plate-pressure and wheel curves of one card set side by side: each curve's mean "
      "difference and bias, beside how far ours differs from itself on the same bed on another device "
      "(the scene's own scatter), against the issue's 10%."),
+    ("wheel_rolling", "The wheel against the rolling-resistance law",
+     "python -m impetus_ros.bench.peers.wheel_rolling --deme results/terramechanics_deme_NVIDIA_H200.json",
+     "Ours on the wheel scene with three rolling-resistance laws (as shipped, DEME's lever, none), "
+     "beside DEME's run: how far the law alone moves the drawbar pull and the sinkage."),
     ("bed_rate", "One bed in ours and in DEME",
      "python -m impetus_ros.bench.peers.bed_rate --engine settle|ours|deme ... ; --compare DIR  "
      "# or bench/peers/offline/gpu_deme.sh",

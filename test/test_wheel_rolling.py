@@ -1,0 +1,56 @@
+"""bench/peers/wheel_rolling: the variants are the scenes they say, and the table reads the rows."""
+import math
+
+import pytest
+
+from impetus_ros.bench import terramechanics as tm
+from impetus_ros.bench.peers import wheel_rolling as wr
+
+
+def scene(name):
+    return tm._loaded(wr.variant_scene(name), tm.CONFIG)
+
+
+def test_as_shipped_is_the_wheel_scene_from_the_bed_s_grains():
+    s, shipped = scene("as_shipped"), tm._loaded(tm.read_scene(tm.WHEEL_SCENE), tm.CONFIG)
+    assert s.initial_state is None and shipped.initial_state is not None
+    assert s.material(0) == shipped.material(0)
+    assert [c.material for c in s.colliders] == [-1] * len(s.colliders)  # rigid, the grain's material
+
+
+def test_deme_lever_doubles_grain_on_grain_rolling_only():
+    s = scene("deme_lever")
+    mu_r = scene("as_shipped").material(0).rolling_friction
+    assert s.material(0).rolling_friction == pytest.approx(2 * mu_r)
+    (tool,) = s.materials
+    assert tool.rolling_friction == pytest.approx(mu_r)
+    assert tool.youngs_modulus == pytest.approx(wr.RIGID * s.material(0).youngs_modulus)
+    assert {c.material for c in s.colliders} == {1}
+    (rule,) = s.material_pairs
+    assert (rule.a, rule.b) == (0, 1) and rule.rolling_friction == pytest.approx(mu_r)
+    assert math.isnan(rule.friction) and math.isnan(rule.restitution)
+
+
+def test_none_has_no_rolling_resistance():
+    assert scene("none").material(0).rolling_friction == 0.0
+    with pytest.raises(ValueError, match="one of as_shipped"):
+        wr.variant_scene("epsd")
+
+
+def test_the_table_sets_each_variant_beside_deme_slip_by_slip():
+    rows = [{"variant": v, "slip": s, "drawbar_pull": -1.0 + s + k, "torque": 0.05, "sinkage": 0.01 + 0.001 * k,
+             "sinkage_static": 0.011 + 0.001 * k, "rtf": 0.01} for k, v in enumerate(wr.VARIANTS) for s in (0.1, 0.5)]
+    deme = {"card": "NVIDIA H200", "code": "DEME 3.0.19",
+            "wheels": [{"slip": 0.1, "drawbar_pull": -1.5, "torque": 0.03, "sinkage": 0.013, "sinkage_static": 0.0125}]}
+    text = wr.report(rows, deme, "CPU", "cmd")
+    assert "| slip | as_shipped | deme_lever | none | DEME (NVIDIA H200) |" in text
+    assert "| 0.1 | -0.9 / 0.05 / 10.00 | 0.1 / 0.05 / 11.00 | 1.1 / 0.05 / 12.00 | -1.5 / 0.03 / 13.00 |" in text
+    assert "| 0.5 | -0.5 / 0.05 / 10.00 | 0.5 / 0.05 / 11.00 | 1.5 / 0.05 / 12.00 | — |" in text
+    assert "as_shipped 11.00 mm, deme_lever 12.00 mm, none 13.00 mm, DEME 12.50 mm" in text
+
+
+def test_a_file_that_is_not_deme_s_is_refused(tmp_path, capsys):
+    (tmp_path / "ours.json").write_text('{"card": "cpu", "wheels": []}')
+    with pytest.raises(SystemExit) as exc:
+        wr.main(["--deme", str(tmp_path / "ours.json"), "--out", str(tmp_path)])
+    assert exc.value.code == 2 and "not a DEME terramechanics results file" in capsys.readouterr().err
