@@ -24,7 +24,7 @@ def test_deme_lever_doubles_grain_on_grain_rolling_only():
     assert s.material(0).rolling_friction == pytest.approx(2 * mu_r)
     (tool,) = s.materials
     assert tool.rolling_friction == pytest.approx(mu_r)
-    assert tool.youngs_modulus == pytest.approx(wr.RIGID * s.material(0).youngs_modulus)
+    assert tool.youngs_modulus == s.material(0).youngs_modulus
     assert {c.material for c in s.colliders} == {1}
     (rule,) = s.material_pairs
     assert (rule.a, rule.b) == (0, 1) and rule.rolling_friction == pytest.approx(mu_r)

@@ -12,8 +12,9 @@ holds a contact that is not rolling. Its lever is R where ours is R* = R / 2 bet
 grains. The variants, each from the shipped bed's grains at rest with no history (as DEME starts
 from them):
   as_shipped   EPSD, mu_r 0.05 on every contact (config/wheel_on_sand.yaml);
-  deme_lever   EPSD with DEME's cap: mu_r 0.10 grain on grain, 0.05 on the walls and the wheel
-               (a material of 1000 x the grains' E, so they stay as rigid as ours);
+  deme_lever   EPSD with DEME's cap: mu_r 0.10 grain on grain, 0.05 on the walls and the wheel.
+               They then need a material of their own, the grains' (E* = E / 2(1 - nu^2) on
+               them, half a rigid tool's; a stiffer one would raise every contact's substeps);
   none         no rolling resistance (mu_r 0), the limit of a law that holds nothing still.
 If the engines' gap is a matter of the rolling law, DEME's figures lie between the variants that
 hold less and more; the table gives each variant's figures and DEME's, slip by slip.
@@ -29,7 +30,6 @@ from pathlib import Path
 from .. import terramechanics as tm
 
 VARIANTS = ("as_shipped", "deme_lever", "none")
-RIGID = 1000.0  # x the grains' E: the walls' and wheel's material where a variant names one (as DEME's)
 
 
 def variant_scene(name: str) -> dict:
@@ -38,10 +38,8 @@ def variant_scene(name: str) -> dict:
     raw["world"].pop("initial_state", None)
     raw["particles"] = []
     mu_r = float(raw["material"]["rolling_friction"])
-    if name == "deme_lever":  # a tool material so the pair rule can name it; 1000 x E keeps it rigid
-        tool = dict(raw["material"])
-        tool["youngs_modulus"] = RIGID * float(tool["youngs_modulus"])
-        raw["materials"] = {"tool": tool}
+    if name == "deme_lever":  # a tool material, so that the pair rule can name it
+        raw["materials"] = {"tool": dict(raw["material"])}
         raw["material"]["rolling_friction"] = 2.0 * mu_r
         raw["material_pairs"] = [{"materials": ["default", "tool"], "rolling_friction": mu_r}]
         for c in raw["colliders"]:
