@@ -212,6 +212,27 @@ def test_a_dict_scene_with_numpy_numbers_is_saved(tmp_path):
     assert oct(path.stat().st_mode & 0o077) != "0o0"  # readable beside its owner, as open() would make it
 
 
+def test_a_dict_scene_s_mesh_is_found_again_from_anywhere(tmp_path, monkeypatch):
+    """A scene mapping read with base_dir (its mesh file relative to it) saved and loaded with the
+    working directory elsewhere: the file says where the mesh was found."""
+    from pathlib import Path
+
+    from impetus_ros.physics import load_scene
+    config = Path(__file__).parents[1] / "config"
+    raw = {"world": {"gravity": [0, 0, -9.81], "dt": 1e-4}, "particles": [{"position": [0, 0, 0.2], "radius": 0.01}],
+           "colliders": [{"name": "scoop", "shape": {"mesh": {"file": "meshes/scoop.stl"}}, "position": [0, 0, 0],
+                          "mode": "kinematic"}]}
+    monkeypatch.chdir(tmp_path)
+    w = World.from_scene(load_scene(raw, base_dir=config))
+    w.step(2)
+    path = w.save_state(tmp_path / "with_mesh.npz")
+    elsewhere = tmp_path / "elsewhere"
+    elsewhere.mkdir()
+    monkeypatch.chdir(elsewhere)
+    back = World.from_state(path)
+    assert back.steps == 2 and back.collider_names == ["scoop"]
+
+
 @pytest.mark.parametrize("damage,match", [
     (lambda e: e.pop("device/a.v"), r"not a whole saved world"),
     (lambda e: e.__setitem__("particles/mass", np.zeros_like(e["particles/mass"])), r"particles/mass\[0\] = 0"),

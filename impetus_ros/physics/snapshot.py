@@ -174,6 +174,8 @@ def _mode_for(target: Path) -> int:
 
 
 def _base_dir(scene) -> Path:
+    if scene.base_dir is not None:  # what its relative paths were read from, a dict's too
+        return scene.base_dir
     source = Path(scene.source)
     return source.absolute().parent if scene.source != "<dict>" and source.exists() else Path.cwd()
 

@@ -100,6 +100,7 @@ class Scene:
     # world.initial_state: a saved world (snapshot.py) its particles and bodies come from
     initial_state: Path | None = None
     sensors: tuple = ()  # SensorSpecs (scene.sensors): depth cameras and height maps, file order
+    base_dir: Path | None = None  # where its relative paths (mesh files, initial_state) were found
 
     def material(self, index: int) -> Material:
         """Material ``index``: 0 the default (from the fields above), i + 1 materials[i]."""
@@ -218,7 +219,7 @@ def _parse(raw: Any, name: str, overrides: dict, base_dir: Path) -> Scene:
     sensors = parse_sensors(raw.get("sensors"), "sensors", colliders, body_count)
     return Scene(**settings, **arrays, source=name, raw=raw, bodies=bodies, colliders=colliders,
                  deprecations=tuple(notes), materials=tuple(named), material_pairs=pairs,
-                 particle_material=own if own.any() else None, sensors=sensors)
+                 particle_material=own if own.any() else None, sensors=sensors, base_dir=base_dir.absolute())
 
 
 def _world(world: dict, notes: list) -> dict:
