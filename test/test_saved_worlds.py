@@ -233,6 +233,47 @@ def test_a_dict_scene_s_mesh_is_found_again_from_anywhere(tmp_path, monkeypatch)
     assert back.steps == 2 and back.collider_names == ["scoop"]
 
 
+def test_a_saved_world_carries_its_mesh_files(tmp_path):
+    """The mesh file gone, or changed, after the save: the world loads with the mesh it had."""
+    import shutil
+    from pathlib import Path
+
+    mesh = tmp_path / "meshes" / "scoop.stl"
+    mesh.parent.mkdir()
+    shutil.copy(Path(__file__).parents[1] / "config" / "meshes" / "scoop.stl", mesh)
+    scene_file = tmp_path / "scene.yaml"
+    scene_file.write_text(
+        "world: {gravity: [0, 0, -9.81], dt: 1.0e-4}\n"
+        "particles: [{position: [0.0, 0.0, 0.2], radius: 0.01}]\n"
+        "colliders: [{name: scoop, shape: {mesh: {file: meshes/scoop.stl}}, position: [0, 0, 0], mode: kinematic}]\n")
+    w = World.from_scene(scene_file)
+    w.step(3)
+    path = w.save_state(tmp_path / "with_mesh.npz")
+    before = w.collider_specs[-1].vertices.copy()
+    mesh.write_text("solid nothing\nendsolid nothing\n")  # changed: no triangles now
+    back = World.from_state(path)
+    np.testing.assert_array_equal(back.collider_specs[-1].vertices, before)
+    mesh.unlink()
+    w.step(5)
+    back.step(5)
+    assert_same(everything(w), everything(back))  # and it continues as the world that saved it
+
+
+def test_a_mesh_file_that_cannot_be_read_at_save_is_said_before_writing(tmp_path):
+    from pathlib import Path
+
+    mesh = tmp_path / "cube.stl"
+    mesh.write_bytes((Path(__file__).parents[1] / "test" / "data" / "cube_mesh.stl").read_bytes())
+    raw = {"world": {"gravity": [0, 0, -9.81], "dt": 1e-4}, "particles": [{"position": [0, 0, 0.3], "radius": 0.01}],
+           "colliders": [{"name": "cube", "shape": {"mesh": {"file": str(mesh)}}, "position": [0, 0, 0],
+                          "mode": "kinematic"}]}
+    w = World.from_scene(raw)
+    mesh.unlink()
+    with pytest.raises(SnapshotError, match="its mesh file .*cube.stl cannot be read"):
+        w.save_state(tmp_path / "bed.npz")
+    assert not list(tmp_path.glob("*.npz")) and not list(tmp_path.glob(".*tmp"))
+
+
 @pytest.mark.parametrize("damage,match", [
     (lambda e: e.pop("device/a.v"), r"not a whole saved world"),
     (lambda e: e.__setitem__("particles/mass", np.zeros_like(e["particles/mass"])), r"particles/mass\[0\] = 0"),

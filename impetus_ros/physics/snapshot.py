@@ -8,6 +8,8 @@ Entries (all numpy arrays; strings are 0-d unicode arrays):
   format, version             "impetus_world", FORMAT_VERSION
   meta                        JSON: time, steps, the settings, the stepper's substep state
   scene/raw, scene/base_dir   the scene's mapping as JSON (mesh files are found from base_dir)
+  scene/mesh_files, scene/mesh/<k>   JSON: the absolute path of each mesh file it names; file k's
+                              bytes (uint8), read in their place when the world is loaded
   scene/materials             JSON: the default and named materials and pairs as the world has them
   particles/*                 the loose particles' radius and mass (float64, as the scene made them)
                               and material, in particle order
@@ -32,6 +34,7 @@ from . import limits
 from .faults import NO_FAULT
 from .neighbours.cell_order import slots_of
 from .scene import SceneError, load_scene
+from .scene.mesh_file import embedded
 from .scene.materials import Material, PairRule, is_material_name
 
 FORMAT = "impetus_world"
@@ -142,6 +145,10 @@ def save(world, path: str | Path) -> Path:
                "scene/raw": np.array(json.dumps(scene.raw, default=_plain)),
                "scene/base_dir": np.array(str(_base_dir(scene))),
                "scene/materials": np.array(_materials_json(scene))}
+    meshes = mesh_files(scene)
+    entries["scene/mesh_files"] = np.array(json.dumps(list(meshes)))
+    for k, data in enumerate(meshes.values()):
+        entries[f"scene/mesh/{k}"] = np.frombuffer(data, dtype=np.uint8)
     entries["particles/radius"], entries["particles/mass"] = world.radius, world.mass  # float64, as built
     if world.model.constants.per_particle_material:
         entries["particles/material"] = world.particle_materials()
@@ -171,6 +178,50 @@ def _mode_for(target: Path) -> int:
     umask = os.umask(0)
     os.umask(umask)
     return 0o666 & ~umask
+
+
+def mesh_files(scene) -> dict[str, bytes]:
+    """{absolute path: bytes} of every mesh file the scene's colliders and bodies name, so a saved
+    world needs none of them to load (SnapshotError for one that cannot be read now)."""
+    base = _base_dir(scene)
+    found = {}
+
+    def walk(v):
+        if isinstance(v, dict):
+            m = v.get("mesh")
+            if isinstance(m, dict) and isinstance(m.get("file"), str):
+                path = str((base / m["file"]).expanduser().absolute())
+                if path not in found:
+                    try:
+                        found[path] = Path(path).read_bytes()
+                    except OSError as exc:
+                        raise SnapshotError(f"cannot save the world: its mesh file {path} cannot be read "
+                                            f"({exc.strerror or exc})") from None
+            for x in v.values():
+                walk(x)
+        elif isinstance(v, list):
+            for x in v:
+                walk(x)
+    walk({"colliders": scene.raw.get("colliders"), "bodies": scene.raw.get("bodies")})
+    return found
+
+
+def _embedded_meshes(data: dict) -> dict[str, bytes]:
+    """The mesh files a saved world carries (none in a file saved before they were)."""
+    try:
+        names = json.loads(str(data["scene/mesh_files"])) if "scene/mesh_files" in data else []
+    except ValueError:
+        names = None
+    if not (isinstance(names, list) and all(isinstance(n, str) for n in names)):
+        raise SnapshotError("not a whole saved world (scene/mesh_files is not a list of paths)")
+    out = {}
+    for k, name in enumerate(names):
+        b = data.get(f"scene/mesh/{k}")
+        if b is None or b.dtype != np.uint8 or b.ndim != 1:
+            raise SnapshotError(f"not a whole saved world (scene/mesh/{k}, the bytes of {name}, is missing "
+                                f"or not bytes)")
+        out[name] = b.tobytes()
+    return out
 
 
 def _base_dir(scene) -> Path:
@@ -254,7 +305,8 @@ def scene_of(data: dict, path: str | Path):
     """The saved world's Scene: its file's mapping, its materials as the world had them, and
     its particles and bodies as they were when saved."""
     raw = json.loads(str(data["scene/raw"]))
-    scene = load_scene(raw, base_dir=Path(str(data["scene/base_dir"])))
+    with embedded(_embedded_meshes(data)):  # its meshes as they were saved, wherever the files are now
+        scene = load_scene(raw, base_dir=Path(str(data["scene/base_dir"])))
     mats = json.loads(str(data["scene/materials"]))
     d = mats["default"]
     scene = dataclasses.replace(

@@ -8,7 +8,10 @@ triangles, which face refers to a vertex that is not there.
 """
 from __future__ import annotations
 
+import contextlib
+import contextvars
 import errno
+import io
 import os
 import stat
 from dataclasses import dataclass
@@ -38,22 +41,41 @@ class MeshFile:
     why_open: str  # "" when closed; else completes "<file> ...", e.g. "is not a closed surface (...)"
 
 
+# {absolute path: the file's bytes} a saved world carries: read instead of the files (embedded)
+_EMBEDDED: contextvars.ContextVar[dict | None] = contextvars.ContextVar("embedded_meshes", default=None)
+
+
+@contextlib.contextmanager
+def embedded(files: dict[str, bytes]):
+    """Within it, a mesh file named in ``files`` (by its absolute path) is read from its bytes
+    there, not from the disk: a saved world's meshes as they were when it was saved."""
+    token = _EMBEDDED.set(dict(files))
+    try:
+        yield
+    finally:
+        _EMBEDDED.reset(token)
+
+
 def read_mesh(file: Path, scale: float = 1.0) -> MeshFile:
     """The mesh in ``file`` times ``scale``, checked, or MeshError saying why not."""
     import trimesh  # only scenes with meshes pay for it
 
     file = Path(file)
-    size = _regular_file_size(file)
+    data = (_EMBEDDED.get() or {}).get(str(file))
+    size = len(data) if data is not None else _regular_file_size(file)
     if size > limits.MAX_MESH_BYTES:
         raise MeshError("file", f"{file} is {size / 2 ** 20:.1f} MiB, more than the "
                                 f"{limits.MAX_MESH_BYTES >> 20} MiB a mesh may be")
+    source = str(file) if data is None else io.BytesIO(data)
+    kind = None if data is None else file.suffix.lstrip(".").lower()
     try:  # unprocessed: processing would drop non-finite vertices silently
-        mesh = trimesh.load(str(file), force="mesh", process=False)
+        mesh = trimesh.load(source, file_type=kind, force="mesh", process=False)
     except Exception as exc:  # a reader's own error, whatever its type: the file is the fault
-        raise MeshError("file", fault_in_format(file, limits.MAX_MESH_BYTES)
+        raise MeshError("file", (data is None and fault_in_format(file, limits.MAX_MESH_BYTES))
                         or f"cannot read {file} as a mesh: {_short(exc)}") from None
     if not isinstance(mesh, trimesh.Trimesh) or len(mesh.faces) == 0:
-        raise MeshError("file", fault_in_format(file, limits.MAX_MESH_BYTES) or f"{file} holds no triangles")
+        raise MeshError("file", (data is None and fault_in_format(file, limits.MAX_MESH_BYTES))
+                        or f"{file} holds no triangles")
     vertices, faces = _checked_arrays(file, mesh.vertices, mesh.faces)
     scaled = vertices * scale
     reach = float(np.abs(scaled).max())
