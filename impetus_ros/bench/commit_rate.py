@@ -16,6 +16,7 @@ arrays, summed). Cases:
   tilted_rolling  tilted with rolling friction 0.1 (idem)
   two_materials   pile with every other grain of a named copy of the material: the cost of the
                   material table (needs a commit with named materials)
+  hertz_rolling   hertz with rolling friction 0.1: the law of the sand scenes (bench/peers)
 """
 import argparse
 import dataclasses
@@ -29,15 +30,15 @@ from impetus_ros.bench.throughput import RADIUS, lattice, run_world, scene  # no
 from impetus_ros.physics import World  # noqa: E402
 
 TILT = math.radians(30.0)
-CASES = ("pile", "tilted", "rolling", "hertz", "tilted_rolling", "two_materials")
+CASES = ("pile", "tilted", "rolling", "hertz", "tilted_rolling", "two_materials", "hertz_rolling")
 
 
 def world_for(case: str, points, device: str, launch=None) -> World:
     tilted = case.startswith("tilted")
     s = scene(points, "dem", "sorted", device=device, ball=not tilted)
-    if case in ("rolling", "tilted_rolling"):
+    if case in ("rolling", "tilted_rolling", "hertz_rolling"):
         s = dataclasses.replace(s, rolling_friction=0.1)
-    elif case == "hertz":
+    if case in ("hertz", "hertz_rolling"):
         s = dataclasses.replace(s, contact_model="hertz_mindlin", youngs_modulus=5.0e6,
                                 poisson_ratio=0.3, max_separation_speed=1.0)
     if case == "two_materials":

@@ -25,4 +25,4 @@ run env PYTHONPATH=$HEAD $PY $BENCH head $N --cases ${HEAD_CASES:-pile tilted ti
 run env PYTHONPATH=$HEAD $PY -m impetus_ros.bench.sensors --sizes $(( N / 10 )) $N --repeats 10
 run env PYTHONPATH=$HEAD $PY -m impetus_ros.bench.snapshot_io --sizes $N --cross 20000
 run env PYTHONPATH=$HEAD $PY $BENCH head ${CAPACITY:-100000000} --cases pile --steps 64
-run env PYTHONPATH=$HEAD $PY $BENCH head $N --cases hertz --steps 512
+run env PYTHONPATH=$HEAD $PY $BENCH head $N --cases hertz hertz_rolling --steps 512
