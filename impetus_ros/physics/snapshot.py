@@ -181,28 +181,19 @@ def _mode_for(target: Path) -> int:
 
 
 def mesh_files(scene) -> dict[str, bytes]:
-    """{absolute path: bytes} of every mesh file the scene's colliders and bodies name, so a saved
-    world needs none of them to load (SnapshotError for one that cannot be read now)."""
-    base = _base_dir(scene)
+    """{absolute path: bytes} of every mesh file the scene's colliders and bodies were built from
+    (their specs hold the paths as resolved), so a saved world needs none of them to load
+    (SnapshotError for one that cannot be read now)."""
+    paths = [c.params["file"] for c in scene.colliders if c.kind == "mesh"]
+    if scene.bodies is not None:
+        paths += [s.params["file"] for s in scene.bodies.shapes if s.kind == "mesh"]
     found = {}
-
-    def walk(v):
-        if isinstance(v, dict):
-            m = v.get("mesh")
-            if isinstance(m, dict) and isinstance(m.get("file"), str):
-                path = str((base / m["file"]).expanduser().absolute())
-                if path not in found:
-                    try:
-                        found[path] = Path(path).read_bytes()
-                    except OSError as exc:
-                        raise SnapshotError(f"cannot save the world: its mesh file {path} cannot be read "
-                                            f"({exc.strerror or exc})") from None
-            for x in v.values():
-                walk(x)
-        elif isinstance(v, list):
-            for x in v:
-                walk(x)
-    walk({"colliders": scene.raw.get("colliders"), "bodies": scene.raw.get("bodies")})
+    for path in dict.fromkeys(paths):
+        try:
+            found[path] = Path(path).read_bytes()
+        except OSError as exc:
+            raise SnapshotError(f"cannot save the world: its mesh file {path} cannot be read "
+                                f"({exc.strerror or exc})") from None
     return found
 
 

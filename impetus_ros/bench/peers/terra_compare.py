@@ -29,14 +29,13 @@ import argparse
 import json
 import math
 import os
-import re
 import sys
 from pathlib import Path
 
 import numpy as np
 
-from ..results_files import device_tag
 from ..terramechanics import FIT_FROM
+from .deme_terramechanics import card_tag
 
 GOAL = 0.10  # mean difference over a curve
 GRID_POINTS = 200
@@ -234,11 +233,9 @@ def report(ours: dict, deme: dict, scatter: dict | None, names: tuple[str, str, 
         out += ["", "| slip | DP ours / DEME (N) | torque ours / DEME (N m) | sinkage ours / DEME (mm) "
                 "| RTF ours / DEME |",
                 "|---:|---|---|---|---|"]
-        d_at = {round(w["slip"], 6): w for w in deme["wheels"]}
+        d_at = {w["slip"]: w for w in deme["wheels"]}
         for w in ours["wheels"]:
-            d = d_at.get(round(w["slip"], 6))
-            if d is None:
-                continue
+            d = d_at[w["slip"]]  # the same slips: check_same_scene
             rtf = [x["sim_time"] / x["wall_time"] for x in (w, d)]
             out.append(f"| {w['slip']:g} | {w['drawbar_pull']:.3g} / {d['drawbar_pull']:.3g} | "
                        f"{w['torque']:.3g} / {d['torque']:.3g} | {1e3 * w['sinkage']:.2f} / {1e3 * d['sinkage']:.2f} | "
@@ -301,7 +298,7 @@ def main(argv=None) -> int:
     except Mismatch as exc:
         print(f"terra_compare: {exc}", file=sys.stderr)
         return 2
-    stem = args.out / f"terramechanics_vs_deme_{file_tag(ours['card'])}"
+    stem = args.out / f"terramechanics_vs_deme_{card_tag(ours['card'])}"
     md, png = stem.with_name(stem.name + ".md"), stem.with_name(stem.name + ".png")
     try:  # both files whole or neither: each written beside itself, then renamed
         drew = draw(png.with_name(png.name + ".partial"), ours, deme, scatter)
@@ -316,12 +313,6 @@ def main(argv=None) -> int:
         return 2
     print(text + f"wrote {md}" + (" and .png" if drew else ""))
     return 0
-
-
-def file_tag(card: str) -> str:
-    """The card's name as the results files carry it, with nothing a path could take for a
-    folder or an option."""
-    return re.sub(r"[^A-Za-z0-9_.-]", "_", device_tag("cpu" if card == "cpu" else "cuda", card)).lstrip(".-") or "card"
 
 
 if __name__ == "__main__":
