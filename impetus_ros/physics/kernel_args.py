@@ -92,7 +92,7 @@ def arg_structs(precision: str) -> ArgStructs:
         head: wp.array(dtype=wp.int32)  # neighbours/buckets.py: the grid the list was built from
         next_of: wp.array(dtype=wp.int32)
         inv_cell: scalar
-        mask: int
+        mask: wp.array(dtype=wp.vec3i)  # each axis' mask of the grid's table
         x_built: wp.array(dtype=vec3)  # where the list saw each particle
         half_skin: scalar
 

@@ -13,7 +13,7 @@ from .neighbours.cell_order import CellOrder
 from .faults import NO_FAULT
 from .neighbours.slots import SlotsGrid
 from .kernel_args import arg_structs, fill
-from .neighbours.verlet import SKIN_FRACTION, NeighbourList
+from .neighbours.verlet import SKIN_FRACTION, NeighbourList, capacity_for
 from .scene import SceneError
 from .state import State
 from .kernels.step import Variant, make_step_kernel
@@ -56,7 +56,8 @@ class Solver:
             if scene.neighbours == "verlet_list":  # it builds its own bucket grid
                 skin = SKIN_FRACTION * float(model.radius_all.min())
                 self.neighbours = NeighbourList(model.n_all, skin, model.r_max, model.precision,
-                                                dev, bodies=model.bodies is not None)
+                                                dev, bodies=model.bodies is not None,
+                                                capacity=capacity_for(model.r_min, model.r_max))
             else:
                 self.grid = make_slots_grid(model)
         self.cell_order = None
@@ -73,6 +74,7 @@ class Solver:
         self.pair_count = wp.zeros(1, dtype=wp.int32, device=dev)
         self.dummy_i32 = wp.zeros(1, dtype=wp.int32, device=dev)
         self._dummy_2d = wp.zeros((1, 1), dtype=wp.int32, device=dev)
+        self._dummy_dims = wp.zeros(1, dtype=wp.vec3i, device=dev)
         self._dummy_vec3 = wp.zeros(1, dtype=model.vec3, device=dev)
         # the step's BodyArgs (its arrays are fixed; without bodies, dummies no sphere refers to)
         body_structs = arg_structs(model.precision).bodies
@@ -192,7 +194,7 @@ class Solver:
             "bod": self.body_args,
             "nbr": (self.neighbours.kernel_args(structs.neighbours) if self.neighbours else fill(
                 structs.neighbours, count=self.dummy_i32, items=self._dummy_2d, capacity=0,
-                head=self.dummy_i32, next_of=self.dummy_i32, inv_cell=S(1.0), mask=0,
+                head=self.dummy_i32, next_of=self.dummy_i32, inv_cell=S(1.0), mask=self._dummy_dims,
                 x_built=self._dummy_vec3, half_skin=S(0.0))),
             "rec": fill(structs.pairs, pairs=self.pairs, count=self.pair_count),
             "hist": self.history.kernel_args(structs.history, update),
@@ -212,6 +214,7 @@ class Solver:
     def reorder(self, src: State, dst: State):
         """Write the loose particles' state (and their constants) in the grid's cell order into
         ``dst``, which the caller then makes the current buffer; the list is rebuilt next."""
+        self.neighbours.fit(src.x, self.model.n_all)  # the table to where the particles are now
         self.cell_order.apply(self.neighbours.grid, src, dst,
                               self.model.constants.arrays + self.model.constants.int_arrays)
         if self.history.total:

@@ -186,6 +186,8 @@ class Stepper:
         # every particle starts released; the dry run below keeps that where an initial overlap holds
         # more spring energy than RELEASE_END of the cap (an overlap no approach made)
         a.ncontact.fill_(int(RELEASE_BIT))
+        if solver.neighbours is not None:
+            solver.neighbours.fit(a.x, model.n_all)
         a.stale.fill_(1)
         solver.history.reset()
         solver.bad.assign(np.array(NO_FAULT, dtype=np.int32))

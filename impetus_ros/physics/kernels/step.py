@@ -199,8 +199,9 @@ def make_step_kernel(var: Variant, max_registers: int | None = MAX_REGISTERS):
                 out = add_neighbour(me, nbr.items[i, s], src, law, hist, out, rec)
         else:  # more than the list holds: walk the buckets the list was built from
             home = cell_of(me.x, nbr.inv_cell)
+            mask = nbr.mask[0]
             for nb in range(27):  # a flat loop: 27 inlined copies of the contact code otherwise
-                j = nbr.head[bucket_around(home, nb, nbr.mask)]
+                j = nbr.head[bucket_around(home, nb, mask)]
                 while j != EMPTY:
                     if j != i and not same_body(j, me.body, bod):
                         out = add_neighbour(me, j, src, law, hist, out, rec)

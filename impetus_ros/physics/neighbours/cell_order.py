@@ -35,10 +35,10 @@ def make_order_kernels(precision: str):
     cell_of, bucket_of, _ = make_bucket_funcs(precision)
 
     @wp.kernel(module="unique")
-    def bucket_keys(x: wp.array(dtype=vec3), inv_cell: scalar, mask: int,
+    def bucket_keys(x: wp.array(dtype=vec3), inv_cell: scalar, dims: wp.array(dtype=wp.vec3i),
                     key: wp.array(dtype=wp.int32), slot: wp.array(dtype=wp.int32)):
         i = wp.tid()  # a loose particle (the spheres keep their slots)
-        key[i] = bucket_of(cell_of(x[i], inv_cell), mask)
+        key[i] = bucket_of(cell_of(x[i], inv_cell), dims[0])
         slot[i] = i
 
     @wp.kernel(module="unique")
@@ -144,7 +144,7 @@ class CellOrder:
         keep their slot order), and each per-particle array of ``arrays`` (the world's scalar or
         int32) in place."""
         n, dev = self.count, self.device
-        wp.launch(self._keys_of, dim=n, inputs=[src.x, grid.inv_cell, grid.mask, self._keys,
+        wp.launch(self._keys_of, dim=n, inputs=[src.x, grid.inv_cell, grid.dims, self._keys,
                                                 self._order], device=dev)
         wp.utils.radix_sort_pairs(self._keys, self._order, n)
         wp.launch(self._gather_state, dim=self.total, inputs=[

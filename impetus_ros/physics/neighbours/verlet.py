@@ -24,15 +24,20 @@ contact is still within one cell (2 r_max + skin) of it.
 
 import functools
 import logging
+import math
 
 import warp as wp
 
 from ..kernel_args import arg_structs, fill, scalar_type
-from .buckets import EMPTY, BucketGrid, hash_dim_for, make_bucket_funcs
+from .buckets import EMPTY, BucketGrid, make_bucket_funcs, table_bits_for
 
 log = logging.getLogger("impetus_ros.physics")
 
-CAPACITY = 32  # list entries a particle; more candidates: it walks the grid that step
+# List entries a particle; a particle with more candidates walks the grid that step instead.
+# Among equal spheres at most 12 touch one and, within the skin of a random pile, 11-12 are
+# candidates (the densest packing's next shell is at 2.83 r): 16. A larger sphere among smaller
+# ones has more, about as its surface grows: CAPACITY_EQUAL ((1 + r_max/r_min) / 2)^2, to MAX.
+CAPACITY_EQUAL, CAPACITY_MAX = 16, 32
 SKIN_FRACTION = 0.2  # skin, in radii of the smallest particle
 # A pair joins the list slightly inside the skin's edge as well, so round-off in the distances
 # (float32) cannot leave out a pair the half-skin test lets close in by exactly the skin.
@@ -63,7 +68,8 @@ def make_list_kernels(precision: str, bodies: bool):
     @wp.kernel(module="unique")
     def refresh_neighbours(stale: wp.array(dtype=wp.int32), x: wp.array(dtype=vec3),
                            radius: wp.array(dtype=scalar), skin: scalar, head: wp.array(dtype=wp.int32),
-                           next_of: wp.array(dtype=wp.int32), inv_cell: scalar, mask: int,
+                           next_of: wp.array(dtype=wp.int32), inv_cell: scalar,
+                           dims: wp.array(dtype=wp.vec3i),
                            bod: BodyArgs, capacity: int, x_built: wp.array(dtype=vec3),
                            count: wp.array(dtype=wp.int32), items: wp.array2d(dtype=wp.int32),
                            builds: wp.array(dtype=wp.int32)):
@@ -80,6 +86,7 @@ def make_list_kernels(precision: str, bodies: bool):
             if i >= bod.first_sphere:
                 bi = bod.sphere_body[i - bod.first_sphere]
         c = cell_of(xi, inv_cell)
+        mask = dims[0]
         n = int(0)
         for k in range(27):  # a flat loop: 27 copies of the body would be unrolled otherwise
             j = head[bucket_around(c, k, mask)]
@@ -109,11 +116,18 @@ def make_list_kernels(precision: str, bodies: bool):
     return flag_spheres, lower_flags, refresh_neighbours
 
 
+def capacity_for(r_min: float, r_max: float) -> int:
+    """List entries a particle for radii from r_min to r_max (see CAPACITY_EQUAL)."""
+    ratio = r_max / r_min if r_min > 0.0 else math.inf
+    want = CAPACITY_EQUAL * (0.5 * (1.0 + ratio)) ** 2
+    return int(min(CAPACITY_MAX, 4 * math.ceil(want / 4.0 - 1e-9)))
+
+
 class NeighbourList:
     name = "neighbour_list"
 
     def __init__(self, count: int, skin: float, r_max: float, precision: str, device, bodies: bool,
-                 capacity: int = CAPACITY):
+                 capacity: int = CAPACITY_MAX):
         self.skin = float(skin)
         self.bodies = bool(bodies)  # a body's spheres are not each other's neighbours
         self.capacity = int(capacity)
@@ -127,7 +141,7 @@ class NeighbourList:
         # A cell holds the longest reach of the list (r_i + r_j + skin, with the slack) and of the
         # overflow walk (r_i + r_j + half a skin from where the grid saw the partner).
         cell = (2.0 * r_max + self.skin) * (1.0 + 4.0 * REACH_SLACK)
-        self.grid = BucketGrid(count, cell, hash_dim_for(count), precision, device)
+        self.grid = BucketGrid(count, cell, table_bits_for(count), precision, device)
         self.x_built = wp.zeros(count, dtype=vec3, device=device)
         self.count = wp.zeros(count, dtype=wp.int32, device=device)
         # 2-D: more than 2^31 entries in all stay addressable
@@ -150,7 +164,7 @@ class NeighbourList:
             g = self.grid
             rebuild = g.launches(x, stale) + [
                 wp.launch(refresh, dim=len(x), inputs=[
-                    stale, x, radius, self._skin, g.head, g.next_of, g.inv_cell, g.mask, body_args,
+                    stale, x, radius, self._skin, g.head, g.next_of, g.inv_cell, g.dims, body_args,
                     self.capacity, self.x_built, self.count, self.items, self.builds],
                     device=self.device, record_cmd=True),
                 wp.launch(lower, dim=1, inputs=[stale, stale_next], device=self.device, record_cmd=True)]
@@ -188,8 +202,13 @@ class NeighbourList:
     def kernel_args(self, struct_type):
         g = self.grid
         return fill(struct_type, count=self.count, items=self.items, capacity=self.capacity,
-                    head=g.head, next_of=g.next_of, inv_cell=g.inv_cell, mask=g.mask,
+                    head=g.head, next_of=g.next_of, inv_cell=g.inv_cell, mask=g.dims,
                     x_built=self.x_built, half_skin=self._half_skin)
+
+    def fit(self, x: wp.array, count: int):
+        """Fit the grid's table to where the first ``count`` of ``x`` are; the list must then be
+        rebuilt before it is walked (the caller raises the flag)."""
+        self.grid.fit(x, count)
 
     def rebuilds(self) -> int:
         """Times the list was rebuilt since the world was made or reset."""
