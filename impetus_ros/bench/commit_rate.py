@@ -76,12 +76,15 @@ def main() -> None:
     ap.add_argument("--steps", type=int, default=2048, help="timed steps (a multiple of 64)")
     ap.add_argument("--max-registers", type=int, default=None, metavar="R",
                     help="the step kernel's register cap on CUDA (0: none; default: the engine's)")
+    ap.add_argument("--ieee", action="store_true",
+                    help="the step kernel with IEEE division and square root on CUDA (no fast math)")
     args = ap.parse_args()
     device = "cuda:0" if wp.is_cuda_available() else "cpu"
     launch = None
-    if args.max_registers is not None:  # only trees that have LaunchSettings take it
+    if args.max_registers is not None or args.ieee:  # only trees that have LaunchSettings take them
         from impetus_ros.physics.stepper import LaunchSettings
-        launch = LaunchSettings(max_registers=args.max_registers or None)
+        knobs = {"max_registers": args.max_registers or None} if args.max_registers is not None else {}
+        launch = LaunchSettings(**knobs, **({"fast_math": False} if args.ieee else {}))
     for n in args.sizes:
         points = lattice(n, RADIUS)
         for case in args.cases:
@@ -91,7 +94,7 @@ def main() -> None:
             r = run_world(w, points, device, args.steps)
             if device == "cpu":  # no pool: the arrays the world holds after its steps
                 held = arrays_bytes(w)
-            cap = "" if args.max_registers is None else f" max_registers={args.max_registers}"
+            cap = ("" if args.max_registers is None else f" max_registers={args.max_registers}") + (" ieee" if args.ieee else "")
             print(f"{args.label} {case}{cap} N={len(points)} pps={r['pps']:.4e} substeps={r['substeps']} "
                   f"B/particle={held / len(points):.0f} stages={r['stages']} "
                   f"nb={r['neighbours_start']:.2f}->{r['neighbours_end']:.2f} "

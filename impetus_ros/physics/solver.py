@@ -151,7 +151,7 @@ class Solver:
         if cmd is None:
             args = self._fixed_args(src, dst, update)
             args.update(varying)
-            kernel = make_step_kernel(var, self.launch.max_registers)
+            kernel = make_step_kernel(var, self.launch.max_registers, self.launch.fast_math)
             names = [a.label for a in kernel.adj.args]
             cmd = wp.launch(kernel, dim=self.model.n_all, device=self.model.device,
                             inputs=[args[n] for n in names], record_cmd=True,

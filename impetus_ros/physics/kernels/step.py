@@ -28,6 +28,13 @@ from .status import FAULT_NON_FINITE, FAULT_RUNAWAY
 # runs faster (spills stay few). The CPU ignores both.
 MAX_REGISTERS = 96
 BLOCK_DIM = 128
+# CUDA: the contact laws' divisions and square roots dominate the kernel's time in IEEE form;
+# CUDA's fast ones (a few ulp, denormals flushed) make it much cheaper. The CPU ignores it. Its
+# sine and cosine lose digits near zero, so the rotation below does not use them for small angles.
+FAST_MATH = True
+# float32: below this half-angle a step's rotation uses its Taylor series (error under 1e-9 of
+# it; fast math leaves float64's sine and cosine as they are)
+SMALL_HALF_ANGLE = 0.25
 
 
 @dataclass(frozen=True)
@@ -61,7 +68,26 @@ class Variant:
 
 
 @functools.lru_cache(maxsize=None)
-def make_step_kernel(var: Variant, max_registers: int | None = MAX_REGISTERS):
+def make_half_turn(precision: str):
+    scalar = scalar_type(precision)
+    SERIES = precision == "float32"
+
+    @wp.func
+    def half_turn(h: scalar):
+        """(sin h, cos h) to float precision at any h, small h included (fast math's own float32
+        sine has an absolute error, not a relative one)."""
+        if wp.static(SERIES) and h < scalar(SMALL_HALF_ANGLE):
+            h2 = h * h
+            sn = h * (scalar(1.0) - h2 / scalar(6.0) * (scalar(1.0) - h2 / scalar(20.0) * (scalar(1.0) - h2 / scalar(42.0))))
+            cs = scalar(1.0) - h2 / scalar(2.0) * (scalar(1.0) - h2 / scalar(12.0) * (scalar(1.0) - h2 / scalar(30.0)))
+            return sn, cs
+        return wp.sin(h), wp.cos(h)
+
+    return half_turn
+
+
+@functools.lru_cache(maxsize=None)
+def make_step_kernel(var: Variant, max_registers: int | None = MAX_REGISTERS, fast_math: bool = FAST_MATH):
     scalar = scalar_type(var.precision)
     vec3 = wp.types.vector(3, scalar)
     vec4 = wp.types.vector(4, scalar)
@@ -88,6 +114,7 @@ def make_step_kernel(var: Variant, max_registers: int | None = MAX_REGISTERS):
     material = contact.material
     forget_open, held_slots = make_history_funcs(var.precision)[3:5]
     collider_distance = make_collider_distance(var.precision, var.colliders)
+    half_turn = make_half_turn(var.precision)
 
     @wp.func
     def same_body(j: int, bi: int, bod: BodyArgs):
@@ -210,7 +237,9 @@ def make_step_kernel(var: Variant, max_registers: int | None = MAX_REGISTERS):
 
     neighbour_contacts = verlet_neighbours if LIST else make_slots_walk(var.precision, add_neighbour, same_body)
 
-    @wp.kernel(module="unique", **({"cuda_max_registers": max_registers} if max_registers else {}))
+    # one thread a particle, launched for exactly the particles: no grid-stride loop
+    @wp.kernel(module="unique", grid_stride=False, module_options={"fast_math": bool(fast_math)},
+               **({"cuda_max_registers": max_registers} if max_registers else {}))
     def step(src: ParticleArgs, dst: StepOutputs, law: ContactLaw, planes: wp.array(dtype=vec4),
              num_planes: int, col: ColliderArgs, nbr: NeighbourArgs, slots: SlotArgs, bod: BodyArgs,
              rec: PairRecord, hist: HistoryArgs, tick: int):
@@ -359,9 +388,9 @@ def make_step_kernel(var: Variant, max_registers: int | None = MAX_REGISTERS):
         speed = wp.length(w_new)
         if speed * dt > scalar(1.0e-12):
             # Exact rotation for constant omega over the step (the inertia of a sphere is isotropic).
-            half = scalar(0.5) * speed * dt
-            axis = w_new * (wp.sin(half) / speed)
-            q_new = wp.normalize(quat(axis[0], axis[1], axis[2], wp.cos(half)) * q_new)
+            sn, cs = half_turn(scalar(0.5) * speed * dt)
+            axis = w_new * (sn / speed)
+            q_new = wp.normalize(quat(axis[0], axis[1], axis[2], cs) * q_new)
         fault = int(0)
         if not (wp.isfinite(x_new) and wp.isfinite(v_new) and wp.isfinite(w_new)):
             fault = FAULT_NON_FINITE
