@@ -8,17 +8,23 @@ import warp as wp
 from impetus_ros.physics.kernels.step import SMALL_HALF_ANGLE, make_half_turn
 
 
+def turn_kernel(precision: str):
+    half_turn = make_half_turn(precision)
+    scalar = wp.float32 if precision == "float32" else wp.float64
+
+    @wp.kernel(module="unique")
+    def eval_turn(h: wp.array(dtype=scalar), s: wp.array(dtype=scalar), c: wp.array(dtype=scalar)):
+        i = wp.tid()
+        a, b = half_turn(h[i])
+        s[i] = a
+        c[i] = b
+
+    return eval_turn, scalar
+
+
 def test_the_half_turn_is_sine_and_cosine_to_float_precision(device):
     for precision, dtype, tol in (("float32", np.float32, 2e-7), ("float64", np.float64, 1e-15)):
-        half_turn = make_half_turn(precision)
-        scalar = wp.float32 if precision == "float32" else wp.float64
-
-        @wp.kernel(module="unique")
-        def eval_turn(h: wp.array(dtype=scalar), s: wp.array(dtype=scalar), c: wp.array(dtype=scalar)):
-            i = wp.tid()
-            a, b = half_turn(h[i])
-            s[i] = a
-            c[i] = b
+        eval_turn, scalar = turn_kernel(precision)
 
         h = np.concatenate([np.geomspace(1e-9, SMALL_HALF_ANGLE, 400), [SMALL_HALF_ANGLE],
                             np.linspace(SMALL_HALF_ANGLE, 1.5, 100)]).astype(dtype)

@@ -25,7 +25,6 @@ import math
 import time
 from pathlib import Path
 
-import numpy as np
 import warp as wp
 
 from impetus_ros.physics import World

@@ -94,7 +94,8 @@ def main() -> None:
             r = run_world(w, points, device, args.steps)
             if device == "cpu":  # no pool: the arrays the world holds after its steps
                 held = arrays_bytes(w)
-            cap = ("" if args.max_registers is None else f" max_registers={args.max_registers}") + (" ieee" if args.ieee else "")
+            cap = "" if args.max_registers is None else f" max_registers={args.max_registers}"
+            cap += " ieee" if args.ieee else ""
             print(f"{args.label} {case}{cap} N={len(points)} pps={r['pps']:.4e} substeps={r['substeps']} "
                   f"B/particle={held / len(points):.0f} stages={r['stages']} "
                   f"nb={r['neighbours_start']:.2f}->{r['neighbours_end']:.2f} "

@@ -78,8 +78,9 @@ def make_half_turn(precision: str):
         sine has an absolute error, not a relative one)."""
         if wp.static(SERIES) and h < scalar(SMALL_HALF_ANGLE):
             h2 = h * h
-            sn = h * (scalar(1.0) - h2 / scalar(6.0) * (scalar(1.0) - h2 / scalar(20.0) * (scalar(1.0) - h2 / scalar(42.0))))
-            cs = scalar(1.0) - h2 / scalar(2.0) * (scalar(1.0) - h2 / scalar(12.0) * (scalar(1.0) - h2 / scalar(30.0)))
+            one = scalar(1.0)
+            sn = h * (one - h2 / scalar(6.0) * (one - h2 / scalar(20.0) * (one - h2 / scalar(42.0))))
+            cs = one - h2 / scalar(2.0) * (one - h2 / scalar(12.0) * (one - h2 / scalar(30.0)))
             return sn, cs
         return wp.sin(h), wp.cos(h)
 
