@@ -71,6 +71,12 @@ BENCHES = (
      "The step with contact history (tangential springs, rolling resistance, the material table) "
      "against the commit before it, both trees in one run on one device, with the memory the world "
      "holds per particle."),
+    ("bed_cost", "The sand bed, part by part",
+     "python -m impetus_ros.bench.bed_cost --sizes 1000000 --beds BEDS --profile",
+     "bed_rate's settled bed stepped as it is and with one thing changed at a time (the walls, "
+     "rolling resistance, friction, the linear law, the unsettled lattice's packing), each row with "
+     "the list candidates, contacts and rebuilds it stepped and the GPU time of each kernel: what a "
+     "bed's rate is made of, and why it differs from the lattice pile's."),
     ("accuracy", "Error against run time", "python -m impetus_ros.bench.accuracy [--only incline,tumble]",
      "Each scene's error against its analytic answer (rebound, pair, rolling, oblique impact, "
      "tumbling body, box on an incline) or, for the piles, against float64 at a quarter of the "
