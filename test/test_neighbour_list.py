@@ -135,3 +135,14 @@ def test_a_body_flying_into_resting_grains_rebuilds_the_list_itself(make_world):
         assert w.contact_pairs() == expected
     assert touched > 0  # it did reach the grains
     assert w.stats()["neighbour_rebuilds"] - before > 3  # and its travel rebuilt the list
+
+
+def test_the_list_holds_16_among_equal_spheres_and_more_as_the_radii_spread():
+    import math
+
+    from impetus_ros.physics.neighbours.verlet import CAPACITY_MAX, capacity_for
+
+    assert capacity_for(R, R) == 16  # 12 touch at most; 11-12 candidates in a random pile's skin
+    assert capacity_for(R, 1.3 * R) == 24 and capacity_for(R, 2.0 * R) == CAPACITY_MAX
+    for r_min, r_max in ((0.0, R), (R, math.inf), (math.nan, R), (R, 50.0 * R)):
+        assert capacity_for(r_min, r_max) == CAPACITY_MAX

@@ -274,6 +274,10 @@ def test_a_mesh_file_that_cannot_be_read_at_save_is_said_before_writing(tmp_path
     assert not list(tmp_path.glob("*.npz")) and not list(tmp_path.glob(".*tmp"))
 
 
+def with_dims(masks):
+    return lambda e: e.__setitem__("device/list.dims", np.array([masks], dtype=np.int32))
+
+
 @pytest.mark.parametrize("damage,match", [
     (lambda e: e.pop("device/a.v"), r"not a whole saved world"),
     (lambda e: e.__setitem__("particles/mass", np.zeros_like(e["particles/mass"])), r"particles/mass\[0\] = 0"),
@@ -282,6 +286,9 @@ def test_a_mesh_file_that_cannot_be_read_at_save_is_said_before_writing(tmp_path
     (lambda e: e.__setitem__("meta", np.array(json.dumps({**json.loads(str(e["meta"])), "time": float("nan")}))),
      r"time nan"),
     (lambda e: e.__setitem__("meta", np.array("[1, 2]")), r"meta is not a mapping"),
+    # a table split that would share a cell's neighbours' buckets, or index past the table
+    *((with_dims(m), r"list.dims .* does not split")
+      for m in ([1, 1, 1], [0, 0, 0], [-1, -1, -1], [5, 5, 5], [2047, 2047, 2047], [3, 3, 3])),
 ])
 def test_a_damaged_file_is_refused_with_the_reason(tmp_path, damage, match):
     w = World.from_scene(scene("float32"))
@@ -293,3 +300,19 @@ def test_a_damaged_file_is_refused_with_the_reason(tmp_path, damage, match):
     np.savez(tmp_path / "bad.npz", **entries)
     with pytest.raises(SnapshotError, match=match):
         World.from_state(tmp_path / "bad.npz")
+
+
+def test_a_file_without_the_tables_split_is_fitted_again_and_continues(tmp_path):
+    """A file from before the list's fitted table: loaded, the table is fitted to the saved list
+    and it steps as the world that saved it (the split only orders storage, never the contacts)."""
+    w = World.from_scene(scene("float32"))
+    w.step(5)
+    good = w.save_state(tmp_path / "bed.npz")
+    with np.load(good) as z:
+        entries = {k: z[k] for k in z.files if k != "device/list.dims"}
+    np.savez(tmp_path / "old.npz", **entries)
+    back = World.from_state(tmp_path / "old.npz")
+    assert back.solver.neighbours.grid.accepts(back.solver.neighbours.grid.dims.numpy())
+    w.step(5)
+    back.step(5)
+    np.testing.assert_allclose(back.positions(), w.positions(), atol=1e-6)

@@ -363,6 +363,9 @@ def apply(world, data: dict, path: str | Path, whole: bool = True):
         if saved is None and name in _MAY_BE_MISSING:
             refit = True
             continue
+        if name == "list.dims" and saved is not None and not solver.neighbours.grid.accepts(saved):
+            raise SnapshotError(f"{path}: device/list.dims {np.asarray(saved).tolist()} does not split "
+                                f"the list's table of 2^{solver.neighbours.grid.bits} buckets")
         want = tuple(array.shape) + tuple(getattr(array.dtype, "_shape_", ()))
         if not whole and name in _BED_MAY_RESHAPE and saved is not None and saved.shape != want:
             continue  # rolling resistance turned on or off, a table the bed had not: start afresh

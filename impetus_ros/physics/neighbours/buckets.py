@@ -21,6 +21,7 @@ not the whole table: N writes instead of the table's size.
 import functools
 import math
 
+import numpy as np
 import warp as wp
 
 from ..kernel_args import scalar_type
@@ -187,6 +188,18 @@ class BucketGrid:
         wp.launch(mark, dim=count, inputs=[x, self.inv_cell, self._seen], device=self.device)
         wp.launch(tally, dim=(3, COORD_BINS), inputs=[self._seen, self._occupied], device=self.device)
         wp.launch(split, dim=1, inputs=[self._occupied, self.bits, self.dims], device=self.device)
+
+    def accepts(self, masks) -> bool:
+        """Whether ``masks`` (a saved ``dims``: one row of three) split this table: each axis'
+        mask 2^k - 1 with k >= AXIS_MIN_BITS, the k adding up to the table's bits (anything else
+        would share buckets between a cell's neighbours or index past the table)."""
+        m = np.asarray(masks)
+        if m.shape != (1, 3) or m.dtype.kind not in "iu":
+            return False
+        size = m[0].astype(np.int64) + 1
+        if (size < (1 << AXIS_MIN_BITS)).any() or (size & (size - 1)).any():
+            return False
+        return int(np.log2(size).round().sum()) == self.bits
 
     def shape(self) -> tuple:
         """(dims_x, dims_y, dims_z) as fitted (a copy from the device)."""
