@@ -74,8 +74,9 @@ def make_half_turn(precision: str):
 
     @wp.func
     def half_turn(h: scalar):
-        """(sin h, cos h) to float precision at any h, small h included (fast math's own float32
-        sine has an absolute error, not a relative one)."""
+        """(sin h, cos h): to float precision below SMALL_HALF_ANGLE in any math mode (fast
+        math's float32 sine has an absolute error, ~1e-6, not a relative one); above it as the
+        device's sine and cosine give them."""
         if wp.static(SERIES) and h < scalar(SMALL_HALF_ANGLE):
             h2 = h * h
             one = scalar(1.0)
