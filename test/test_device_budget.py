@@ -2,7 +2,7 @@
 before it allocates anything on it."""
 import pytest
 
-from impetus_ros.physics import World, load_scene
+from impetus_ros.physics import World, limits, load_scene
 from impetus_ros.physics import model as model_module
 from impetus_ros.physics.scene import SceneError
 
@@ -13,7 +13,7 @@ SCENE = {"world": {"device": "cpu"}, "material": {"rolling_friction": 0.1},
 def test_a_world_its_device_cannot_hold_is_refused_with_both_figures(monkeypatch):
     scene = load_scene(SCENE)
     monkeypatch.setattr(model_module, "memory_available", lambda: 1 << 20)
-    with pytest.raises(SceneError, match=r"^particles: 4,410 particles need 0.00 GiB on cpu \(9\d\d B each\), "
+    with pytest.raises(SceneError, match=r"^particles: 4,410 particles need 0.00 GiB on cpu \(7\d\d B each\), "
                                          r"more than the 0.00 GiB free there"):
         World.from_scene(scene)
 
@@ -24,4 +24,17 @@ def test_the_figure_counts_the_history_and_rolling_springs():
     per, per_rolling = base.model.device_bytes_per_particle(), rolling.model.device_bytes_per_particle()
     assert per_rolling - per == 12 * 12  # a 3 x float32 moment in each of 12 entries
     held = rolling.solver.history.nbytes / rolling.count
-    assert held == per_rolling - 600  # the history arrays are what the figure says beyond the engine's
+    assert held == per_rolling - limits.BYTES_PER_PARTICLE  # the history is what it says beyond the engine's
+
+
+@pytest.mark.parametrize("radii", [(0.01, 0.01), (0.005, 0.02)])  # equal spheres; a list at its widest
+def test_the_figure_is_never_less_than_what_the_world_holds(radii):
+    from impetus_ros.bench.commit_rate import arrays_bytes
+
+    small, big = radii
+    parts = [{"block": {"lower": [0, 0, 0], "upper": [0.42, 0.42, 0.2], "radius": small}},
+             {"block": {"lower": [0, 0, 0.25], "upper": [0.42, 0.42, 0.4], "radius": big}}]
+    w = World.from_scene(load_scene(dict(SCENE, particles=parts)))
+    w.step(2)
+    holds = arrays_bytes(w) / w.count
+    assert holds <= w.model.device_bytes_per_particle() < 2.0 * holds

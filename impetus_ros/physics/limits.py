@@ -81,11 +81,11 @@ MAX_PARTICLES = 1 << 28
 MAX_SLOTS = 1 << 28  # slots-grid cells x slots per cell (1 GiB of int32; the memory check applies too)
 MAX_SUBSTEPS = 10000  # per step, automatic or explicit: beyond it a step never ends in practice
 # Device arrays a particle needs besides its contact history (contact_history.py counts that):
-# both state buffers (~112 B in float32), the model (~24 B), the neighbour list (~150 B: 32
-# entries, where it was built, the bucket chain), the cell order and the outputs' particle-order
-# copies (~70 B), and the bucket table (32-256 B a particle, by how the count rounds to a
-# power-of-two table; float64 adds ~90 B).
-BYTES_PER_PARTICLE = 600
+# both state buffers (~112 B in float32), the model (~24 B), the neighbour list (~150 B at its
+# widest: 32 entries, where it was built, the bucket chain; 16 entries among equal spheres), the
+# cell order and the outputs' particle-order copies (~70 B), and the bucket table (8-16 B: about
+# two buckets a particle, rounded to a power of two); float64 adds ~90 B.
+BYTES_PER_PARTICLE = 400
 
 # ---- scene files (read by the scene loader only) ----------------------------------------------
 SPACING = Range(RADIUS.lo, 2.0 * COORDINATE.hi, "m")  # of a block lattice (below r: deep overlaps, allowed)
