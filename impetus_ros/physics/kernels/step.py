@@ -28,9 +28,9 @@ from .status import FAULT_NON_FINITE, FAULT_RUNAWAY
 # runs faster (spills stay few). The CPU ignores both.
 MAX_REGISTERS = 96
 BLOCK_DIM = 128
-# CUDA: the contact laws' divisions and square roots dominate the kernel's time in IEEE form;
-# CUDA's fast ones (a few ulp, denormals flushed) make it much cheaper. The CPU ignores it. Its
-# sine and cosine lose digits near zero, so the rotation below does not use them for small angles.
+# CUDA: the contact laws' divisions and square roots in CUDA's fast form (a few ulp, denormals
+# flushed) make the kernel much cheaper than in IEEE form. The CPU ignores it. Its sine and
+# cosine lose digits near zero, so the rotation below does not use them for small angles.
 FAST_MATH = True
 # float32: below this half-angle a step's rotation uses its Taylor series (error under 1e-9 of
 # it; fast math leaves float64's sine and cosine as they are)
