@@ -15,7 +15,7 @@ in ``--beds`` (``bed_rate --engine settle``) or, without, from the lattice. Vari
   lattice      the bed's law from the unsettled lattice (the throughput pile's packing)
 Each row: one untimed warm chunk, then --steps steps in chunks of bed_rate.CHUNK, each
 synchronised, their wall time summed (as bed_rate times them). ``--profile`` adds, per variant,
-the GPU time of each kernel over 64 ungraphed steps (Warp's CUDA activity timer).
+the GPU time of each kernel over a frame of ungraphed steps (step_profile.profile).
 """
 from __future__ import annotations
 
@@ -28,24 +28,26 @@ from pathlib import Path
 import warp as wp
 
 from impetus_ros.physics import World
+from impetus_ros.physics.contact_law import hertz_moduli
 from impetus_ros.physics.world import LaunchSettings
 
 from .peers import bed_rate as br
 from .results_files import bench_device, write_results
+from .step_profile import profile as kernel_profile
 from .throughput import source_commit
+from .validation.impacts import hertz
 
 RESULTS = Path(__file__).parent / "results"
 VARIANTS = ("bed", "floor", "no_rolling", "no_friction", "linear", "lattice")
-PROFILE_STEPS = 64
 HERTZ_SPEED = 0.1  # m/s: the impact speed at which the linear variant's contact lasts as Hertz's
 
 
 def linear_stiffness(material: dict, radius: float) -> float:
-    """The linear spring whose half-period equals Hertz's contact time for two grains meeting at
-    HERTZ_SPEED (t_H = 2.87 (m*^2 / (R* E*^2 v))^(1/5); t_lin = pi sqrt(m*/k))."""
-    e_star = material["youngs_modulus"] / (2.0 * (1.0 - material["poisson_ratio"] ** 2))
+    """The linear spring whose half-period pi sqrt(m*/k) equals Hertz's contact time for two
+    grains meeting at HERTZ_SPEED."""
+    e_star = hertz_moduli(material["youngs_modulus"], material["poisson_ratio"])["e_pair"]
     m_star = 0.5 * br.sphere_mass(material["density"], radius)
-    t_hertz = 2.87 * (m_star ** 2 / (0.5 * radius * e_star ** 2 * HERTZ_SPEED)) ** 0.2
+    t_hertz = hertz(m_star, 0.5 * radius, e_star, HERTZ_SPEED)["t_c"]
     return m_star * (math.pi / t_hertz) ** 2
 
 
@@ -68,21 +70,6 @@ def listed(world: World) -> tuple[float, int, int]:
     nb = world.solver.neighbours
     c = nb.count.numpy()[:world.count]
     return float(c.mean()), int(c.max()), int((c > nb.capacity).sum())
-
-
-def kernel_times(world: World, cuda: bool) -> list[dict]:
-    if not cuda:
-        return []
-    wp.synchronize_device(world.device)
-    wp.timing_begin(cuda_filter=wp.TIMING_KERNEL | wp.TIMING_MEMCPY | wp.TIMING_MEMSET)
-    world.step(PROFILE_STEPS)
-    wp.synchronize_device(world.device)
-    per: dict = {}
-    for r in wp.timing_end():
-        c, ms = per.get(r.name, (0, 0.0))
-        per[r.name] = (c + 1, ms + r.elapsed)
-    return sorted(({"name": k, "calls_per_step": c / PROFILE_STEPS, "us_per_step": 1e3 * ms / PROFILE_STEPS}
-                   for k, (c, ms) in per.items()), key=lambda d: -d["us_per_step"])
 
 
 def run_variant(n: int, variant: str, beds: Path | None, steps: int, device: str, profile: bool) -> dict:
@@ -111,7 +98,7 @@ def run_variant(n: int, variant: str, beds: Path | None, steps: int, device: str
     if profile and cuda:
         plain = World.from_scene(variant_scene(b, variant, device), launch=LaunchSettings(graphs=False))
         br.step_chunks(plain, b.warm_steps, sync)
-        row["kernels"] = kernel_times(plain, cuda)
+        row["kernels"] = kernel_profile(plain, 1, cuda)["kernels"]
         del plain
     del w
     return row

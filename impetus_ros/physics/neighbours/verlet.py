@@ -121,8 +121,8 @@ def capacity_for(r_min: float, r_max: float) -> int:
     ratio = r_max / r_min if r_min > 0.0 else math.inf
     if not ratio < 2.0 * math.sqrt(CAPACITY_MAX / CAPACITY_EQUAL) - 1.0:  # past it (or not a number)
         return CAPACITY_MAX
-    want = CAPACITY_EQUAL * (0.5 * (1.0 + ratio)) ** 2
-    return int(min(CAPACITY_MAX, 4 * math.ceil(want / 4.0 - 1e-9)))
+    want = CAPACITY_EQUAL * (0.5 * (1.0 + ratio)) ** 2  # under CAPACITY_MAX here
+    return 4 * math.ceil(want / 4.0 - 1e-9)
 
 
 class NeighbourList:
