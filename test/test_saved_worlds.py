@@ -302,9 +302,10 @@ def test_a_damaged_file_is_refused_with_the_reason(tmp_path, damage, match):
         World.from_state(tmp_path / "bad.npz")
 
 
-def test_a_file_without_the_tables_split_is_fitted_again_and_continues(tmp_path):
-    """A file from before the list's fitted table: loaded, the table is fitted to the saved list
-    and it steps as the world that saved it (the split only orders storage, never the contacts)."""
+def test_a_file_without_the_tables_split_loads_and_continues(tmp_path):
+    """A file from before the list's fitted table: loaded, the table keeps the fit the world was
+    made with (to the saved particles) and it steps as the world that saved it (the split only
+    orders storage, never the contacts)."""
     w = World.from_scene(scene("float32"))
     w.step(5)
     good = w.save_state(tmp_path / "bed.npz")

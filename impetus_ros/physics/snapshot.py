@@ -334,7 +334,8 @@ _BED_SKIPS = ("colliders.",)
 # ... and what a bed scene may hold in another shape: the rolling springs (rolling friction turned
 # on or off: they start at zero, or are dropped) and the material index (a pair the bed had not)
 _BED_MAY_RESHAPE = ("history.roll", "material")
-# ... and what a file from before the list's fitted table lacks: fitted again to the saved list
+# ... and what a file from before the list's fitted table lacks: the table keeps the fit the world
+# was made with (to the saved particles)
 _MAY_BE_MISSING = ("list.dims",)
 
 
@@ -355,13 +356,11 @@ def apply(world, data: dict, path: str | Path, whole: bool = True):
         world.configure(dt=meta["dt"], restitution=meta["restitution"], friction=meta["friction"],
                         gravity=meta["gravity"])
     solver, st = world.solver, world.stepper
-    refit = False
     for name, array in _device_arrays(world).items():
         if not whole and name.startswith(_BED_SKIPS):
             continue
         saved = data.get(f"device/{name}")
         if saved is None and name in _MAY_BE_MISSING:
-            refit = True
             continue
         if name == "list.dims" and saved is not None and not solver.neighbours.grid.accepts(saved):
             raise SnapshotError(f"{path}: device/list.dims {np.asarray(saved).tolist()} does not split "
@@ -378,8 +377,6 @@ def apply(world, data: dict, path: str | Path, whole: bool = True):
     if solver.cell_order is not None:
         solver.cell_order.restore(meta["permuted"])
     if solver.neighbours is not None:  # the list and its grid as they were built
-        if refit:
-            solver.neighbours.fit(solver.neighbours.x_built, world.model.n_all)
         solver.neighbours.rebuild_as_built(world.model.constants.radius, solver.body_args)
     st.restore_host_state(meta["stepper"], substeps=whole)
     if not whole:  # a new run from the bed: its own time, steps and colliders
