@@ -53,7 +53,7 @@ COORD_MASK = wp.constant(COORD_BINS - 1)
 
 def table_bits_for(count: int) -> int:
     """log2 of the bucket table's size for ``count`` particles."""
-    want = max(BUCKETS_PER_PARTICLE * max(count, 1), 1)
+    want = BUCKETS_PER_PARTICLE * max(count, 1)
     return int(min(MAX_BITS, max(MIN_BITS, math.ceil(math.log2(want)))))
 
 
