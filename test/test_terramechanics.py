@@ -60,6 +60,27 @@ def test_a_scaled_bed_has_the_cube_of_the_scale_more_grains():
     assert sorted(set(np.round(half.radius, 9))) == pytest.approx(sorted(set(np.round(0.5 * one.radius, 9))))
 
 
+def test_a_lengthened_box_is_the_same_trench_longer():
+    raw = tm.read_scene(tm.WHEEL_SCENE)
+    one = load_scene(tm.scaled(tm.read_scene(tm.BED_SCENE), 1.0, None), base_dir=tm.CONFIG)
+    two = load_scene(tm.scaled(tm.read_scene(tm.BED_SCENE), 1.0, None, length=2), base_dir=tm.CONFIG)
+    assert two.count == 2 * one.count  # the lattices' spacing divides the box: one bed again beside it
+    (x0, x1), ys, zs = tm.box_inside(raw)
+    (lx0, lx1), lys, lzs = tm.box_inside(tm.lengthened(raw, 3))
+    assert (lx0, lx1 - lx0, *lys, *lzs) == pytest.approx((x0, 3 * (x1 - x0), *ys, *zs))
+    long = tm.lengthened(raw, 3)
+    for name in ("floor", "wall_y_min", "wall_y_max"):  # they still reach from wall to wall
+        _, item = tm.collider_entry(long, name, "box", mode="static")
+        half = float(item["shape"]["box"]["size"][0]) / 2
+        assert float(item["position"][0]) - half < lx0 and float(item["position"][0]) + half > lx1
+    _, wheel = tm.collider_entry(long, tm.WHEEL, "cylinder")
+    assert wheel == tm.collider_entry(raw, tm.WHEEL, "cylinder")[1]  # the tool stays where it was
+    assert tm.lengthened(raw, 1) is raw
+    for bad in (0, 1.5):
+        with pytest.raises(ValueError, match="length"):
+            tm.lengthened(raw, bad)
+
+
 # ---- the plate ---------------------------------------------------------------------------------
 
 @pytest.fixture(scope="module")

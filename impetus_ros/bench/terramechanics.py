@@ -97,9 +97,10 @@ def bed_particles(scale: float = 1.0) -> list:
     return out
 
 
-def scaled(raw: dict, scale: float, bed_file: Path | None) -> dict:
+def scaled(raw: dict, scale: float, bed_file: Path | None, length: int = 1) -> dict:
     """A scene's mapping for grains S times smaller: dt S times shorter, the bed from ``bed_file``
-    (None: the mapping's own particles, scaled)."""
+    (None: the mapping's own particles, scaled); ``length`` > 1: the box that many times as long
+    along x (lengthened)."""
     raw = json.loads(json.dumps(raw))
     world = raw.setdefault("world", {})
     world["dt"] = float(world["dt"]) * scale
@@ -109,6 +110,34 @@ def scaled(raw: dict, scale: float, bed_file: Path | None) -> dict:
     else:
         world.pop("initial_state", None)
         raw["particles"] = bed_particles(scale)
+    return lengthened(raw, length)
+
+
+def lengthened(raw: dict, length: int) -> dict:
+    """The box ``length`` times as long along x, the same cross-section: the x_max wall moved out,
+    the floor and the y walls stretched with it, the particle blocks (if any) filling the longer
+    box with the same lattices. The x_min wall and everything near it stay where they were."""
+    if length == 1:
+        return raw
+    if int(length) != length or length < 1:
+        raise ValueError(f"length must be a whole number >= 1, got {length}")
+    raw = json.loads(json.dumps(raw))
+    (x_lo, x_hi), _, _ = box_inside(raw)
+    extra = (x_hi - x_lo) * (length - 1)
+    for name in ("floor", "wall_x_max", "wall_y_min", "wall_y_max"):
+        _, item = collider_entry(raw, name, "box", mode="static")
+        position = [float(c) for c in item["position"]]
+        if name == "wall_x_max":
+            position[0] += extra
+        else:
+            size = [float(c) for c in item["shape"]["box"]["size"]]
+            size[0] += extra
+            position[0] += extra / 2
+            item["shape"]["box"]["size"] = size
+        item["position"] = position
+    for item in raw.get("particles") or []:
+        block = item["block"]
+        block["upper"] = [float(block["upper"][0]) + extra] + [float(c) for c in block["upper"][1:]]
     return raw
 
 
@@ -408,18 +437,19 @@ def drive_wheel(world, slip: float, speed: float = WHEEL_SPEED, load: float = WH
 
 # ---- the bed and the world ----------------------------------------------------------------------
 
-def bed_for(scale: float, beds: Path, device: str, log=print) -> Path:
-    """The saved bed for ``scale``: the shipped one at 1, else settled once and kept in ``beds``."""
-    if scale == 1.0:
+def bed_for(scale: float, beds: Path, device: str, log=print, length: int = 1) -> Path:
+    """The saved bed for ``scale`` and ``length``: the shipped one at 1 and 1, else settled once
+    and kept in ``beds``."""
+    if scale == 1.0 and length == 1:
         return BED_FILE
     from impetus_ros.physics import World
-    path = Path(beds) / f"sand_bed_scale{scale:g}.npz"
+    path = Path(beds) / (f"sand_bed_scale{scale:g}" + (f"_length{length}" if length != 1 else "") + ".npz")
     if path.exists():
         log(f"bed: {path} (settled earlier)")
         return path
-    scene = scaled(read_scene(BED_SCENE), scale, None)
+    scene = scaled(read_scene(BED_SCENE), scale, None, length)
     world = World.from_scene(_loaded(scene, BED_SCENE.parent), device=device)
-    log(f"bed: generating {world.count:,} grains at scale {scale:g} (dt {world.dt:.3g} s), settling "
+    log(f"bed: generating {world.count:,} grains at scale {scale:g}, {length} x as long (dt {world.dt:.3g} s), settling "
         f"{SETTLE_TIME:g} s simulated on {device} ...")
     t0 = time.perf_counter()
     world.step(max(1, round(SETTLE_TIME / world.dt)))
@@ -435,12 +465,20 @@ def _loaded(raw: dict, base_dir: Path):
     return load_scene(raw, base_dir=base_dir)
 
 
-def make_world(scene_path: Path, scale: float, bed: Path, device: str):
-    """The plate or wheel scene from ``bed`` (the file's own at scale 1)."""
+def make_world(scene_path: Path, scale: float, bed: Path, device: str, length: int = 1,
+               dt: float | None = None, substeps: int | None = None):
+    """The plate or wheel scene from ``bed`` (the file's own at scale 1), in a box ``length``
+    times as long; ``dt`` and ``substeps``: instead of the scene's (scaled) ones."""
     from impetus_ros.physics import World
-    if scale == 1.0 and Path(bed).resolve() == BED_FILE.resolve():
+    if scale == 1.0 and length == 1 and dt is None and substeps is None \
+            and Path(bed).resolve() == BED_FILE.resolve():
         return World.from_scene(scene_path, device=device)
-    return World.from_scene(_loaded(scaled(read_scene(scene_path), scale, bed), scene_path.parent), device=device)
+    raw = scaled(read_scene(scene_path), scale, bed, length)
+    if dt is not None:
+        raw["world"]["dt"] = float(dt)
+    if substeps is not None:
+        raw["world"]["substeps"] = int(substeps)
+    return World.from_scene(_loaded(raw, scene_path.parent), device=device)
 
 
 # ---- the report ---------------------------------------------------------------------------------
@@ -457,7 +495,7 @@ def plate_table(runs: list[PlateRun], rows: int = 8) -> list[str]:
 
 def report(device: str, command: str, scale: float, grains: int, dt: float, substeps: int,
            plates: list[PlateRun] | None, bekker: dict | None, wheels: list[WheelRun] | None,
-           speed: float = PLATE_SPEED) -> str:
+           speed: float = PLATE_SPEED, length: int = 1) -> str:
     from .validation.sweep import header
     bed = read_scene(BED_SCENE)
     m = bed["material"]
@@ -465,7 +503,8 @@ def report(device: str, command: str, scale: float, grains: int, dt: float, subs
     d = 2 * scale * float(np.mean([float(p["block"]["radius"]) for p in bed["particles"]]))  # mean diameter
     floor = box_inside(bed)[2][0]
     lines = [header(device, command), "",
-             f"Bed: {grains:,} grains (scale {scale:g}: radii {radii} mm), {m['model']} "
+             f"Bed: {grains:,} grains (scale {scale:g}: radii {radii} mm"
+             + (f"; the box {length} times as long along x" if length != 1 else "") + f"), {m['model']} "
              f"E {float(m['youngs_modulus']):g} Pa, nu {m['poisson_ratio']:g}, e {m['restitution']:g}, "
              f"mu {m['friction']:g}, "
              f"mu_r {m.get('rolling_friction', 0):g}, {float(m['density']):g} kg/m^3, dt {dt:.3g} s "
@@ -509,9 +548,11 @@ def report(device: str, command: str, scale: float, grains: int, dt: float, subs
     return "\n".join(lines).rstrip("\n") + "\n"
 
 
-def file_stem(prefix: str, scale: float, quick: bool) -> str:
-    """A results file's name without its suffix: the scale and --quick say themselves."""
-    return prefix + (f"_scale{scale:g}" if scale != 1 else "") + ("_quick" if quick else "")
+def file_stem(prefix: str, scale: float, quick: bool, length: int = 1, dt: float | None = None) -> str:
+    """A results file's name without its suffix: the scale, length, a dt of its own and --quick
+    say themselves."""
+    return (prefix + (f"_scale{scale:g}" if scale != 1 else "") + (f"_length{length}" if length != 1 else "")
+            + (f"_dt{dt:g}" if dt is not None else "") + ("_quick" if quick else ""))
 
 
 def write_files(out: Path, stem: str, text: str, meta: dict, plates, bekker, wheels) -> bool:
@@ -572,12 +613,27 @@ def main(argv=None) -> int:
     ap.add_argument("--scale", type=float, default=1.0,
                     help="grains this many times smaller than the shipped bed (1: the shipped bed; "
                          "0.25 ~200k grains, 0.15 ~930k)")
+    ap.add_argument("--length", type=int, default=1,
+                    help="the box this many times as long along x, the same grains and cross-section "
+                         "(32: ~101k grains at scale 1), settled once like --scale's")
+    ap.add_argument("--travel", type=float, default=None, help=f"m the wheel drives (default {WHEEL_TRAVEL:g})")
+    ap.add_argument("--dt", type=float, default=None, help="the step instead of the scene's (scaled) one")
+    ap.add_argument("--substeps", type=int, default=None, help="substeps a step instead of automatic")
     ap.add_argument("--slips", type=float, nargs="+", default=None, help=f"default {' '.join(map(str, SLIPS))}")
     ap.add_argument("--beds", type=Path, default=Path("output/beds"), help="where generated beds are kept")
     ap.add_argument("--out", type=Path, default=RESULTS)
     args = ap.parse_args(argv)
     if not (0.05 <= args.scale <= 1.0):
         ap.error(f"--scale: must be in [0.05, 1], got {args.scale:g}")
+    if args.length < 1:
+        ap.error(f"--length: must be a whole number >= 1, got {args.length}")
+    if args.dt is not None and not (math.isfinite(args.dt) and args.dt > 0):
+        ap.error(f"--dt: must be a positive number of seconds, got {args.dt:g}")
+    if args.substeps is not None and args.substeps < 1:
+        ap.error(f"--substeps: must be >= 1, got {args.substeps}")
+    travel = args.travel if args.travel is not None else (0.05 if args.quick else WHEEL_TRAVEL)
+    if not (math.isfinite(travel) and 0 < travel):
+        ap.error(f"--travel: must be a positive length in m, got {travel:g}")
     slips = tuple(args.slips) if args.slips else ((0.2, 0.6) if args.quick else SLIPS)
     for s in slips:
         if not 0.0 <= s < 1.0:
@@ -589,13 +645,18 @@ def main(argv=None) -> int:
     command = ("python -m impetus_ros.bench.terramechanics" + (" --quick" if args.quick else "")
                + (f" --device {args.device}" if device != "cpu" else "")
                + (f" --only {args.only}" if args.only else "")
-               + (f" --scale {args.scale:g}" if args.scale != 1 else ""))
-    bed = bed_for(args.scale, args.beds, device)
+               + (f" --scale {args.scale:g}" if args.scale != 1 else "")
+               + (f" --length {args.length}" if args.length != 1 else "")
+               + (f" --travel {travel:g}" if args.travel is not None else "")
+               + (f" --dt {args.dt:g}" if args.dt is not None else "")
+               + (f" --substeps {args.substeps}" if args.substeps is not None else ""))
+    bed = bed_for(args.scale, args.beds, device, length=args.length)
+    own = dict(length=args.length, dt=args.dt, substeps=args.substeps)
     plates = bekker = wheels = None
     world = None
     plate_speed = 0.05 if args.quick else PLATE_SPEED
     if args.only != "wheel":
-        world = make_world(PLATE_SCENE, args.scale, bed, device)
+        world = make_world(PLATE_SCENE, args.scale, bed, device, **own)
         print(f"plates: {world.count:,} grains from {world.started_from} on {device}", flush=True)
         world.step(1)  # compile or load the kernels before anything is timed
         world.reset()
@@ -610,23 +671,28 @@ def main(argv=None) -> int:
                   flush=True)
         bekker = fit_bekker(plates)
     if args.only != "plate":
-        world = make_world(WHEEL_SCENE, args.scale, bed, device)
+        world = make_world(WHEEL_SCENE, args.scale, bed, device, **own)
+        # the wheel's control period stays the scene's in seconds at another dt
+        scene_dt = float(read_scene(WHEEL_SCENE)["world"]["dt"]) * args.scale
+        control_steps = max(1, round(CONTROL_STEPS * scene_dt / world.dt))
         print(f"wheel: {world.count:,} grains from {world.started_from} on {device}", flush=True)
         world.step(1)
         wheels = []
         for s in slips:
             world.reset()
-            run = drive_wheel(world, s, travel=0.05 if args.quick else WHEEL_TRAVEL,
-                              sink_time=0.1 if args.quick else SINK_TIME)
+            run = drive_wheel(world, s, travel=travel, sink_time=0.1 if args.quick else SINK_TIME,
+                              control_steps=control_steps)
             wheels.append(run)
             print(f"  slip {s:g}: DP {run.drawbar_pull:.3g} N, torque {run.torque:.3g} N m, sinkage "
                   f"{run.sinkage * 1e3:.2f} mm (static {run.sinkage_static * 1e3:.2f}), "
                   f"F_z {run.vertical_force:.3g} N, RTF {run.rtf:.3g}", flush=True)
     text = report(card, command, args.scale, world.count, world.dt, world.substeps, plates, bekker, wheels,
+                  length=args.length,
                   speed=plate_speed)
-    stem = file_stem(f"terramechanics_{device_tag(device, card)}", args.scale, args.quick)
+    stem = file_stem(f"terramechanics_{device_tag(device, card)}", args.scale, args.quick, args.length, args.dt)
     drawn = write_files(args.out, stem, text, {"device": device, "card": card, "scale": args.scale,
-                                               "grains": world.count, "dt": world.dt}, plates, bekker, wheels)
+                                               "length": args.length, "grains": world.count, "dt": world.dt,
+                                               "substeps": world.substeps}, plates, bekker, wheels)
     print(text)
     print(f"wrote {args.out / (stem + '.md')}" + (" and .png" if drawn else " (no matplotlib: no .png)"))
     return 0
