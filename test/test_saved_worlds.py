@@ -317,3 +317,25 @@ def test_a_file_without_the_tables_split_loads_and_continues(tmp_path):
     w.step(5)
     back.step(5)
     np.testing.assert_allclose(back.positions(), w.positions(), atol=1e-6)
+
+
+def test_a_file_with_one_wrench_sum_a_collider_loads_with_the_same_wrench(tmp_path):
+    """A file from before the wrench sums had lanes: one sum a collider, loaded into lane 0; the
+    collider's next averaged wrench is the one the world that saved it reads."""
+    w = World.from_scene(scene("float32"))
+    w.set_collider_pose("rake", [-0.06, 0.0, 0.02], velocity=[0.2, 0.0, 0.0])
+    w.step(150)
+    w.collider_wrench("rake")
+    w.step(20)  # sums the next read averages, from many lanes
+    good = w.save_state(tmp_path / "bed.npz")
+    with np.load(good) as z:
+        entries = {k: z[k] for k in z.files}
+    for key in ("device/colliders.impulse", "device/colliders.moment"):
+        assert entries[key].ndim == 3 and np.count_nonzero(entries[key].any(axis=2)) > 1
+        entries[key] = entries[key].sum(axis=1)  # the old layout
+    np.savez(tmp_path / "old.npz", **entries)
+    back = World.from_state(tmp_path / "old.npz")
+    force, torque = w.collider_wrench("rake")
+    assert np.linalg.norm(force) > 0  # the rake is in the pile
+    for a, b in zip(back.collider_wrench("rake"), (force, torque)):
+        np.testing.assert_allclose(a, b, rtol=1e-12, atol=1e-15)

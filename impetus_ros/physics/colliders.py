@@ -12,8 +12,8 @@ device for the kernels. The device copy is written once per World.step call and 
 the call; the next call writes the host's exact pose again, so float32 rounding never accumulates.
 
 What the particles push each collider with is summed on the device as an impulse and its moment
-about the collider's origin (float64); ``wrench`` turns the sums since the last call into the
-average force and torque over that time.
+about the collider's origin (float64, spread over WRENCH_LANES lanes); ``wrench`` turns the
+sums since the last call into the average force and torque over that time.
 """
 
 import math
@@ -23,7 +23,7 @@ import warp as wp
 
 from . import api_values, limits
 from . import quaternions as quat
-from .kernel_args import fill, scalar_type
+from .kernel_args import WRENCH_LANES, fill, scalar_type
 from .kernels.shapes import COLLIDER_KINDS, bound_and_size
 
 
@@ -107,8 +107,8 @@ class Colliders:
         self.zeta_d = wp.zeros(n, dtype=scalar, device=device)
         self.mu_d = wp.full(n, -1.0, dtype=scalar, device=device)
         self.boff_d = wp.zeros(n, dtype=wp.int32, device=device)
-        self.impulse_d = wp.zeros(n, dtype=wp.vec3d, device=device)
-        self.moment_d = wp.zeros(n, dtype=wp.vec3d, device=device)
+        self.impulse_d = wp.zeros((n, WRENCH_LANES), dtype=wp.vec3d, device=device)
+        self.moment_d = wp.zeros((n, WRENCH_LANES), dtype=wp.vec3d, device=device)
         if precision not in _ADVANCE:
             _ADVANCE[precision] = _make_advance(precision)
         self._advance = _ADVANCE[precision]
@@ -247,7 +247,7 @@ class Colliders:
         span = time - self._taken_time[i]
         if span <= 0:
             return self._last_wrench[i][0].copy(), self._last_wrench[i][1].copy()
-        sums = np.stack([self.impulse_d.numpy()[i], self.moment_d.numpy()[i]])
+        sums = np.stack([self.impulse_d.numpy()[i].sum(axis=0), self.moment_d.numpy()[i].sum(axis=0)])
         delta = sums - self._taken[i]
         self._taken[i], self._taken_time[i] = sums, time
         self._last_wrench[i] = delta / span

@@ -6,6 +6,11 @@ from dataclasses import dataclass
 
 import warp as wp
 
+# Each collider's wrench sums are spread over this many lanes (a particle adds to lane i mod
+# WRENCH_LANES; a read adds the lanes up): a floor under a whole bed takes an atomic add from
+# every grain on it each step, and on one address those queue one behind the other.
+WRENCH_LANES = 32
+
 
 def scalar_type(precision: str):
     return wp.float64 if precision == "float64" else wp.float32
@@ -63,8 +68,8 @@ def arg_structs(precision: str) -> ArgStructs:
         zeta: wp.array(dtype=scalar)
         boff: wp.array(dtype=wp.int32)
         mu: wp.array(dtype=scalar)  # its friction, -1: the particle's
-        impulse: wp.array(dtype=wp.vec3d)  # what the particles pushed it with (sums)
-        moment: wp.array(dtype=wp.vec3d)
+        impulse: wp.array2d(dtype=wp.vec3d)  # what the particles pushed it with (sums, per lane)
+        moment: wp.array2d(dtype=wp.vec3d)
 
     @wp.struct
     class BodyArgs:

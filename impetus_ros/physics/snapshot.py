@@ -337,6 +337,15 @@ _BED_MAY_RESHAPE = ("history.roll", "material")
 # ... and what a file from before the list's fitted table lacks: the table keeps the fit the world
 # was made with (to the saved particles)
 _MAY_BE_MISSING = ("list.dims",)
+# ... and what such a file holds as one sum a collider: the wrench sums, now in lanes
+_LANED = ("colliders.impulse", "colliders.moment")
+
+
+def _into_first_lane(sums: np.ndarray, shape: tuple) -> np.ndarray:
+    """One sum a collider (a file from before the lanes) as the same sums in lane 0."""
+    out = np.zeros(shape, dtype=sums.dtype)
+    out[:, 0] = sums
+    return out
 
 
 def apply(world, data: dict, path: str | Path, whole: bool = True):
@@ -366,6 +375,8 @@ def apply(world, data: dict, path: str | Path, whole: bool = True):
             raise SnapshotError(f"{path}: device/list.dims {np.asarray(saved).tolist()} does not split "
                                 f"the list's table of 2^{solver.neighbours.grid.bits} buckets")
         want = tuple(array.shape) + tuple(getattr(array.dtype, "_shape_", ()))
+        if name in _LANED and saved is not None and saved.shape == (want[0], 3):
+            saved = _into_first_lane(saved, want)
         if not whole and name in _BED_MAY_RESHAPE and saved is not None and saved.shape != want:
             continue  # rolling resistance turned on or off, a table the bed had not: start afresh
         if saved is None or saved.shape != want:

@@ -14,7 +14,7 @@ from dataclasses import dataclass
 import warp as wp
 
 from ..neighbours.buckets import EMPTY, make_bucket_funcs
-from ..kernel_args import arg_structs, scalar_type
+from ..kernel_args import WRENCH_LANES, arg_structs, scalar_type
 from ..limits import RUNAWAY_SPEED
 from .contact import HARD_CORE_FRACTION, make_contact_funcs
 from .history import make_history_funcs
@@ -321,8 +321,9 @@ def make_step_kernel(var: Variant, max_registers: int | None = MAX_REGISTERS, fa
                             push = push * law.dt
                         pd = wp.vec3d(wp.float64(push[0]), wp.float64(push[1]), wp.float64(push[2]))
                         ad = wp.vec3d(wp.float64(arm[0]), wp.float64(arm[1]), wp.float64(arm[2]))
-                        wp.atomic_add(col.impulse, c, pd)
-                        wp.atomic_add(col.moment, c, wp.cross(ad, pd))
+                        lane = i & (WRENCH_LANES - 1)
+                        wp.atomic_add(col.impulse, c, lane, pd)
+                        wp.atomic_add(col.moment, c, lane, wp.cross(ad, pd))
 
         if wp.static(HISTORY):
             forget_open(hist, i, sums.used)
@@ -383,8 +384,9 @@ def make_step_kernel(var: Variant, max_registers: int | None = MAX_REGISTERS, fa
                     push = kin_n * (-dv / im)
                     pd = wp.vec3d(wp.float64(push[0]), wp.float64(push[1]), wp.float64(push[2]))
                     ad = wp.vec3d(wp.float64(kin_arm[0]), wp.float64(kin_arm[1]), wp.float64(kin_arm[2]))
-                    wp.atomic_add(col.impulse, kin_c, pd)
-                    wp.atomic_add(col.moment, kin_c, wp.cross(ad, pd))
+                    lane = i & (WRENCH_LANES - 1)
+                    wp.atomic_add(col.impulse, kin_c, lane, pd)
+                    wp.atomic_add(col.moment, kin_c, lane, wp.cross(ad, pd))
         x_new = xi + v_new * dt
         q_new = src.q[i]
         speed = wp.length(w_new)
