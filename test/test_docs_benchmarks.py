@@ -78,6 +78,19 @@ def test_the_peer_line_quotes_the_bed_and_force_files_it_names(tmp_path):
     assert docs_page.peer_lines(RESULTS)  # the committed results have one
 
 
+def test_the_peer_line_gives_the_smaller_beds_of_the_same_table(tmp_path):
+    results = tmp_path / "results"
+    results.mkdir()
+    (results / "bed_rate_Card_X.md").write_text(
+        "Codes: DEME 3.0.19, impetus_ros abc1234 (warp 1.19.0).\n\n| N | case | ours / DEME |\n|---:|---|---:|\n"
+        "| 100 | resting | 20.00 |\n| 100 | stirred | 12.00 |\n| 5000 | resting | 2.50 |\n| 5000 | stirred | 1.25 |\n"
+        "| 1000 | resting | 9.00 |\n| 1000 | stirred | 8.50 |\n")
+    assert docs_page.peer_lines(results) == [
+        "- **Card X**, against Chrono DEM-Engine on the same card (commit abc1234): 2.50× its sphere-steps/s on "
+        "a resting bed of 5,000 grains, 1.25× stirred, at 1,000: 9.00× / 8.50×, 100: 20.00× / 12.00× "
+        "(`bed_rate_Card_X.md`)."]
+
+
 def test_the_page_follows_a_changed_results_file(tmp_path):
     results = tmp_path / "results"
     shutil.copytree(RESULTS, results)

@@ -116,6 +116,12 @@ BENCHES = (
      "The two engines' plate-pressure and wheel curves of one card set side by side: each curve's mean "
      "difference and bias, beside how far ours differs from itself on the same bed on another device "
      "(the scene's own scatter), against the issue's 10%."),
+    ("wheel_realtime", "The wheel at 100k grains: real-time factor against dt",
+     "python -m impetus_ros.bench.wheel_realtime --device cuda",
+     "The wheel of config/wheel_on_sand.yaml on the sand trench 32 times as long (101,152 grains of "
+     "the same sizes), driven at two slips at three time steps: each run's real-time factor (its "
+     "control loop's reads included) beside its drawbar pull, torque and sinkage with their standard "
+     "errors, and how far each moves from the smallest step's."),
     ("wheel_rolling", "The wheel against the rolling-resistance law",
      "python -m impetus_ros.bench.peers.wheel_rolling --deme results/terramechanics_deme_NVIDIA_H200.json",
      "Ours on the wheel scene with three rolling-resistance laws (as shipped, DEME's lever, none), "
@@ -251,6 +257,11 @@ def peer_lines(results: Path = RESULTS) -> list[str]:
         commit = re.search(r"impetus_ros (\w+)", text)
         parts = [f"{ratio[k]:.2f}× its sphere-steps/s on a {k} bed of {n:,} grains" if i == 0
                  else f"{ratio[k]:.2f}× {k}" for i, k in enumerate(ratio)]
+        smaller = sorted({int(r["N"]) for r in rows if int(r["N"]) < n}, reverse=True)
+        if smaller:  # the same table's smaller beds, in its cases' order
+            parts.append("at " + ", ".join(
+                f"{m:,}: " + " / ".join(f"{float(r['ours / DEME']):.2f}×" for r in rows if int(r["N"]) == m)
+                for m in smaller))
         line = (f"- **{device_title(tag)}**, against Chrono DEM-Engine on the same card"
                 + (f" (commit {commit.group(1)})" if commit else "") + ": " + ", ".join(parts) + f" (`{f.name}`)")
         forces = results / f"terramechanics_vs_deme_{tag}.md"

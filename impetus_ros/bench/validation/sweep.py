@@ -4,7 +4,6 @@ device under bench/results."""
 from __future__ import annotations
 
 import argparse
-import subprocess
 import time
 from dataclasses import dataclass
 from pathlib import Path
@@ -37,9 +36,10 @@ def start(module: str, description: str, quick_help: str, prefix: str, argv=None
 
 
 def header(device: str, command: str) -> str:
-    """The report's first line: device, commit, date, command."""
-    commit = subprocess.run(["git", "rev-parse", "--short", "HEAD"], capture_output=True, text=True,
-                            cwd=Path(__file__).parent).stdout.strip() or "?"
+    """The report's first line: device, commit (throughput.source_commit: IMPETUS_COMMIT where a
+    tree travelled without its .git), date, command."""
+    from ..throughput import source_commit
+    commit = source_commit() or "?"
     return f"Device **{device}**, commit {commit}, {time.strftime('%Y-%m-%d %H:%M')}, `{command}`"
 
 
