@@ -449,7 +449,8 @@ def bed_for(scale: float, beds: Path, device: str, log=print, length: int = 1) -
         return path
     scene = scaled(read_scene(BED_SCENE), scale, None, length)
     world = World.from_scene(_loaded(scene, BED_SCENE.parent), device=device)
-    log(f"bed: generating {world.count:,} grains at scale {scale:g}, {length} x as long (dt {world.dt:.3g} s), settling "
+    log(f"bed: generating {world.count:,} grains at scale {scale:g}, {length} x as long "
+        f"(dt {world.dt:.3g} s), settling "
         f"{SETTLE_TIME:g} s simulated on {device} ...")
     t0 = time.perf_counter()
     world.step(max(1, round(SETTLE_TIME / world.dt)))

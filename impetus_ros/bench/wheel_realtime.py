@@ -125,7 +125,8 @@ def report(card: str, command: str, rows: list[dict], diffs: list[dict], length:
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(prog="python -m impetus_ros.bench.wheel_realtime", description=__doc__,
                                  formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--length", type=int, default=LENGTH, help="the bed this many times as long (terramechanics --length)")
+    ap.add_argument("--length", type=int, default=LENGTH,
+                    help="the bed this many times as long (terramechanics --length)")
     ap.add_argument("--dts", type=float, nargs="+", default=list(DTS))
     ap.add_argument("--slips", type=float, nargs="+", default=list(SLIPS))
     ap.add_argument("--travel", type=float, default=TRAVEL, help="m the wheel drives")
