@@ -42,6 +42,20 @@ def test_the_floor_and_walls_carry_the_saved_beds_weight(device):
     assert world.collider_wrench("wall_x_min")[0][0] < 0 < world.collider_wrench("wall_x_max")[0][0]
 
 
+@pytest.mark.parametrize("start", ["built", "reset"])
+def test_the_first_read_after_a_start_is_the_beds_weight_not_more(device, start):
+    """A world built from the scene (the bed as its initial state), or reset: the dry run that
+    counts the initial contacts pushes the colliders too, but no time passes in it, so the first
+    read's average is the one step's."""
+    from impetus_ros.physics import World
+    world = World.from_scene(tm.WHEEL_SCENE, device=device)
+    if start == "reset":
+        world.step(3)
+        world.reset()
+    world.step(1)
+    assert carried(world, BED_COLLIDERS)[2] == pytest.approx(-bed_weight(world), rel=0.05)
+
+
 def test_the_numpy_reader_gives_the_saved_worlds_grains(device):
     from impetus_ros.physics import World
     positions, radii = tm.bed_grains(tm.BED_FILE)
