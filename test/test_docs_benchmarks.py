@@ -87,7 +87,8 @@ def test_the_peer_line_gives_the_smaller_beds_of_the_same_table(tmp_path):
         "| 1000 | resting | 9.00 |\n| 1000 | stirred | 8.50 |\n")
     assert docs_page.peer_lines(results) == [
         "- **Card X**, against Chrono DEM-Engine on the same card (commit abc1234): 2.50× its sphere-steps/s on "
-        "a resting bed of 5,000 grains, 1.25× stirred, at 1,000: 9.00× / 8.50×, 100: 20.00× / 12.00× "
+        "a resting bed of 5,000 grains, 1.25× stirred, at 1,000: 9.00× resting, 8.50× stirred; 100: 20.00× "
+        "resting, 12.00× stirred "
         "(`bed_rate_Card_X.md`)."]
 
 

@@ -173,6 +173,21 @@ def test_a_wheel_slip_outside_0_to_1_is_refused(device):
 
 # ---- scene errors name the key -------------------------------------------------------------------
 
+def test_a_travel_past_the_bed_or_a_step_past_the_limit_is_refused(tmp_path, capsys):
+    with pytest.raises(SystemExit) as exc:
+        tm.main(["--only", "wheel", "--travel", "0.3", "--out", str(tmp_path)])
+    assert exc.value.code == 2 and "--travel: must be in (0, 0.14] m" in capsys.readouterr().err
+    assert tm.wheel_room(2) == pytest.approx(tm.wheel_room(1) + 0.3)
+    with pytest.raises(SystemExit) as exc:
+        tm.main(["--only", "wheel", "--dt", "2e-4", "--substeps", "1", "--out", str(tmp_path)])
+    assert exc.value.code == 2 and "exceeds the stable limit" in capsys.readouterr().err
+    assert not list(tmp_path.iterdir())
+
+
+def test_the_control_period_stays_half_a_millisecond_at_another_dt():
+    assert [tm.control_steps_for(dt) for dt in (5e-5, 2.5e-5, 1e-4, 2e-4, 1e-3)] == [10, 20, 5, 3, 1]
+
+
 def test_a_tool_that_is_missing_or_wrong_is_named_by_its_key():
     raw = tm.read_scene(tm.WHEEL_SCENE)
     i, _ = tm.collider_entry(raw, "wheel", "cylinder")

@@ -46,3 +46,20 @@ def test_a_travel_longer_than_the_bed_ahead_is_refused(capsys):
     with pytest.raises(SystemExit) as exc:
         wr.main(["--length", "1", "--travel", "0.5", "--device", "cpu"])
     assert exc.value.code == 2 and "--travel: must be in (0, " in capsys.readouterr().err
+
+
+def test_too_few_blocks_give_no_verdict_rather_than_infinity():
+    a, b = row(5e-5, 0.2, -1.0, float("nan")), row(1e-4, 0.2, -0.9, 0.04)
+    d = {x["dt"]: x for x in wr.against_reference([a, b])}
+    assert math.isnan(d[1e-4]["drawbar_pull_z"])
+    c = row(1e-4, 0.5, -0.9, 0.04)  # a slip without a reference row
+    assert math.isnan(wr.against_reference([a, c])[1]["drawbar_pull_z"])
+
+
+def test_a_step_past_the_stable_limit_is_refused_before_any_run(tmp_path, capsys):
+    with pytest.raises(SystemExit) as exc:
+        wr.main(["--length", "1", "--dts", "5e-5", "2e-4", "--travel", "0.05", "--device", "cpu",
+                 "--out", str(tmp_path)])
+    err = capsys.readouterr()
+    assert exc.value.code == 2 and "--dts: 0.0002 s exceeds the stable limit" in err.err
+    assert "dt 5e-05: slip" not in err.out and not list(tmp_path.iterdir())  # nothing ran first

@@ -258,9 +258,9 @@ def peer_lines(results: Path = RESULTS) -> list[str]:
         parts = [f"{ratio[k]:.2f}× its sphere-steps/s on a {k} bed of {n:,} grains" if i == 0
                  else f"{ratio[k]:.2f}× {k}" for i, k in enumerate(ratio)]
         smaller = sorted({int(r["N"]) for r in rows if int(r["N"]) < n}, reverse=True)
-        if smaller:  # the same table's smaller beds, in its cases' order
-            parts.append("at " + ", ".join(
-                f"{m:,}: " + " / ".join(f"{float(r['ours / DEME']):.2f}×" for r in rows if int(r["N"]) == m)
+        if smaller:  # the same table's smaller beds, each ratio with its case
+            parts.append("at " + "; ".join(
+                f"{m:,}: " + ", ".join(f"{float(r['ours / DEME']):.2f}× {r['case']}" for r in rows if int(r["N"]) == m)
                 for m in smaller))
         line = (f"- **{device_title(tag)}**, against Chrono DEM-Engine on the same card"
                 + (f" (commit {commit.group(1)})" if commit else "") + ": " + ", ".join(parts) + f" (`{f.name}`)")

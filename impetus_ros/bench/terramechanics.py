@@ -192,6 +192,21 @@ def box_inside(raw: dict) -> tuple[tuple[float, float], ...]:
     return spans[0], spans[1], (faces["floor"], faces["floor"] + 1.0)
 
 
+def wheel_room(length: int = 1) -> float:
+    """m the wheel of the wheel scene can drive in the trench ``length`` times as long: its front
+    stays a radius short of the x_max wall (the bed ahead of it is what it measures)."""
+    raw = read_scene(WHEEL_SCENE)
+    (_, x_hi), _, _ = box_inside(lengthened(raw, length))
+    _, wheel = collider_entry(raw, WHEEL, "cylinder")
+    return x_hi - float(wheel["position"][0]) - 2 * float(wheel["shape"]["cylinder"]["radius"])
+
+
+def control_steps_for(dt: float, scale: float = 1.0) -> int:
+    """Steps of ``dt`` in the wheel's control period (CONTROL_STEPS of the scene's own dt)."""
+    scene_dt = float(read_scene(WHEEL_SCENE)["world"]["dt"]) * scale
+    return max(1, math.floor(CONTROL_STEPS * scene_dt / dt + 0.5))
+
+
 def shape_size(world, name: str, kind: str) -> dict:
     """The tool's dimensions as the scene gives them: box {size}, cylinder {radius, length}."""
     i = world.collider_names.index(name)
@@ -549,11 +564,13 @@ def report(device: str, command: str, scale: float, grains: int, dt: float, subs
     return "\n".join(lines).rstrip("\n") + "\n"
 
 
-def file_stem(prefix: str, scale: float, quick: bool, length: int = 1, dt: float | None = None) -> str:
-    """A results file's name without its suffix: the scale, length, a dt of its own and --quick
-    say themselves."""
+def file_stem(prefix: str, scale: float, quick: bool, length: int = 1, dt: float | None = None,
+              substeps: int | None = None, travel: float | None = None) -> str:
+    """A results file's name without its suffix: the scale, length, a dt, substeps or travel of
+    its own and --quick say themselves."""
     return (prefix + (f"_scale{scale:g}" if scale != 1 else "") + (f"_length{length}" if length != 1 else "")
-            + (f"_dt{dt:g}" if dt is not None else "") + ("_quick" if quick else ""))
+            + (f"_dt{dt:g}" if dt is not None else "") + (f"_substeps{substeps}" if substeps is not None else "")
+            + (f"_travel{travel:g}" if travel is not None else "") + ("_quick" if quick else ""))
 
 
 def write_files(out: Path, stem: str, text: str, meta: dict, plates, bekker, wheels) -> bool:
@@ -633,8 +650,10 @@ def main(argv=None) -> int:
     if args.substeps is not None and args.substeps < 1:
         ap.error(f"--substeps: must be >= 1, got {args.substeps}")
     travel = args.travel if args.travel is not None else (0.05 if args.quick else WHEEL_TRAVEL)
-    if not (math.isfinite(travel) and 0 < travel):
-        ap.error(f"--travel: must be a positive length in m, got {travel:g}")
+    room = wheel_room(args.length)
+    if args.only != "plate" and not (math.isfinite(travel) and 0 < travel <= room):
+        ap.error(f"--travel: must be in (0, {room:.3g}] m (the bed ahead of the wheel at --length "
+                 f"{args.length}), got {travel:g}")
     slips = tuple(args.slips) if args.slips else ((0.2, 0.6) if args.quick else SLIPS)
     for s in slips:
         if not 0.0 <= s < 1.0:
@@ -653,11 +672,18 @@ def main(argv=None) -> int:
                + (f" --substeps {args.substeps}" if args.substeps is not None else ""))
     bed = bed_for(args.scale, args.beds, device, length=args.length)
     own = dict(length=args.length, dt=args.dt, substeps=args.substeps)
+    from impetus_ros.physics.scene import SceneError
+
+    def scene_world(path: Path):
+        try:
+            return make_world(path, args.scale, bed, device, **own)
+        except SceneError as exc:  # --dt / --substeps past the stable limit
+            ap.error(str(exc))
     plates = bekker = wheels = None
     world = None
     plate_speed = 0.05 if args.quick else PLATE_SPEED
     if args.only != "wheel":
-        world = make_world(PLATE_SCENE, args.scale, bed, device, **own)
+        world = scene_world(PLATE_SCENE)
         print(f"plates: {world.count:,} grains from {world.started_from} on {device}", flush=True)
         world.step(1)  # compile or load the kernels before anything is timed
         world.reset()
@@ -672,10 +698,8 @@ def main(argv=None) -> int:
                   flush=True)
         bekker = fit_bekker(plates)
     if args.only != "plate":
-        world = make_world(WHEEL_SCENE, args.scale, bed, device, **own)
-        # the wheel's control period stays the scene's in seconds at another dt
-        scene_dt = float(read_scene(WHEEL_SCENE)["world"]["dt"]) * args.scale
-        control_steps = max(1, round(CONTROL_STEPS * scene_dt / world.dt))
+        world = scene_world(WHEEL_SCENE)
+        control_steps = control_steps_for(world.dt, args.scale)  # the scene's period, in seconds
         print(f"wheel: {world.count:,} grains from {world.started_from} on {device}", flush=True)
         world.step(1)
         wheels = []
@@ -690,7 +714,8 @@ def main(argv=None) -> int:
     text = report(card, command, args.scale, world.count, world.dt, world.substeps, plates, bekker, wheels,
                   length=args.length,
                   speed=plate_speed)
-    stem = file_stem(f"terramechanics_{device_tag(device, card)}", args.scale, args.quick, args.length, args.dt)
+    stem = file_stem(f"terramechanics_{device_tag(device, card)}", args.scale, args.quick, args.length, args.dt,
+                     args.substeps, args.travel)
     drawn = write_files(args.out, stem, text, {"device": device, "card": card, "scale": args.scale,
                                                "length": args.length, "grains": world.count, "dt": world.dt,
                                                "substeps": world.substeps}, plates, bekker, wheels)

@@ -57,10 +57,17 @@ def second_half(run: tm.WheelRun, x0: float, travel: float) -> dict:
     return {"drawbar_pull": t[:, 1], "torque": t[:, 2], "sinkage": t[:, 3]}
 
 
+def stable_limit(bed: Path, length: int, device: str) -> float:
+    """World.stable_dt of the wheel scene on ``bed``: the largest step one substep may take."""
+    world = tm.make_world(tm.WHEEL_SCENE, 1.0, bed, device, length=length)
+    limit = world.stable_dt()
+    del world
+    return limit
+
+
 def run_dt(bed: Path, length: int, dt: float, slips, travel: float, device: str, sink_time: float) -> list[dict]:
     world = tm.make_world(tm.WHEEL_SCENE, 1.0, bed, device, length=length, dt=dt, substeps=1)
-    scene_dt = float(tm.read_scene(tm.WHEEL_SCENE)["world"]["dt"])
-    control_steps = max(1, round(tm.CONTROL_STEPS * scene_dt / world.dt))
+    control_steps = tm.control_steps_for(world.dt)
     world.step(1)  # compile or load the kernels before anything is timed
     rows = []
     for s in slips:
@@ -97,7 +104,10 @@ def against_reference(rows: list[dict]) -> list[dict]:
             se = math.hypot(r[key + "_se"], ref[key + "_se"]) if ref else float("nan")
             d[key] = diff
             d[key + "_rel"] = diff / abs(ref[key]) if ref and ref[key] != 0 else float("nan")
-            d[key + "_z"] = diff / se if se > 0 else (0.0 if diff == 0 else float("inf"))
+            if math.isnan(se) or math.isnan(diff):
+                d[key + "_z"] = float("nan")  # too few blocks to tell, or no reference
+            else:
+                d[key + "_z"] = diff / se if se > 0 else (0.0 if diff == 0 else math.copysign(math.inf, diff))
         out.append(d)
     return out
 
@@ -106,10 +116,12 @@ def report(card: str, command: str, rows: list[dict], diffs: list[dict], length:
     from .validation.sweep import header
     lines = [header(card, command), "",
              f"The wheel of config/wheel_on_sand.yaml on the sand bed {length} times as long "
-             f"({rows[0]['grains']:,} grains, 3.6 and 4.4 mm; the same 12 cm cross-section), driven {travel:g} m "
-             "at each slip, one substep a step; means over the second half of the travel ± their standard "
-             f"error from {BLOCKS} block means; `vs smallest dt`: the difference and, in brackets, it over "
-             "the two runs' combined standard error (beyond ±2: the step changed the result).", "",
+             f"({rows[0]['grains']:,} grains of radii 3.6 and 4.4 mm; the same 12 cm cross-section), driven "
+             f"{travel:g} m at each slip, one substep a step (more only where the fastest closing speed asks "
+             "for it: the `substeps` the JSON rows give are the last); means over the second half of the "
+             f"travel ± their standard error from {BLOCKS} block means; `vs smallest dt`: the difference and, "
+             "in brackets, it over the two runs' combined standard error (beyond ±2 the step likely moved "
+             "it; runs from one bed are not independent, so the combined error is approximate).", "",
              "| dt (s) | slip | RTF | steps/s | " + " | ".join(label for _, label, *_ in MEASURES)
              + " | " + " | ".join(f"{label} vs smallest dt" for _, label, *_ in MEASURES) + " |",
              "|---:|---:|---:|---:|" + "---:|" * (2 * len(MEASURES))]
@@ -143,9 +155,9 @@ def main(argv=None) -> int:
     for s in args.slips:
         if not 0.0 <= s < 1.0:
             ap.error(f"--slips: each must be in [0, 1), got {s:g}")
-    (x_lo, x_hi), _, _ = tm.box_inside(tm.lengthened(tm.read_scene(tm.WHEEL_SCENE), args.length))
-    _, wheel = tm.collider_entry(tm.read_scene(tm.WHEEL_SCENE), tm.WHEEL, "cylinder")
-    room = x_hi - float(wheel["position"][0]) - 2 * float(wheel["shape"]["cylinder"]["radius"])
+    if not (math.isfinite(args.sink_time) and args.sink_time > 0):
+        ap.error(f"--sink-time: must be a positive number of seconds, got {args.sink_time:g}")
+    room = tm.wheel_room(args.length)
     if not (math.isfinite(args.travel) and 0 < args.travel <= room):
         ap.error(f"--travel: must be in (0, {room:.3g}] m (the bed ahead of the wheel at --length "
                  f"{args.length}), got {args.travel:g}")
@@ -153,6 +165,10 @@ def main(argv=None) -> int:
     import warp as wp
     card = "cpu" if device == "cpu" else wp.get_device(device).name
     bed = tm.bed_for(1.0, args.beds, device, length=args.length)
+    limit = stable_limit(bed, args.length, device)
+    for dt in args.dts:  # every dt runs as one substep: refused before any run, not after some
+        if dt > limit:
+            ap.error(f"--dts: {dt:g} s exceeds the stable limit {limit:.3g} s of one substep of this sand")
     rows = []
     for dt in sorted(args.dts):
         rows += run_dt(bed, args.length, dt, args.slips, args.travel, device, args.sink_time)
