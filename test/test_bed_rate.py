@@ -42,6 +42,8 @@ def test_stirrer_moves_as_told_and_pushes_grains(rows):
     assert stir["kinetic_energy_per_grain"] > 3.0 * rest["kinetic_energy_per_grain"]
     assert stir["grains_moved_over_r"] >= 5 > rest["grains_moved_over_r"]
     assert stir["lowest_centre_over_r"] > 0.5  # nothing pushed through the floor
+    # grains pushed on by more than R have moved past half the list's skin: it was rebuilt
+    assert stir["list_rebuilds"] >= 1 and isinstance(rest["list_rebuilds"], int)
     # it started just above this bed: its bottom no higher than the gap over the highest grain under
     # it, and no lower than a grain below that one (the bed's roughness)
     bottom = stir["stirrer_z_start"] / br.RADIUS - br.STIRRER_RADII
@@ -89,7 +91,7 @@ def row(n, case, sps, **over):
          "sphere_steps_per_s": sps, "rtf": 2048 * 2e-5 * sps / (n * 2048), "contacts_per_grain": 4.5,
          "potential_pairs_per_grain": None, "lowest_centre_over_r": 0.99, "kinetic_energy_per_grain": 1e-8,
          "grains_moved_over_r": 0, "top_over_r": 40.5, "stirrer_x_start": None, "stirrer_z_start": None,
-         "stirrer_x_final": None, "stirrer_x_expected": None, "bytes_per_grain": 700.0}
+         "stirrer_x_final": None, "stirrer_x_expected": None, "bytes_per_grain": 700.0, "list_rebuilds": None}
     r.update(over)
     assert set(r) == set(br.ROW_FIELDS)  # the hand-made rows are shaped as the engines write them
     return r

@@ -122,7 +122,7 @@ ROW_FIELDS = ("n", "case", "dt", "steps", "settle_steps", "warm_steps", "steps_d
               "substeps_max", "setup_s", "wall_s", "sphere_steps_per_s", "rtf", "contacts_per_grain",
               "potential_pairs_per_grain", "lowest_centre_over_r", "kinetic_energy_per_grain",
               "grains_moved_over_r", "top_over_r", "stirrer_x_start", "stirrer_z_start", "stirrer_x_final",
-              "stirrer_x_expected", "bytes_per_grain")
+              "stirrer_x_expected", "bytes_per_grain", "list_rebuilds")
 
 
 # ---- the bed both engines build -----------------------------------------------------------------
@@ -307,6 +307,7 @@ def run_ours(b: Bed, device: str) -> dict:
     if stirrer is not None:  # a jump from its park, moving from now on
         w.set_collider_pose("stirrer", stirrer, velocity=b.stirrer.velocity, angular_velocity=(0, 0, 0))
     step_chunks(w, b.warm_steps, sync)
+    built = w.stats()["neighbour_rebuilds"]
     wall, substeps = 0.0, []
     for _ in range(b.steps // CHUNK):
         t0 = time.perf_counter()
@@ -328,7 +329,8 @@ def run_ours(b: Bed, device: str) -> dict:
         stirrer_x_start=None if stirrer is None else stirrer[0],
         stirrer_z_start=None if stirrer is None else stirrer[2],
         stirrer_x_final=None if stirrer is None else float(w.collider_pose("stirrer")[0][0]),
-        stirrer_x_expected=b.stirrer_x_expected(), bytes_per_grain=held / n)
+        stirrer_x_expected=b.stirrer_x_expected(), bytes_per_grain=held / n,
+        list_rebuilds=st["neighbour_rebuilds"] - built)
 
 
 def settle_ours(n: int, seconds: float, dt: float, device: str, folder: Path) -> str:
@@ -435,7 +437,8 @@ def run_deme(deme, gpu: int, b: Bed) -> tuple[dict, object]:
         stirrer_x_start=None if where is None else where[0], stirrer_z_start=None if where is None else where[2],
         stirrer_x_final=None if stirring is None else float(stirring.Pos()[0]),
         stirrer_x_expected=b.stirrer_x_expected(),
-        bytes_per_grain=(sim.GetDeviceMemUsageDynamic() + sim.GetDeviceMemUsageKinematic()) / n)
+        bytes_per_grain=(sim.GetDeviceMemUsageDynamic() + sim.GetDeviceMemUsageKinematic()) / n,
+        list_rebuilds=None)  # DEME's contact detection runs on its own cadence
     return row, sim
 
 
@@ -457,7 +460,8 @@ def row_line(engine: str, r: dict) -> str:
             f"lowest centre {fmt(r['lowest_centre_over_r'], '.3f')} R, KE/grain "
             f"{r['kinetic_energy_per_grain']:.3g} J, moved > R {r['grains_moved_over_r']}, "
             f"top {r['top_over_r']:.2f} R{stir}, "
-            f"{r['bytes_per_grain']:.0f} B/grain, setup {r['setup_s']:.1f} s")
+            f"{r['bytes_per_grain']:.0f} B/grain, setup {r['setup_s']:.1f} s"
+            + ("" if r.get("list_rebuilds") is None else f", list rebuilt {r['list_rebuilds']} times"))
 
 
 def write_rows(out: Path, meta: dict, rows: list[dict]) -> Path:
@@ -511,8 +515,9 @@ def comparison(card: str, table: dict) -> str:
              "wall seconds; ratio = ours / DEME. Pairs read ours / DEME.", "",
              "| N | case | dt s | ours sphere-steps/s | DEME sphere-steps/s | ours / DEME | RTF ours / DEME | "
              "ours substeps | contacts/grain | lowest centre / R | KE/grain J | moved > R | surface / R | "
-             "stirrer start z / R | stirrer x m (v t) | B/grain | DEME potential pairs/grain | setup s |",
-             "|---:|---|---:|---:|---:|---:|---|---:|---|---|---|---|---|---|---|---|---:|---|"]
+             "stirrer start z / R | stirrer x m (v t) | B/grain | DEME potential pairs/grain | setup s | "
+             "ours list rebuilds |",
+             "|---:|---|---:|---:|---:|---:|---|---:|---|---|---|---|---|---|---|---|---:|---|---:|"]
     for key in sorted(set(ours) | set(deme), key=lambda k: (k[0], CASES.index(k[1]) if k[1] in CASES else 9, k[2])):
         a, b = ours.get(key), deme.get(key)
         ratio = a["sphere_steps_per_s"] / b["sphere_steps_per_s"] if a and b else None
@@ -529,7 +534,7 @@ def comparison(card: str, table: dict) -> str:
             f"{pair(a, b, 'kinetic_energy_per_grain')} | {pair(a, b, 'grains_moved_over_r', 'd')} | "
             f"{pair(a, b, 'top_over_r', '.2f')} | {start} | {stir} | "
             f"{pair(a, b, 'bytes_per_grain', '.0f')} | {fmt(b and b['potential_pairs_per_grain'], '.2f')} | "
-            f"{pair(a, b, 'setup_s', '.1f')} |")
+            f"{pair(a, b, 'setup_s', '.1f')} | {fmt(a and a.get('list_rebuilds'), 'd')} |")
     lines += ["", COMPARISON_NOTE]
     return "\n".join(lines) + "\n"
 
