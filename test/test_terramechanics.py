@@ -56,6 +56,22 @@ def test_the_first_read_after_a_start_is_the_beds_weight_not_more(device, start)
     assert carried(world, BED_COLLIDERS)[2] == pytest.approx(-bed_weight(world), rel=0.05)
 
 
+def test_a_dry_run_of_the_step_pushes_no_collider(device):
+    """contact_pairs runs the step as a dry run (as the initial contact count does): it takes no
+    time, so the floor's and walls' next averaged wrench is the one of a world that did not call it."""
+    from impetus_ros.physics import World
+    plain, probed = (World.from_scene(tm.WHEEL_SCENE, device=device) for _ in range(2))
+    for w in (plain, probed):
+        w.step(2)
+        carried(w, BED_COLLIDERS)
+    assert probed.contact_pairs()  # a bed: pairs in contact
+    for w in (plain, probed):
+        w.step(1)
+    ref = carried(plain, BED_COLLIDERS)
+    assert ref[2] == pytest.approx(-bed_weight(plain), rel=0.05)
+    np.testing.assert_allclose(carried(probed, BED_COLLIDERS), ref, rtol=1e-6, atol=1e-6)
+
+
 def test_the_numpy_reader_gives_the_saved_worlds_grains(device):
     from impetus_ros.physics import World
     positions, radii = tm.bed_grains(tm.BED_FILE)

@@ -121,7 +121,8 @@ class Colliders:
         self.v = self._v0.copy()
         self.w = np.zeros((self.count, 3))
         self._set = [None] * self.count  # (time, position, orientation) of the last set_pose
-        self.clear_sums()
+        self.impulse_d.zero_()
+        self.moment_d.zero_()
         self._taken = np.zeros((self.count, 2, 3))  # sums at the last wrench() of each
         self._taken_time = np.full(self.count, time)
         self._last_wrench = np.zeros((self.count, 2, 3))
@@ -229,11 +230,6 @@ class Colliders:
         if not self.count:
             return 0.0
         return float(np.max(np.linalg.norm(self.v, axis=1) + np.linalg.norm(self.w, axis=1) * self.bound))
-
-    def clear_sums(self):
-        """The device's wrench sums back to zero (the host's taken sums must be zero with them)."""
-        self.impulse_d.zero_()
-        self.moment_d.zero_()
 
     def kernel_args(self, struct_type):
         """The step kernel's ColliderArgs (kernel_args.py) over these device arrays."""

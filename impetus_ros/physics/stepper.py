@@ -214,7 +214,6 @@ class Stepper:
             solver.eval_step(solver.variant(), a, self.b, self.dt_sub, update=False)
             wp.copy(a.ncontact, self.b.ncontact)
             solver.penetration.zero_()
-            model.colliders.clear_sums()  # the dry run pushed the colliders too; no time passed
             if model.bodies is not None:
                 model.bodies.clear_loads()
             # a bad initial state is the first real step's to report (in that step's order of

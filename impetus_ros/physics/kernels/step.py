@@ -196,6 +196,18 @@ def make_step_kernel(var: Variant, max_registers: int | None = MAX_REGISTERS, fa
         return -2 - num_planes - c
 
     @wp.func
+    def push_collider(col: ColliderArgs, c: int, i: int, push: vec3, arm: vec3, hist: HistoryArgs):
+        """Add what particle i pushes collider c with (an impulse over this step) and its moment
+        about the collider's origin (``arm``: the contact point from it) to c's float64 sums, in
+        i's lane; a dry run (hist.update 0) takes no time, so it pushes nothing."""
+        if hist.update != 0:
+            pd = wp.vec3d(wp.float64(push[0]), wp.float64(push[1]), wp.float64(push[2]))
+            ad = wp.vec3d(wp.float64(arm[0]), wp.float64(arm[1]), wp.float64(arm[2]))
+            lane = i & (WRENCH_LANES - 1)
+            wp.atomic_add(col.impulse, c, lane, pd)
+            wp.atomic_add(col.moment, c, lane, wp.cross(ad, pd))
+
+    @wp.func
     def plane_contacts(me: Particle, planes: wp.array(dtype=vec4), num_planes: int,
                        law: ContactLaw, hist: HistoryArgs, sums: ContactSums):
         out = sums
@@ -314,16 +326,10 @@ def make_step_kernel(var: Variant, max_registers: int | None = MAX_REGISTERS, fa
                                 kin_vs = v_surface
                                 kin_arm = arm
                         sums = add_fixed(sums, fb, tb, delta, fl)
-                        # what the particle pushes the collider with, as an impulse over this step,
-                        # and its moment about the collider's origin (float64 sums: averaged later)
-                        push = -fb
+                        push = -fb  # on the collider, as an impulse over this step
                         if wp.static(DEM):
                             push = push * law.dt
-                        pd = wp.vec3d(wp.float64(push[0]), wp.float64(push[1]), wp.float64(push[2]))
-                        ad = wp.vec3d(wp.float64(arm[0]), wp.float64(arm[1]), wp.float64(arm[2]))
-                        lane = i & (WRENCH_LANES - 1)
-                        wp.atomic_add(col.impulse, c, lane, pd)
-                        wp.atomic_add(col.moment, c, lane, wp.cross(ad, pd))
+                        push_collider(col, c, i, push, arm, hist)
 
         if wp.static(HISTORY):
             forget_open(hist, i, sums.used)
@@ -381,12 +387,7 @@ def make_step_kernel(var: Variant, max_registers: int | None = MAX_REGISTERS, fa
                 if over > zero:
                     dv = over / dt
                     v_new = v_new + kin_n * dv
-                    push = kin_n * (-dv / im)
-                    pd = wp.vec3d(wp.float64(push[0]), wp.float64(push[1]), wp.float64(push[2]))
-                    ad = wp.vec3d(wp.float64(kin_arm[0]), wp.float64(kin_arm[1]), wp.float64(kin_arm[2]))
-                    lane = i & (WRENCH_LANES - 1)
-                    wp.atomic_add(col.impulse, kin_c, lane, pd)
-                    wp.atomic_add(col.moment, kin_c, lane, wp.cross(ad, pd))
+                    push_collider(col, kin_c, i, kin_n * (-dv / im), kin_arm, hist)
         x_new = xi + v_new * dt
         q_new = src.q[i]
         speed = wp.length(w_new)
