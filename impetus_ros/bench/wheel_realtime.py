@@ -57,16 +57,13 @@ def second_half(run: tm.WheelRun, x0: float, travel: float) -> dict:
     return {"drawbar_pull": t[:, 1], "torque": t[:, 2], "sinkage": t[:, 3]}
 
 
-def stable_limit(bed: Path, length: int, device: str) -> float:
-    """World.stable_dt of the wheel scene on ``bed``: the largest step one substep may take."""
-    world = tm.make_world(tm.WHEEL_SCENE, 1.0, bed, device, length=length)
-    limit = world.stable_dt()
-    del world
-    return limit
+def wheel_world(bed: Path, length: int, dt: float, device: str):
+    """The wheel scene on ``bed`` at ``dt``, one substep a step."""
+    return tm.make_world(tm.WHEEL_SCENE, 1.0, bed, device, length=length, dt=dt, substeps=1)
 
 
-def run_dt(bed: Path, length: int, dt: float, slips, travel: float, device: str, sink_time: float) -> list[dict]:
-    world = tm.make_world(tm.WHEEL_SCENE, 1.0, bed, device, length=length, dt=dt, substeps=1)
+def run_dt(world, slips, travel: float, sink_time: float) -> list[dict]:
+    """The wheel driven at each slip in ``world`` (wheel_world), from its initial bed each time."""
     control_steps = tm.control_steps_for(world.dt)
     world.step(1)  # compile or load the kernels before anything is timed
     rows = []
@@ -86,7 +83,6 @@ def run_dt(bed: Path, length: int, dt: float, slips, travel: float, device: str,
         print(f"dt {world.dt:g}: slip {s:g}: RTF {run.rtf:.3g} ({row['steps_per_s']:.3g} steps/s), "
               + ", ".join(f"{key} {row[key] * f:{spec}} ± {row[key + '_se'] * f:{spec}}"
                           for key, _, f, spec in MEASURES), flush=True)
-    del world
     return rows
 
 
@@ -125,9 +121,10 @@ def report(card: str, command: str, rows: list[dict], diffs: list[dict], length:
              "| dt (s) | slip | RTF | steps/s | " + " | ".join(label for _, label, *_ in MEASURES)
              + " | " + " | ".join(f"{label} vs smallest dt" for _, label, *_ in MEASURES) + " |",
              "|---:|---:|---:|---:|" + "---:|" * (2 * len(MEASURES))]
+    ref_dt = min(r["dt"] for r in rows)
     for r, d in zip(rows, diffs):
         cells = [f"{r[k] * f:{spec}} ± {r[k + '_se'] * f:{spec}}" for k, _, f, spec in MEASURES]
-        vs = ["—" if r["dt"] == min(x["dt"] for x in rows) else
+        vs = ["—" if r["dt"] == ref_dt else
               f"{d[k] * f:+{spec}} ({d[k + '_z']:+.1f})" for k, _, f, spec in MEASURES]
         lines.append(f"| {r['dt']:g} | {r['slip']:g} | {r['rtf']:.3g} | {r['steps_per_s']:.3g} | "
                      + " | ".join(cells) + " | " + " | ".join(vs) + " |")
@@ -165,13 +162,18 @@ def main(argv=None) -> int:
     import warp as wp
     card = "cpu" if device == "cpu" else wp.get_device(device).name
     bed = tm.bed_for(1.0, args.beds, device, length=args.length)
-    limit = stable_limit(bed, args.length, device)
-    for dt in args.dts:  # every dt runs as one substep: refused before any run, not after some
+    dts = sorted(args.dts)
+    world = wheel_world(bed, args.length, dts[0], device)  # the smallest dt is stable if any is
+    limit = world.stable_dt()
+    for dt in dts:  # every dt runs as one substep: refused before any run, not after some
         if dt > limit:
             ap.error(f"--dts: {dt:g} s exceeds the stable limit {limit:.3g} s of one substep of this sand")
     rows = []
-    for dt in sorted(args.dts):
-        rows += run_dt(bed, args.length, dt, args.slips, args.travel, device, args.sink_time)
+    for dt in dts:
+        if world is None:
+            world = wheel_world(bed, args.length, dt, device)
+        rows += run_dt(world, args.slips, args.travel, args.sink_time)
+        world = None  # its device memory goes before the next one is made
     diffs = against_reference(rows)
     command = ("python -m impetus_ros.bench.wheel_realtime " + " ".join(sys.argv[1:] if argv is None else argv)).strip()
     lines = report(card, command, rows, diffs, args.length, args.travel)
