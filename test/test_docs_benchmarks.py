@@ -57,11 +57,17 @@ def test_the_headline_quotes_the_results_file_each_line_names():
         assert float(ratio) == round(float(row[5]), 2)
 
 
-def test_the_peer_line_quotes_the_bed_and_force_files_it_names(tmp_path):
+def bed_rate_file(tmp_path, text: str):
+    """A results folder holding one card's bed_rate_Card_X.md of ``text``."""
     results = tmp_path / "results"
     results.mkdir()
-    (results / "bed_rate_Card_X.md").write_text(
-        "# One bed\n\nCodes: DEME 3.0.19, impetus_ros abc1234 (warp 1.19.0).\n\n"
+    (results / "bed_rate_Card_X.md").write_text(text)
+    return results
+
+
+def test_the_peer_line_quotes_the_bed_and_force_files_it_names(tmp_path):
+    results = bed_rate_file(
+        tmp_path, "# One bed\n\nCodes: DEME 3.0.19, impetus_ros abc1234 (warp 1.19.0).\n\n"
         "| N | case | ours / DEME |\n|---:|---|---:|\n| 1000 | resting | 9.00 |\n| 5000 | resting | 3.00 |\n\n"
         "rested longer:\n\n| N | case | ours / DEME |\n|---:|---|---:|\n| 5000 | resting | 2.50 |\n"
         "| 5000 | stirred | 1.25 |\n")
@@ -79,10 +85,9 @@ def test_the_peer_line_quotes_the_bed_and_force_files_it_names(tmp_path):
 
 
 def test_the_peer_line_gives_the_smaller_beds_of_the_same_table(tmp_path):
-    results = tmp_path / "results"
-    results.mkdir()
-    (results / "bed_rate_Card_X.md").write_text(
-        "Codes: DEME 3.0.19, impetus_ros abc1234 (warp 1.19.0).\n\n| N | case | ours / DEME |\n|---:|---|---:|\n"
+    results = bed_rate_file(
+        tmp_path, "Codes: DEME 3.0.19, impetus_ros abc1234 (warp 1.19.0).\n\n"
+        "| N | case | ours / DEME |\n|---:|---|---:|\n"
         "| 100 | resting | 20.00 |\n| 100 | stirred | 12.00 |\n| 5000 | resting | 2.50 |\n| 5000 | stirred | 1.25 |\n"
         "| 1000 | resting | 9.00 |\n| 1000 | stirred | 8.50 |\n")
     assert docs_page.peer_lines(results) == [
