@@ -87,3 +87,66 @@ def test_a_mesh_collider_beside_a_sphere_or_a_capsule_steps_in_both_precisions(p
     world.step(20)
     assert np.isfinite(world.state()["position"]).all()
     assert world.state()["position"][0, 2] > 0.05  # resting on the shape, not through it
+
+
+def extents(precision, kind, size, bound, quats, device):
+    from impetus_ros.physics.kernels.shapes import world_extent
+    scalar = wp.float64 if precision == "float64" else wp.float32
+    vec3 = wp.types.vector(3, scalar)
+    quat = wp.types.quaternion(scalar)
+
+    @wp.kernel(module="unique")
+    def probe(kind: int, size: vec3, bound: scalar, q: wp.array(dtype=quat), e: wp.array(dtype=vec3)):
+        i = wp.tid()
+        e[i] = world_extent(kind, size, bound, q[i])
+
+    np_t = np.float64 if precision == "float64" else np.float32
+    q = wp.array(quats.astype(np_t), dtype=quat, device=device)
+    e = wp.zeros(len(quats), dtype=vec3, device=device)
+    wp.launch(probe, dim=len(quats), inputs=[COLLIDER_KINDS.index(kind), vec3(*size), scalar(bound), q, e],
+              device=device)
+    return e.numpy().astype(np.float64)
+
+
+def inside(kind, size, p):
+    """Which points (N, 3) of the collider's frame lie in the shape (closed form)."""
+    if kind == "sphere":
+        return np.linalg.norm(p, axis=1) <= size[0]
+    if kind == "capsule":
+        c = np.zeros_like(p)
+        c[:, 2] = np.clip(p[:, 2], -size[1], size[1])
+        return np.linalg.norm(p - c, axis=1) <= size[0]
+    if kind == "box":
+        return (np.abs(p) <= size).all(axis=1)
+    return (np.hypot(p[:, 0], p[:, 1]) <= size[0]) & (np.abs(p[:, 2]) <= size[1])
+
+
+def rotate(q, p):
+    """Points p (N, 3) turned by unit quaternion q (x y z w)."""
+    u, w = q[:3], q[3]
+    return p + 2.0 * np.cross(u, np.cross(u, p) + w * p)
+
+
+@pytest.mark.parametrize("precision", ["float32", "float64"])
+@pytest.mark.parametrize("kind", KINDS)
+def test_the_world_box_holds_the_posed_shape_and_no_more(kind, precision, device):
+    # the step's first test keeps a particle only inside this box (grown by its radius): a box
+    # too small loses contacts, one as loose as the bounding sphere saves nothing
+    rng = np.random.default_rng(7)
+    size = np.array(SIZES[kind])
+    bound = {"sphere": size[0], "box": np.linalg.norm(size), "capsule": size[0] + size[1],
+             "cylinder": np.hypot(size[0], size[1])}[kind]
+    quats = rng.normal(size=(12, 4))
+    quats[0] = [0.0, 0.0, 0.0, 1.0]
+    quats /= np.linalg.norm(quats, axis=1, keepdims=True)
+    e = extents(precision, kind, size, bound, quats, device)
+    cloud = rng.uniform(-bound, bound, (60000, 3))
+    cloud = cloud[inside(kind, size, cloud)]
+    tol = 1e-12 if precision == "float64" else 1e-6
+    for q, ek in zip(quats, e):
+        reach = np.abs(rotate(q, cloud)).max(axis=0)
+        assert (reach <= ek + tol).all(), (kind, q, reach, ek)
+        assert (ek <= bound * (1 + 2e-5)).all()
+        assert (ek <= reach + 0.05 * bound).all(), (kind, q, reach, ek)  # tight, not the sphere's
+    if kind == "box":
+        np.testing.assert_allclose(e[0], size, rtol=0, atol=2e-5 * bound)  # unturned: the half edges

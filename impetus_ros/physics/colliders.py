@@ -24,7 +24,7 @@ import warp as wp
 from . import api_values, limits
 from . import quaternions as quat
 from .kernel_args import WRENCH_LANES, fill, scalar_type
-from .kernels.shapes import COLLIDER_KINDS, bound_and_size
+from .kernels.shapes import COLLIDER_KINDS, bound_and_size, world_extent
 
 
 def rotation(axis_angle: np.ndarray) -> np.ndarray:
@@ -51,16 +51,21 @@ def _make_advance(precision: str):
 
     @wp.kernel(module="unique")
     def advance_colliders(x: wp.array(dtype=vec3), q: wp.array(dtype=quat_t), v: wp.array(dtype=vec3),
-                w: wp.array(dtype=vec3), dt: scalar):
-        """One substep of dead reckoning: x += v dt, q turned by w dt (exact for constant w)."""
+                w: wp.array(dtype=vec3), dt: scalar, kind: wp.array(dtype=wp.int32),
+                size: wp.array(dtype=vec3), bound: wp.array(dtype=scalar), extent: wp.array(dtype=vec3)):
+        """One substep of dead reckoning: x += v dt, q turned by w dt (exact for constant w); then
+        the world box that holds the posed shape (dt 0: only that)."""
         c = wp.tid()
         x[c] = x[c] + v[c] * dt
         wc = w[c]
         speed = wp.length(wc)
+        qc = q[c]
         if speed * dt > scalar(1.0e-15):
             half = scalar(0.5) * speed * dt
             axis = wc * (wp.sin(half) / speed)
-            q[c] = wp.normalize(quat_t(axis[0], axis[1], axis[2], wp.cos(half)) * q[c])
+            qc = wp.normalize(quat_t(axis[0], axis[1], axis[2], wp.cos(half)) * qc)
+            q[c] = qc
+        extent[c] = world_extent(kind[c], size[c], bound[c], qc)
 
     return advance_colliders
 
@@ -96,6 +101,10 @@ class Colliders:
         self.kind_d = arr([COLLIDER_KINDS.index(s.kind) for s in self.specs] or [0], wp.int32)
         self.size_d = arr(np.array(sizes, dtype=self._np).reshape(-1, 3) if c else np.zeros((1, 3), self._np), vec3)
         self.bound_d = arr(self.bound.astype(self._np) if c else np.zeros(1, self._np), scalar)
+        # the world box each posed shape fits in (upload and every substep's advance make it
+        # tight; until then the bounding sphere's)
+        self.extent_d = arr(np.repeat(self.bound.astype(self._np), 3).reshape(-1, 3) if c
+                            else np.zeros((1, 3), self._np), vec3)
         self.mesh_d = arr([m.id if m is not None else 0 for m in self._meshes] or [0], wp.uint64)
         self.closed_d = arr([int(s.closed) for s in self.specs] or [1], wp.int32)
         self.driven_d = arr(self.kinematic.astype(np.int32) if c else np.zeros(1, np.int32), wp.int32)
@@ -199,6 +208,7 @@ class Colliders:
         self.q_d.assign(self.q.astype(self._np))
         self.v_d.assign(self.v.astype(self._np))
         self.w_d.assign(self.w.astype(self._np))
+        self.advance_device(0.0)  # the poses' world boxes
         self._dirty = False
 
     @property
@@ -208,7 +218,8 @@ class Colliders:
     def advance_device(self, dt: float):
         """One substep of the kinematic colliders' motion on the device."""
         wp.launch(self._advance, dim=self.count, device=self.device,
-                  inputs=[self.x_d, self.q_d, self.v_d, self.w_d, self._scalar(dt)])
+                  inputs=[self.x_d, self.q_d, self.v_d, self.w_d, self._scalar(dt), self.kind_d,
+                          self.size_d, self.bound_d, self.extent_d])
 
     def advance_host(self, duration: float):
         """The same motion over a step call, in closed form; a collider coasting out of the
@@ -234,7 +245,7 @@ class Colliders:
     def kernel_args(self, struct_type):
         """The step kernel's ColliderArgs (kernel_args.py) over these device arrays."""
         return fill(struct_type, count=self.count, kind=self.kind_d, size=self.size_d, bound=self.bound_d,
-                    mesh=self.mesh_d, closed=self.closed_d, x=self.x_d, q=self.q_d, v=self.v_d, w=self.w_d,
+                    extent=self.extent_d, mesh=self.mesh_d, closed=self.closed_d, x=self.x_d, q=self.q_d, v=self.v_d, w=self.w_d,
                     driven=self.driven_d, e=self.e_d, zeta=self.zeta_d, boff=self.boff_d, mu=self.mu_d,
                     impulse=self.impulse_d, moment=self.moment_d)
 

@@ -57,6 +57,7 @@ def arg_structs(precision: str) -> ArgStructs:
         kind: wp.array(dtype=wp.int32)  # COLLIDER_KINDS index
         size: wp.array(dtype=vec3)  # sphere (r); box (half edges); capsule, cylinder (r, half length)
         bound: wp.array(dtype=scalar)  # bounding-sphere radius about the origin
+        extent: wp.array(dtype=vec3)  # half edges of the world-axis box about x that holds it
         mesh: wp.array(dtype=wp.uint64)  # wp.Mesh id (mesh kind)
         closed: wp.array(dtype=wp.int32)  # the mesh has an inside
         x: wp.array(dtype=vec3)  # pose and velocities, world frame

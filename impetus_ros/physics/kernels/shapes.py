@@ -4,6 +4,8 @@ in ``make_collider_distance`` and its case in ``bound_and_size`` (and its parser
 
 Every ``sdf_*`` takes the query point in the collider's frame and returns (signed distance from
 the surface, < 0 inside; outward unit normal there), in the precision of the point.
+``world_extent`` gives the world-axis box that holds a posed shape: the step's first, cheap test
+(a long floor's bounding sphere holds a whole bed; its box only the grains that touch it).
 """
 
 import functools
@@ -112,6 +114,32 @@ def sdf_mesh(p: Any, mesh: wp.uint64, closed: int, reach: Any, tol: Any):
                 nf = -fn
         nl = type(p)(type(p[0])(nf[0]), type(p[0])(nf[1]), type(p[0])(nf[2]))
     return d, nl
+
+
+@wp.func
+def world_extent(kind: int, size: Any, bound: Any, q: Any):
+    """Half edges of the world-axis box about the collider's origin that holds the whole shape
+    posed by ``q`` (a mesh: its bounding sphere's box); slightly grown for round-off."""
+    zero = type(bound)(0.0)
+    one = type(bound)(1.0)
+    e = type(size)(bound, bound, bound)
+    if kind == BOX_KIND:
+        ex = wp.quat_rotate(q, type(size)(one, zero, zero))
+        ey = wp.quat_rotate(q, type(size)(zero, one, zero))
+        ez = wp.quat_rotate(q, type(size)(zero, zero, one))
+        for k in range(3):
+            e[k] = wp.abs(ex[k]) * size[0] + wp.abs(ey[k]) * size[1] + wp.abs(ez[k]) * size[2]
+    elif kind != MESH_KIND:  # sphere, capsule, cylinder: about the local z axis
+        a = wp.quat_rotate(q, type(size)(zero, zero, one))
+        for k in range(3):
+            across = one  # a sphere's or a capsule's caps reach r every way
+            if kind == CYLINDER_KIND:  # a flat cap, a disc of radius r across the axis
+                across = wp.sqrt(wp.max(one - a[k] * a[k], zero))
+            e[k] = size[1] * wp.abs(a[k]) + size[0] * across
+    grow = type(bound)(1.0e-5) * bound
+    for k in range(3):
+        e[k] = wp.min(e[k], bound) + grow
+    return e
 
 
 @functools.lru_cache(maxsize=None)

@@ -293,7 +293,10 @@ def make_step_kernel(var: Variant, max_registers: int | None = MAX_REGISTERS, fa
             for c in range(col.count):
                 xc = col.x[c]
                 rel = xi - xc
-                if wp.length(rel) < col.bound[c] + ri:  # inside its bounding sphere: look closer
+                ext = col.extent[c]
+                near = (wp.abs(rel[0]) < ext[0] + ri and wp.abs(rel[1]) < ext[1] + ri
+                        and wp.abs(rel[2]) < ext[2] + ri)
+                if near and wp.length(rel) < col.bound[c] + ri:  # in its box and bounding sphere: look closer
                     qc = col.q[c]
                     d, nl = collider_distance(col.kind[c], wp.quat_rotate_inv(qc, rel), col.size[c],
                                               col.mesh[c], col.closed[c], col.bound[c] * scalar(2.0) + ri,
