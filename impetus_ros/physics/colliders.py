@@ -245,7 +245,8 @@ class Colliders:
     def kernel_args(self, struct_type):
         """The step kernel's ColliderArgs (kernel_args.py) over these device arrays."""
         return fill(struct_type, count=self.count, kind=self.kind_d, size=self.size_d, bound=self.bound_d,
-                    extent=self.extent_d, mesh=self.mesh_d, closed=self.closed_d, x=self.x_d, q=self.q_d, v=self.v_d, w=self.w_d,
+                    extent=self.extent_d, mesh=self.mesh_d, closed=self.closed_d, x=self.x_d, q=self.q_d,
+                    v=self.v_d, w=self.w_d,
                     driven=self.driven_d, e=self.e_d, zeta=self.zeta_d, boff=self.boff_d, mu=self.mu_d,
                     impulse=self.impulse_d, moment=self.moment_d)
 
