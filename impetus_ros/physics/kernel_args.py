@@ -164,6 +164,7 @@ def arg_structs(precision: str) -> ArgStructs:
         inv_mass: scalar
         inv_mass_t: scalar
         inv_inertia: scalar
+        roll_inertia: scalar  # with rolling resistance: I + m r^2, about its contact point
         row: int  # its material's first entry in the material table
         share: scalar  # its contacts last step: the limits are split over them
         releasing: int  # being released from an overlap no approach explains

@@ -82,11 +82,12 @@ def make_contact_funcs(precision: str, dem: bool, friction: bool, materials: boo
         return vec3(scalar(d[0]), scalar(d[1]), scalar(d[2])) * s
 
     @wp.func
-    def normal_stiffness(c: Touch, mat: Material):
+    def normal_stiffness(c: Touch, mat: Material, contact_radius: scalar):
         """(secant, tangent) stiffness of the normal law at this overlap: F_el = secant * delta,
-        the dashpot and the substeps follow the tangent."""
+        the dashpot and the substeps follow the tangent. ``contact_radius``: sqrt(R* delta), the
+        Hertz contact's (unused by the linear law)."""
         if wp.static(HERTZ):
-            secant = scalar(4.0 / 3.0) * mat.e_star * wp.sqrt(c.r_eff * c.delta)
+            secant = scalar(4.0 / 3.0) * mat.e_star * contact_radius
             return secant, scalar(1.5) * secant
         return mat.k, mat.k
 
@@ -123,7 +124,10 @@ def make_contact_funcs(precision: str, dem: bool, friction: bool, materials: boo
         vn = wp.dot(c.vrel, n)  # > 0: separating
         fn = zero
         flags = int(0)
-        kn, sn = normal_stiffness(c, mat)
+        contact_radius = zero
+        if wp.static(HERTZ):
+            contact_radius = wp.sqrt(c.r_eff * delta)
+        kn, sn = normal_stiffness(c, mat, contact_radius)
         if wp.static(DEM):
             fn = kn * delta - scalar(2.0) * mat.zeta * wp.sqrt(sn * m_eff) * vn
             # speed^2 the spring would give back undamped (Hertz: 2/5 of F delta, not 1/2)
@@ -176,7 +180,7 @@ def make_contact_funcs(precision: str, dem: bool, friction: bool, materials: boo
                 vt = c.vcp - n * wp.dot(c.vcp, n)
                 kt = mat.kt_ratio * mat.k
                 if wp.static(HERTZ):
-                    kt = scalar(8.0) * mat.g_star * wp.sqrt(c.r_eff * delta)
+                    kt = scalar(8.0) * mat.g_star * contact_radius
                 # the normal law's damping ratio, of the contact point's own tangential mode
                 # (its mass counts the rotation: 2/7 m for a sphere on a wall)
                 ct = scalar(2.0) * mat.zeta * wp.sqrt(kt * c.mt_eff)
@@ -216,9 +220,10 @@ def make_contact_funcs(precision: str, dem: bool, friction: bool, materials: boo
         if delta <= zero:
             return fz, fz, delta, int(0), used
         c = Touch()
-        c.n = coincident_normal(i, j)
         if dist > scalar(1.0e-9) * (ri + rj):
             c.n = d / dist
+        else:  # (a branch, not a select: the random normal's work is then done only here)
+            c.n = coincident_normal(i, j)
         n = c.n
         jm = src.inv_mass[j]
         vj = src.v[j]
@@ -238,8 +243,7 @@ def make_contact_funcs(precision: str, dem: bool, friction: bool, materials: boo
         c.r_eff = ri * rj / (ri + rj)
         c.key = j
         if wp.static(ROLLING):
-            c.i_roll = one / (one / rolling_inertia(me.inv_mass, src.inv_inertia[i], ri)
-                              + one / rolling_inertia(jm, src.inv_inertia[j], rj))
+            c.i_roll = one / (one / me.roll_inertia + one / rolling_inertia(jm, src.inv_inertia[j], rj))
         nci = src.ncontact[i]
         ncj = src.ncontact[j]
         share = scalar(wp.max(wp.max(nci & COUNT_MASK, ncj & COUNT_MASK), 1))
@@ -272,9 +276,9 @@ def make_contact_funcs(precision: str, dem: bool, friction: bool, materials: boo
         c.r_eff = ri
         c.key = key
         if wp.static(ROLLING):
-            c.i_roll = rolling_inertia(me.inv_mass, me.inv_inertia, ri)
+            c.i_roll = me.roll_inertia
         fn, ft, mr, flags, used = contact_response(c, mat, me.share, me.releasing, law, h, me.i, used)
         return fn + ft, wp.cross(n * (-ri), ft) + mr, flags, used
 
     return SimpleNamespace(pair_contact=pair_contact, fixed_body_contact=fixed_body_contact,
-                           material=material, HISTORY=HISTORY)
+                           material=material, rolling_inertia=rolling_inertia, HISTORY=HISTORY)

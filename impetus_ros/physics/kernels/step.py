@@ -113,7 +113,7 @@ def make_step_kernel(var: Variant, max_registers: int | None = MAX_REGISTERS, fa
     cell_of, _, bucket_around = make_bucket_funcs(var.precision)
     contact = make_contact_funcs(var.precision, DEM, var.friction, var.materials, var.hertz, var.rolling)
     pair_contact, fixed_body_contact = contact.pair_contact, contact.fixed_body_contact
-    material = contact.material
+    material, rolling_inertia = contact.material, contact.rolling_inertia
     forget_open, held_slots = make_history_funcs(var.precision)[3:5]
     collider_distance = make_collider_distance(var.precision, var.colliders)
     half_turn = make_half_turn(var.precision)
@@ -170,6 +170,9 @@ def make_step_kernel(var: Variant, max_registers: int | None = MAX_REGISTERS, fa
         me.inv_mass = src.inv_mass[i]
         me.inv_mass_t = src.inv_mass_t[i]  # the contact point's tangential inverse mass
         me.inv_inertia = src.inv_inertia[i]
+        me.roll_inertia = scalar(0.0)
+        if wp.static(DEM and var.rolling):  # each of its contacts' rolling inertia needs it
+            me.roll_inertia = rolling_inertia(me.inv_mass, me.inv_inertia, me.r)
         me.row = int(0)
         if wp.static(MATERIALS):  # i's row of the material table
             me.row = src.material[i] * law.columns
