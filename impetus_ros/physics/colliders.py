@@ -44,7 +44,7 @@ def rotation_vector(q: np.ndarray) -> np.ndarray:
     return q[:3] / s * 2.0 * math.atan2(s, q[3])
 
 
-def _make_advance(precision: str):
+def _make_pose_kernels(precision: str):
     scalar = scalar_type(precision)
     vec3 = wp.types.vector(3, scalar)
     quat_t = wp.types.quaternion(scalar)
@@ -54,7 +54,7 @@ def _make_advance(precision: str):
                 w: wp.array(dtype=vec3), dt: scalar, kind: wp.array(dtype=wp.int32),
                 size: wp.array(dtype=vec3), bound: wp.array(dtype=scalar), extent: wp.array(dtype=vec3)):
         """One substep of dead reckoning: x += v dt, q turned by w dt (exact for constant w); then
-        the world box that holds the posed shape (dt 0: only that)."""
+        the world box that holds the posed shape."""
         c = wp.tid()
         x[c] = x[c] + v[c] * dt
         wc = w[c]
@@ -67,10 +67,24 @@ def _make_advance(precision: str):
             q[c] = qc
         extent[c] = world_extent(kind[c], size[c], bound[c], qc)
 
-    return advance_colliders
+    @wp.kernel(module="unique")
+    def place_colliders(poses: wp.array2d(dtype=scalar), x: wp.array(dtype=vec3), q: wp.array(dtype=quat_t),
+                        v: wp.array(dtype=vec3), w: wp.array(dtype=vec3), kind: wp.array(dtype=wp.int32),
+                        size: wp.array(dtype=vec3), bound: wp.array(dtype=scalar), extent: wp.array(dtype=vec3)):
+        """The host's poses and velocities (one row a collider: x, q, v, w; one copy for them
+        all), and the world box that holds each posed shape."""
+        c = wp.tid()
+        x[c] = vec3(poses[c, 0], poses[c, 1], poses[c, 2])
+        qc = quat_t(poses[c, 3], poses[c, 4], poses[c, 5], poses[c, 6])
+        q[c] = qc
+        v[c] = vec3(poses[c, 7], poses[c, 8], poses[c, 9])
+        w[c] = vec3(poses[c, 10], poses[c, 11], poses[c, 12])
+        extent[c] = world_extent(kind[c], size[c], bound[c], qc)
+
+    return advance_colliders, place_colliders
 
 
-_ADVANCE = {}
+_POSE_KERNELS = {}
 
 
 class Colliders:
@@ -118,9 +132,10 @@ class Colliders:
         self.boff_d = wp.zeros(n, dtype=wp.int32, device=device)
         self.impulse_d = wp.zeros((n, WRENCH_LANES), dtype=wp.vec3d, device=device)
         self.moment_d = wp.zeros((n, WRENCH_LANES), dtype=wp.vec3d, device=device)
-        if precision not in _ADVANCE:
-            _ADVANCE[precision] = _make_advance(precision)
-        self._advance = _ADVANCE[precision]
+        if precision not in _POSE_KERNELS:
+            _POSE_KERNELS[precision] = _make_pose_kernels(precision)
+        self._advance, self._place = _POSE_KERNELS[precision]
+        self.poses_d = wp.zeros((n, 13), dtype=scalar, device=device)  # the upload's one copy
         self.reset(0.0)
 
     # ---- state --------------------------------------------------------------------------------
@@ -135,6 +150,7 @@ class Colliders:
         self._taken = np.zeros((self.count, 2, 3))  # sums at the last wrench() of each
         self._taken_time = np.full(self.count, time)
         self._last_wrench = np.zeros((self.count, 2, 3))
+        self._sums = None  # the device's sums as the host last saw them (see take_sums)
         self._dirty = True
 
     def host_state(self) -> dict:
@@ -152,6 +168,7 @@ class Colliders:
         self._last_wrench = np.asarray(d["last_wrench"], dtype=np.float64).copy()
         self._taken_time = np.asarray(d["taken_time"], dtype=np.float64).copy()
         self._set = [None if s is None else (s[0], np.array(s[1]), np.array(s[2])) for s in d["set"]]
+        self._sums = None
         self._dirty = True
         self.upload()
 
@@ -204,11 +221,10 @@ class Colliders:
         """Before a step call: the host's exact poses and velocities to the device."""
         if not self.count or not (self._dirty or self.moving):
             return
-        self.x_d.assign(self.x.astype(self._np))
-        self.q_d.assign(self.q.astype(self._np))
-        self.v_d.assign(self.v.astype(self._np))
-        self.w_d.assign(self.w.astype(self._np))
-        self.advance_device(0.0)  # the poses' world boxes
+        self.poses_d.assign(np.concatenate([self.x, self.q, self.v, self.w], axis=1).astype(self._np))
+        wp.launch(self._place, dim=self.count, device=self.device,
+                  inputs=[self.poses_d, self.x_d, self.q_d, self.v_d, self.w_d, self.kind_d, self.size_d,
+                          self.bound_d, self.extent_d])
         self._dirty = False
 
     @property
@@ -251,6 +267,24 @@ class Colliders:
                     impulse=self.impulse_d, moment=self.moment_d)
 
     # ---- reaction -----------------------------------------------------------------------------
+    def take_sums(self, sums: np.ndarray):
+        """(C, 2, 3) impulse and moment sums, lanes added, as a step call's status read copied
+        them: a wrench read between step calls then needs no copy of its own."""
+        self._sums = np.array(sums, dtype=np.float64).reshape(self.count, 2, 3)
+
+    def forget_sums(self):
+        """The device's sums were written other than by a step (a saved world loaded)."""
+        self._sums = None
+
+    def _summed(self) -> np.ndarray:
+        if self._sums is None:  # the lanes added in the status kernel's order: the same bits
+            sums = np.zeros((self.count, 2, 3))
+            for k, lanes in enumerate((self.impulse_d.numpy(), self.moment_d.numpy())):
+                for lane in range(WRENCH_LANES):
+                    sums[:, k] += lanes[:self.count, lane]
+            self._sums = sums
+        return self._sums
+
     def wrench(self, name: str, time: float) -> tuple[np.ndarray, np.ndarray]:
         """(force (3,), torque (3,) about the collider's origin) the particles exerted on it,
         world frame, averaged since the last call for this collider. With no simulation time
@@ -259,7 +293,7 @@ class Colliders:
         span = time - self._taken_time[i]
         if span <= 0:
             return self._last_wrench[i][0].copy(), self._last_wrench[i][1].copy()
-        sums = np.stack([self.impulse_d.numpy()[i].sum(axis=0), self.moment_d.numpy()[i].sum(axis=0)])
+        sums = self._summed()[i].copy()
         delta = sums - self._taken[i]
         self._taken[i], self._taken_time[i] = sums, time
         self._last_wrench[i] = delta / span

@@ -383,6 +383,7 @@ def apply(world, data: dict, path: str | Path, whole: bool = True):
             raise SnapshotError(f"{path}: device/{name} is missing or has another shape "
                                 f"({None if saved is None else saved.shape} for {want})")
         array.assign(saved)
+    world.colliders.forget_sums()
     if not whole:
         _forget_colliders(world, data)
     if solver.cell_order is not None:

@@ -16,7 +16,7 @@ from .neighbours.slots import SlotsGrid
 from .scene import SceneError
 from .state import State, leading
 from .kernels.flags import RELEASE_BIT
-from .kernels.status import INT_MAX, make_status_kernel
+from .kernels.status import INT_MAX, STATUS_FIELDS, make_status_kernel
 from .kernels.step import BLOCK_DIM, FAST_MATH, MAX_REGISTERS, Variant
 
 log = logging.getLogger("impetus_ros.physics")
@@ -65,7 +65,8 @@ class Stepper:
         self.a = State(model.n_all, model.precision, model.device)
         self.b = State(model.n_all, model.precision, model.device)
         self.use_graphs = launch.graphs if launch.graphs is not None else model.device.startswith("cuda")
-        self._status = wp.zeros(6, dtype=wp.float64, device=model.device)  # see make_status_kernel
+        # see make_status_kernel
+        self._status = wp.zeros(STATUS_FIELDS + 6 * model.colliders.count, dtype=wp.float64, device=model.device)
         self.fault = NO_FAULT  # the last status read: step, particle, kind
         self._graphs = {}  # recorded graphs of steps (see _replay), oldest first
         self._runs = {}  # how often each chunk of steps ran before it was recorded
@@ -305,10 +306,13 @@ class Stepper:
         grid = solver.grid
         dropped = grid.dropped_arr if isinstance(grid, SlotsGrid) else None
         builds = solver.neighbours.builds if solver.neighbours is not None else solver.dummy_i32
+        cols = model.colliders
         wp.launch(make_status_kernel(model.precision), dim=1, device=model.device,
                   inputs=[solver.bad, solver.travel, dropped if dropped is not None else solver.dummy_i32,
-                          builds, self._status])
-        step, i, kind, travel, drops, rebuilds = self._status.numpy()
+                          builds, cols.count, cols.impulse_d, cols.moment_d, self._status])
+        status = self._status.numpy()
+        step, i, kind, travel, drops, rebuilds = status[:STATUS_FIELDS]
+        cols.take_sums(status[STATUS_FIELDS:].reshape(-1, 2, 3))
         if step != INT_MAX and i < model.count:  # a fault names the particle, not its slot
             ids = solver.slot_ids()  # a copy of every slot's id: only when there is a fault
             if ids is not None:

@@ -13,15 +13,20 @@ FAULT_RUNAWAY = wp.constant(1)
 FAULT_NON_FINITE = wp.constant(2)
 
 
+STATUS_FIELDS = 6  # then each collider's wrench sums: impulse, then moment (x y z each)
+
+
 @functools.lru_cache(maxsize=None)
 def make_status_kernel(precision: str):
     """The first fault (step, particle, kind), the fastest travel of a substep, the particles a
-    slots grid dropped, the neighbour list's rebuilds so far."""
+    slots grid dropped, the neighbour list's rebuilds so far; then each of ``colliders``' wrench
+    sums, its lanes added up (a wrench read then needs no copy of its own)."""
     scalar = scalar_type(precision)
 
     @wp.kernel(module="unique")
     def gather_status(bad: wp.array(dtype=wp.int32), travel: wp.array(dtype=scalar),
                       dropped: wp.array(dtype=wp.int32), builds: wp.array(dtype=wp.int32),
+                      colliders: int, impulse: wp.array2d(dtype=wp.vec3d), moment: wp.array2d(dtype=wp.vec3d),
                       out: wp.array(dtype=wp.float64)):
         out[0] = wp.float64(bad[0])
         out[1] = wp.float64(bad[1])
@@ -29,5 +34,14 @@ def make_status_kernel(precision: str):
         out[3] = wp.float64(travel[0])
         out[4] = wp.float64(dropped[0])
         out[5] = wp.float64(builds[0])
+        for c in range(colliders):
+            p = wp.vec3d()
+            m = wp.vec3d()
+            for lane in range(impulse.shape[1]):
+                p = p + impulse[c, lane]
+                m = m + moment[c, lane]
+            for k in range(3):
+                out[STATUS_FIELDS + 6 * c + k] = p[k]
+                out[STATUS_FIELDS + 6 * c + 3 + k] = m[k]
 
     return gather_status
