@@ -301,6 +301,28 @@ def test_the_wrench_while_paused_is_the_last_average(world):
     np.testing.assert_array_equal(t1, t2)
 
 
+def test_a_wrench_read_after_a_step_copies_nothing_and_adds_every_lane(world, monkeypatch):
+    # the step call's one status copy brings the sums back (a sync per wrench read otherwise,
+    # per collider, in the node's publish loop); they are the device lanes' sums
+    grains = {"block": {"lower": [-0.05, -0.05, 0.0], "upper": [0.05, 0.05, 0.03], "radius": R, "spacing": 0.021}}
+    w = world(world={"dt": 5e-4}, material={"stiffness": 2e4}, particles=[grains],
+              colliders=[{"name": "plate", "shape": {"box": {"size": [0.3, 0.3, 0.02]}}, "position": [0, 0, -0.01]},
+                         {"name": "lid", "shape": {"sphere": {"radius": 0.02}}, "position": [0, 0, 0.5]}])
+    w.step(300)
+    lanes = [a.numpy()[0] for a in (w.colliders.impulse_d, w.colliders.moment_d)]
+    summed = [np.sum(x, axis=0) for x in lanes]
+    for a in (w.colliders.impulse_d, w.colliders.moment_d):
+        monkeypatch.setattr(a, "numpy", lambda: pytest.fail("a wrench read copied the sums"))
+    f, t = w.collider_wrench("plate")
+    span = w.time  # since the build
+    np.testing.assert_allclose(f, summed[0] / span, rtol=1e-12)
+    np.testing.assert_allclose(t, summed[1] / span, rtol=1e-12, atol=1e-15)
+    assert f[2] < 0 and not np.any(w.collider_wrench("lid")[0])
+    monkeypatch.undo()
+    w.step(1)
+    assert w.collider_wrench("plate")[0][2] < 0
+
+
 def test_an_ascii_stl_that_is_not_utf8_loads(world, tmp_path):
     """trimesh decodes text meshes through charset_normalizer (a pinned requirement)."""
     import trimesh
