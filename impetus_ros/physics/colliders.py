@@ -136,6 +136,7 @@ class Colliders:
             _POSE_KERNELS[precision] = _make_pose_kernels(precision)
         self._advance, self._place = _POSE_KERNELS[precision]
         self.poses_d = wp.zeros((n, 13), dtype=scalar, device=device)  # the upload's one copy
+        self._place_launch = None
         self.reset(0.0)
 
     # ---- state --------------------------------------------------------------------------------
@@ -222,9 +223,12 @@ class Colliders:
         if not self.count or not (self._dirty or self.moving):
             return
         self.poses_d.assign(np.concatenate([self.x, self.q, self.v, self.w], axis=1).astype(self._np))
-        wp.launch(self._place, dim=self.count, device=self.device,
-                  inputs=[self.poses_d, self.x_d, self.q_d, self.v_d, self.w_d, self.kind_d, self.size_d,
-                          self.bound_d, self.extent_d])
+        if self._place_launch is None:  # the same arrays every time: packed once
+            self._place_launch = wp.launch(
+                self._place, dim=self.count, device=self.device, record_cmd=True,
+                inputs=[self.poses_d, self.x_d, self.q_d, self.v_d, self.w_d, self.kind_d, self.size_d,
+                        self.bound_d, self.extent_d])
+        self._place_launch.launch()
         self._dirty = False
 
     @property
@@ -240,9 +244,7 @@ class Colliders:
     def advance_host(self, duration: float):
         """The same motion over a step call, in closed form; a collider coasting out of the
         accepted space stops at its edge."""
-        for i in range(self.count):
-            if not (np.any(self.v[i]) or np.any(self.w[i])):
-                continue
+        for i in np.flatnonzero(np.any(self.v != 0.0, axis=1) | np.any(self.w != 0.0, axis=1)):
             p = self.x[i] + self.v[i] * duration
             self.q[i] = quat.multiply(rotation(self.w[i] * duration), self.q[i])
             self.q[i] /= np.linalg.norm(self.q[i])

@@ -67,6 +67,7 @@ class Stepper:
         self.use_graphs = launch.graphs if launch.graphs is not None else model.device.startswith("cuda")
         # see make_status_kernel
         self._status = wp.zeros(STATUS_FIELDS + 6 * model.colliders.count, dtype=wp.float64, device=model.device)
+        self._status_launch = None  # the status kernel's recorded launch (_read_status)
         self.fault = NO_FAULT  # the last status read: step, particle, kind
         self._graphs = {}  # recorded graphs of steps (see _replay), oldest first
         self._runs = {}  # how often each chunk of steps ran before it was recorded
@@ -307,9 +308,12 @@ class Stepper:
         dropped = grid.dropped_arr if isinstance(grid, SlotsGrid) else None
         builds = solver.neighbours.builds if solver.neighbours is not None else solver.dummy_i32
         cols = model.colliders
-        wp.launch(make_status_kernel(model.precision), dim=1, device=model.device,
-                  inputs=[solver.bad, solver.travel, dropped if dropped is not None else solver.dummy_i32,
-                          builds, cols.count, cols.impulse_d, cols.moment_d, self._status])
+        if self._status_launch is None:  # its arrays are the World's for good: packed once
+            self._status_launch = wp.launch(
+                make_status_kernel(model.precision), dim=1, device=model.device, record_cmd=True,
+                inputs=[solver.bad, solver.travel, dropped if dropped is not None else solver.dummy_i32,
+                        builds, cols.count, cols.impulse_d, cols.moment_d, self._status])
+        self._status_launch.launch()
         status = self._status.numpy()
         step, i, kind, travel, drops, rebuilds = status[:STATUS_FIELDS]
         cols.take_sums(status[STATUS_FIELDS:].reshape(-1, 2, 3))
