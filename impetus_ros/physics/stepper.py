@@ -304,15 +304,15 @@ class Stepper:
     def _read_status(self):
         """Everything a step call reports back, in one copy from the device (one sync a call)."""
         solver, model = self.solver, self.model
-        grid = solver.grid
-        dropped = grid.dropped_arr if isinstance(grid, SlotsGrid) else None
-        builds = solver.neighbours.builds if solver.neighbours is not None else solver.dummy_i32
+        slots = isinstance(solver.grid, SlotsGrid)  # only a slots grid drops particles
         cols = model.colliders
         if self._status_launch is None:  # its arrays are the World's for good: packed once
+            dropped = solver.grid.dropped_arr if slots else solver.dummy_i32
+            builds = solver.neighbours.builds if solver.neighbours is not None else solver.dummy_i32
             self._status_launch = wp.launch(
                 make_status_kernel(model.precision), dim=1, device=model.device, record_cmd=True,
-                inputs=[solver.bad, solver.travel, dropped if dropped is not None else solver.dummy_i32,
-                        builds, cols.count, cols.impulse_d, cols.moment_d, self._status])
+                inputs=[solver.bad, solver.travel, dropped, builds, cols.count, cols.impulse_d, cols.moment_d,
+                        self._status])
         self._status_launch.launch()
         status = self._status.numpy()
         step, i, kind, travel, drops, rebuilds = status[:STATUS_FIELDS]
@@ -326,5 +326,5 @@ class Stepper:
             self.reorder_due = True
             self._builds_at_reorder = rebuilds
         self.max_speed = float(travel) / self.dt_sub
-        if dropped is not None:
+        if slots:
             self.dropped = int(drops)
