@@ -13,6 +13,7 @@ from .neighbours.cell_order import CellOrder
 from .faults import NO_FAULT
 from .neighbours.slots import SlotsGrid
 from .kernel_args import arg_structs, fill
+from . import register_cap
 from .neighbours.verlet import SKIN_FRACTION, NeighbourList, capacity_for
 from .scene import SceneError
 from .state import State
@@ -49,6 +50,8 @@ class Solver:
     def __init__(self, model, settings, launch):
         self.model, self.settings, self.launch = model, settings, launch
         dev, n = model.device, model.count
+        self.max_registers = register_cap.resolve(launch.max_registers, model.n_all, launch.block_dim,
+                                                  wp.get_device(dev))
         self.grid = None
         self.neighbours = None
         if model.has_pairs:
@@ -151,7 +154,7 @@ class Solver:
         if cmd is None:
             args = self._fixed_args(src, dst, update)
             args.update(varying)
-            kernel = make_step_kernel(var, self.launch.max_registers, self.launch.fast_math)
+            kernel = make_step_kernel(var, self.max_registers, self.launch.fast_math)
             names = [a.label for a in kernel.adj.args]
             cmd = wp.launch(kernel, dim=self.model.n_all, device=self.model.device,
                             inputs=[args[n] for n in names], record_cmd=True,

@@ -17,7 +17,8 @@ from .scene import SceneError
 from .state import State, leading
 from .kernels.flags import RELEASE_BIT
 from .kernels.status import INT_MAX, STATUS_FIELDS, make_status_kernel
-from .kernels.step import BLOCK_DIM, FAST_MATH, MAX_REGISTERS, Variant
+from .kernels.step import BLOCK_DIM, FAST_MATH, Variant
+from .register_cap import AUTO
 
 log = logging.getLogger("impetus_ros.physics")
 
@@ -48,11 +49,11 @@ class LaunchSettings:
     graphs: record each step call's launches once as a graph (CUDA graph; Warp's CPU capture) and
     replay it, instead of one Python launch per kernel; None: on CUDA only (on the CPU recording
     costs more than replaying saves, but for the tiniest scenes). max_registers and block_dim: the
-    step kernel's register cap and threads a block on CUDA; fast_math: CUDA's fast division and
-    square root in the step kernel, a few ulp from IEEE's (see kernels/step.py; the CPU ignores
-    all three)."""
+    step kernel's register cap (AUTO: chosen for the launch, see register_cap.py) and threads a
+    block on CUDA; fast_math: CUDA's fast division and square root in the step kernel, a few ulp
+    from IEEE's (see kernels/step.py; the CPU ignores all three)."""
     graphs: bool | None = None
-    max_registers: int | None = MAX_REGISTERS
+    max_registers: int | str | None = AUTO
     block_dim: int = BLOCK_DIM
     fast_math: bool = FAST_MATH
 

@@ -24,8 +24,8 @@ from .shapes import make_collider_distance
 from .status import FAULT_NON_FINITE, FAULT_RUNAWAY
 
 # CUDA: the fused kernel of a scene with friction and colliders needs ~150 registers a thread,
-# which leaves room for one 256-thread block per SM; capped at 96 registers in blocks of 128 it
-# runs faster (spills stay few). The CPU ignores both.
+# which leaves room for one 256-thread block per SM; capped in blocks of 128 it runs faster (the
+# World picks the cap for its launch: register_cap.py). The CPU ignores both.
 MAX_REGISTERS = 96
 BLOCK_DIM = 128
 # CUDA: the contact laws' divisions and square roots in CUDA's fast form (a few ulp, denormals
