@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import logging
 import math
+from collections import deque
 from dataclasses import dataclass
 
 import numpy as np
@@ -68,7 +69,13 @@ class Stepper:
         self.use_graphs = launch.graphs if launch.graphs is not None else model.device.startswith("cuda")
         # see make_status_kernel
         self._status = wp.zeros(STATUS_FIELDS + 6 * model.colliders.count, dtype=wp.float64, device=model.device)
-        self._status_launch = None  # the status kernel's recorded launch (_read_status)
+        self._status_launch = None  # the status kernel's recorded launch (_queue_status)
+        self._cuda = wp.get_device(model.device).is_cuda
+        # step calls launched whose status is not read yet, oldest first: (host copy, event, call)
+        self._pending = deque()
+        self._spare = []  # (host buffer, event) for status copies (pinned memory on CUDA)
+        self.settled = 0  # step calls whose status has been read
+        self.launched = 0
         self.fault = NO_FAULT  # the last status read: step, particle, kind
         self._graphs = {}  # recorded graphs of steps (see _replay), oldest first
         self._runs = {}  # how often each chunk of steps ran before it was recorded
@@ -160,12 +167,14 @@ class Stepper:
     def host_state(self) -> dict:
         """What the next step call depends on besides the device arrays (its substeps, the
         cell order's cadence)."""
+        self.settle()
         return {"base_substeps": self.base_substeps, "substeps": self.substeps, "max_speed": self.max_speed,
                 "reorder_due": self.reorder_due, "builds_at_reorder": int(self._builds_at_reorder),
                 "dropped": self.dropped}
 
     def restore_host_state(self, d: dict, substeps: bool = True):
         """Back to a ``host_state``; ``substeps`` False keeps this world's own (a new dt)."""
+        self.settle()  # a pending call's status must not land on the restored state
         if substeps:
             self.base_substeps, self.substeps = int(d["base_substeps"]), int(d["substeps"])
         self.max_speed, self.reorder_due = float(d["max_speed"]), bool(d["reorder_due"])
@@ -175,6 +184,7 @@ class Stepper:
     # ---- start ----------------------------------------------------------------------------------
     def reset(self):
         """Back to the scene's initial state (see World.reset)."""
+        self.settle()  # a pending call's status must not land on the reset state
         model, solver, s = self.model, self.solver, self.model.scene
         a, np_dtype, n = self.a, model.np_dtype, model.count
         if solver.cell_order is not None:  # back to scene order, then sorted at the first step
@@ -226,10 +236,13 @@ class Stepper:
             a.ncontact.zero_()
 
     # ---- a step call ----------------------------------------------------------------------------
-    def run(self, n: int):
-        """``n`` steps of the current settings (the caller chose the substeps)."""
+    def run(self, n: int, wait: bool = True) -> int:
+        """``n`` steps of the current settings (the caller chose the substeps); returns the
+        call's number. ``wait`` False: return once launched; the call's status is read by
+        ``settle`` (the host's view of faults, speeds, rebuilds and wrench sums lags until then)."""
         solver = self.solver
         if solver.cell_order is not None and self.reorder_due:
+            self.settle()  # a pending call's fault names a slot of the order it ran in
             solver.reorder(self.a, self.b)
             self.a, self.b = self.b, self.a
             self.reorder_due = False
@@ -249,7 +262,10 @@ class Stepper:
             chunk = min(GRAPH_STEPS, 1 << (n - done).bit_length() - 1)
             self._replay(var, moving, chunk)
             done += chunk
-        self._read_status()
+        self._queue_status()
+        if wait:
+            self.settle()
+        return self.launched
 
     def _one_step(self, var: Variant, moving: bool):
         """One step's launches: its substeps (the last one counts the step on the device)."""
@@ -302,12 +318,13 @@ class Stepper:
             return self._record_and_launch(var, moving, steps)
         return capture.graph
 
-    def _read_status(self):
-        """Everything a step call reports back, in one copy from the device (one sync a call)."""
+    def _queue_status(self):
+        """Everything a step call reports back, gathered by the status kernel and copied to the
+        host behind the call's steps (one copy a call; on CUDA asynchronous, into pinned memory)."""
         solver, model = self.solver, self.model
-        slots = isinstance(solver.grid, SlotsGrid)  # only a slots grid drops particles
         cols = model.colliders
         if self._status_launch is None:  # its arrays are the World's for good: packed once
+            slots = isinstance(solver.grid, SlotsGrid)  # only a slots grid drops particles
             dropped = solver.grid.dropped_arr if slots else solver.dummy_i32
             builds = solver.neighbours.builds if solver.neighbours is not None else solver.dummy_i32
             self._status_launch = wp.launch(
@@ -315,17 +332,48 @@ class Stepper:
                 inputs=[solver.bad, solver.travel, dropped, builds, cols.count, cols.impulse_d, cols.moment_d,
                         self._status])
         self._status_launch.launch()
-        status = self._status.numpy()
+        if self._spare:
+            host, event = self._spare.pop()
+        else:
+            host = wp.empty(self._status.shape, dtype=wp.float64, device="cpu", pinned=self._cuda)
+            event = wp.Event(model.device) if self._cuda else None
+        wp.copy(host, self._status)
+        if event is not None:
+            wp.get_device(model.device).stream.record_event(event)
+        self.launched += 1
+        self._pending.append((host, event, self.launched))
+
+    @property
+    def pending(self) -> int:
+        """Step calls launched whose status has not been read."""
+        return len(self._pending)
+
+    def settle(self, through: int | None = None, ready_only: bool = False):
+        """Read the status of the pending step calls, oldest first, through call number
+        ``through`` (None: all); ``ready_only``: only those the device has finished (no wait)."""
+        while self._pending and (through is None or self._pending[0][2] <= through):
+            host, event, call = self._pending[0]
+            if event is not None:
+                if ready_only and not event.is_complete:
+                    return
+                wp.synchronize_event(event)
+            self._pending.popleft()
+            self._take_status(host.numpy().copy())
+            self._spare.append((host, event))
+            self.settled = call
+
+    def _take_status(self, status: np.ndarray):
+        solver, model = self.solver, self.model
         step, i, kind, travel, drops, rebuilds = status[:STATUS_FIELDS]
-        cols.take_sums(status[STATUS_FIELDS:].reshape(-1, 2, 3))
+        model.colliders.take_sums(status[STATUS_FIELDS:].reshape(-1, 2, 3))
         if step != INT_MAX and i < model.count:  # a fault names the particle, not its slot
             ids = solver.slot_ids()  # a copy of every slot's id: only when there is a fault
             if ids is not None:
                 i = ids[int(i)]
-        self.fault = (int(step), int(i), int(kind))
+        self.fault = (int(step), int(i), int(kind))  # the device keeps the first one
         if solver.cell_order is not None and rebuilds - self._builds_at_reorder >= REORDER_AFTER_REBUILDS:
             self.reorder_due = True
             self._builds_at_reorder = rebuilds
         self.max_speed = float(travel) / self.dt_sub
-        if slots:
+        if isinstance(solver.grid, SlotsGrid):
             self.dropped = int(drops)

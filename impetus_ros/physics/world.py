@@ -20,11 +20,12 @@ from .settings import Settings
 from .solver import Solver
 from .state import leading
 from .kernels.flags import COUNT_MASK
+from .step_call import MAX_PENDING, StepCall
 from .stepper import LaunchSettings, Stepper
 from .world_bodies import BodiesView
 from .world_sensors import SensorsView
 
-__all__ = ["World", "LaunchSettings", "SimulationFault", "NonFiniteStateError",
+__all__ = ["World", "LaunchSettings", "StepCall", "SimulationFault", "NonFiniteStateError",
            "RunawayStateError", "resolve_device"]
 
 class World(BodiesView, SensorsView):
@@ -80,6 +81,7 @@ class World(BodiesView, SensorsView):
     def save_state(self, path: str | Path) -> Path:
         """Write everything needed to continue (snapshot.py) to ``path``; its absolute path.
         OSError (naming the path) where it cannot be written, ValueError for a faulted world."""
+        self.stepper.settle()  # a pending call's fault refuses the save like any other
         return snapshot.save(self, path)
 
     @property
@@ -109,6 +111,7 @@ class World(BodiesView, SensorsView):
         changes the damping and so the stable step a new dt is checked against). Raises
         ValueError with the reason and changes nothing if any is refused; ``dry_run`` only checks.
         Takes effect at the next step."""
+        self.settle()  # a pending call's status is read in the settings it ran with
         new_dt, e, mu, g = Settings.checked(dt, restitution, friction, gravity, self.settings)
         try:
             substeps = self.stepper.choose_substeps(self.scene.substeps, new_dt, e, quiet=dry_run)
@@ -162,24 +165,43 @@ class World(BodiesView, SensorsView):
         if self._snapshot is not None:  # loaded from a saved world: back to it, history and all
             snapshot.apply(self, *self._snapshot)
 
-    def step(self, n: int = 1):
+    def step(self, n: int = 1, wait: bool = True) -> "StepCall":
         """Advance ``n`` steps of ``dt`` (each made of ``substeps`` kernel launches).
 
         The substep count is re-chosen at every call from the fastest particle of the previous
         call and the kinematic colliders' speed (Stepper.speed_substeps), and never below the
         stable one. Raises SimulationFault (naming the first bad step) once the state cannot be
         trusted; it keeps raising until ``reset``.
+
+        ``wait`` False returns once the steps are launched, so the host's next work (a control
+        loop's reads, the next pose) overlaps the device's. The call's outcome (its faults, the
+        colliders' wrench sums, the fastest particle the next substep count comes from) is read
+        when asked for: the returned StepCall's ``wait`` or ``collider_wrench``, or any World
+        call that needs it (``collider_wrench``, ``stats``, a settings change, a save). Poses set
+        meanwhile take effect at the next step call, as always.
         """
         if isinstance(n, bool) or not isinstance(n, (int, np.integer)) or n < 0:
             raise ValueError(f"step(n): n must be a whole number >= 0, got {n!r}")
+        st = self.stepper
+        st.settle(ready_only=True)
+        if st.pending >= MAX_PENDING:
+            st.settle(through=st.launched - MAX_PENDING + 1)
         self._check_finite()
-        self.stepper.speed_substeps()
-        self.stepper.run(int(n))
+        st.speed_substeps()
+        number = st.run(int(n), wait=bool(wait))
         for _ in range(int(n) * self.substeps):
             self.time += self.dt_sub
         self.colliders.advance_host(int(n) * self.substeps * self.dt_sub)
         self.steps += int(n)
         self._state_version += 1
+        if wait:
+            self._check_finite()
+        return StepCall(self, number, self.time)
+
+    def settle(self):
+        """Read the outcome of every step call launched with ``wait=False`` (waits for the
+        device); raises SimulationFault as ``step`` would have."""
+        self.stepper.settle()
         self._check_finite()
 
     def _check_finite(self):
@@ -276,6 +298,7 @@ class World(BodiesView, SensorsView):
         moves with its body's v + w x r: the fastest point of a body that can touch anything);
         ``max_body_speed`` the fastest centre of mass of a body (0 without bodies). The particle
         sums are reduced on the device (particle_sums.py): one small copy, whatever the count."""
+        self.stepper.settle()
         a, c, model = self.stepper.a, self.model.constants, self.model
         sums = self._sums.eval(a.x, a.v, a.w, c.inv_mass, c.inv_inertia, a.ncontact,
                                self.solver.penetration, self.gravity, self.count, model.n_all,
@@ -341,7 +364,8 @@ class World(BodiesView, SensorsView):
         """(force (3,), torque (3,)) the particles and bodies exerted on collider ``name``, world
         frame, torque about the collider's origin, averaged over the simulation time since the
         last call for this collider (or since load / reset); with no time since (paused), the
-        last average again."""
+        last average again. Reads the outcome of step calls still pending (``step(wait=False)``)."""
+        self.stepper.settle()
         return self.colliders.wrench(name, self.time)
 
     # The scene's control_sphere: key makes the ball (a collider named control_sphere); a

@@ -97,6 +97,7 @@ class BodiesView:
         """Teleport body ``index`` (centre of mass, world frame; orientation x y z w, None:
         keep). Its velocities are kept. For tests and tools: a jump into other bodies or
         particles is pushed apart like any overlap."""
+        self.stepper.settle()
         b = self._body_index(index)
         p = api_values.vector(position, 3, "body position")
         for i, c in enumerate(p):
@@ -109,6 +110,7 @@ class BodiesView:
 
     def set_body_velocity(self, index: int, velocity, angular_velocity=None):
         """Set body ``index``'s linear (and angular, world frame; None: keep) velocity."""
+        self.stepper.settle()  # the fastest speed it raises must not be overwritten by a pending call's
         b = self._body_index(index)
         v = api_values.vector(velocity, 3, "body velocity")
         limits.SPEED.check(float(np.linalg.norm(v)), "body speed")
