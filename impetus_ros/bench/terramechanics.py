@@ -400,9 +400,12 @@ class WheelRun(Timed):
 
 def drive_wheel(world, slip: float, speed: float = WHEEL_SPEED, load: float = WHEEL_LOAD,
                 travel: float = WHEEL_TRAVEL, sink_time: float = SINK_TIME,
-                control_steps: int = CONTROL_STEPS) -> WheelRun:
+                control_steps: int = CONTROL_STEPS, ahead: bool = False) -> WheelRun:
     """Sink the wheel in under ``load``, then drive it ``travel`` at ``speed`` and the spin that
-    makes ``slip``; its height follows M z'' = F_z - W from the measured wrench."""
+    makes ``slip``; its height follows M z'' = F_z - W from the measured wrench. ``ahead``: each
+    control period is launched before the previous one's wrench is read (World.step with
+    wait=False), so the host's work overlaps the device's and the height acts on a wrench one
+    period older, as a controller on a ROS graph would."""
     if not 0.0 <= slip < 1.0:
         raise ValueError(f"slip must be in [0, 1), got {slip}")
     dims = shape_size(world, WHEEL, "cylinder")
@@ -418,31 +421,45 @@ def drive_wheel(world, slip: float, speed: float = WHEEL_SPEED, load: float = WH
     vz, spin = 0.0, speed / ((1.0 - slip) * radius)
     h = control_steps * world.dt
     run = WheelRun(slip, speed, spin, load)
+    last = None  # ahead: the period launched before, not read yet: (call, x, z at its end)
 
     def period(v: float, w: float):
-        nonlocal z, vz
+        """One control period launched; returns the read period's x, z, force and torque (None
+        for the first period ahead: nothing was launched before it)."""
+        nonlocal z, vz, last
         p = world.collider_pose(WHEEL)[0]
         world.set_collider_pose(WHEEL, [p[0], y0, z], q if v == 0 else None, velocity=[v, 0.0, vz],
                                 angular_velocity=[0.0, w, 0.0])
-        world.step(control_steps)
-        force, torque = world.collider_wrench(WHEEL)
-        z = float(world.collider_pose(WHEEL)[0][2])
+        call = world.step(control_steps, wait=not ahead)
+        end = world.collider_pose(WHEEL)[0]  # dead reckoned through the launched period
+        z = float(end[2])
+        launched = (call, float(end[0]), z)
+        read, last = (last, launched) if ahead else (launched, None)
+        if read is None:
+            return None
+        force, torque = read[0].collider_wrench(WHEEL)
         vz += (float(force[2]) - load) / mass * h
-        return world.collider_pose(WHEEL)[0][0], force, torque
+        return read[1], read[2], force, torque
 
     world.set_collider_pose(WHEEL, [x0, y0, z], q, velocity=[0.0, 0.0, 0.0], angular_velocity=[0.0, 0.0, 0.0])
     world.collider_wrench(WHEEL)
     t0, sim0 = time.perf_counter(), world.time
+    z_read = z
     for _ in range(max(1, round(sink_time / h))):
-        period(0.0, 0.0)
-    run.sinkage_static = surface_at(x0) - (z - radius)
+        got = period(0.0, 0.0)
+        z_read = got[1] if got is not None else z_read
+    run.sinkage_static = surface_at(x0) - (z_read - radius)
     samples = []
     while world.collider_pose(WHEEL)[0][0] < x0 + travel:
-        x, force, torque = period(speed, spin)
-        sink = surface_at(x) - (z - radius)
+        got = period(speed, spin)
+        if got is None:
+            continue
+        x, z_read, force, torque = got
+        sink = surface_at(x) - (z_read - radius)
         run.trace.append((float(x), float(force[0]), float(-torque[1]), sink))
         if x >= x0 + travel / 2:
             samples.append((float(force[0]), float(-torque[1]), sink, float(force[2])))
+    world.settle()
     run.wall_time, run.sim_time = time.perf_counter() - t0, world.time - sim0
     world.stop_collider(WHEEL)
     dp, tq, sk, fz = np.mean(np.array(samples), axis=0)

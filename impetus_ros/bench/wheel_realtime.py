@@ -13,7 +13,10 @@ one substep a step, with the control period kept at the scene's 0.5 ms. The scen
 keeps half of that, so a dt of 1e-4 s would run as two substeps unless one is asked for, as here.
 
 Per run: the RTF is simulated over wall seconds for the whole run (sinking in and driving, the
-control loop's reads included: a controller in the loop pays them too). DP, T and sinkage are means
+control loop's reads included: a controller in the loop pays them too). Each dt runs two control
+loops (--loops): `waits` reads each period's wrench before it launches the next; `ahead` launches
+the next period first (World.step with wait=False), so the host's work overlaps the device's and
+the height acts on the wrench of the period before, 0.5 ms older, as on a ROS graph. DP, T and sinkage are means
 over the second half of the travel, each with its standard error from BLOCKS block means
 (neighbouring control periods are correlated; blocks a few cm long are not). Each mean is also set
 against the smallest dt's: the difference, and whether it exceeds two combined standard errors.
@@ -33,6 +36,7 @@ from .results_files import bench_device, write_results
 RESULTS = Path(__file__).parent / "results"
 DTS = (2.5e-5, 5e-5, 1e-4)
 SLIPS = (0.2, 0.5)
+LOOPS = ("waits", "ahead")
 LENGTH = 32
 TRAVEL = 0.5  # m driven; its second half (25 cm, ~30 grain diameters) is averaged
 BLOCKS = 10
@@ -62,17 +66,19 @@ def wheel_world(bed: Path, length: int, dt: float, device: str):
     return tm.make_world(tm.WHEEL_SCENE, 1.0, bed, device, length=length, dt=dt, substeps=1)
 
 
-def run_dt(world, slips, travel: float, sink_time: float) -> list[dict]:
-    """The wheel driven at each slip in ``world`` (wheel_world), from its initial bed each time."""
+def run_dt(world, slips, travel: float, sink_time: float, loop: str = "waits") -> list[dict]:
+    """The wheel driven at each slip in ``world`` (wheel_world), from its initial bed each time,
+    in control loop ``loop`` (LOOPS)."""
     control_steps = tm.control_steps_for(world.dt)
     world.step(1)  # compile or load the kernels before anything is timed
     rows = []
     for s in slips:
         world.reset()
         x0 = float(world.collider_pose(tm.WHEEL)[0][0])
-        run = tm.drive_wheel(world, s, travel=travel, sink_time=sink_time, control_steps=control_steps)
+        run = tm.drive_wheel(world, s, travel=travel, sink_time=sink_time, control_steps=control_steps,
+                             ahead=loop == "ahead")
         samples = second_half(run, x0, travel)
-        row = {"dt": world.dt, "substeps": world.substeps, "grains": world.count, "slip": s,
+        row = {"dt": world.dt, "loop": loop, "substeps": world.substeps, "grains": world.count, "slip": s,
                "rtf": run.rtf, "sim_time": run.sim_time, "wall_time": run.wall_time,
                "steps_per_s": run.sim_time / world.dt / run.wall_time,
                "sinkage_static": run.sinkage_static, "vertical_force": run.vertical_force}
@@ -80,21 +86,24 @@ def run_dt(world, slips, travel: float, sink_time: float) -> list[dict]:
             row[key] = float(np.mean(samples[key]))
             row[key + "_se"] = block_error(samples[key])
         rows.append(row)
-        print(f"dt {world.dt:g}: slip {s:g}: RTF {run.rtf:.3g} ({row['steps_per_s']:.3g} steps/s), "
+        print(f"dt {world.dt:g}, loop {loop}: slip {s:g}: RTF {run.rtf:.3g} ({row['steps_per_s']:.3g} steps/s), "
               + ", ".join(f"{key} {row[key] * f:{spec}} ± {row[key + '_se'] * f:{spec}}"
                           for key, _, f, spec in MEASURES), flush=True)
     return rows
 
 
 def against_reference(rows: list[dict]) -> list[dict]:
-    """Each row's difference from the smallest dt's row at its slip, in units of their combined
-    standard error (z) and as a fraction of the reference."""
+    """Each row's difference from the smallest dt's row at its slip (its waiting loop where it
+    ran), in units of their combined standard error (z) and as a fraction of the reference."""
     ref_dt = min(r["dt"] for r in rows)
-    refs = {r["slip"]: r for r in rows if r["dt"] == ref_dt}
+    refs = {}
+    for r in rows:
+        if r["dt"] == ref_dt and (r["slip"] not in refs or r.get("loop") == "waits"):
+            refs[r["slip"]] = r
     out = []
     for r in rows:
         ref = refs.get(r["slip"])
-        d = {"dt": r["dt"], "slip": r["slip"]}
+        d = {"dt": r["dt"], "loop": r.get("loop", "waits"), "slip": r["slip"], "reference": r is ref}
         for key, *_ in MEASURES:
             diff = r[key] - ref[key] if ref else float("nan")
             se = math.hypot(r[key + "_se"], ref[key + "_se"]) if ref else float("nan")
@@ -118,16 +127,18 @@ def report(card: str, command: str, rows: list[dict], diffs: list[dict], length:
              f"travel ± their standard error from {BLOCKS} block means; `vs smallest dt`: the difference and, "
              "in brackets, it over the two runs' combined standard error (beyond ±2 the step likely moved "
              "it; runs from one bed are not independent, so the combined error is approximate).", "",
-             "| dt (s) | slip | RTF | steps/s | " + " | ".join(label for _, label, *_ in MEASURES)
+             "`loop`: `waits` reads each control period's wrench before it launches the next, `ahead` "
+             "launches the next first (the host's work overlaps the device's; the height acts on a wrench "
+             "one period older). The reference is the smallest dt's `waits` run.", "",
+             "| dt (s) | loop | slip | RTF | steps/s | " + " | ".join(label for _, label, *_ in MEASURES)
              + " | " + " | ".join(f"{label} vs smallest dt" for _, label, *_ in MEASURES) + " |",
-             "|---:|---:|---:|---:|" + "---:|" * (2 * len(MEASURES))]
-    ref_dt = min(r["dt"] for r in rows)
+             "|---:|---|---:|---:|---:|" + "---:|" * (2 * len(MEASURES))]
     for r, d in zip(rows, diffs):
         cells = [f"{r[k] * f:{spec}} ± {r[k + '_se'] * f:{spec}}" for k, _, f, spec in MEASURES]
-        vs = ["—" if r["dt"] == ref_dt else
+        vs = ["—" if d["reference"] else
               f"{d[k] * f:+{spec}} ({d[k + '_z']:+.1f})" for k, _, f, spec in MEASURES]
-        lines.append(f"| {r['dt']:g} | {r['slip']:g} | {r['rtf']:.3g} | {r['steps_per_s']:.3g} | "
-                     + " | ".join(cells) + " | " + " | ".join(vs) + " |")
+        lines.append(f"| {r['dt']:g} | {r.get('loop', 'waits')} | {r['slip']:g} | {r['rtf']:.3g} | "
+                     f"{r['steps_per_s']:.3g} | " + " | ".join(cells) + " | " + " | ".join(vs) + " |")
     return lines
 
 
@@ -138,6 +149,8 @@ def main(argv=None) -> int:
                     help="the bed this many times as long (terramechanics --length)")
     ap.add_argument("--dts", type=float, nargs="+", default=list(DTS))
     ap.add_argument("--slips", type=float, nargs="+", default=list(SLIPS))
+    ap.add_argument("--loops", nargs="+", choices=LOOPS, default=list(LOOPS),
+                    help="control loops to run at each dt (see above)")
     ap.add_argument("--travel", type=float, default=TRAVEL, help="m the wheel drives")
     ap.add_argument("--sink-time", type=float, default=tm.SINK_TIME, help=argparse.SUPPRESS)
     ap.add_argument("--device", default=None)
@@ -172,7 +185,8 @@ def main(argv=None) -> int:
     for dt in dts:
         if world is None:
             world = wheel_world(bed, args.length, dt, device)
-        rows += run_dt(world, args.slips, args.travel, args.sink_time)
+        for loop in args.loops:
+            rows += run_dt(world, args.slips, args.travel, args.sink_time, loop)
         world = None  # its device memory goes before the next one is made
     diffs = against_reference(rows)
     command = ("python -m impetus_ros.bench.wheel_realtime " + " ".join(sys.argv[1:] if argv is None else argv)).strip()
