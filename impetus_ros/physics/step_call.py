@@ -13,21 +13,28 @@ MAX_PENDING = 4
 
 
 class StepCall:
-    __slots__ = ("_world", "number", "time")
+    __slots__ = ("_world", "number", "time", "epoch")
 
-    def __init__(self, world, number: int, time: float):
-        self._world, self.number, self.time = world, number, time
+    def __init__(self, world, number: int, time: float, epoch: int):
+        self._world, self.number, self.time, self.epoch = world, number, time, epoch
+
+    def _current(self):
+        if self._world.stepper.epoch != self.epoch:
+            raise RuntimeError(f"step call {self.number}: the world was reset or loaded since; "
+                               f"its outcome is gone with the state it ran on")
 
     @property
     def done(self) -> bool:
         """Whether the call's outcome has been read (it may be read now, without waiting)."""
+        self._current()
         stepper = self._world.stepper
         stepper.settle(through=self.number, ready_only=True)
         return stepper.settled >= self.number
 
     def wait(self):
         """Read this call's outcome (and every earlier one's), waiting for the device; raises
-        SimulationFault as World.step would have."""
+        SimulationFault as World.step would have; RuntimeError after a reset or load."""
+        self._current()
         self._world.stepper.settle(through=self.number)
         self._world._check_finite()
 

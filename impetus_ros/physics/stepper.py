@@ -76,6 +76,7 @@ class Stepper:
         self._spare = []  # (host buffer, event) for status copies (pinned memory on CUDA)
         self.settled = 0  # step calls whose status has been read
         self.launched = 0
+        self.epoch = 0  # counts resets and loads: a call launched before one has no outcome to read
         self.fault = NO_FAULT  # the last status read: step, particle, kind
         self._graphs = {}  # recorded graphs of steps (see _replay), oldest first
         self._runs = {}  # how often each chunk of steps ran before it was recorded
@@ -175,6 +176,7 @@ class Stepper:
     def restore_host_state(self, d: dict, substeps: bool = True):
         """Back to a ``host_state``; ``substeps`` False keeps this world's own (a new dt)."""
         self.settle()  # a pending call's status must not land on the restored state
+        self.epoch += 1
         if substeps:
             self.base_substeps, self.substeps = int(d["base_substeps"]), int(d["substeps"])
         self.max_speed, self.reorder_due = float(d["max_speed"]), bool(d["reorder_due"])
@@ -185,6 +187,7 @@ class Stepper:
     def reset(self):
         """Back to the scene's initial state (see World.reset)."""
         self.settle()  # a pending call's status must not land on the reset state
+        self.epoch += 1
         model, solver, s = self.model, self.solver, self.model.scene
         a, np_dtype, n = self.a, model.np_dtype, model.count
         if solver.cell_order is not None:  # back to scene order, then sorted at the first step
@@ -336,12 +339,11 @@ class Stepper:
             host, event = self._spare.pop()
         else:
             host = wp.empty(self._status.shape, dtype=wp.float64, device="cpu", pinned=self._cuda)
-            event = wp.Event(model.device) if self._cuda else None
+            event = self._new_event()
         wp.copy(host, self._status)
-        if event is not None:
-            wp.get_device(model.device).stream.record_event(event)
+        self._record(event)
         self.launched += 1
-        self._pending.append((host, event, self.launched))
+        self._pending.append((host, event, self.launched, self.dt_sub))
 
     @property
     def pending(self) -> int:
@@ -352,17 +354,35 @@ class Stepper:
         """Read the status of the pending step calls, oldest first, through call number
         ``through`` (None: all); ``ready_only``: only those the device has finished (no wait)."""
         while self._pending and (through is None or self._pending[0][2] <= through):
-            host, event, call = self._pending[0]
-            if event is not None:
-                if ready_only and not event.is_complete:
-                    return
-                wp.synchronize_event(event)
+            host, event, call, dt_sub = self._pending[0]
+            if ready_only and not self._ready(event):
+                return
+            self._wait(event)
             self._pending.popleft()
-            self._take_status(host.numpy().copy())
+            self._take_status(host.numpy().copy(), dt_sub)
             self._spare.append((host, event))
             self.settled = call
 
-    def _take_status(self, status: np.ndarray):
+    # The status copy's completion: a CUDA event behind the copy; on the CPU the copy is done
+    # when wp.copy returns (no event). Tests stand in a device that is still busy here.
+    def _new_event(self):
+        return wp.Event(self.model.device) if self._cuda else None
+
+    def _record(self, event):
+        if event is not None:
+            wp.get_device(self.model.device).stream.record_event(event)
+
+    @staticmethod
+    def _ready(event) -> bool:
+        return event is None or event.is_complete
+
+    @staticmethod
+    def _wait(event):
+        if event is not None:
+            wp.synchronize_event(event)
+
+    def _take_status(self, status: np.ndarray, dt_sub: float):
+        """One call's status (``dt_sub``: the substep it ran with)."""
         solver, model = self.solver, self.model
         step, i, kind, travel, drops, rebuilds = status[:STATUS_FIELDS]
         model.colliders.take_sums(status[STATUS_FIELDS:].reshape(-1, 2, 3))
@@ -370,10 +390,11 @@ class Stepper:
             ids = solver.slot_ids()  # a copy of every slot's id: only when there is a fault
             if ids is not None:
                 i = ids[int(i)]
-        self.fault = (int(step), int(i), int(kind))  # the device keeps the first one
+        if self.fault == NO_FAULT:  # the first read stands: a later one maps the slot through a later order
+            self.fault = (int(step), int(i), int(kind))
         if solver.cell_order is not None and rebuilds - self._builds_at_reorder >= REORDER_AFTER_REBUILDS:
             self.reorder_due = True
             self._builds_at_reorder = rebuilds
-        self.max_speed = float(travel) / self.dt_sub
+        self.max_speed = float(travel) / dt_sub
         if isinstance(solver.grid, SlotsGrid):
             self.dropped = int(drops)

@@ -111,7 +111,7 @@ class World(BodiesView, SensorsView):
         changes the damping and so the stable step a new dt is checked against). Raises
         ValueError with the reason and changes nothing if any is refused; ``dry_run`` only checks.
         Takes effect at the next step."""
-        self.settle()  # a pending call's status is read in the settings it ran with
+        self.stepper.settle()  # a pending call's status is read in the settings it ran with
         new_dt, e, mu, g = Settings.checked(dt, restitution, friction, gravity, self.settings)
         try:
             substeps = self.stepper.choose_substeps(self.scene.substeps, new_dt, e, quiet=dry_run)
@@ -186,6 +186,8 @@ class World(BodiesView, SensorsView):
         st.settle(ready_only=True)
         if st.pending >= MAX_PENDING:
             st.settle(through=st.launched - MAX_PENDING + 1)
+        if st.reorder_due:  # the reorder waits for the pending calls: their faults are checked first
+            st.settle()
         self._check_finite()
         st.speed_substeps()
         number = st.run(int(n), wait=bool(wait))
@@ -196,7 +198,7 @@ class World(BodiesView, SensorsView):
         self._state_version += 1
         if wait:
             self._check_finite()
-        return StepCall(self, number, self.time)
+        return StepCall(self, number, self.time, st.epoch)
 
     def settle(self):
         """Read the outcome of every step call launched with ``wait=False`` (waits for the
