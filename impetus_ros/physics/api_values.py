@@ -6,8 +6,20 @@ import numbers
 import numpy as np
 
 
+_PLAIN = (float, int, np.float64, np.float32, np.int64, np.int32)  # exactly a float64 each
+
+
 def vector(value, n: int, what: str) -> np.ndarray:
     """``value`` as a float64 array of ``n`` finite real numbers, or ValueError naming ``what``."""
+    fast = None  # a list or tuple of plain numbers, or a float array (a control loop's every call)
+    if type(value) in (list, tuple) and len(value) == n and all(type(x) in _PLAIN for x in value):
+        fast = np.array(value, dtype=np.float64)
+    elif type(value) is np.ndarray and value.shape == (n,) and value.dtype.kind == "f":
+        fast = value.astype(np.float64)
+    if fast is not None:
+        if not np.isfinite(fast).all():
+            raise ValueError(f"{what} must be finite, got {fast.tolist()}")
+        return fast
     try:
         items = list(np.asarray(value, dtype=object).reshape(-1))
     except (TypeError, ValueError):

@@ -136,6 +136,8 @@ class Colliders:
             _POSE_KERNELS[precision] = _make_pose_kernels(precision)
         self._advance, self._place = _POSE_KERNELS[precision]
         self.poses_d = wp.zeros((n, 13), dtype=scalar, device=device)  # the upload's one copy
+        self._poses_h = wp.zeros((n, 13), dtype=scalar, device="cpu")  # its rows on the host
+        self._poses_rows = self._poses_h.numpy()[:c]
         self._place_launch = None
         self.reset(0.0)
 
@@ -145,6 +147,7 @@ class Colliders:
         self.q = np.array([s.orientation for s in self.specs], dtype=np.float64).reshape(-1, 4)
         self.v = self._v0.copy()
         self.w = np.zeros((self.count, 3))
+        self._update_moving()
         self._set = [None] * self.count  # (time, position, orientation) of the last set_pose
         self.impulse_d.zero_()
         self.moment_d.zero_()
@@ -165,6 +168,7 @@ class Colliders:
     def restore_host_state(self, d: dict):
         """Back to a ``host_state``; the device poses follow at the next upload."""
         self.x, self.q, self.v, self.w = (np.asarray(d[k], dtype=np.float64).copy() for k in "xqvw")
+        self._update_moving()
         self._taken = np.asarray(d["taken"], dtype=np.float64).copy()
         self._last_wrench = np.asarray(d["last_wrench"], dtype=np.float64).copy()
         self._taken_time = np.asarray(d["taken_time"], dtype=np.float64).copy()
@@ -196,6 +200,7 @@ class Colliders:
         for part, vec, rule in (("velocity", v, limits.SPEED), ("angular velocity", w, limits.ANGULAR_SPEED)):
             rule.check(float(np.linalg.norm(vec)), f"{what} {part.replace('velocity', 'speed')}")
         self.x[i], self.q[i], self.v[i], self.w[i] = p, q, v, w
+        self._update_moving(i)
         self._set[i] = (time, p.copy(), q.copy())
         self._dirty = True
 
@@ -222,7 +227,11 @@ class Colliders:
         """Before a step call: the host's exact poses and velocities to the device."""
         if not self.count or not (self._dirty or self.moving):
             return
-        self.poses_d.assign(np.concatenate([self.x, self.q, self.v, self.w], axis=1).astype(self._np))
+        rows = self._poses_rows
+        rows[:, 0:3], rows[:, 3:7], rows[:, 7:10], rows[:, 10:13] = self.x, self.q, self.v, self.w
+        # from pageable memory: the copy takes the rows before it returns, so the host may write
+        # the next pose at once, even while the device is still busy with an earlier call
+        wp.copy(self.poses_d, self._poses_h)
         if self._place_launch is None:  # the same arrays every time: packed once
             self._place_launch = wp.launch(
                 self._place, dim=self.count, device=self.device, record_cmd=True,
@@ -233,7 +242,17 @@ class Colliders:
 
     @property
     def moving(self) -> bool:
-        return bool(self.count and (np.any(self.v != 0.0) or np.any(self.w != 0.0)))
+        return bool(self._moving)
+
+    def _update_moving(self, i: int | None = None):
+        """Which colliders have a velocity (asked by every step call: kept, not recomputed);
+        ``i``: only that one changed."""
+        if i is None:
+            self._moving = np.flatnonzero(np.any(self.v != 0.0, axis=1) | np.any(self.w != 0.0, axis=1)).tolist()
+            return
+        now = bool(self.v[i].any() or self.w[i].any())
+        if now != (i in self._moving):
+            self._moving = sorted(set(self._moving) ^ {i})
 
     def advance_device(self, dt: float):
         """One substep of the kinematic colliders' motion on the device."""
@@ -244,21 +263,26 @@ class Colliders:
     def advance_host(self, duration: float):
         """The same motion over a step call, in closed form; a collider coasting out of the
         accepted space stops at its edge."""
-        for i in np.flatnonzero(np.any(self.v != 0.0, axis=1) | np.any(self.w != 0.0, axis=1)):
+        stopped = False
+        for i in self._moving:
             p = self.x[i] + self.v[i] * duration
-            self.q[i] = quat.multiply(rotation(self.w[i] * duration), self.q[i])
-            self.q[i] /= np.linalg.norm(self.q[i])
+            q = quat.multiply_one(rotation(self.w[i] * duration), self.q[i])
+            self.q[i] = q / np.linalg.norm(q)
             if np.abs(p).max() > limits.COORDINATE.hi:
                 p = np.clip(p, limits.COORDINATE.lo, limits.COORDINATE.hi)
                 self.v[i] = 0.0
-                self._dirty = True
+                self._dirty = stopped = True
             self.x[i] = p
+        if stopped:
+            self._update_moving()
 
     def fastest_surface(self) -> float:
         """The fastest point of any collider's surface (|v| + |w| bound), for the substeps."""
-        if not self.count:
+        moving = self._moving  # the others' surfaces stand still
+        if not moving:
             return 0.0
-        return float(np.max(np.linalg.norm(self.v, axis=1) + np.linalg.norm(self.w, axis=1) * self.bound))
+        return float(np.max(np.linalg.norm(self.v[moving], axis=1)
+                            + np.linalg.norm(self.w[moving], axis=1) * self.bound[moving]))
 
     def kernel_args(self, struct_type):
         """The step kernel's ColliderArgs (kernel_args.py) over these device arrays."""

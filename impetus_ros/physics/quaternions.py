@@ -12,6 +12,16 @@ def multiply(a: np.ndarray, b: np.ndarray) -> np.ndarray:
                      aw * bw - ax * bx - ay * by - az * bz], axis=-1)
 
 
+def multiply_one(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """``multiply`` of two single quaternions, the same arithmetic without the array handling."""
+    ax, ay, az, aw = (float(c) for c in a)
+    bx, by, bz, bw = (float(c) for c in b)
+    return np.array([aw * bx + ax * bw + ay * bz - az * by,
+                     aw * by - ax * bz + ay * bw + az * bx,
+                     aw * bz + ax * by - ay * bx + az * bw,
+                     aw * bw - ax * bx - ay * by - az * bz])
+
+
 def conjugate(q: np.ndarray) -> np.ndarray:
     q = np.array(q, dtype=np.float64)
     q[..., :3] *= -1.0
