@@ -119,9 +119,10 @@ BENCHES = (
     ("wheel_realtime", "The wheel at 100k grains: real-time factor against dt",
      "python -m impetus_ros.bench.wheel_realtime --device cuda",
      "The wheel of config/wheel_on_sand.yaml on the sand trench 32 times as long (101,152 grains of "
-     "the same sizes), driven at two slips at three time steps: each run's real-time factor (its "
-     "control loop's reads included) beside its drawbar pull, torque and sinkage with their standard "
-     "errors, and how far each moves from the smallest step's."),
+     "the same sizes), driven at two slips at up to three time steps, in two control loops (one that "
+     "waits for each period's wrench, one that launches the next period first): each run's real-time "
+     "factor (its control loop's reads included) beside its drawbar pull, torque and sinkage with "
+     "their standard errors, and how far each moves from the smallest step's waiting run."),
     ("wheel_rolling", "The wheel against the rolling-resistance law",
      "python -m impetus_ros.bench.peers.wheel_rolling --deme results/terramechanics_deme_NVIDIA_H200.json",
      "Ours on the wheel scene with three rolling-resistance laws (as shipped, DEME's lever, none), "
