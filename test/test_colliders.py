@@ -277,7 +277,9 @@ def test_setters_take_numbers_only_and_scale_quaternions_before_normalising(worl
               bodies=[{"box": {"size": [0.06, 0.06, 0.06], "sphere_radius": 0.01}, "position": [1, 0, 1]}])
     for bad, match in (([True, False, True], r"position\[0\] must be a number"),
                        (["1", "2", "3"], r"position\[0\] must be a number"),
-                       ([1.0, 2.0], "must be 3 numbers"), ({"x": 1}, "must be 3 numbers")):
+                       ([1.0, 2.0], "must be 3 numbers"), ({"x": 1}, "must be 3 numbers"),
+                       ([10**400, 0, 0], "must be finite"), (np.array([10**400, 0, 0], dtype=object),
+                                                               "must be finite")):
         with pytest.raises(ValueError, match=match):
             w.set_collider_pose("k", bad)
         with pytest.raises(ValueError, match=match):

@@ -9,11 +9,18 @@ import numpy as np
 _PLAIN = (float, int, np.float64, np.float32, np.int64, np.int32)  # exactly a float64 each
 
 
+def _floats(items, what: str) -> np.ndarray:
+    try:
+        return np.array([float(x) for x in items])
+    except OverflowError:  # an integer past the largest float
+        raise ValueError(f"{what} must be finite, got {[str(x)[:20] for x in items]}") from None
+
+
 def vector(value, n: int, what: str) -> np.ndarray:
     """``value`` as a float64 array of ``n`` finite real numbers, or ValueError naming ``what``."""
     fast = None  # a list or tuple of plain numbers, or a float array (a control loop's every call)
     if type(value) in (list, tuple) and len(value) == n and all(type(x) in _PLAIN for x in value):
-        fast = np.array(value, dtype=np.float64)
+        fast = _floats(value, what)
     elif type(value) is np.ndarray and value.shape == (n,) and value.dtype.kind == "f":
         fast = value.astype(np.float64)
     if fast is not None:
@@ -29,7 +36,7 @@ def vector(value, n: int, what: str) -> np.ndarray:
     for k, x in enumerate(items):
         if isinstance(x, (bool, np.bool_)) or not isinstance(x, numbers.Real):
             raise ValueError(f"{what}[{k}] must be a number, got {str(x)[:20]!r}")
-    out = np.array([float(x) for x in items])
+    out = _floats(items, what)
     if not np.all(np.isfinite(out)):
         raise ValueError(f"{what} must be finite, got {out.tolist()}")
     return out
