@@ -20,6 +20,7 @@ from .kernels.flags import RELEASE_BIT
 from .kernels.status import INT_MAX, STATUS_FIELDS, make_status_kernel
 from .kernels.step import BLOCK_DIM, FAST_MATH, Variant
 from .register_cap import AUTO
+from .step_call import MAX_PENDING
 
 log = logging.getLogger("impetus_ros.physics")
 
@@ -244,8 +245,7 @@ class Stepper:
         call's number. ``wait`` False: return once launched; the call's status is read by
         ``settle`` (the host's view of faults, speeds, rebuilds and wrench sums lags until then)."""
         solver = self.solver
-        if solver.cell_order is not None and self.reorder_due:
-            self.settle()  # a pending call's fault names a slot of the order it ran in
+        if solver.cell_order is not None and self.reorder_due:  # nothing pending: settle_before_launch
             solver.reorder(self.a, self.b)
             self.a, self.b = self.b, self.a
             self.reorder_due = False
@@ -344,6 +344,16 @@ class Stepper:
         self._record(event)
         self.launched += 1
         self._pending.append((host, event, self.launched, self.dt_sub))
+
+    def settle_before_launch(self):
+        """What a new call needs read first: the calls the device has finished (no wait), the
+        oldest past MAX_PENDING, and every pending one when a reorder is due (a pending call's
+        fault names a slot of the order it ran in, and is raised before anything launches)."""
+        self.settle(ready_only=True)
+        if self.pending >= MAX_PENDING:
+            self.settle(through=self.launched - MAX_PENDING + 1)
+        if self.reorder_due:
+            self.settle()
 
     @property
     def pending(self) -> int:

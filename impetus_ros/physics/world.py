@@ -20,7 +20,7 @@ from .settings import Settings
 from .solver import Solver
 from .state import leading
 from .kernels.flags import COUNT_MASK
-from .step_call import MAX_PENDING, StepCall
+from .step_call import StepCall
 from .stepper import LaunchSettings, Stepper
 from .world_bodies import BodiesView
 from .world_sensors import SensorsView
@@ -183,11 +183,7 @@ class World(BodiesView, SensorsView):
         if isinstance(n, bool) or not isinstance(n, (int, np.integer)) or n < 0:
             raise ValueError(f"step(n): n must be a whole number >= 0, got {n!r}")
         st = self.stepper
-        st.settle(ready_only=True)
-        if st.pending >= MAX_PENDING:
-            st.settle(through=st.launched - MAX_PENDING + 1)
-        if st.reorder_due:  # the reorder waits for the pending calls: their faults are checked first
-            st.settle()
+        st.settle_before_launch()
         self._check_finite()
         st.speed_substeps()
         number = st.run(int(n), wait=bool(wait))
