@@ -169,6 +169,7 @@ def arg_structs(precision: str) -> ArgStructs:
         share: scalar  # its contacts last step: the limits are split over them
         releasing: int  # being released from an overlap no approach explains
         body: int  # its rigid body, -1 for a loose particle
+        held: int  # bit s: the contact with list entry s touched last step
 
     @wp.struct
     class ContactSums:
@@ -179,6 +180,7 @@ def arg_structs(precision: str) -> ArgStructs:
         count: int
         flags: int  # DEEP / HELD over all contacts
         used: int  # bit k: history slot k holds a contact of this step
+        listed: int  # bit s: the contact with list entry s touches this step
 
     @wp.struct
     class PairRecord:
@@ -189,10 +191,14 @@ def arg_structs(precision: str) -> ArgStructs:
     @wp.struct
     class HistoryArgs:
         """Each particle's contact history (contact_history.py): slot k of particle i is entry
-        [k, i] (neighbouring threads read neighbouring entries)."""
+        [k, i] (neighbouring threads read neighbouring entries); a listed contact's is at its
+        list entry s, [s, i]."""
         key: wp.array2d(dtype=wp.int32)  # the partner: its slot, or a plane's / collider's code; -1 free
         spring: wp.array2d(dtype=vec3)  # tangential spring displacement (m)
         roll: wp.array2d(dtype=vec3)  # rolling resistance moment (N m)
+        pair_spring: wp.array2d(dtype=vec3)  # [list entry, particle]: a listed contact's spring
+        pair_roll: wp.array2d(dtype=vec3)
+        pair_held: wp.array(dtype=wp.int32)  # bit s: list entry s touched at the last step
         slots: int
         update: int  # 0: read only (a dry run)
         full: wp.array(dtype=wp.int32)  # contacts that found no free slot

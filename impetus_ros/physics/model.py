@@ -14,6 +14,7 @@ import warp as wp
 from . import limits
 from .colliders import Colliders
 from .contact_history import HISTORY_SLOTS
+from .neighbours.verlet import CAPACITY_MAX, capacity_for
 from .material_table import rolling_resistance
 from .kernel_args import scalar_type
 from .rigid_bodies import RigidBodies
@@ -146,7 +147,13 @@ class Model:
         scalar = 8 if self.precision == "float64" else 4
         per = limits.BYTES_PER_PARTICLE + (90 if scalar == 8 else 0)
         if scene.solver == "dem":
-            per += HISTORY_SLOTS * (4 + 3 * scalar + (3 * scalar if rolling_resistance(scene) else 0))
+            springs = 3 * scalar * (2 if rolling_resistance(scene) else 1)
+            per += HISTORY_SLOTS * (4 + springs)
+            if scene.neighbours == "verlet_list":  # the listed contacts' (and the rebuilt list aside)
+                r = scene.radius  # (before the bodies are built: their spheres may be any size)
+                entries = (capacity_for(float(r.min()), float(r.max())) if len(r) and scene.bodies is None
+                           else CAPACITY_MAX)
+                per += entries * (springs + 4) + 8
         return per + (4 if scene.materials or scene.material_pairs else 0)
 
     def check_device_memory(self, count: int):

@@ -75,11 +75,14 @@ def _device_arrays(world) -> dict[str, wp.array]:
            "radius": c.radius, "inv_mass": c.inv_mass, "inv_inertia": c.inv_inertia,
            "inv_mass_t": c.inv_mass_t, "material": c.material, "penetration": solver.penetration,
            "history.key": h.key, "history.spring": h.spring, "history.roll": h.roll,
-           "history.full": h.full}
+           "history.full": h.full, "history.pair_spring": h.pair_spring, "history.pair_roll": h.pair_roll,
+           "history.pair_held": h.pair_held}
     if solver.cell_order is not None:
         out["order.ids"] = solver.cell_order.ids
     if solver.neighbours is not None:
         out["list.x_built"] = solver.neighbours.x_built
+        out["list.count"] = solver.neighbours.count  # the entries the listed contacts' histories are at
+        out["list.items"] = solver.neighbours.items
         out["list.builds"] = solver.neighbours.builds
         out["list.dims"] = solver.neighbours.grid.dims
     if model.bodies is not None:
@@ -333,10 +336,12 @@ def scene_of(data: dict, path: str | Path):
 _BED_SKIPS = ("colliders.",)
 # ... and what a bed scene may hold in another shape: the rolling springs (rolling friction turned
 # on or off: they start at zero, or are dropped) and the material index (a pair the bed had not)
-_BED_MAY_RESHAPE = ("history.roll", "material")
+_BED_MAY_RESHAPE = ("history.roll", "history.pair_roll", "material")
 # ... and what a file from before the list's fitted table lacks: the table keeps the fit the world
-# was made with (to the saved particles)
-_MAY_BE_MISSING = ("list.dims",)
+# was made with (to the saved particles); from before the list held its contacts' histories: they
+# are all keyed there, and the list's rebuild on loading moves the listed ones to their entries
+_MAY_BE_MISSING = ("list.dims", "list.count", "list.items", "history.pair_spring", "history.pair_roll",
+                   "history.pair_held")
 # ... and what such a file holds as one sum a collider: the wrench sums, now in lanes
 _LANED = ("colliders.impulse", "colliders.moment")
 
@@ -370,6 +375,8 @@ def apply(world, data: dict, path: str | Path, whole: bool = True):
             continue
         saved = data.get(f"device/{name}")
         if saved is None and name in _MAY_BE_MISSING:
+            if name != "list.dims":  # (nothing held at list entries: the rebuild finds them keyed)
+                array.zero_()
             continue
         if name == "list.dims" and saved is not None and not solver.neighbours.grid.accepts(saved):
             raise SnapshotError(f"{path}: device/list.dims {np.asarray(saved).tolist()} does not split "

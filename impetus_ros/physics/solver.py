@@ -8,6 +8,7 @@ import numpy as np
 import warp as wp
 
 from .contact_history import ContactHistory
+from .kernels.history import make_carry_kernel
 from .material_table import rolling_resistance
 from .neighbours.cell_order import CellOrder
 from .faults import NO_FAULT
@@ -68,8 +69,12 @@ class Solver:
             self.cell_order = CellOrder(n, model.n_all, model.precision, dev)
         # dem's contacts keep their springs (friction can be turned on while it runs)
         dem = model.scene.solver == "dem"
+        # (a listed contact's history at its list entry: contact_history.py)
         self.history = ContactHistory(model.n_all if dem else 0, model.precision, dev,
-                                      rolling=dem and rolling_resistance(model.scene))
+                                      rolling=dem and rolling_resistance(model.scene),
+                                      entries=self.neighbours.capacity if dem and self.neighbours else 0)
+        if self.history.entries:
+            self.neighbours.carry_with(self._carry_launch)
         self.penetration = wp.zeros(max(model.n_all, 1), dtype=model.scalar, device=dev)
         self.bad = wp.array(list(NO_FAULT), dtype=wp.int32, device=dev)  # step, particle, kind
         self.travel = wp.zeros(1, dtype=model.scalar, device=dev)
@@ -89,6 +94,14 @@ class Solver:
         # the material table (a one-entry dummy where the scene has one material)
         self._table = settings.table if settings.table is not None else wp.zeros(
             1, dtype=arg_structs(model.precision).material, device=dev)
+
+    def _carry_launch(self, stale: wp.array):
+        """The recorded launch that moves the listed contacts' histories to a rebuilt list."""
+        nb, h = self.neighbours, self.history
+        return wp.launch(make_carry_kernel(self.model.precision, h.rolling), dim=self.model.n_all,
+                         inputs=[stale, h.entries, nb.count, nb.items, nb.fresh_count, nb.fresh_items,
+                                 h.kernel_args(arg_structs(self.model.precision).history)],
+                         device=self.model.device, record_cmd=True)
 
     # ---- what a step runs ---------------------------------------------------------------------
     def variant(self, record_pairs: bool = False) -> Variant:
@@ -220,8 +233,10 @@ class Solver:
         self.neighbours.fit(src.x, self.model.n_all)  # the table to where the particles are now
         self.cell_order.apply(self.neighbours.grid, src, dst,
                               self.model.constants.arrays + self.model.constants.int_arrays)
+        renamed = self.cell_order.new_of_old
+        self.neighbours.permute(self.cell_order.order, renamed, self.model.count)
         if self.history.total:
-            self.history.permute(self.cell_order.order, self.model.count)
+            self.history.permute(self.cell_order.order, renamed, self.model.count)
         wp.copy(dst.clock, src.clock)  # the step count travels with the state
         dst.stale.fill_(1)
 
@@ -240,7 +255,8 @@ class Solver:
         to_id = (np.arange(model.n_all) if ids is None
                  else np.concatenate([ids, np.arange(model.count, model.n_all)]))
         out = {}
-        for (slot, key), springs in self.history.open_contacts().items():
+        items = self.neighbours.items.numpy() if self.history.entries else None
+        for (slot, key), springs in self.history.open_contacts(items).items():
             if key >= 0:
                 partner = int(to_id[key])
             elif key >= -1 - model.num_planes:

@@ -110,9 +110,11 @@ def make_contact_funcs(precision: str, dem: bool, friction: bool, materials: boo
 
     @wp.func
     def contact_response(c: Touch, mat: Material, share: scalar, releasing: int, law: ContactLaw,
-                         h: HistoryArgs, i: int, used: int):
+                         h: HistoryArgs, i: int, used: int, entry: int, held: int):
         """Force (dem) or velocity impulse per unit mass-share (impulse) on i: (normal part,
-        tangential part, rolling moment, flags, used history slots). Parts act on i, in force
+        tangential part, rolling moment, flags, used history slots). ``entry``: the partner's
+        list entry (its history is there; bit ``entry`` of ``held``: it touched last step), -1:
+        the history is keyed. Parts act on i, in force
         units for dem and impulse units (N s) for impulse; flags (dem) tell the caller about the
         overlap: DEEP (past what any impact can make: it must be released at the speed cap) and
         HELD (the spring alone still stores more than v_cap's energy)."""
@@ -175,7 +177,13 @@ def make_contact_funcs(precision: str, dem: bool, friction: bool, materials: boo
         ft = vec3(zero, zero, zero)
         mr = vec3(zero, zero, zero)
         if wp.static(HISTORY):
-            slot, found, used = history_slot(h, i, c.key, used)
+            listed = entry >= 0
+            slot = entry
+            found = False
+            if listed:
+                found = ((held >> entry) & 1) != 0
+            else:
+                slot, found, used = history_slot(h, i, c.key, used)
             if wp.static(FRICTION):
                 vt = c.vcp - n * wp.dot(c.vcp, n)
                 kt = mat.kt_ratio * mat.k
@@ -184,11 +192,11 @@ def make_contact_funcs(precision: str, dem: bool, friction: bool, materials: boo
                 # the normal law's damping ratio, of the contact point's own tangential mode
                 # (its mass counts the rotation: 2/7 m for a sphere on a wall)
                 ct = scalar(2.0) * mat.zeta * wp.sqrt(kt * c.mt_eff)
-                ft = tangential_force(h, i, slot, found, n, vt, kt, ct, mat.mu * fn, dt)
+                ft = tangential_force(h, i, slot, found, listed, n, vt, kt, ct, mat.mu * fn, dt)
             if wp.static(ROLLING):
                 kr = scalar(ROLLING_STIFFNESS) * mat.mu_roll * mat.mu_roll * c.r_eff * c.r_eff * sn
                 cr = scalar(2.0 * ROLLING_DAMPING) * wp.sqrt(c.i_roll * kr)
-                mr = rolling_moment(h, i, slot, found, n, c.w_rel, kr, cr,
+                mr = rolling_moment(h, i, slot, found, listed, n, c.w_rel, kr, cr,
                                     mat.mu_roll * c.r_eff * fn, dt)
         elif wp.static(FRICTION and not DEM):
             vt = c.vcp - n * wp.dot(c.vcp, n)
@@ -206,9 +214,10 @@ def make_contact_funcs(precision: str, dem: bool, friction: bool, materials: boo
 
     @wp.func
     def pair_contact(me: Particle, j: int, src: ParticleArgs, law: ContactLaw, h: HistoryArgs,
-                     used: int):
+                     used: int, entry: int):
         """Contact of particle ``me`` with particle j: (force or impulse, torque, overlap, flags,
-        used history slots), in the scene's material or (with a material table) the pair's."""
+        used history slots), in the scene's material or (with a material table) the pair's;
+        ``entry``: j's entry in me's neighbour list (-1: not from the list)."""
         i = me.i
         xi = me.x
         ri = me.r
@@ -254,7 +263,7 @@ def make_contact_funcs(precision: str, dem: bool, friction: bool, materials: boo
             mat = law.table[me.row + src.material[j]]
         else:
             mat = material(law, law.zeta, law.e, law.mu, 0, law.e_pair, law.g_pair)
-        fn, ft, mr, flags, used = contact_response(c, mat, share, releasing, law, h, i, used)
+        fn, ft, mr, flags, used = contact_response(c, mat, share, releasing, law, h, i, used, entry, me.held)
         return fn + ft, wp.cross(n * (-ai), ft) + mr, delta, flags, used
 
     @wp.func
@@ -277,7 +286,7 @@ def make_contact_funcs(precision: str, dem: bool, friction: bool, materials: boo
         c.key = key
         if wp.static(ROLLING):
             c.i_roll = me.roll_inertia
-        fn, ft, mr, flags, used = contact_response(c, mat, me.share, me.releasing, law, h, me.i, used)
+        fn, ft, mr, flags, used = contact_response(c, mat, me.share, me.releasing, law, h, me.i, used, -1, 0)
         return fn + ft, wp.cross(n * (-ri), ft) + mr, flags, used
 
     return SimpleNamespace(pair_contact=pair_contact, fixed_body_contact=fixed_body_contact,

@@ -2,7 +2,8 @@
 and rolling moment, kept from the step a contact starts until the step it opens.
 
 A thread reads and writes only its own particle's entries, so the history is one buffer updated
-in place. Both sides of a pair keep their own copy: they start at zero together and are updated
+in place. A listed contact's history is at its list entry (``listed``: see contact_history.py);
+the rest is found by key, as follows. Both sides of a pair keep their own copy: they start at zero together and are updated
 from the same start-of-step state with opposite signs, so they stay each other's negative.
 A contact is found by its partner's key (see ``contact_history.py``). ``ContactSums.used`` carries
 two masks: from bit HELD_SHIFT the slots that held a contact when the step began (``held_slots``
@@ -94,24 +95,31 @@ def make_history_funcs(precision: str):
         return scalar(1.0), total
 
     @wp.func
-    def tangential_force(h: HistoryArgs, i: int, slot: int, found: bool, n: vec3, vt: vec3,
-                         kt: scalar, ct: scalar, cap: scalar, dt: scalar):
+    def tangential_force(h: HistoryArgs, i: int, slot: int, found: bool, listed: bool, n: vec3,
+                         vt: vec3, kt: scalar, ct: scalar, cap: scalar, dt: scalar):
         """Cundall-Strack friction: a spring stretched by the tangential slip ``vt`` of the
         contact point, with a dashpot; where its force passes the Coulomb limit ``cap`` the spring
-        is shortened to the limit (sliding, no damping). Force on i."""
+        is shortened to the limit (sliding, no damping). Force on i. ``listed``: ``slot`` is the
+        partner's list entry."""
         xi = vec3(zero, zero, zero)
         if found:
-            xi = onto_plane(h.spring[slot, i], n)
+            if listed:
+                xi = onto_plane(h.pair_spring[slot, i], n)
+            else:
+                xi = onto_plane(h.spring[slot, i], n)
         xi = xi + vt * dt
         scale, ft = coulomb_capped(xi * (-kt), vt * (-ct), cap)
         xi = xi * scale
         if slot >= 0 and h.update != 0:
-            h.spring[slot, i] = xi
+            if listed:
+                h.pair_spring[slot, i] = xi
+            else:
+                h.spring[slot, i] = xi
         return ft
 
     @wp.func
-    def rolling_moment(h: HistoryArgs, i: int, slot: int, found: bool, n: vec3, w_rel: vec3,
-                       kr: scalar, cr: scalar, cap: scalar, dt: scalar):
+    def rolling_moment(h: HistoryArgs, i: int, slot: int, found: bool, listed: bool, n: vec3,
+                       w_rel: vec3, kr: scalar, cr: scalar, cap: scalar, dt: scalar):
         """EPSD rolling resistance (Ai et al. 2011, model C): a rotational spring stretched by
         the relative rolling of the pair, with a dashpot while it holds; its moment is capped at
         ``cap`` = mu_r R* F_n (full mobilisation: it then rolls against a constant moment, no
@@ -119,12 +127,18 @@ def make_history_funcs(precision: str):
         wt = w_rel - n * wp.dot(w_rel, n)  # twisting about n is not rolling
         m = vec3(zero, zero, zero)
         if found:
-            m = onto_plane(h.roll[slot, i], n)
+            if listed:
+                m = onto_plane(h.pair_roll[slot, i], n)
+            else:
+                m = onto_plane(h.roll[slot, i], n)
         m = m - wt * (kr * dt)
         scale, out = coulomb_capped(m, wt * (-cr), cap)
         m = m * scale
         if slot >= 0 and h.update != 0:
-            h.roll[slot, i] = m
+            if listed:
+                h.pair_roll[slot, i] = m
+            else:
+                h.roll[slot, i] = m
         return out
 
     @wp.func
@@ -138,3 +152,117 @@ def make_history_funcs(precision: str):
                     h.key[k, i] = FREE
 
     return history_slot, tangential_force, rolling_moment, forget_open, held_slots
+
+
+@functools.lru_cache(maxsize=None)
+def make_carry_kernel(precision: str, rolling: bool):
+    """The neighbour list was rebuilt into (fresh_count, fresh_items): move every listed contact's
+    history from its partner's old entry to its new one (and a keyed pair contact of a particle
+    whose list now holds the partner there; the other way for a particle that no longer fits its
+    list), then take the new list as the list. Runs where ``stale`` is up, like the rebuild."""
+    scalar = scalar_type(precision)
+    vec3 = wp.types.vector(3, scalar)
+    zero = scalar(0.0)
+    ROLLING = rolling
+    HistoryArgs = arg_structs(precision).history
+
+    @wp.func
+    def entry_of(items: wp.array2d(dtype=wp.int32), i: int, n: int, j: int):
+        """Where partner j is in particle i's list of n entries; -1 if not there."""
+        found = int(-1)
+        for a in range(n):
+            if items[i, a] == j:
+                found = a
+                break
+        return found
+
+    @wp.kernel(module="unique")
+    def carry_pair_history(stale: wp.array(dtype=wp.int32), entries: int, count: wp.array(dtype=wp.int32),
+                           items: wp.array2d(dtype=wp.int32), fresh_count: wp.array(dtype=wp.int32),
+                           fresh_items: wp.array2d(dtype=wp.int32), h: HistoryArgs):
+        if stale[0] == 0:
+            return
+        i = wp.tid()
+        n_old = count[i]
+        n_new = fresh_count[i]
+        held = int(0)  # old entries holding a contact
+        if n_old <= entries:
+            held = h.pair_held[i]
+        else:
+            n_old = 0  # it walked the grid: its pair contacts are keyed
+        new_held = int(0)
+        if n_new <= entries:
+            # Each held value goes to its partner's new entry; one still to be moved is picked up
+            # before it is written over (a chain: the move is a partial permutation, in place).
+            moved = int(0)
+            for b in range(n_old):
+                if ((held >> b) & 1) != 0 and ((moved >> b) & 1) == 0:
+                    moved = moved | (1 << b)
+                    p = int(b)
+                    cs = h.pair_spring[b, i]
+                    cr = vec3(zero, zero, zero)
+                    if wp.static(ROLLING):
+                        cr = h.pair_roll[b, i]
+                    going = int(1)
+                    while going != 0:
+                        going = int(0)
+                        dst = entry_of(fresh_items, i, n_new, items[i, p])
+                        if dst >= 0:  # else the pair is no candidate any more: it opened
+                            ns = cs
+                            nr = cr
+                            chained = ((held >> dst) & 1) != 0 and ((moved >> dst) & 1) == 0
+                            if chained:
+                                moved = moved | (1 << dst)
+                                ns = h.pair_spring[dst, i]
+                                if wp.static(ROLLING):
+                                    nr = h.pair_roll[dst, i]
+                            h.pair_spring[dst, i] = cs
+                            if wp.static(ROLLING):
+                                h.pair_roll[dst, i] = cr
+                            new_held = new_held | (1 << dst)
+                            if chained:
+                                cs = ns
+                                cr = nr
+                                p = dst
+                                going = int(1)
+            # a pair contact kept by key (it walked the grid, or a saved world from before the
+            # list held them) moves to its partner's entry
+            keyed = int(0)
+            for k in range(h.slots):
+                if h.key[k, i] >= 0:
+                    keyed = keyed | (1 << k)
+            if keyed != 0:
+                for a in range(n_new):
+                    if ((new_held >> a) & 1) == 0:
+                        j = fresh_items[i, a]
+                        for k in range(h.slots):
+                            if ((keyed >> k) & 1) != 0:
+                                if h.key[k, i] == j:
+                                    h.pair_spring[a, i] = h.spring[k, i]
+                                    if wp.static(ROLLING):
+                                        h.pair_roll[a, i] = h.roll[k, i]
+                                    h.key[k, i] = FREE
+                                    keyed = keyed ^ (1 << k)
+                                    new_held = new_held | (1 << a)
+                                    break
+            for a in range(n_new):
+                items[i, a] = fresh_items[i, a]
+        else:  # more candidates than the list holds: it walks the grid, its contacts keyed
+            for b in range(n_old):
+                if ((held >> b) & 1) != 0:
+                    slot = int(-1)
+                    for k in range(h.slots):
+                        if h.key[k, i] == FREE:
+                            slot = k
+                            break
+                    if slot >= 0:
+                        h.key[slot, i] = items[i, b]
+                        h.spring[slot, i] = h.pair_spring[b, i]
+                        if wp.static(ROLLING):
+                            h.roll[slot, i] = h.pair_roll[b, i]
+                    else:
+                        wp.atomic_add(h.full, 0, 1)
+        count[i] = n_new
+        h.pair_held[i] = new_held
+
+    return carry_pair_history

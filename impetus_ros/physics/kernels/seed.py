@@ -65,7 +65,7 @@ def make_slots_walk(precision: str, add_neighbour, same_body):
                 for s in range(filled):
                     j = slots.items[cell * slots.per_cell + s]
                     if j != i and not same_body(j, me.body, bod):
-                        out = add_neighbour(me, j, src, law, hist, out, rec)
+                        out = add_neighbour(me, j, src, law, hist, out, rec, -1)
         return out
 
     return slots_neighbours

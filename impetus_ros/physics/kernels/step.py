@@ -129,9 +129,10 @@ def make_step_kernel(var: Variant, max_registers: int | None = MAX_REGISTERS, fa
 
     @wp.func
     def add_neighbour(me: Particle, j: int, src: ParticleArgs, law: ContactLaw, hist: HistoryArgs,
-                      sums: ContactSums, rec: PairRecord):
-        """Add candidate neighbour j's contact (if touching) to particle ``me``'s sums."""
-        fp, tp, delta, fl, used = pair_contact(me, j, src, law, hist, sums.used)
+                      sums: ContactSums, rec: PairRecord, entry: int):
+        """Add candidate neighbour j's contact (if touching) to particle ``me``'s sums (``entry``:
+        j's entry in me's list, -1 for a candidate from a grid)."""
+        fp, tp, delta, fl, used = pair_contact(me, j, src, law, hist, sums.used, entry)
         out = sums
         out.used = used
         if delta > zero:
@@ -145,6 +146,8 @@ def make_step_kernel(var: Variant, max_registers: int | None = MAX_REGISTERS, fa
             out.pen = wp.max(sums.pen, delta)
             out.count = sums.count + 1
             out.flags = sums.flags | fl
+            if entry >= 0:
+                out.listed = sums.listed | (1 << entry)
         return out
 
     @wp.func
@@ -183,6 +186,7 @@ def make_step_kernel(var: Variant, max_registers: int | None = MAX_REGISTERS, fa
         me.releasing = int(0)
         if (nc_i & RELEASE_BIT) != 0:
             me.releasing = int(1)
+        me.held = int(0)  # (the step reads it where the list holds histories)
         me.body = int(-1)  # i's body, if i is a body's sphere
         if wp.static(BODIES):
             if i >= bod.first_sphere:
@@ -240,7 +244,7 @@ def make_step_kernel(var: Variant, max_registers: int | None = MAX_REGISTERS, fa
         listed = nbr.count[i]
         if listed <= nbr.capacity:  # the list holds no pair of one body's spheres
             for s in range(listed):
-                out = add_neighbour(me, nbr.items[i, s], src, law, hist, out, rec)
+                out = add_neighbour(me, nbr.items[i, s], src, law, hist, out, rec, s)
         else:  # more than the list holds: walk the buckets the list was built from
             home = cell_of(me.x, nbr.inv_cell)
             mask = nbr.mask[0]
@@ -248,7 +252,7 @@ def make_step_kernel(var: Variant, max_registers: int | None = MAX_REGISTERS, fa
                 j = nbr.head[bucket_around(home, nb, mask)]
                 while j != EMPTY:
                     if j != i and not same_body(j, me.body, bod):
-                        out = add_neighbour(me, j, src, law, hist, out, rec)
+                        out = add_neighbour(me, j, src, law, hist, out, rec, -1)
                     j = nbr.next_of[j]
         return out
 
@@ -278,8 +282,11 @@ def make_step_kernel(var: Variant, max_registers: int | None = MAX_REGISTERS, fa
         sums.count = int(0)
         sums.flags = int(0)
         sums.used = int(0)
+        sums.listed = int(0)
         if wp.static(HISTORY):
             sums.used = held_slots(hist, i)
+            if wp.static(LIST and PAIRS):
+                me.held = hist.pair_held[i]
         if wp.static(PLANES):
             sums = plane_contacts(me, planes, num_planes, law, hist, sums)
         if wp.static(PAIRS):
@@ -339,6 +346,9 @@ def make_step_kernel(var: Variant, max_registers: int | None = MAX_REGISTERS, fa
 
         if wp.static(HISTORY):
             forget_open(hist, i, sums.used)
+            if wp.static(LIST and PAIRS):
+                if hist.update != 0:
+                    hist.pair_held[i] = sums.listed
         f = sums.f
         tau = sums.tau
         # Released while a released contact of i (its own release, or its neighbour's) holds

@@ -79,6 +79,11 @@ def make_order_kernels(precision: str):
         ids_out[s] = ids[order[s]]
 
     @wp.kernel(module="unique")
+    def new_slot_of(order: wp.array(dtype=wp.int32), new_of_old: wp.array(dtype=wp.int32)):
+        s = wp.tid()
+        new_of_old[order[s]] = s
+
+    @wp.kernel(module="unique")
     def to_particle_order(ids: wp.array(dtype=wp.int32), x: wp.array(dtype=vec3),
                           v: wp.array(dtype=vec3), q: wp.array(dtype=quat),
                           r: wp.array(dtype=scalar), x_out: wp.array(dtype=vec3),
@@ -91,7 +96,7 @@ def make_order_kernels(precision: str):
         q_out[k] = q[s]
         r_out[k] = r[s]
 
-    return bucket_keys, gather_state, gather_scalars, gather_ints, gather_ids, to_particle_order
+    return bucket_keys, gather_state, gather_scalars, gather_ints, gather_ids, new_slot_of, to_particle_order
 
 
 class CellOrder:
@@ -101,11 +106,13 @@ class CellOrder:
         self.count, self.total = int(count), int(total)
         self.precision, self.device = precision, device
         (self._keys_of, self._gather_state, self._gather_scalars, self._gather_ints, self._gather_ids,
-         self._to_particle_order) = make_order_kernels(precision)
+         self._new_slot_of, self._to_particle_order) = make_order_kernels(precision)
         self._keys = wp.zeros(2 * self.count, dtype=wp.int32, device=device)
         self._order = wp.zeros(2 * self.count, dtype=wp.int32, device=device)
         self.ids = wp.array(np.arange(self.count, dtype=np.int32), device=device)
         self._ids_next = wp.zeros_like(self.ids)
+        # the last apply's renaming: old slot k is now slot new_of_old[k] (what names slots renames by it)
+        self.new_of_old = wp.zeros(max(self.count, 1), dtype=wp.int32, device=device)
         # per dtype, where a per-particle array is gathered before it is copied back (int32: made
         # when one is first gathered)
         scalar = scalar_type(precision)
@@ -158,6 +165,7 @@ class CellOrder:
             wp.launch(kernel, dim=self.total, inputs=[self._order, n, a, scratch], device=dev)
             wp.copy(a, scratch, count=self.total)
         wp.launch(self._gather_ids, dim=n, inputs=[self._order, self.ids, self._ids_next], device=dev)
+        wp.launch(self._new_slot_of, dim=n, inputs=[self._order, self.new_of_old], device=dev)
         self.ids, self._ids_next = self._ids_next, self.ids
         self.permuted = True
         self._slot_of_id = None

@@ -113,7 +113,23 @@ def make_list_kernels(precision: str, bodies: bool):
                 b -= 1
             items[i, b + 1] = v
 
-    return flag_spheres, lower_flags, refresh_neighbours
+    @wp.kernel(module="unique")
+    def permute_rows(order: wp.array(dtype=wp.int32), new_of_old: wp.array(dtype=wp.int32), count: int,
+                     capacity: int, listed: wp.array(dtype=wp.int32), items: wp.array2d(dtype=wp.int32),
+                     listed_out: wp.array(dtype=wp.int32), items_out: wp.array2d(dtype=wp.int32)):
+        s = wp.tid()  # the new slot; bodies' spheres (>= count) keep theirs
+        o = s
+        if s < count:
+            o = order[s]
+        n = listed[o]
+        listed_out[s] = n
+        for a in range(wp.min(n, capacity)):
+            j = items[o, a]
+            if j < count:
+                j = new_of_old[j]
+            items_out[s, a] = j
+
+    return flag_spheres, lower_flags, refresh_neighbours, permute_rows
 
 
 def capacity_for(r_min: float, r_max: float) -> int:
@@ -153,6 +169,27 @@ class NeighbourList:
         # instantiate (the rebuild kernels then return at once when nothing moved enough).
         self.conditional = self._device.is_cuda
         self._launches = {}  # recorded launches per (positions, flag, next flag) arrays
+        self._carry = None  # see carry_with
+
+    def carry_with(self, carry):
+        """Keep the contacts' histories at their partners' entries: ``carry(stale)`` is the
+        recorded launch that moves them to a rebuilt list's entries and takes that list (it is
+        written aside for it, into ``fresh_count`` and ``fresh_items``)."""
+        self.fresh_count = wp.zeros_like(self.count)
+        self.fresh_items = wp.zeros_like(self.items)
+        self._carry = carry
+        self._launches.clear()
+
+    def permute(self, order: wp.array, new_of_old: wp.array, count: int):
+        """The loose particles moved (cell_order.py): each list to its particle's new slot, its
+        entries renamed, so a list's entries still name the partners its histories belong to."""
+        permute_rows = make_list_kernels(self.precision, self.bodies)[3]
+        listed, items = wp.empty_like(self.count), wp.empty_like(self.items)
+        wp.launch(permute_rows, dim=len(self.count), inputs=[order, new_of_old, count, self.capacity,
+                                                            self.count, self.items, listed, items],
+                  device=self.device)
+        wp.copy(self.count, listed)  # recorded launches keep these arrays
+        wp.copy(self.items, items)
 
     def refresh(self, x: wp.array, radius: wp.array, stale: wp.array, stale_next: wp.array,
                 body_args, cache: bool = True):
@@ -162,14 +199,19 @@ class NeighbourList:
         key = (id(x), id(stale), id(stale_next))
         rebuild = self._launches.get(key) if cache else None
         if rebuild is None:  # recorded once per buffer pair: replaying skips packing the arguments
-            _, lower, refresh = make_list_kernels(self.precision, self.bodies)
+            _, lower, refresh, _ = make_list_kernels(self.precision, self.bodies)
             g = self.grid
+            # with histories to carry, the new list is written aside and the carry takes it
+            count, items = (self.count, self.items) if self._carry is None else (self.fresh_count, self.fresh_items)
             rebuild = g.launches(x, stale) + [
                 wp.launch(refresh, dim=len(x), inputs=[
                     stale, x, radius, self._skin, g.head, g.next_of, g.inv_cell, g.dims, body_args,
-                    self.capacity, self.x_built, self.count, self.items, self.builds],
-                    device=self.device, record_cmd=True),
-                wp.launch(lower, dim=1, inputs=[stale, stale_next], device=self.device, record_cmd=True)]
+                    self.capacity, self.x_built, count, items, self.builds],
+                    device=self.device, record_cmd=True)]
+            if self._carry is not None:
+                rebuild.append(self._carry(stale))
+            rebuild.append(wp.launch(lower, dim=1, inputs=[stale, stale_next], device=self.device,
+                                     record_cmd=True))
             if cache:
                 self._launches[key] = rebuild
         if self.conditional and self._device.is_capturing:
@@ -190,7 +232,7 @@ class NeighbourList:
     def flag_spheres(self, x: wp.array, first: int, stale: wp.array):
         """Raise ``stale`` if a body's sphere (slots ``first`` on, as placed in ``x``) moved half the skin."""
         if len(x) > first:
-            flag, _, _ = make_list_kernels(self.precision, self.bodies)
+            flag = make_list_kernels(self.precision, self.bodies)[0]
             wp.launch(flag, dim=len(x) - first, inputs=[x, self.x_built, int(first), self._half_skin,
                                                         stale], device=self.device)
 
