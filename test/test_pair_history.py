@@ -82,7 +82,7 @@ def test_the_carry_moves_every_spring_to_its_partners_new_entry(device, seed):
     key2, spring2, roll2 = h.key.numpy(), h.spring.numpy(), h.roll.numpy()
     ps2, pr2 = h.pair_spring.numpy(), h.pair_roll.numpy()
     dropped = 0
-    for i, (old, hb, keyed, new) in enumerate(rows):
+    for i, (old, _, _, new) in enumerate(rows):
         assert count2[i] == fresh_count[i]
         assert key2[0, i] == -2  # the wall's contact is where it was
         np.testing.assert_array_equal(spring2[0, i], spring[0, i])

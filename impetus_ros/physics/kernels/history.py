@@ -2,11 +2,11 @@
 and rolling moment, kept from the step a contact starts until the step it opens.
 
 A thread reads and writes only its own particle's entries, so the history is one buffer updated
-in place. A listed contact's history is at its list entry (``listed``: see contact_history.py);
-the rest is found by key, as follows. Both sides of a pair keep their own copy: they start at zero together and are updated
+in place. Both sides of a pair keep their own copy: they start at zero together and are updated
 from the same start-of-step state with opposite signs, so they stay each other's negative.
-A contact is found by its partner's key (see ``contact_history.py``). ``ContactSums.used`` carries
-two masks: from bit HELD_SHIFT the slots that held a contact when the step began (``held_slots``
+A listed contact's history is at its partner's list entry (``listed``: see contact_history.py);
+any other contact is found by its partner's key (see there too). ``ContactSums.used`` carries two
+masks: from bit HELD_SHIFT the slots that held a contact when the step began (``held_slots``
 reads the keys once a step), below it the slots this step touched. A contact then looks only at
 the held slots' keys, a new one takes a slot in neither mask, and ``forget_open`` frees the held
 slots this step did not touch, without reading a key again.
