@@ -13,7 +13,7 @@ SCENE = {"world": {"device": "cpu"}, "material": {"rolling_friction": 0.1},
 def test_a_world_its_device_cannot_hold_is_refused_with_both_figures(monkeypatch):
     scene = load_scene(SCENE)
     monkeypatch.setattr(model_module, "memory_available", lambda: 1 << 20)
-    with pytest.raises(SceneError, match=r"^particles: 4,410 particles need 0.00 GiB on cpu \(7\d\d B each\), "
+    with pytest.raises(SceneError, match=r"^particles: 4,410 particles need 0.00 GiB on cpu \(1\d\d\d B each\), "
                                          r"more than the 0.00 GiB free there"):
         World.from_scene(scene)
 
@@ -22,9 +22,12 @@ def test_the_figure_counts_the_history_and_rolling_springs():
     base = World.from_scene(load_scene(dict(SCENE, material={})))
     rolling = World.from_scene(load_scene(SCENE))
     per, per_rolling = base.model.device_bytes_per_particle(), rolling.model.device_bytes_per_particle()
-    assert per_rolling - per == 12 * 12  # a 3 x float32 moment in each of 12 entries
-    held = rolling.solver.history.nbytes / rolling.count
-    assert held == per_rolling - limits.BYTES_PER_PARTICLE  # the history is what it says beyond the engine's
+    # a 3 x float32 moment in each of 12 keyed entries and each of the list's 16 entries
+    assert per_rolling - per == 12 * 12 + 16 * 12
+    nb = rolling.solver.neighbours
+    held = (rolling.solver.history.nbytes + nb.fresh_items.capacity + nb.fresh_count.capacity) / rolling.count
+    # the history (and the rebuilt list it is carried to) is what it says beyond the engine's
+    assert held == per_rolling - limits.BYTES_PER_PARTICLE
 
 
 @pytest.mark.parametrize("radii", [(0.01, 0.01), (0.005, 0.02)])  # equal spheres; a list at its widest
