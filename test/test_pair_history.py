@@ -190,3 +190,67 @@ def test_a_reorder_moves_the_lists_with_their_springs(make_world):
         for k in before:
             np.testing.assert_array_equal(after[k][0], before[k][0])
             np.testing.assert_array_equal(after[k][1], before[k][1])
+
+
+def assert_held_matches_keys(w):
+    """``held`` (which keyed slots hold a contact: the step reads it, not the keys) is the keys'."""
+    h = w.solver.history
+    taken = (h.key.numpy() != FREE).astype(np.int64)
+    bits = (taken << np.arange(h.slots, dtype=np.int64)[:, None]).sum(axis=0)
+    np.testing.assert_array_equal(h.held.numpy(), bits)
+
+
+def test_the_held_slots_follow_the_keys(make_world):
+    """Through contacts opening and closing on walls and grains, rebuilds, a reorder and particles
+    that walk the grid (their pair contacts keyed): the step's mask of held keyed slots is right."""
+    w = make_world(pile())
+    for _ in range(4):
+        w.step(200)
+        assert_held_matches_keys(w)
+    w.stepper.reorder_due = True
+    w.step(1)
+    assert_held_matches_keys(w)
+    nb, st = w.solver.neighbours, w.stepper
+    flag, spare = wp.ones(1, dtype=wp.int32, device=w.device), wp.zeros(1, dtype=wp.int32, device=w.device)
+    nb._skin = type(nb._skin)(1.6 * R)  # past the list: pair contacts go to keys
+    nb.refresh(st.a.x, w.model.constants.radius, flag, spare, w.solver.body_args, cache=False)
+    assert (nb.count.numpy() > nb.capacity).any()
+    assert_held_matches_keys(w)
+    assert int(w.solver.history.held.numpy().max()) > 1  # pairs keyed besides a wall
+    w.step(50)  # walking the grid, stepping
+    assert_held_matches_keys(w)
+
+
+def test_a_file_from_before_the_listed_histories_loads_with_every_spring(tmp_path, device):
+    """A saved world from before the list held its contacts' histories keeps every contact
+    keyed: loaded, the listed ones move to their entries and it steps as the world that saved it."""
+    from impetus_ros.physics import World
+
+    w = World.from_scene(pile(), device=device)
+    w.step(800)
+    with np.load(w.save_state(tmp_path / "now.npz")) as z:
+        e = {k: z[k] for k in z.files}
+    key, spring, roll = e["device/history.key"], e["device/history.spring"], e["device/history.roll"]
+    items, listed = e["device/list.items"], e["device/list.count"]
+    held = e["device/history.pair_held"].astype(np.int64) & 0xFFFFFFFF
+    moved = 0
+    for i in range(len(listed)):  # the old layout: every contact keyed
+        for s in range(items.shape[1]):
+            if held[i] >> s & 1:
+                k = int(np.flatnonzero(key[:, i] == FREE)[0])
+                key[k, i] = items[i, s]
+                spring[k, i], roll[k, i] = e["device/history.pair_spring"][s, i], e["device/history.pair_roll"][s, i]
+                moved += 1
+    assert moved > 60
+    old = {k: v for k, v in e.items() if not k.startswith(("device/history.pair_", "device/list.count",
+                                                          "device/list.items", "device/history.held"))}
+    np.savez(tmp_path / "old.npz", **old)
+    back = World.from_state(tmp_path / "old.npz", device=device)
+    assert_held_matches_keys(back)
+    a, b = w.open_contacts(), back.open_contacts()
+    assert a.keys() == b.keys()
+    for k in a:
+        np.testing.assert_array_equal(b[k][0], a[k][0])
+    w.step(200)
+    back.step(200)
+    np.testing.assert_array_equal(back.positions(), w.positions())

@@ -40,24 +40,25 @@ def make_permute_kernel(precision: str):
     @wp.kernel(module="unique")
     def gather(order: wp.array(dtype=wp.int32), new_of_old: wp.array(dtype=wp.int32), count: int,
                slots: int, rolling: int, key: wp.array2d(dtype=wp.int32),
-               spring: wp.array2d(dtype=vec3), roll: wp.array2d(dtype=vec3),
+               spring: wp.array2d(dtype=vec3), roll: wp.array2d(dtype=vec3), held: wp.array(dtype=wp.int32),
                key_out: wp.array2d(dtype=wp.int32), spring_out: wp.array2d(dtype=vec3),
-               roll_out: wp.array2d(dtype=vec3), entries: int, pair_spring: wp.array2d(dtype=vec3),
-               pair_roll: wp.array2d(dtype=vec3), pair_held: wp.array(dtype=wp.int32),
-               pair_spring_out: wp.array2d(dtype=vec3), pair_roll_out: wp.array2d(dtype=vec3),
-               pair_held_out: wp.array(dtype=wp.int32)):
+               roll_out: wp.array2d(dtype=vec3), held_out: wp.array(dtype=wp.int32), entries: int,
+               pair_spring: wp.array2d(dtype=vec3), pair_roll: wp.array2d(dtype=vec3),
+               pair_held: wp.array(dtype=wp.int32), pair_spring_out: wp.array2d(dtype=vec3),
+               pair_roll_out: wp.array2d(dtype=vec3), pair_held_out: wp.array(dtype=wp.int32)):
         s = wp.tid()  # the new slot; bodies' spheres (>= count) keep theirs
         o = s
         if s < count:
             o = order[s]
         for k in range(slots):
-            held = key[k, o]
-            if held >= 0 and held < count:
-                held = new_of_old[held]
-            key_out[k, s] = held
+            partner = key[k, o]
+            if partner >= 0 and partner < count:
+                partner = new_of_old[partner]
+            key_out[k, s] = partner
             spring_out[k, s] = spring[k, o]
             if rolling != 0:
                 roll_out[k, s] = roll[k, o]
+        held_out[s] = held[o]
         if entries > 0:  # list entries name partners through the list, which is renamed itself
             pair_held_out[s] = pair_held[o]
             for k in range(entries):
@@ -83,6 +84,8 @@ class ContactHistory:
         vec3 = wp.types.vector(3, scalar_type(precision))
         shape = (self.slots, max(self.total, 1))
         self.key = wp.full(shape, FREE, dtype=wp.int32, device=device)
+        # bit k: slot k's key is not free (the step reads this, not every key)
+        self.held = wp.zeros(max(self.total, 1), dtype=wp.int32, device=device)
         self.spring = wp.zeros(shape, dtype=vec3, device=device)
         self.roll = wp.zeros(shape if rolling else (1, 1), dtype=vec3, device=device)
         listed = (self.entries, self.total) if self.entries else (1, 1)
@@ -93,7 +96,7 @@ class ContactHistory:
 
     @property
     def arrays(self) -> tuple:
-        return self.key, self.spring, self.roll, self.pair_spring, self.pair_roll, self.pair_held
+        return self.key, self.spring, self.roll, self.held, self.pair_spring, self.pair_roll, self.pair_held
 
     @property
     def nbytes(self) -> int:
@@ -105,10 +108,16 @@ class ContactHistory:
             a.zero_()
         self.full.zero_()
 
+    def held_from_keys(self):
+        """``held`` again from the keys (after they were written from the host)."""
+        taken = (self.key.numpy() != FREE).astype(np.int64)
+        bits = (taken << np.arange(self.slots, dtype=np.int64)[:, None]).sum(axis=0)
+        self.held.assign(bits.astype(np.int32))
+
     def kernel_args(self, struct_type, update: bool = True):
         """The step's HistoryArgs; ``update`` False: the step reads the history and changes
         nothing (a dry run)."""
-        return fill(struct_type, key=self.key, spring=self.spring, roll=self.roll, slots=self.slots,
+        return fill(struct_type, key=self.key, held=self.held, spring=self.spring, roll=self.roll, slots=self.slots,
                     pair_spring=self.pair_spring, pair_roll=self.pair_roll, pair_held=self.pair_held,
                     update=int(update), full=self.full)
 
@@ -117,8 +126,8 @@ class ContactHistory:
         old slot k is now ``new_of_old[k]``."""
         out = [wp.empty_like(a) for a in self.arrays]
         wp.launch(make_permute_kernel(self.precision), dim=self.total, inputs=[
-            order, new_of_old, count, self.slots, int(self.rolling), *self.arrays[:3], *out[:3],
-            self.entries, *self.arrays[3:], *out[3:]], device=self.device)
+            order, new_of_old, count, self.slots, int(self.rolling), *self.arrays[:4], *out[:4],
+            self.entries, *self.arrays[4:], *out[4:]], device=self.device)
         for mine, new in zip(self.arrays, out):  # recorded launches keep these arrays
             wp.copy(mine, new)
 

@@ -194,6 +194,7 @@ def arg_structs(precision: str) -> ArgStructs:
         [k, i] (neighbouring threads read neighbouring entries); a listed contact's is at its
         list entry s, [s, i]."""
         key: wp.array2d(dtype=wp.int32)  # the partner: its slot, or a plane's / collider's code; -1 free
+        held: wp.array(dtype=wp.int32)  # bit k: keyed slot k holds a contact (its key is not free)
         spring: wp.array2d(dtype=vec3)  # tangential spring displacement (m)
         roll: wp.array2d(dtype=vec3)  # rolling resistance moment (N m)
         pair_spring: wp.array2d(dtype=vec3)  # [list entry, particle]: a listed contact's spring

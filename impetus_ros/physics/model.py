@@ -148,7 +148,7 @@ class Model:
         per = limits.BYTES_PER_PARTICLE + (90 if scalar == 8 else 0)
         if scene.solver == "dem":
             springs = 3 * scalar * (2 if rolling_resistance(scene) else 1)
-            per += HISTORY_SLOTS * (4 + springs)
+            per += HISTORY_SLOTS * (4 + springs) + 4  # (and which slots hold a key)
             if scene.neighbours == "verlet_list":  # the listed contacts' (and the rebuilt list aside)
                 r = scene.radius  # (before the bodies are built: their spheres may be any size)
                 entries = (capacity_for(float(r.min()), float(r.max())) if len(r) and scene.bodies is None

@@ -7,7 +7,7 @@ from the same start-of-step state with opposite signs, so they stay each other's
 A listed contact's history is at its partner's list entry (``listed``: see contact_history.py);
 any other contact is found by its partner's key (see there too). ``ContactSums.used`` carries two
 masks: from bit HELD_SHIFT the slots that held a contact when the step began (``held_slots``
-reads the keys once a step), below it the slots this step touched. A contact then looks only at
+reads them from ``held``, not from the keys), below it the slots this step touched. A contact then looks only at
 the held slots' keys, a new one takes a slot in neither mask, and ``forget_open`` frees the held
 slots this step did not touch, without reading a key again.
 """
@@ -34,11 +34,7 @@ def make_history_funcs(precision: str):
     def held_slots(h: HistoryArgs, i: int):
         """``used`` at the start of particle i's step: the slots holding a contact, from bit
         HELD_SHIFT; none touched yet."""
-        held = int(0)
-        for k in range(h.slots):
-            if h.key[k, i] != FREE:
-                held = held | (1 << (k + HELD_SHIFT))
-        return held
+        return h.held[i] << HELD_SHIFT
 
     @wp.func
     def history_slot(h: HistoryArgs, i: int, key: int, used: int):
@@ -146,10 +142,13 @@ def make_history_funcs(precision: str):
         """Free the slots of particle i's contacts that this step did not see (they opened)."""
         touched = used & TOUCHED
         opened = (used >> HELD_SHIFT) & (TOUCHED ^ touched)
-        if h.update != 0 and opened != 0:
-            for k in range(h.slots):
-                if ((opened >> k) & 1) != 0:
-                    h.key[k, i] = FREE
+        if h.update != 0:
+            if opened != 0:
+                for k in range(h.slots):
+                    if ((opened >> k) & 1) != 0:
+                        h.key[k, i] = FREE
+            if touched != (used >> HELD_SHIFT):  # the slots it touched are the ones held now
+                h.held[i] = touched
 
     return history_slot, tangential_force, rolling_moment, forget_open, held_slots
 
@@ -242,6 +241,7 @@ def make_carry_kernel(precision: str, rolling: bool):
                                     if wp.static(ROLLING):
                                         h.pair_roll[a, i] = h.roll[k, i]
                                     h.key[k, i] = FREE
+                                    h.held[i] = h.held[i] ^ (1 << k)
                                     keyed = keyed ^ (1 << k)
                                     new_held = new_held | (1 << a)
                                     break
@@ -257,6 +257,7 @@ def make_carry_kernel(precision: str, rolling: bool):
                             break
                     if slot >= 0:
                         h.key[slot, i] = items[i, b]
+                        h.held[i] = h.held[i] | (1 << slot)
                         h.spring[slot, i] = h.pair_spring[b, i]
                         if wp.static(ROLLING):
                             h.roll[slot, i] = h.pair_roll[b, i]
