@@ -7,15 +7,16 @@ entry: entry s of particle i at [s, i] of ``pair_spring`` / ``pair_roll``, bit s
 search, and a warp reads it coalesced (its threads walk entry s together). When the list is
 rebuilt, ``carry_pair_history`` (kernels/history.py) moves each spring to its partner's new entry.
 Everything else (planes, colliders, the partners of a particle with more candidates than its list
-holds) is keyed:
+holds, every contact without a list) is keyed.
 
-A particle has ``slots`` keyed entries; entry k of particle i is at [k, i] (2-D: more than 2^31 entries
-in all stay addressable, and neighbouring threads read neighbouring entries). Its key names the
-partner: the partner's storage slot (>= 0: particles and bodies' spheres), -2 - p for plane p,
--2 - planes - c for collider c, -1 for a free entry. The cell order permutes the loose particles'
-storage slots; ``permute`` moves their entries with them and renames every key that names one, so
-a contact keeps its spring through any number of reorders and neighbour-list rebuilds (the list
-only finds candidates: the history is keyed by partner, not by list position).
+A particle has ``slots`` keyed entries; entry k of particle i is at [k, i] (2-D: more than 2^31
+entries in all stay addressable, and neighbouring threads read neighbouring entries). Its key
+names the partner: the partner's storage slot (>= 0: particles and bodies' spheres), -2 - p for
+plane p, -2 - planes - c for collider c, -1 for a free entry; bit k of ``held[i]`` is set while
+entry k's key is not free. The cell order permutes the loose particles' storage slots:
+``permute`` moves both kinds of entry with them and renames every key that names one (the list
+renames its own entries), so a contact keeps its spring through any number of reorders and
+rebuilds.
 """
 
 import functools
