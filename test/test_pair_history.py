@@ -254,3 +254,56 @@ def test_a_file_from_before_the_listed_histories_loads_with_every_spring(tmp_pat
     w.step(200)
     back.step(200)
     np.testing.assert_array_equal(back.positions(), w.positions())
+
+
+def test_a_world_saved_right_after_a_reorder_continues_bit_for_bit(tmp_path, device):
+    """A reorder moves the lists and where they were built: the saved list, rebuilt on loading
+    where it was built, is the list the springs are at."""
+    from impetus_ros.physics import World
+
+    w = World.from_scene(pile(), device=device)
+    w.step(800)
+    w.stepper.reorder_due = True
+    w.step(0)
+    back = World.from_state(w.save_state(tmp_path / "reordered.npz"), device=device)
+    a, b = w.open_contacts(), back.open_contacts()
+    assert a.keys() == b.keys() and len(a) > 60
+    w.step(300)
+    back.step(300)
+    np.testing.assert_array_equal(back.positions(), w.positions())
+
+
+def test_a_reorder_renames_only_the_lists_a_particle_holds(device):
+    """A particle past its list walks the grid; its row holds whatever was there (nothing to
+    rename, nor to read a slot by)."""
+    from impetus_ros.physics.neighbours.verlet import NeighbourList
+
+    n, cap = 6, 4
+    nb = NeighbourList(n, 0.002, R, "float32", device, bodies=False, capacity=cap)
+    rows = np.array([[1, 2, 0, 0], [0, 0, 0, 0], [0, 1, 5, 0]] + [[-2 ** 30] * cap] * 3, np.int32)
+    counts = np.array([2, 1, 3, cap + 5, cap + 1, cap + 9], np.int32)  # 3, 4, 5 walk the grid
+    nb.items.assign(rows)
+    nb.count.assign(counts)
+    nb.x_built.assign(np.arange(3 * n, dtype=np.float32).reshape(n, 3))
+    order = np.array([5, 3, 0, 2, 4, 1], np.int32)  # new slot s holds old slot order[s]
+    new_of_old = np.argsort(order).astype(np.int32)
+    nb.permute(wp.array(order, device=device), wp.array(new_of_old, device=device), n)
+    got_counts, got_rows, got_x = nb.count.numpy(), nb.items.numpy(), nb.x_built.numpy()
+    np.testing.assert_array_equal(got_counts, counts[order])
+    np.testing.assert_array_equal(got_x, np.arange(3 * n).reshape(n, 3)[order])
+    for s, o in enumerate(order):
+        if counts[o] <= cap:
+            np.testing.assert_array_equal(got_rows[s, :counts[o]], new_of_old[rows[o, :counts[o]]])
+
+
+def test_friction_off_keeps_no_spring_for_when_it_comes_back(make_world):
+    """With friction off and rolling resistance on, contacts keep a history (the rolling moment)
+    but their tangential spring must hold nothing: once friction is back, it starts from zero."""
+    w = make_world(pile())
+    w.step(400)
+    assert any(np.any(s != 0) for s, _ in w.open_contacts().values())
+    w.configure(friction=0.0)
+    w.step(400)  # contacts open and close meanwhile
+    contacts = w.open_contacts()
+    assert len(contacts) > 60 and any(np.any(r != 0) for _, r in contacts.values())
+    assert all(not np.any(s) for s, _ in contacts.values())

@@ -52,6 +52,7 @@ def make_contact_funcs(precision: str, dem: bool, friction: bool, materials: boo
     ParticleArgs, ContactLaw, Particle = structs.particles, structs.law, structs.particle
     HistoryArgs, Material = structs.history, structs.material
     history_slot, tangential_force, rolling_moment = make_history_funcs(precision)[:3]
+    no_spring = make_history_funcs(precision)[5]
 
     @wp.struct
     class Touch:
@@ -193,6 +194,8 @@ def make_contact_funcs(precision: str, dem: bool, friction: bool, materials: boo
                 # (its mass counts the rotation: 2/7 m for a sphere on a wall)
                 ct = scalar(2.0) * mat.zeta * wp.sqrt(kt * c.mt_eff)
                 ft = tangential_force(h, i, slot, found, listed, n, vt, kt, ct, mat.mu * fn, dt)
+            else:
+                no_spring(h, i, slot, listed)
             if wp.static(ROLLING):
                 kr = scalar(ROLLING_STIFFNESS) * mat.mu_roll * mat.mu_roll * c.r_eff * c.r_eff * sn
                 cr = scalar(2.0 * ROLLING_DAMPING) * wp.sqrt(c.i_roll * kr)

@@ -114,6 +114,16 @@ def make_history_funcs(precision: str):
         return ft
 
     @wp.func
+    def no_spring(h: HistoryArgs, i: int, slot: int, listed: bool):
+        """Friction is off (rolling resistance keeps the contact's history): the tangential spring
+        holds nothing, so a contact friction finds when it is turned on starts from zero."""
+        if slot >= 0 and h.update != 0:
+            if listed:
+                h.pair_spring[slot, i] = vec3(zero, zero, zero)
+            else:
+                h.spring[slot, i] = vec3(zero, zero, zero)
+
+    @wp.func
     def rolling_moment(h: HistoryArgs, i: int, slot: int, found: bool, listed: bool, n: vec3,
                        w_rel: vec3, kr: scalar, cr: scalar, cap: scalar, dt: scalar):
         """EPSD rolling resistance (Ai et al. 2011, model C): a rotational spring stretched by
@@ -150,7 +160,7 @@ def make_history_funcs(precision: str):
             if touched != (used >> HELD_SHIFT):  # the slots it touched are the ones held now
                 h.held[i] = touched
 
-    return history_slot, tangential_force, rolling_moment, forget_open, held_slots
+    return history_slot, tangential_force, rolling_moment, forget_open, held_slots, no_spring
 
 
 @functools.lru_cache(maxsize=None)

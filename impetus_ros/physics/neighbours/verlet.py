@@ -116,18 +116,21 @@ def make_list_kernels(precision: str, bodies: bool):
     @wp.kernel(module="unique")
     def permute_rows(order: wp.array(dtype=wp.int32), new_of_old: wp.array(dtype=wp.int32), count: int,
                      capacity: int, listed: wp.array(dtype=wp.int32), items: wp.array2d(dtype=wp.int32),
-                     listed_out: wp.array(dtype=wp.int32), items_out: wp.array2d(dtype=wp.int32)):
+                     x_built: wp.array(dtype=vec3), listed_out: wp.array(dtype=wp.int32),
+                     items_out: wp.array2d(dtype=wp.int32), x_built_out: wp.array(dtype=vec3)):
         s = wp.tid()  # the new slot; bodies' spheres (>= count) keep theirs
         o = s
         if s < count:
             o = order[s]
         n = listed[o]
         listed_out[s] = n
-        for a in range(wp.min(n, capacity)):
-            j = items[o, a]
-            if j < count:
-                j = new_of_old[j]
-            items_out[s, a] = j
+        x_built_out[s] = x_built[o]
+        if n <= capacity:  # (a row past it is not the particle's: it walks the grid)
+            for a in range(n):
+                j = items[o, a]
+                if j < count:
+                    j = new_of_old[j]
+                items_out[s, a] = j
 
     return flag_spheres, lower_flags, refresh_neighbours, permute_rows
 
@@ -181,15 +184,16 @@ class NeighbourList:
         self._launches.clear()
 
     def permute(self, order: wp.array, new_of_old: wp.array, count: int):
-        """The loose particles moved (cell_order.py): each list to its particle's new slot, its
-        entries renamed, so a list's entries still name the partners its histories belong to."""
+        """The loose particles moved (cell_order.py): each list, and where it was built, to its
+        particle's new slot, its entries renamed, so a list's entries still name the partners its
+        histories belong to (and a saved world's list, rebuilt where it was built, is this one)."""
         permute_rows = make_list_kernels(self.precision, self.bodies)[3]
-        listed, items = wp.empty_like(self.count), wp.empty_like(self.items)
+        mine = (self.count, self.items, self.x_built)
+        out = [wp.zeros_like(a) for a in mine]
         wp.launch(permute_rows, dim=len(self.count), inputs=[order, new_of_old, count, self.capacity,
-                                                            self.count, self.items, listed, items],
-                  device=self.device)
-        wp.copy(self.count, listed)  # recorded launches keep these arrays
-        wp.copy(self.items, items)
+                                                            *mine, *out], device=self.device)
+        for a, new in zip(mine, out):  # recorded launches keep these arrays
+            wp.copy(a, new)
 
     def refresh(self, x: wp.array, radius: wp.array, stale: wp.array, stale_next: wp.array,
                 body_args, cache: bool = True):
