@@ -74,7 +74,7 @@ def _device_arrays(world) -> dict[str, wp.array]:
            "a.stale": st.a.stale, "a.clock": st.a.clock, "b.stale": st.b.stale, "b.clock": st.b.clock,
            "radius": c.radius, "inv_mass": c.inv_mass, "inv_inertia": c.inv_inertia,
            "inv_mass_t": c.inv_mass_t, "material": c.material, "penetration": solver.penetration,
-           "history.key": h.key, "history.held": h.held, "history.spring": h.spring, "history.roll": h.roll,
+           "history.key": h.key, "history.spring": h.spring, "history.roll": h.roll,
            "history.full": h.full, "history.pair_spring": h.pair_spring, "history.pair_roll": h.pair_roll,
            "history.pair_held": h.pair_held}
     if solver.cell_order is not None:
@@ -341,7 +341,7 @@ _BED_MAY_RESHAPE = ("history.roll", "history.pair_roll", "material")
 # was made with (to the saved particles); from before the list held its contacts' histories: they
 # are all keyed there, and the list's rebuild on loading moves the listed ones to their entries
 _MAY_BE_MISSING = ("list.dims", "list.count", "list.items", "history.pair_spring", "history.pair_roll",
-                   "history.pair_held", "history.held")
+                   "history.pair_held")
 # ... and what such a file holds as one sum a collider: the wrench sums, now in lanes
 _LANED = ("colliders.impulse", "colliders.moment")
 
@@ -377,8 +377,6 @@ def apply(world, data: dict, path: str | Path, whole: bool = True):
         if saved is None and name in _MAY_BE_MISSING:
             if name != "list.dims":  # (nothing held at list entries: the rebuild finds them keyed)
                 array.zero_()
-            if name == "history.held":
-                world.solver.history.held_from_keys()
             continue
         if name == "list.dims" and saved is not None and not solver.neighbours.grid.accepts(saved):
             raise SnapshotError(f"{path}: device/list.dims {np.asarray(saved).tolist()} does not split "
@@ -395,6 +393,7 @@ def apply(world, data: dict, path: str | Path, whole: bool = True):
     world.colliders.forget_sums()
     if not whole:
         _forget_colliders(world, data)
+    solver.history.held_from_keys()  # (derived from the keys: not saved)
     if solver.cell_order is not None:
         solver.cell_order.restore(meta["permuted"])
     if solver.neighbours is not None:  # the list and its grid as they were built
@@ -421,7 +420,6 @@ def _forget_colliders(world, data: dict):
     k = key.numpy()
     k[k <= -2 - world.model.num_planes] = -1
     key.assign(k)
-    world.solver.history.held_from_keys()
 
 
 # The material keys it may change: what sets damping and sliding, not the overlaps the bed rests on
