@@ -137,10 +137,9 @@ class ContactHistory:
         return int(self.full.numpy()[0])
 
     def open_contacts(self, items: np.ndarray | None = None) -> dict:
-        """Host copy (not a view, on the CPU either), for tests and diagnostics: {(particle slot,
-        key): (spring, roll)};
-        ``items``: the neighbour list's entries ([particle, entry]: the partners of the listed
-        contacts), with entries."""
+        """Host copy (not a view, on the CPU either), for tests and diagnostics:
+        {(particle slot, key): (spring, roll)}. ``items``: the neighbour list's entries ([particle,
+        entry]: the listed contacts' partners), needed where the list holds histories."""
         key = self.key.numpy()
         spring = self.spring.numpy().copy()
         roll = self.roll.numpy().copy() if self.rolling else None

@@ -7,8 +7,8 @@ from the same start-of-step state with opposite signs, so they stay each other's
 A listed contact's history is at its partner's list entry (``listed``: see contact_history.py);
 any other contact is found by its partner's key (see there too). ``ContactSums.used`` carries two
 masks: from bit HELD_SHIFT the slots that held a contact when the step began (``held_slots``
-reads them from ``held``, not from the keys), below it the slots this step touched. A contact then looks only at
-the held slots' keys, a new one takes a slot in neither mask, and ``forget_open`` frees the held
+reads them from ``held``, not from the keys), below it the slots this step touched. A contact
+then looks only at the held slots' keys, a new one takes a slot in neither mask, and ``forget_open`` frees the held
 slots this step did not touch, without reading a key again.
 """
 
