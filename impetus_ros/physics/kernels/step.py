@@ -215,6 +215,86 @@ def make_step_kernel(var: Variant, max_registers: int | None = MAX_REGISTERS, fa
             wp.atomic_add(col.moment, c, lane, wp.cross(ad, pd))
 
     @wp.func
+    def near_collider(xi: vec3, ri: scalar, col: ColliderArgs, c: int):
+        """Particle (xi, ri) inside collider c's box and bounding sphere: worth a closer look."""
+        rel = xi - col.x[c]
+        ext = col.extent[c]
+        near = (wp.abs(rel[0]) < ext[0] + ri and wp.abs(rel[1]) < ext[1] + ri
+                and wp.abs(rel[2]) < ext[2] + ri)
+        return near and wp.length(rel) < col.bound[c] + ri
+
+    @wp.func
+    def collider_surface(xi: vec3, ri: scalar, col: ColliderArgs, c: int):
+        """(distance from collider c's surface, its outward normal) at xi."""
+        qc = col.q[c]
+        d, nl = collider_distance(col.kind[c], wp.quat_rotate_inv(qc, xi - col.x[c]), col.size[c],
+                                  col.mesh[c], col.closed[c], col.bound[c] * scalar(2.0) + ri,
+                                  scalar(1.0e-3) * ri)
+        return d, wp.quat_rotate(qc, nl)
+
+    @wp.func(inline=False)
+    def collider_contacts(me: Particle, col: ColliderArgs, law: ContactLaw, hist: HistoryArgs,
+                          num_planes: int, sums: ContactSums):
+        """Add particle ``me``'s collider contacts to its sums and push the colliders back:
+        (sums, the kinematic collider it overlaps most or -1)."""
+        out = sums
+        kin_c = int(-1)
+        kin_delta = zero
+        xi = me.x
+        ri = me.r
+        for c in range(col.count):
+            if near_collider(xi, ri, col, c):
+                d, n = collider_surface(xi, ri, col, c)
+                if d < ri:
+                    delta = ri - d
+                    arm = xi - n * ri - col.x[c]  # the contact point, from the collider's origin
+                    v_surface = col.v[c] + wp.cross(col.w[c], arm)
+                    if wp.static(MATERIALS):
+                        mat = law.table[me.row + law.plane_column + 1 + c]
+                    else:
+                        mu_c = law.mu
+                        if col.mu[c] >= zero:
+                            mu_c = col.mu[c]
+                        mat = material(law, col.zeta[c], col.e[c], mu_c, col.boff[c], law.e_wall, law.g_wall)
+                    # An overlap no approach explains (at load, after a teleport) is released at
+                    # v_cap like any other; a kinematic collider that overruns the particle
+                    # meanwhile is held off by the hard stop.
+                    fb, tb, fl, used = fixed_body_contact(
+                        me, n, delta, me.v - v_surface, col.w[c], law, mat,
+                        collider_key(c, num_planes), hist, out.used)
+                    out.used = used
+                    if col.driven[c] != 0 and delta > kin_delta:
+                        kin_c = c
+                        kin_delta = delta
+                    out = add_fixed(out, fb, tb, delta, fl)
+                    push = -fb  # on the collider, as an impulse over this step
+                    if wp.static(DEM):
+                        push = push * law.dt
+                    push_collider(col, c, me.i, push, arm, hist)
+        return out, kin_c
+
+    @wp.func(inline=False)
+    def hard_stop(me: Particle, c: int, v_new: vec3, col: ColliderArgs, hist: HistoryArgs, dt: scalar):
+        """A kinematic collider is unstoppable: whatever the neighbours push back with, particle
+        ``me`` may not end this step deeper in collider c than the hard core, or than it already
+        was (else a fast sweep would squeeze grains through it). At most this gives it the
+        collider's own normal speed, never more; it is the collider's push too. Its new velocity."""
+        xi = me.x
+        ri = me.r
+        d, n = collider_surface(xi, ri, col, c)
+        delta = ri - d
+        arm = xi - n * ri - col.x[c]
+        v_surface = col.v[c] + wp.cross(col.w[c], arm)
+        closing = wp.dot(v_surface - v_new, n)
+        over = delta + closing * dt - wp.max(delta, HARD_CORE * ri)
+        out = v_new
+        if over > zero:
+            dv = over / dt
+            out = v_new + n * dv
+            push_collider(col, c, me.i, n * (-dv / me.inv_mass), arm, hist)
+        return out
+
+    @wp.func
     def plane_contacts(me: Particle, planes: wp.array(dtype=vec4), num_planes: int,
                        law: ContactLaw, hist: HistoryArgs, sums: ContactSums):
         out = sums
@@ -292,57 +372,17 @@ def make_step_kernel(var: Variant, max_registers: int | None = MAX_REGISTERS, fa
         if wp.static(PAIRS):
             sums = neighbour_contacts(me, src, law, hist, nbr, slots, bod, sums, rec)
 
-        # The colliders after the pairs: what the hard stop below needs from them (kin_*) is then
-        # live only from here on, not through the neighbour walk (registers: occupancy).
+        # The colliders after the pairs: a cheap test inline, their contacts and the hard stop
+        # out of line (collider_contacts, hard_stop). Few particles touch one; inlined, their
+        # code would cost every particle registers (occupancy).
         kin_c = int(-1)  # the kinematic collider i overlaps most, for the hard stop below
-        kin_delta = zero
-        kin_n = vec3(zero, zero, zero)
-        kin_vs = vec3(zero, zero, zero)
-        kin_arm = vec3(zero, zero, zero)
         if wp.static(COLLIDERS):
+            near = int(0)
             for c in range(col.count):
-                xc = col.x[c]
-                rel = xi - xc
-                ext = col.extent[c]
-                near = (wp.abs(rel[0]) < ext[0] + ri and wp.abs(rel[1]) < ext[1] + ri
-                        and wp.abs(rel[2]) < ext[2] + ri)
-                if near and wp.length(rel) < col.bound[c] + ri:  # in its box and bounding sphere: look closer
-                    qc = col.q[c]
-                    d, nl = collider_distance(col.kind[c], wp.quat_rotate_inv(qc, rel), col.size[c],
-                                              col.mesh[c], col.closed[c], col.bound[c] * scalar(2.0) + ri,
-                                              scalar(1.0e-3) * ri)
-                    if d < ri:
-                        n = wp.quat_rotate(qc, nl)
-                        delta = ri - d
-                        arm = xi - n * ri - xc  # the contact point, from the collider's origin
-                        v_surface = col.v[c] + wp.cross(col.w[c], arm)
-                        kinematic = col.driven[c]
-                        if wp.static(MATERIALS):
-                            mat = law.table[me.row + law.plane_column + 1 + c]
-                        else:
-                            mu_c = law.mu
-                            if col.mu[c] >= zero:
-                                mu_c = col.mu[c]
-                            mat = material(law, col.zeta[c], col.e[c], mu_c, col.boff[c], law.e_wall, law.g_wall)
-                        # An overlap no approach explains (at load, after a teleport) is released
-                        # at v_cap like any other; a kinematic collider that overruns the particle
-                        # meanwhile is held off by the hard stop below.
-                        fb, tb, fl, used = fixed_body_contact(
-                            me, n, delta, me.v - v_surface, col.w[c], law, mat,
-                            collider_key(c, num_planes), hist, sums.used)
-                        sums.used = used
-                        if kinematic != 0:
-                            if delta > kin_delta:
-                                kin_c = c
-                                kin_delta = delta
-                                kin_n = n
-                                kin_vs = v_surface
-                                kin_arm = arm
-                        sums = add_fixed(sums, fb, tb, delta, fl)
-                        push = -fb  # on the collider, as an impulse over this step
-                        if wp.static(DEM):
-                            push = push * law.dt
-                        push_collider(col, c, i, push, arm, hist)
+                if near_collider(xi, ri, col, c):
+                    near = int(1)
+            if near != 0:
+                sums, kin_c = collider_contacts(me, col, law, hist, num_planes, sums)
 
         if wp.static(HISTORY):
             forget_open(hist, i, sums.used)
@@ -394,16 +434,7 @@ def make_step_kernel(var: Variant, max_registers: int | None = MAX_REGISTERS, fa
                 v_new = v_new * (top / speed_new)
         if wp.static(COLLIDERS):
             if kin_c >= 0:
-                # A kinematic collider is unstoppable: whatever the neighbours push back with, i
-                # may not end this step deeper in it than the hard core, or than it already was
-                # (else a fast sweep would squeeze grains through it). At most this gives i the
-                # collider's own normal speed, never more; it is the collider's push too.
-                closing = wp.dot(kin_vs - v_new, kin_n)
-                over = kin_delta + closing * dt - wp.max(kin_delta, HARD_CORE * ri)
-                if over > zero:
-                    dv = over / dt
-                    v_new = v_new + kin_n * dv
-                    push_collider(col, kin_c, i, kin_n * (-dv / im), kin_arm, hist)
+                v_new = hard_stop(me, kin_c, v_new, col, hist, dt)
         x_new = xi + v_new * dt
         q_new = src.q[i]
         speed = wp.length(w_new)
