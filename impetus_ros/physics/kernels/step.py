@@ -323,8 +323,14 @@ def make_step_kernel(var: Variant, max_registers: int | None = MAX_REGISTERS, fa
         i = me.i
         listed = nbr.count[i]
         if listed <= nbr.capacity:  # the list holds no pair of one body's spheres
+            last = nbr.capacity - 1
+            j = nbr.items[i, 0]
             for s in range(listed):
-                out = add_neighbour(me, nbr.items[i, s], src, law, hist, out, rec, s)
+                # the next partner's index before this contact's stores: the compiler may not
+                # move a load past stores it cannot prove do not alias it (the read waits less)
+                j_next = nbr.items[i, wp.min(s + 1, last)]
+                out = add_neighbour(me, j, src, law, hist, out, rec, s)
+                j = j_next
         else:  # more than the list holds: walk the buckets the list was built from
             home = cell_of(me.x, nbr.inv_cell)
             mask = nbr.mask[0]
