@@ -30,7 +30,8 @@ def test_float32_and_float64_agree(make_world):
 
 
 # A line of each pass's Python source, as Warp's code generator copies it into the kernel's C++.
-PASS_SOURCE = {"planes": "pl = planes[p]", "sphere_colliders": "xc = col.x[c]",
+PASS_SOURCE = {"planes": "pl = planes[p]",
+               "sphere_colliders": "sums, kin_c = collider_contacts(me, col, law, hist, num_planes, sums)",
                "particles": "listed = nbr.count[i]", "friction": "vt = c.vcp - n * wp.dot(c.vcp, n)"}
 
 
