@@ -58,10 +58,10 @@ def test_poses_on_the_wire_are_the_world_state_at_their_stamp(ros):
     assert not np.array_equal([[q.position.x, q.position.y, q.position.z] for q in first.poses], got)
 
 
-def test_a_state_goes_out_once_per_stamp_while_running_and_again_while_paused(ros):
-    """The publish timer firing twice between two steps (a slow tick) sends nothing the second
-    time: a repeated stamp would give a consumer a zero dt. Paused, or after a reset at the same
-    simulation time, the state goes out again."""
+def test_a_state_goes_out_once_per_stamp_while_stepping_and_again_while_paused(ros):
+    """The publish timer firing twice between two steps (a slow tick), or after a reset at the
+    same simulation time, sends nothing the second time: a repeated stamp would give a consumer a
+    zero dt. Paused, the held state goes out again (and after a fault: test_sim_node_faults)."""
     node, peer, spin_until = ros
     markers = collect(peer, MarkerArray, "particles/markers")
     assert spin_until(lambda: node.world.time > 0.02 and markers)
@@ -71,11 +71,11 @@ def test_a_state_goes_out_once_per_stamp_while_running_and_again_while_paused(ro
     assert node.published["markers"] == sent
     node._on_reset(Trigger.Request(), Trigger.Response())  # the state changes, the stamp does not
     node.publish_state()
-    assert node.published["markers"] == sent + 1
+    assert node.published["markers"] == sent
     node.set_parameters([Parameter("paused", value=True)])
     node.publish_state()
     node.publish_state()
-    assert node.published["markers"] == sent + 3
+    assert node.published["markers"] == sent + 2
 
 
 def test_nothing_is_encoded_without_subscribers(ros):

@@ -4,6 +4,7 @@ import pytest
 import yaml
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from std_srvs.srv import SetBool, Trigger
+from visualization_msgs.msg import MarkerArray
 
 from impetus_ros.physics import limits
 from node_helpers import call, collect
@@ -37,6 +38,9 @@ def test_a_runaway_stops_stepping_reports_error_and_reset_recovers(ros_node, run
     t = node.world.time
     spin_until(lambda: False, timeout=0.3)
     assert node.world.time == t  # stepping stopped
+    late = collect(peer, MarkerArray, "particles/markers")  # the held state still goes out
+    assert spin_until(lambda: len(late) >= 2, timeout=5)
+    assert all(m.markers[1].header.stamp == late[0].markers[1].header.stamp for m in late)
     assert call(peer, spin_until, SetBool, "/sim_node/pause", SetBool.Request(data=True)).success
     r = call(peer, spin_until, Trigger, "/sim_node/step", Trigger.Request())
     assert not r.success and "runaway" in r.message

@@ -84,7 +84,7 @@ class SimNode(Node):
             raise StartupRefused(f"sim_node: {exc}") from None
         world = self.world
         self.time_offset = 0.0  # sim time before the last reset: /clock never goes back
-        self._published_at = None  # the stamp of the state last published (None: a new state)
+        self._published_at = None  # the stamp of the state last published
         self.due = RealTimeDue()
         self.fault: str | None = None
         self.pacer = Pacer()
@@ -241,10 +241,12 @@ class SimNode(Node):
     # ---- publishing ---------------------------------------------------------------------------
     def publish_state(self):
         stamp = self._stamp()
-        if stamp == self._published_at and not self._p("paused"):
-            # Running, but no step since the last publication (a slow tick): nothing new, and a
-            # repeated stamp gives a consumer a zero dt (a wrench averaged over no time). Paused,
-            # the held state goes out again for subscribers that join meanwhile.
+        held = self._p("paused") or self.fault is not None
+        if stamp == self._published_at and not held:
+            # Stepping, but no step since the last publication (a slow tick, or a reset at the
+            # same simulation time): a repeated stamp would give a consumer a zero dt (a wrench
+            # averaged over no time), and the next step comes within a tick. Paused or stopped
+            # by a fault, the held state goes out again for subscribers that join meanwhile.
             return
         self._published_at = stamp
         enabled = {k: self._p(f"publish_{k}") for k in ("poses", "cloud", "markers")}
@@ -292,7 +294,6 @@ class SimNode(Node):
     def _on_reset(self, request, response):
         self.time_offset += self.world.time
         self.world.reset()
-        self._published_at = None  # a new state at the same simulation time
         self.fault = None
         self.inputs.restart(self.sim_time)
         start = f"the saved world {self.world.started_from}" if self.world.started_from else "the scene's initial state"
