@@ -38,9 +38,13 @@ def test_a_scene_with_an_initial_state_starts_from_it_and_resets_to_it(ros_node,
     assert node.world.started_from == str(bed)
     np.testing.assert_array_equal(node.world.positions(), w.positions())
     assert spin_until(lambda: node.world.steps > 10)
+    assert call(peer, spin_until, SetBool, "/sim_node/pause", SetBool.Request(data=True)).success
+    before = node.sim_time
     r = call(peer, spin_until, Trigger, "/sim_node/reset", Trigger.Request())
     assert r.success and "the saved world" in r.message
     np.testing.assert_array_equal(node.world.positions(), w.positions())
+    # a run from a bed has its own time, from 0; the stamps go on from where they were
+    assert node.world.time == 0.0 and node.sim_time == before
 
 
 def test_a_snapshot_dir_that_cannot_be_written_is_refused(ros_node, tmp_path):
