@@ -250,7 +250,7 @@ class SimNode(Node):
             return
         self._published_at = stamp
         enabled = {k: self._p(f"publish_{k}") for k in ("poses", "cloud", "markers")}
-        self.outputs.publish(self._stamp(), self._p("frame_id"), enabled, self._p("max_markers"))
+        self.outputs.publish(stamp, self._p("frame_id"), enabled, self._p("max_markers"))
 
     def publish_diagnostics(self):
         window = self.health.window(self.sim_time, self.pacer)
