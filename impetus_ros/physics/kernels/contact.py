@@ -111,11 +111,13 @@ def make_contact_funcs(precision: str, dem: bool, friction: bool, materials: boo
 
     @wp.func
     def contact_response(c: Touch, mat: Material, share: scalar, releasing: int, law: ContactLaw,
-                         h: HistoryArgs, i: int, used: int, entry: int, held: int):
+                         h: HistoryArgs, i: int, used: int, entry: int, held: int, kept_spring: vec3,
+                         kept_roll: vec3):
         """Force (dem) or velocity impulse per unit mass-share (impulse) on i: (normal part,
         tangential part, rolling moment, flags, used history slots). ``entry``: the partner's
-        list entry (its history is there; bit ``entry`` of ``held``: it touched last step), -1:
-        the history is keyed. Parts act on i, in force
+        list entry (its history is there; bit ``entry`` of ``held``: it touched last step, and
+        ``kept_spring``, ``kept_roll`` are what that entry holds), -1: the history is keyed.
+        Parts act on i, in force
         units for dem and impulse units (N s) for impulse; flags (dem) tell the caller about the
         overlap: DEEP (past what any impact can make: it must be released at the speed cap) and
         HELD (the spring alone still stores more than v_cap's energy)."""
@@ -193,13 +195,14 @@ def make_contact_funcs(precision: str, dem: bool, friction: bool, materials: boo
                 # the normal law's damping ratio, of the contact point's own tangential mode
                 # (its mass counts the rotation: 2/7 m for a sphere on a wall)
                 ct = scalar(2.0) * mat.zeta * wp.sqrt(kt * c.mt_eff)
-                ft = tangential_force(h, i, slot, found, listed, n, vt, kt, ct, mat.mu * fn, dt)
+                ft = tangential_force(h, i, slot, found, listed, kept_spring, n, vt, kt, ct,
+                                      mat.mu * fn, dt)
             else:
                 no_spring(h, i, slot, listed)
             if wp.static(ROLLING):
                 kr = scalar(ROLLING_STIFFNESS) * mat.mu_roll * mat.mu_roll * c.r_eff * c.r_eff * sn
                 cr = scalar(2.0 * ROLLING_DAMPING) * wp.sqrt(c.i_roll * kr)
-                mr = rolling_moment(h, i, slot, found, listed, n, c.w_rel, kr, cr,
+                mr = rolling_moment(h, i, slot, found, listed, kept_roll, n, c.w_rel, kr, cr,
                                     mat.mu_roll * c.r_eff * fn, dt)
         elif wp.static(FRICTION and not DEM):
             vt = c.vcp - n * wp.dot(c.vcp, n)
@@ -217,10 +220,11 @@ def make_contact_funcs(precision: str, dem: bool, friction: bool, materials: boo
 
     @wp.func
     def pair_contact(me: Particle, j: int, src: ParticleArgs, law: ContactLaw, h: HistoryArgs,
-                     used: int, entry: int):
+                     used: int, entry: int, kept_spring: vec3, kept_roll: vec3):
         """Contact of particle ``me`` with particle j: (force or impulse, torque, overlap, flags,
         used history slots), in the scene's material or (with a material table) the pair's;
-        ``entry``: j's entry in me's neighbour list (-1: not from the list)."""
+        ``entry``: j's entry in me's neighbour list (-1: not from the list), ``kept_*``: the
+        history held there (contact_response)."""
         i = me.i
         xi = me.x
         ri = me.r
@@ -266,7 +270,8 @@ def make_contact_funcs(precision: str, dem: bool, friction: bool, materials: boo
             mat = law.table[me.row + src.material[j]]
         else:
             mat = material(law, law.zeta, law.e, law.mu, 0, law.e_pair, law.g_pair)
-        fn, ft, mr, flags, used = contact_response(c, mat, share, releasing, law, h, i, used, entry, me.held)
+        fn, ft, mr, flags, used = contact_response(c, mat, share, releasing, law, h, i, used, entry, me.held,
+                                                   kept_spring, kept_roll)
         return fn + ft, wp.cross(n * (-ai), ft) + mr, delta, flags, used
 
     @wp.func
@@ -289,7 +294,8 @@ def make_contact_funcs(precision: str, dem: bool, friction: bool, materials: boo
         c.key = key
         if wp.static(ROLLING):
             c.i_roll = me.roll_inertia
-        fn, ft, mr, flags, used = contact_response(c, mat, me.share, me.releasing, law, h, me.i, used, -1, 0)
+        fn, ft, mr, flags, used = contact_response(c, mat, me.share, me.releasing, law, h, me.i, used, -1, 0,
+                                                   vec3(zero, zero, zero), vec3(zero, zero, zero))
         return fn + ft, wp.cross(n * (-ri), ft) + mr, flags, used
 
     return SimpleNamespace(pair_contact=pair_contact, fixed_body_contact=fixed_body_contact,

@@ -91,16 +91,17 @@ def make_history_funcs(precision: str):
         return scalar(1.0), total
 
     @wp.func
-    def tangential_force(h: HistoryArgs, i: int, slot: int, found: bool, listed: bool, n: vec3,
-                         vt: vec3, kt: scalar, ct: scalar, cap: scalar, dt: scalar):
+    def tangential_force(h: HistoryArgs, i: int, slot: int, found: bool, listed: bool, kept: vec3,
+                         n: vec3, vt: vec3, kt: scalar, ct: scalar, cap: scalar, dt: scalar):
         """Cundall-Strack friction: a spring stretched by the tangential slip ``vt`` of the
         contact point, with a dashpot; where its force passes the Coulomb limit ``cap`` the spring
         is shortened to the limit (sliding, no damping). Force on i. ``listed``: ``slot`` is the
-        partner's list entry."""
+        partner's list entry and ``kept`` the spring read from there (the list walk reads it
+        early)."""
         xi = vec3(zero, zero, zero)
         if found:
             if listed:
-                xi = onto_plane(h.pair_spring[slot, i], n)
+                xi = onto_plane(kept, n)
             else:
                 xi = onto_plane(h.spring[slot, i], n)
         xi = xi + vt * dt
@@ -124,17 +125,17 @@ def make_history_funcs(precision: str):
                 h.spring[slot, i] = vec3(zero, zero, zero)
 
     @wp.func
-    def rolling_moment(h: HistoryArgs, i: int, slot: int, found: bool, listed: bool, n: vec3,
-                       w_rel: vec3, kr: scalar, cr: scalar, cap: scalar, dt: scalar):
+    def rolling_moment(h: HistoryArgs, i: int, slot: int, found: bool, listed: bool, kept: vec3,
+                       n: vec3, w_rel: vec3, kr: scalar, cr: scalar, cap: scalar, dt: scalar):
         """EPSD rolling resistance (Ai et al. 2011, model C): a rotational spring stretched by
         the relative rolling of the pair, with a dashpot while it holds; its moment is capped at
         ``cap`` = mu_r R* F_n (full mobilisation: it then rolls against a constant moment, no
-        damping). Moment on i."""
+        damping). Moment on i. ``kept``: as for tangential_force."""
         wt = w_rel - n * wp.dot(w_rel, n)  # twisting about n is not rolling
         m = vec3(zero, zero, zero)
         if found:
             if listed:
-                m = onto_plane(h.pair_roll[slot, i], n)
+                m = onto_plane(kept, n)
             else:
                 m = onto_plane(h.roll[slot, i], n)
         m = m - wt * (kr * dt)

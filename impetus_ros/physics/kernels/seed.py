@@ -5,7 +5,7 @@ from typing import Any
 
 import warp as wp
 
-from ..kernel_args import arg_structs
+from ..kernel_args import arg_structs, scalar_type
 from .flags import HELD, RELEASE_END
 
 # fraction of an overlap the separating velocity removes per step (Baumgarte bias)
@@ -38,6 +38,9 @@ def make_slots_walk(precision: str, add_neighbour, same_body):
     """slots_neighbours(me, src, law, hist, nbr, slots, bod, sums, rec) -> sums: every touching
     neighbour the slots grid holds (``add_neighbour`` and ``same_body``: the step kernel's)."""
     structs = arg_structs(precision)
+    scalar = scalar_type(precision)
+    vec3 = wp.types.vector(3, scalar)
+    zero = scalar(0.0)
     Particle, ParticleArgs, ContactLaw = structs.particle, structs.particles, structs.law
     NeighbourArgs, SlotArgs, BodyArgs = structs.neighbours, structs.slots, structs.bodies
     ContactSums, PairRecord, HistoryArgs = structs.sums, structs.pairs, structs.history
@@ -48,6 +51,7 @@ def make_slots_walk(precision: str, add_neighbour, same_body):
                          rec: PairRecord):
         out = sums
         i = me.i
+        none = vec3(zero, zero, zero)  # no list entry: no history kept there
         rel = (me.x - slots.lower) * slots.inv_cell
         cx = int(wp.floor(rel[0]))
         cy = int(wp.floor(rel[1]))
@@ -65,7 +69,7 @@ def make_slots_walk(precision: str, add_neighbour, same_body):
                 for s in range(filled):
                     j = slots.items[cell * slots.per_cell + s]
                     if j != i and not same_body(j, me.body, bod):
-                        out = add_neighbour(me, j, src, law, hist, out, rec, -1)
+                        out = add_neighbour(me, j, src, law, hist, out, rec, -1, none, none)
         return out
 
     return slots_neighbours

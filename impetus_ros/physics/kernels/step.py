@@ -110,7 +110,7 @@ def make_step_kernel(var: Variant, max_registers: int | None = MAX_REGISTERS, fa
     Particle, ContactSums, PairRecord = structs.particle, structs.sums, structs.pairs
     HistoryArgs = structs.history
     HISTORY = var.history
-    cell_of, _, bucket_around = make_bucket_funcs(var.precision)
+    cell_of, _, bucket_around = make_bucket_funcs(var.precision)[:3]
     contact = make_contact_funcs(var.precision, DEM, var.friction, var.materials, var.hertz, var.rolling)
     pair_contact, fixed_body_contact = contact.pair_contact, contact.fixed_body_contact
     material, rolling_inertia = contact.material, contact.rolling_inertia
@@ -129,10 +129,11 @@ def make_step_kernel(var: Variant, max_registers: int | None = MAX_REGISTERS, fa
 
     @wp.func
     def add_neighbour(me: Particle, j: int, src: ParticleArgs, law: ContactLaw, hist: HistoryArgs,
-                      sums: ContactSums, rec: PairRecord, entry: int):
+                      sums: ContactSums, rec: PairRecord, entry: int, kept_spring: vec3, kept_roll: vec3):
         """Add candidate neighbour j's contact (if touching) to particle ``me``'s sums (``entry``:
-        j's entry in me's list, -1 for a candidate from a grid)."""
-        fp, tp, delta, fl, used = pair_contact(me, j, src, law, hist, sums.used, entry)
+        j's entry in me's list, -1 for a candidate from a grid; ``kept_*``: the history that
+        entry holds)."""
+        fp, tp, delta, fl, used = pair_contact(me, j, src, law, hist, sums.used, entry, kept_spring, kept_roll)
         out = sums
         out.used = used
         if delta > zero:
@@ -314,6 +315,19 @@ def make_step_kernel(var: Variant, max_registers: int | None = MAX_REGISTERS, fa
         return out
 
     @wp.func
+    def kept_history(me: Particle, s: int, hist: HistoryArgs):
+        """(spring, rolling moment) list entry s of particle ``me`` holds from the last step
+        (zero where it held no contact)."""
+        spring = vec3(zero, zero, zero)
+        roll = vec3(zero, zero, zero)
+        if wp.static(HISTORY):
+            if ((me.held >> s) & 1) != 0:
+                spring = hist.pair_spring[s, me.i]
+                if wp.static(var.rolling):
+                    roll = hist.pair_roll[s, me.i]
+        return spring, roll
+
+    @wp.func
     def verlet_neighbours(me: Particle, src: ParticleArgs, law: ContactLaw, hist: HistoryArgs,
                           nbr: NeighbourArgs, slots: SlotArgs, bod: BodyArgs, sums: ContactSums,
                           rec: PairRecord):
@@ -329,7 +343,10 @@ def make_step_kernel(var: Variant, max_registers: int | None = MAX_REGISTERS, fa
                 # the next partner's index before this contact's stores: the compiler may not
                 # move a load past stores it cannot prove do not alias it (the read waits less)
                 j_next = nbr.items[i, wp.min(s + 1, last)]
-                out = add_neighbour(me, j, src, law, hist, out, rec, s)
+                # the entry's history is read here, before the partner's position decides whether
+                # they touch: its load (from DRAM, no other thread reads it) then overlaps that one
+                spring, roll = kept_history(me, s, hist)
+                out = add_neighbour(me, j, src, law, hist, out, rec, s, spring, roll)
                 j = j_next
         else:  # more than the list holds: walk the buckets the list was built from
             home = cell_of(me.x, nbr.inv_cell)
@@ -338,7 +355,8 @@ def make_step_kernel(var: Variant, max_registers: int | None = MAX_REGISTERS, fa
                 j = nbr.head[bucket_around(home, nb, mask)]
                 while j != EMPTY:
                     if j != i and not same_body(j, me.body, bod):
-                        out = add_neighbour(me, j, src, law, hist, out, rec, -1)
+                        out = add_neighbour(me, j, src, law, hist, out, rec, -1, vec3(zero, zero, zero),
+                                            vec3(zero, zero, zero))
                     j = nbr.next_of[j]
         return out
 
