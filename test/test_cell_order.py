@@ -68,3 +68,56 @@ def test_a_fault_names_the_particle_not_its_slot(make_world):
     with pytest.raises(RunawayStateError, match=r"at step 0 \(particle 77,"):
         w.step(1)  # the first step call sorts the slots, then steps
     assert not np.array_equal(w.storage_order, np.arange(w.count))
+
+
+def z_order_keys(cells: np.ndarray, masks) -> np.ndarray:
+    """Reference: each cell's wrapped indices' bits interleaved, x then y then z at each bit, an
+    axis dropping out once its mask has no bits left."""
+    keys = np.zeros(len(cells), dtype=np.int64)
+    pos = 0
+    for k in range(31):
+        for a in range(3):
+            if masks[a] >> k:
+                keys |= (((cells[:, a] & masks[a]) >> k) & 1) << pos
+                pos += 1
+    return keys
+
+
+def test_slots_run_along_the_z_order_curve_of_the_cells(make_world):
+    # a block of threads then holds a compact lump of cells, not a thin slab of one row
+    w = scattered(make_world, gravity=(0.0, 0.0, 0.0))
+    x0 = w.positions().astype(np.float64).copy()
+    w.step(1)  # the first step call sorts the slots (where the particles start), then steps
+    grid = w.stepper.solver.neighbours.grid
+    masks = [int(m) for m in grid.dims.numpy()[0]]
+    cells = np.floor(x0 * float(grid.inv_cell)).astype(np.int64)
+    keys = z_order_keys(cells, masks)[w.storage_order]
+    assert np.all(np.diff(keys) >= 0)
+    ties = np.diff(keys) == 0  # a stable sort: particles of one cell keep their listed order
+    assert np.all(np.diff(w.storage_order)[ties] > 0)
+    assert len(np.unique(keys)) > 100  # many cells, so the order is a real test
+
+
+def test_the_z_order_curve_fills_a_cube_in_nested_bricks():
+    import warp as wp
+    from impetus_ros.physics.neighbours.buckets import make_bucket_funcs
+    curve_of = make_bucket_funcs("float32")[3]
+
+    @wp.kernel
+    def keys_of(c: wp.array(dtype=wp.vec3i), mask: wp.vec3i, out: wp.array(dtype=wp.int32)):
+        i = wp.tid()
+        out[i] = curve_of(c[i], mask)
+
+    n = 16
+    cells = np.indices((n, n, n)).reshape(3, -1).T.astype(np.int32)
+    cells = np.concatenate([cells, cells - n])  # negative indices wrap onto the same cells
+    out = wp.zeros(len(cells), dtype=wp.int32, device="cpu")
+    wp.launch(keys_of, dim=len(cells), inputs=[wp.array(cells, dtype=wp.vec3i, device="cpu"),
+                                                 wp.vec3i(n - 1, n - 1, n - 1), out], device="cpu")
+    keys = out.numpy()
+    assert np.array_equal(keys[: n ** 3], keys[n ** 3:])
+    assert np.array_equal(np.sort(keys[: n ** 3]), np.arange(n ** 3))  # one place per cell
+    by_key = cells[: n ** 3][np.argsort(keys[: n ** 3])]
+    for side in (2, 4, 8):  # every run of side^3 places is one side^3 brick of cells
+        for run in by_key.reshape(-1, side ** 3, 3):
+            assert np.all(run.max(axis=0) - run.min(axis=0) == side - 1)
