@@ -84,32 +84,18 @@ def make_bucket_funcs(precision: str):
         return ((c[2] & mask[2]) * (mask[1] + 1) + (c[1] & mask[1])) * (mask[0] + 1) + (c[0] & mask[0])
 
     @wp.func
-    def curve_of(c: wp.vec3i, mask: wp.vec3i):
-        """Cell c's place on the Z-order (Morton) curve through the table: its wrapped indices'
-        bits interleaved. Cells near each other in space are then mostly near each other on the
-        curve along all three axes; in bucket order they are near only along x."""
-        key = int(0)
-        pos = int(0)
-        for k in range(31):
-            for a in range(3):
-                if (mask[a] >> k) != 0:
-                    key = key | ((((c[a] & mask[a]) >> k) & 1) << pos)
-                    pos += 1
-        return key
-
-    @wp.func
     def bucket_around(c: wp.vec3i, k: int, mask: wp.vec3i):
         """The bucket of the k-th (0..26) of the 27 cells around and including cell c."""
         return bucket_of(c + wp.vec3i(k % 3 - 1, (k // 3) % 3 - 1, k // 9 - 1), mask)
 
-    return cell_of, bucket_of, bucket_around, curve_of
+    return cell_of, bucket_of, bucket_around
 
 
 @functools.lru_cache(maxsize=None)
 def make_bucket_kernels(precision: str):
     scalar = scalar_type(precision)
     vec3 = wp.types.vector(3, scalar)
-    cell_of, bucket_of = make_bucket_funcs(precision)[:2]
+    cell_of, bucket_of, _ = make_bucket_funcs(precision)
 
     @wp.kernel(module="unique")
     def clear_buckets(stale: wp.array(dtype=wp.int32), bucket_at: wp.array(dtype=wp.int32),

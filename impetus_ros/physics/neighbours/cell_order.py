@@ -3,12 +3,9 @@
 The step gathers every neighbour's state. In scene order (or once a flow has mixed the grains)
 the 32 threads of a warp read 32 scattered places, each costing a whole memory sector (on an
 H100 86% of the step's sectors were such excess). Permuting the loose particles' state into the
-order of the neighbour list's grid cells (a stable sort by cell) puts neighbours next to each
+order of the neighbour list's grid buckets (a stable sort by bucket) puts neighbours next to each
 other in memory: thread i handles the particle in slot i, its own reads are contiguous with its
-warp's, and its neighbours' are nearby. The cells are sorted along a Z-order curve
-(``curve_of``), not by bucket index: a block of threads then holds a compact lump of cells, so
-more of its neighbours' reads hit the same SM's L1 cache (in bucket order only the neighbours
-along x are near; those above and beside are a whole plane or row of cells away).
+warp's, and its neighbours' are nearby.
 
 ``ids[slot]`` names the particle each slot holds; the World answers every question in particle
 order through it, so the permutation never shows outside. The bodies' spheres stay where they are
@@ -35,13 +32,13 @@ def make_order_kernels(precision: str):
     scalar = scalar_type(precision)
     vec3 = wp.types.vector(3, scalar)
     quat = wp.types.quaternion(scalar)
-    cell_of, _, _, curve_of = make_bucket_funcs(precision)
+    cell_of, bucket_of, _ = make_bucket_funcs(precision)
 
     @wp.kernel(module="unique")
     def bucket_keys(x: wp.array(dtype=vec3), inv_cell: scalar, dims: wp.array(dtype=wp.vec3i),
                     key: wp.array(dtype=wp.int32), slot: wp.array(dtype=wp.int32)):
         i = wp.tid()  # a loose particle (the spheres keep their slots)
-        key[i] = curve_of(cell_of(x[i], inv_cell), dims[0])
+        key[i] = bucket_of(cell_of(x[i], inv_cell), dims[0])
         slot[i] = i
 
     @wp.kernel(module="unique")
@@ -150,7 +147,7 @@ class CellOrder:
         return self._order
 
     def apply(self, grid, src, dst, arrays: list):
-        """Permute state ``src`` into ``dst`` in the Z order of ``grid``'s cells (a BucketGrid; ties
+        """Permute state ``src`` into ``dst`` in the bucket order of ``grid`` (a BucketGrid; ties
         keep their slot order), and each per-particle array of ``arrays`` (the world's scalar or
         int32) in place."""
         n, dev = self.count, self.device

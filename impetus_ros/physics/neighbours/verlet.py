@@ -50,7 +50,7 @@ def make_list_kernels(precision: str, bodies: bool):
     vec3 = wp.types.vector(3, scalar)
     BodyArgs = arg_structs(precision).bodies
     BODIES = bodies
-    cell_of, _, bucket_around = make_bucket_funcs(precision)[:3]
+    cell_of, _, bucket_around = make_bucket_funcs(precision)
 
     @wp.kernel(module="unique")
     def flag_spheres(x: wp.array(dtype=vec3), x_built: wp.array(dtype=vec3), first: int,
