@@ -14,7 +14,7 @@ from .neighbours.cell_order import CellOrder
 from .faults import NO_FAULT
 from .neighbours.slots import SlotsGrid
 from .kernel_args import arg_structs, fill
-from . import register_cap
+from . import collider_calls, register_cap
 from .neighbours.verlet import SKIN_FRACTION, NeighbourList, capacity_for
 from .scene import SceneError
 from .state import State
@@ -53,6 +53,7 @@ class Solver:
         dev, n = model.device, model.count
         self.max_registers = register_cap.resolve(launch.max_registers, model.n_all, launch.block_dim,
                                                   wp.get_device(dev))
+        self._out_of_line = None  # collider code out of line: chosen at the first step (collider_calls)
         self.grid = None
         self.neighbours = None
         if model.has_pairs:
@@ -167,7 +168,7 @@ class Solver:
         if cmd is None:
             args = self._fixed_args(src, dst, update)
             args.update(varying)
-            kernel = make_step_kernel(var, self.max_registers, self.launch.fast_math)
+            kernel = self.step_kernel(var, src)
             names = [a.label for a in kernel.adj.args]
             cmd = wp.launch(kernel, dim=self.model.n_all, device=self.model.device,
                             inputs=[args[n] for n in names], record_cmd=True,
@@ -179,6 +180,22 @@ class Solver:
             for name, value in varying.items():
                 cmd.set_param_at_index(cmd.index[name], value)
         cmd.launch()
+
+    def step_kernel(self, var: Variant, src: State):
+        """The step kernel this world launches for ``var`` (src: see colliders_out_of_line)."""
+        return make_step_kernel(var, self.max_registers, self.launch.fast_math,
+                                self.colliders_out_of_line(src))
+
+    def colliders_out_of_line(self, src: State) -> bool:
+        """Whether the step kernel calls its collider code out of line: chosen once, where the
+        particles of ``src`` are at the first step (collider_calls.py)."""
+        if self._out_of_line is None:
+            model = self.model
+            self._out_of_line = collider_calls.resolve(
+                self.launch.colliders_out_of_line,
+                lambda: collider_calls.near_fraction(src.x, model.constants.radius, model.colliders,
+                                                     model.precision))
+        return self._out_of_line
 
     def _varying_args(self, dt: float) -> dict:
         model, s = self.model, self.settings

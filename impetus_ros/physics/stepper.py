@@ -53,11 +53,14 @@ class LaunchSettings:
     costs more than replaying saves, but for the tiniest scenes). max_registers and block_dim: the
     step kernel's register cap (AUTO: chosen for the launch, see register_cap.py) and threads a
     block on CUDA; fast_math: CUDA's fast division and square root in the step kernel, a few ulp
-    from IEEE's (see kernels/step.py; the CPU ignores all three)."""
+    from IEEE's (see kernels/step.py; the CPU ignores all three). colliders_out_of_line: the
+    step kernel's collider code called out of line or inlined (AUTO: chosen for the scene, see
+    collider_calls.py; on CUDA the two round differently)."""
     graphs: bool | None = None
     max_registers: int | str | None = AUTO
     block_dim: int = BLOCK_DIM
     fast_math: bool = FAST_MATH
+    colliders_out_of_line: bool | str = AUTO
 
 
 class Stepper:

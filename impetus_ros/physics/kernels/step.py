@@ -15,6 +15,7 @@ import warp as wp
 
 from ..neighbours.buckets import EMPTY, make_bucket_funcs
 from ..kernel_args import WRENCH_LANES, arg_structs, scalar_type
+from ..collider_calls import make_near_collider
 from ..limits import RUNAWAY_SPEED
 from .contact import HARD_CORE_FRACTION, make_contact_funcs
 from .history import make_history_funcs
@@ -89,7 +90,10 @@ def make_half_turn(precision: str):
 
 
 @functools.lru_cache(maxsize=None)
-def make_step_kernel(var: Variant, max_registers: int | None = MAX_REGISTERS, fast_math: bool = FAST_MATH):
+def make_step_kernel(var: Variant, max_registers: int | None = MAX_REGISTERS, fast_math: bool = FAST_MATH,
+                     colliders_out_of_line: bool = True):
+    """The step kernel of a scene variant; ``colliders_out_of_line``: its collider contacts and
+    hard stop called as functions of their own (collider_calls.py), else inlined."""
     scalar = scalar_type(var.precision)
     vec3 = wp.types.vector(3, scalar)
     vec4 = wp.types.vector(4, scalar)
@@ -117,6 +121,8 @@ def make_step_kernel(var: Variant, max_registers: int | None = MAX_REGISTERS, fa
     forget_open, held_slots = make_history_funcs(var.precision)[3:5]
     collider_distance = make_collider_distance(var.precision, var.colliders)
     half_turn = make_half_turn(var.precision)
+    near_collider = make_near_collider(var.precision)
+    COLLIDER_INLINE = False if colliders_out_of_line else None  # None: as the compiler sees fit
 
     @wp.func
     def same_body(j: int, bi: int, bod: BodyArgs):
@@ -216,15 +222,6 @@ def make_step_kernel(var: Variant, max_registers: int | None = MAX_REGISTERS, fa
             wp.atomic_add(col.moment, c, lane, wp.cross(ad, pd))
 
     @wp.func
-    def near_collider(xi: vec3, ri: scalar, col: ColliderArgs, c: int):
-        """Particle (xi, ri) inside collider c's box and bounding sphere: worth a closer look."""
-        rel = xi - col.x[c]
-        ext = col.extent[c]
-        near = (wp.abs(rel[0]) < ext[0] + ri and wp.abs(rel[1]) < ext[1] + ri
-                and wp.abs(rel[2]) < ext[2] + ri)
-        return near and wp.length(rel) < col.bound[c] + ri
-
-    @wp.func
     def collider_surface(xi: vec3, ri: scalar, col: ColliderArgs, c: int):
         """(distance from collider c's surface, its outward normal) at xi."""
         qc = col.q[c]
@@ -233,7 +230,7 @@ def make_step_kernel(var: Variant, max_registers: int | None = MAX_REGISTERS, fa
                                   scalar(1.0e-3) * ri)
         return d, wp.quat_rotate(qc, nl)
 
-    @wp.func(inline=False)
+    @wp.func(inline=COLLIDER_INLINE)
     def collider_contacts(me: Particle, col: ColliderArgs, law: ContactLaw, hist: HistoryArgs,
                           num_planes: int, sums: ContactSums):
         """Add particle ``me``'s collider contacts to its sums and push the colliders back:
@@ -274,7 +271,7 @@ def make_step_kernel(var: Variant, max_registers: int | None = MAX_REGISTERS, fa
                     push_collider(col, c, me.i, push, arm, hist)
         return out, kin_c
 
-    @wp.func(inline=False)
+    @wp.func(inline=COLLIDER_INLINE)
     def hard_stop(me: Particle, c: int, v_new: vec3, col: ColliderArgs, hist: HistoryArgs, dt: scalar):
         """A kinematic collider is unstoppable: whatever the neighbours push back with, particle
         ``me`` may not end this step deeper in collider c than the hard core, or than it already
@@ -396,9 +393,9 @@ def make_step_kernel(var: Variant, max_registers: int | None = MAX_REGISTERS, fa
         if wp.static(PAIRS):
             sums = neighbour_contacts(me, src, law, hist, nbr, slots, bod, sums, rec)
 
-        # The colliders after the pairs: a cheap test inline, their contacts and the hard stop
-        # out of line (collider_contacts, hard_stop). Few particles touch one; inlined, their
-        # code would cost every particle registers (occupancy).
+        # The colliders after the pairs: a cheap test first, then their contacts and the hard stop
+        # (collider_contacts, hard_stop: out of line where few particles touch one, inlined they
+        # would cost every particle registers; collider_calls.py).
         kin_c = int(-1)  # the kinematic collider i overlaps most, for the hard stop below
         if wp.static(COLLIDERS):
             near = int(0)

@@ -1,0 +1,80 @@
+"""Whether the step kernel calls its collider code out of line, chosen for the scene it serves.
+
+Only a particle inside a collider's box and bounding sphere runs the collider contacts and the
+kinematic hard stop. Inlined, that code costs every thread of the fused kernel registers
+(occupancy, spills), used or not; called out of line (CUDA ``__noinline__``), it costs each call
+the saving and restoring of the caller's registers. A tool in a large bed (a stirrer, a plate over
+a bed between planes) touches few grains: out of line. Walls and a floor made of colliders touch
+a whole layer of grains every step: inline. So: out of line while under OUT_OF_LINE_BELOW of the
+particles start near a collider. On the CPU the choice changes no bit; on CUDA the compiler rounds
+the two codes' multiply-adds differently.
+"""
+
+import functools
+
+import warp as wp
+
+from .kernel_args import arg_structs, scalar_type
+
+AUTO = "auto"
+# Out of line below this fraction of the particles near a collider at the first step.
+OUT_OF_LINE_BELOW = 0.02
+
+
+@functools.lru_cache(maxsize=None)
+def make_near_collider(precision: str):
+    scalar = scalar_type(precision)
+    vec3 = wp.types.vector(3, scalar)
+    ColliderArgs = arg_structs(precision).colliders
+
+    @wp.func
+    def near_collider(xi: vec3, ri: scalar, col: ColliderArgs, c: int):
+        """Particle (xi, ri) inside collider c's box and bounding sphere: worth a closer look."""
+        rel = xi - col.x[c]
+        ext = col.extent[c]
+        near = (wp.abs(rel[0]) < ext[0] + ri and wp.abs(rel[1]) < ext[1] + ri
+                and wp.abs(rel[2]) < ext[2] + ri)
+        return near and wp.length(rel) < col.bound[c] + ri
+
+    return near_collider
+
+
+@functools.lru_cache(maxsize=None)
+def make_count_kernel(precision: str):
+    scalar = scalar_type(precision)
+    vec3 = wp.types.vector(3, scalar)
+    ColliderArgs = arg_structs(precision).colliders
+    near_collider = make_near_collider(precision)
+
+    @wp.kernel(module="unique")
+    def count_near(x: wp.array(dtype=vec3), radius: wp.array(dtype=scalar), col: ColliderArgs,
+                   near: wp.array(dtype=wp.int32)):
+        i = wp.tid()
+        for c in range(col.count):
+            if near_collider(x[i], radius[i], col, c):
+                wp.atomic_add(near, 0, 1)
+                break
+
+    return count_near
+
+
+def near_fraction(x: wp.array, radius: wp.array, colliders, precision: str) -> float:
+    """The fraction of the particles (positions ``x``) inside some collider's box and bounding
+    sphere, as the step kernel tests it."""
+    n = len(x)
+    if n == 0 or not colliders.count:
+        return 0.0
+    colliders.upload()  # the poses, and the world boxes they give
+    near = wp.zeros(1, dtype=wp.int32, device=x.device)
+    wp.launch(make_count_kernel(precision), dim=n, device=x.device,
+              inputs=[x, radius, colliders.kernel_args(arg_structs(precision).colliders), near])
+    return float(near.numpy()[0]) / n
+
+
+def resolve(setting, fraction) -> bool:
+    """LaunchSettings.colliders_out_of_line: AUTO picks by the fraction near a collider
+    (``fraction()``, asked only then; see the module docstring); a bool is kept."""
+    if setting != AUTO:
+        return bool(setting)
+    return bool(fraction() < OUT_OF_LINE_BELOW)
+

@@ -1,0 +1,82 @@
+"""Where the step kernel's collider code goes: out of line for a tool over a bed, inlined for a bed
+on collider walls; the same physics either way (bit for bit on the CPU)."""
+import numpy as np
+import pytest
+
+from impetus_ros.physics.collider_calls import AUTO, OUT_OF_LINE_BELOW, near_fraction, resolve
+from impetus_ros.physics.stepper import LaunchSettings
+
+R = 0.005
+
+
+def bed(colliders, planes=True, n_side=12, layers=4, precision="float32"):
+    """A jittered block of n_side^2 x layers grains on the floor z = 0."""
+    rng = np.random.default_rng(5)
+    g = np.indices((n_side, n_side, layers)).reshape(3, -1).T * 2.05 * R + R * 0.99  # resting on z = 0
+    x = g + rng.uniform(-0.02 * R, 0.02 * R, g.shape)
+    scene = {"world": {"dt": 2e-5, "solver": "dem", "gravity": [0.0, 0.0, -9.81], "precision": precision},
+             "material": {"model": "hertz_mindlin", "youngs_modulus": 1e7, "poisson_ratio": 0.3,
+                          "restitution": 0.5, "friction": 0.5, "rolling_friction": 0.05, "density": 2600.0},
+             "particles": [{"position": p.tolist(), "radius": R} for p in x],
+             "colliders": colliders}
+    if planes:
+        scene["planes"] = [{"normal": [0, 0, 1]}]
+    return scene
+
+
+TOOL = {"name": "tool", "shape": {"sphere": {"radius": 2 * R}}, "position": [0.06, 0.06, 0.06],
+        "mode": "kinematic"}
+WIDTH = 12 * 2.05 * R + 2 * R
+FLOOR = {"name": "floor", "shape": {"box": {"size": [WIDTH + 0.02, WIDTH + 0.02, 0.02]}},
+         "position": [0.5 * WIDTH, 0.5 * WIDTH, -0.01], "mode": "static"}
+
+
+def test_auto_calls_a_tool_out_of_line_and_inlines_collider_walls(make_world):
+    tool = make_world(bed([TOOL]))
+    assert tool.solver.colliders_out_of_line(tool.stepper.a) is True  # it touches none yet
+    floor = make_world(bed([FLOOR, TOOL], planes=False))
+    assert floor.solver.colliders_out_of_line(floor.stepper.a) is False  # a layer rests on it
+    fixed = make_world(bed([FLOOR, TOOL], planes=False), launch=LaunchSettings(colliders_out_of_line=True))
+    assert fixed.solver.colliders_out_of_line(fixed.stepper.a) is True
+
+
+def test_resolve_keeps_a_setting_and_asks_the_fraction_only_for_auto():
+    def never():
+        raise AssertionError("asked")
+    assert resolve(True, never) is True and resolve(False, never) is False
+    assert resolve(AUTO, lambda: 0.0) is True
+    assert resolve(AUTO, lambda: OUT_OF_LINE_BELOW) is False
+    assert LaunchSettings().colliders_out_of_line == AUTO
+
+
+def test_the_near_fraction_is_the_box_and_sphere_test_of_each_collider(make_world):
+    slab = {"name": "slab", "shape": {"box": {"size": [0.03, 0.02, 0.01]}}, "position": [0.02, 0.03, 0.012],
+            "mode": "kinematic"}
+    w = make_world(bed([TOOL, slab], precision="float64"))
+    x = w.stepper.a.x.numpy()
+    r = w.model.constants.radius.numpy()
+    near = np.zeros(len(x), dtype=bool)
+    for centre, half in (((0.06, 0.06, 0.06), np.full(3, 2 * R)), ((0.02, 0.03, 0.012), np.array([0.015, 0.01, 0.005]))):
+        rel = x - np.asarray(centre)
+        bound = 2 * R if half[0] == 2 * R else np.linalg.norm(half)  # a sphere's box is its bound's
+        near |= np.all(np.abs(rel) < half + r[:, None], axis=1) & (np.linalg.norm(rel, axis=1) < bound + r)
+    assert near.sum() > 10  # the slab sits among the grains
+    got = near_fraction(w.stepper.a.x, w.model.constants.radius, w.model.colliders, w.model.precision)
+    assert got == pytest.approx(near.mean(), abs=0.5 / len(x))
+
+
+def test_both_placements_step_the_same_physics(make_world, device):
+    def run(out_of_line):
+        w = make_world(bed([FLOOR, TOOL], planes=False), launch=LaunchSettings(colliders_out_of_line=out_of_line))
+        w.set_collider_pose("tool", (0.06, 0.06, 0.045), velocity=(0.3, 0.0, -0.4), angular_velocity=(0.0, 0.0, 20.0))
+        for _ in range(4):
+            w.step(50)
+        return w.positions(), w.velocities(), np.asarray(w.collider_wrench("tool")[0])
+    inline, out = run(False), run(True)
+    assert np.abs(inline[2]).max() > 0.0  # the tool is in the grains
+    for a, b in zip(inline, out):
+        if device == "cpu":
+            np.testing.assert_array_equal(a, b)
+        else:  # CUDA rounds the two codes' multiply-adds differently
+            np.testing.assert_allclose(a, b, rtol=1e-3, atol=1e-6)
+
