@@ -56,7 +56,8 @@ def test_the_near_fraction_is_the_box_and_sphere_test_of_each_collider(make_worl
     x = w.stepper.a.x.numpy()
     r = w.model.constants.radius.numpy()
     near = np.zeros(len(x), dtype=bool)
-    for centre, half in (((0.06, 0.06, 0.06), np.full(3, 2 * R)), ((0.02, 0.03, 0.012), np.array([0.015, 0.01, 0.005]))):
+    shapes = (((0.06, 0.06, 0.06), np.full(3, 2 * R)), ((0.02, 0.03, 0.012), np.array([0.015, 0.01, 0.005])))
+    for centre, half in shapes:
         rel = x - np.asarray(centre)
         bound = 2 * R if half[0] == 2 * R else np.linalg.norm(half)  # a sphere's box is its bound's
         near |= np.all(np.abs(rel) < half + r[:, None], axis=1) & (np.linalg.norm(rel, axis=1) < bound + r)
