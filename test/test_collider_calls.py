@@ -4,20 +4,22 @@ import numpy as np
 import pytest
 
 from impetus_ros.physics.collider_calls import AUTO, OUT_OF_LINE_BELOW, near_fraction, resolve
+from impetus_ros.physics import World
 from impetus_ros.physics.stepper import LaunchSettings
 
 R = 0.005
 
 
-def bed(colliders, planes=True, n_side=12, layers=4, precision="float32"):
-    """A jittered block of n_side^2 x layers grains on the floor z = 0."""
+def bed(colliders, planes=True, n_side=12, layers=4, precision="float32", lift=0.0, vz=0.0):
+    """A jittered block of n_side^2 x layers grains on the floor z = 0 (``lift`` above it, falling
+    at ``vz``)."""
     rng = np.random.default_rng(5)
     g = np.indices((n_side, n_side, layers)).reshape(3, -1).T * 2.05 * R + R * 0.99  # resting on z = 0
-    x = g + rng.uniform(-0.02 * R, 0.02 * R, g.shape)
+    x = g + rng.uniform(-0.02 * R, 0.02 * R, g.shape) + [0.0, 0.0, lift]
     scene = {"world": {"dt": 2e-5, "solver": "dem", "gravity": [0.0, 0.0, -9.81], "precision": precision},
              "material": {"model": "hertz_mindlin", "youngs_modulus": 1e7, "poisson_ratio": 0.3,
                           "restitution": 0.5, "friction": 0.5, "rolling_friction": 0.05, "density": 2600.0},
-             "particles": [{"position": p.tolist(), "radius": R} for p in x],
+             "particles": [{"position": p.tolist(), "radius": R, "velocity": [0.0, 0.0, vz]} for p in x],
              "colliders": colliders}
     if planes:
         scene["planes"] = [{"normal": [0, 0, 1]}]
@@ -81,3 +83,30 @@ def test_both_placements_step_the_same_physics(make_world, device):
         else:  # CUDA rounds the two codes' multiply-adds differently
             np.testing.assert_allclose(a, b, rtol=1e-3, atol=1e-6)
 
+
+
+def test_the_setting_reaches_the_generated_kernel(make_world):
+    from test_precision_stages import generated_source  # the C++ Warp generated for a world
+    for out_of_line in (True, False):
+        w = make_world(bed([FLOOR, TOOL], planes=False), launch=LaunchSettings(colliders_out_of_line=out_of_line))
+        w.step(1)
+        code = generated_source(w)
+        called = "make_step_kernel__locals__collider_contacts"
+        assert called in code
+        assert ("WP_NOINLINE void " + called in code) is out_of_line
+
+
+def test_a_loaded_world_runs_the_kernel_of_the_world_that_saved_it(make_world, tmp_path):
+    # built with none near the floor (out of line), saved once a layer lies on it: loaded, the
+    # scene of the saved world has that layer near it, yet the loaded world keeps the choice
+    w = make_world(bed([FLOOR], planes=False, n_side=8, layers=2, lift=0.2 * R, vz=-0.5))
+    assert w.solver.colliders_out_of_line(w.stepper.a) is True
+    w.step(200)  # the bottom layer has landed: pressed into the floor
+    assert near_fraction(w.stepper.a.x, w.model.constants.radius, w.model.colliders, w.model.precision) > 0.3
+    loaded = World.from_state(w.save_state(tmp_path / "w.npz"), device=w.device)
+    assert loaded.solver.colliders_out_of_line(loaded.stepper.a) is True
+    for a in (w, loaded):
+        a.step(20)
+    np.testing.assert_array_equal(loaded.positions(), w.positions())
+    built = make_world(loaded.scene)  # the same grains as a new scene: its own choice
+    assert built.solver.colliders_out_of_line(built.stepper.a) is False

@@ -6,8 +6,10 @@ kinematic hard stop. Inlined, that code costs every thread of the fused kernel r
 the saving and restoring of the caller's registers. A tool in a large bed (a stirrer, a plate over
 a bed between planes) touches few grains: out of line. Walls and a floor made of colliders touch
 a whole layer of grains every step: inline. So: out of line while under OUT_OF_LINE_BELOW of the
-particles start near a collider. On the CPU the choice changes no bit; on CUDA the compiler rounds
-the two codes' multiply-adds differently.
+particles start near a collider, counted when the world is built (where the scene puts the
+particles and the colliders); a saved world keeps the choice of the world that saved it. On the
+CPU the choice changes no bit; on CUDA the compiler rounds the two codes' multiply-adds
+differently.
 """
 
 import functools
@@ -17,7 +19,7 @@ import warp as wp
 from .kernel_args import arg_structs, scalar_type
 
 AUTO = "auto"
-# Out of line below this fraction of the particles near a collider at the first step.
+# Out of line below this fraction of the particles near a collider when the world is built.
 OUT_OF_LINE_BELOW = 0.02
 
 

@@ -6,7 +6,8 @@ continues bit for bit as the one that saved.
 
 Entries (all numpy arrays; strings are 0-d unicode arrays):
   format, version             "impetus_world", FORMAT_VERSION
-  meta                        JSON: time, steps, the settings, the stepper's substep state
+  meta                        JSON: time, steps, the settings, the stepper's substep state,
+                              where the step kernel's collider code is (collider_calls.py)
   scene/raw, scene/base_dir   the scene's mapping as JSON (mesh files are found from base_dir)
   scene/mesh_files, scene/mesh/<k>   JSON: the absolute path of each mesh file it names; file k's
                               bytes (uint8), read in their place when the world is loaded
@@ -143,7 +144,8 @@ def save(world, path: str | Path) -> Path:
             "permuted": bool(world.solver.cell_order is not None and world.solver.cell_order.permuted),
             "count": world.count, "n_all": world.model.n_all, "bodies": world.body_count,
             "colliders": cols.count, "collider_set": host["set"],
-            "collider_taken_time": [float(t) for t in host["taken_time"]]}
+            "collider_taken_time": [float(t) for t in host["taken_time"]],
+            "colliders_out_of_line": world.solver.colliders_out_of_line(st.a)}
     entries = {"format": np.array(FORMAT), "version": np.array(FORMAT_VERSION),
                "meta": np.array(json.dumps(meta)),
                "scene/raw": np.array(json.dumps(scene.raw, default=_plain)),
@@ -403,6 +405,8 @@ def apply(world, data: dict, path: str | Path, whole: bool = True):
         st.a.clock.zero_()
         st.b.clock.zero_()
         return
+    if solver.keep_colliders_out_of_line(meta.get("colliders_out_of_line")):
+        st.forget_graphs()
     world.colliders.restore_host_state({
         **{name: data[f"colliders/{name}"] for name in ("x", "q", "v", "w", "taken", "last_wrench")},
         "set": meta["collider_set"], "taken_time": meta["collider_taken_time"]})

@@ -187,8 +187,9 @@ class Solver:
                                 self.colliders_out_of_line(src))
 
     def colliders_out_of_line(self, src: State) -> bool:
-        """Whether the step kernel calls its collider code out of line: chosen once, where the
-        particles of ``src`` are at the first step (collider_calls.py)."""
+        """Whether the step kernel calls its collider code out of line (collider_calls.py):
+        chosen once, at the first step kernel (the world's construction counts its initial
+        contacts with one), from where ``src`` has the particles and the colliders are posed."""
         if self._out_of_line is None:
             model = self.model
             self._out_of_line = collider_calls.resolve(
@@ -196,6 +197,18 @@ class Solver:
                 lambda: collider_calls.near_fraction(src.x, model.constants.radius, model.colliders,
                                                      model.precision))
         return self._out_of_line
+
+    def keep_colliders_out_of_line(self, saved) -> bool:
+        """A saved world's choice (None: saved before there was one), kept where the launch
+        settings leave it to AUTO, so the loaded world runs the kernel it ran (on CUDA the two
+        round differently). True if that changed the kernel: recorded launches are dropped."""
+        if saved is None or self.launch.colliders_out_of_line != collider_calls.AUTO:
+            return False
+        if self._out_of_line == bool(saved):
+            return False
+        self._out_of_line = bool(saved)
+        self._launches.clear()
+        return True
 
     def _varying_args(self, dt: float) -> dict:
         model, s = self.model, self.settings

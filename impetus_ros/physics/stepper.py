@@ -45,8 +45,8 @@ RECORD_AFTER = 2
 
 @dataclass(frozen=True)
 class LaunchSettings:
-    """How the step is launched; but for fast_math on CUDA, none of it changes the physics, bit
-    for bit.
+    """How the step is launched; but for fast_math and colliders_out_of_line on CUDA, none of it
+    changes the physics, bit for bit.
 
     graphs: record each step call's launches once as a graph (CUDA graph; Warp's CPU capture) and
     replay it, instead of one Python launch per kernel; None: on CUDA only (on the CPU recording
@@ -99,6 +99,11 @@ class Stepper:
     @property
     def recorded_graphs(self) -> int:
         return len(self._graphs)
+
+    def forget_graphs(self):
+        """Drop the recorded graphs (the step kernel they launch was replaced)."""
+        self._graphs.clear()
+        self._runs.clear()
 
     # ---- how many substeps --------------------------------------------------------------------
     def stable_dt(self, restitution: float | None = None) -> float:
