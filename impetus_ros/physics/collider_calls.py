@@ -8,7 +8,7 @@ a bed between planes) touches few grains: out of line. Walls and a floor made of
 a whole layer of grains every step: inline. So: out of line while under OUT_OF_LINE_BELOW of the
 particles start near a collider, counted when the world is built (where the scene puts the
 particles and the colliders); a saved world keeps the choice of the world that saved it. On the
-CPU the choice changes no bit; on CUDA the compiler rounds the two codes' multiply-adds
+CPU the choice changes no bit; on CUDA the compiler may round the two codes' multiply-adds
 differently.
 """
 

@@ -201,7 +201,7 @@ class Solver:
     def keep_colliders_out_of_line(self, saved) -> bool:
         """A saved world's choice (None: saved before there was one), kept where the launch
         settings leave it to AUTO, so the loaded world runs the kernel it ran (on CUDA the two
-        round differently). True if that changed the kernel: recorded launches are dropped."""
+        may round differently). True if that changed the kernel: recorded launches are dropped."""
         if saved is None or self.launch.colliders_out_of_line != collider_calls.AUTO:
             return False
         if self._out_of_line == bool(saved):
