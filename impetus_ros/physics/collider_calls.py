@@ -62,11 +62,11 @@ def make_count_kernel(precision: str):
 
 def near_fraction(x: wp.array, radius: wp.array, colliders, precision: str) -> float:
     """The fraction of the particles (positions ``x``) inside some collider's box and bounding
-    sphere, as the step kernel tests it."""
+    sphere, as the step kernel tests it (the colliders as last uploaded: the world's reset uploads
+    them before its first step kernel)."""
     n = len(x)
     if n == 0 or not colliders.count:
         return 0.0
-    colliders.upload()  # the poses, and the world boxes they give
     near = wp.zeros(1, dtype=wp.int32, device=x.device)
     wp.launch(make_count_kernel(precision), dim=n, device=x.device,
               inputs=[x, radius, colliders.kernel_args(arg_structs(precision).colliders), near])

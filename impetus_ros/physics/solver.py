@@ -53,7 +53,7 @@ class Solver:
         dev, n = model.device, model.count
         self.max_registers = register_cap.resolve(launch.max_registers, model.n_all, launch.block_dim,
                                                   wp.get_device(dev))
-        self._out_of_line = None  # collider code out of line: chosen at the first step (collider_calls)
+        self._out_of_line = None  # collider code out of line: chosen at the first step kernel (collider_calls)
         self.grid = None
         self.neighbours = None
         if model.has_pairs:

@@ -393,15 +393,19 @@ def make_step_kernel(var: Variant, max_registers: int | None = MAX_REGISTERS, fa
         if wp.static(PAIRS):
             sums = neighbour_contacts(me, src, law, hist, nbr, slots, bod, sums, rec)
 
-        # The colliders after the pairs: a cheap test first, then their contacts and the hard stop
-        # (collider_contacts, hard_stop: out of line where few particles touch one, inlined they
-        # would cost every particle registers; collider_calls.py).
+        # The colliders after the pairs: their contacts and the hard stop (collider_contacts,
+        # hard_stop: out of line where few particles touch one, inlined they would cost every
+        # particle registers; collider_calls.py). Out of line, a cheap test first spares the
+        # particles near none the call.
         kin_c = int(-1)  # the kinematic collider i overlaps most, for the hard stop below
         if wp.static(COLLIDERS):
-            near = int(0)
-            for c in range(col.count):
-                if near_collider(xi, ri, col, c):
-                    near = int(1)
+            near = int(1)
+            if wp.static(colliders_out_of_line):
+                near = int(0)
+                for c in range(col.count):
+                    if near_collider(xi, ri, col, c):
+                        near = int(1)
+                        break
             if near != 0:
                 sums, kin_c = collider_contacts(me, col, law, hist, num_planes, sums)
 
