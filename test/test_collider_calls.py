@@ -112,3 +112,13 @@ def test_a_loaded_world_runs_the_kernel_of_the_world_that_saved_it(make_world, t
     np.testing.assert_array_equal(loaded.positions(), w.positions())
     built = make_world(loaded.scene)  # the same grains as a new scene: its own choice
     assert built.solver.colliders_out_of_line(built.stepper.a) is False
+
+
+def test_the_wheel_scene_inlines_and_its_bed_is_a_fifth_near_its_walls(make_world):
+    # the scene this choice was made for: its bed lies on collider walls and floor
+    from pathlib import Path
+    from impetus_ros.physics import load_scene
+    w = make_world(load_scene(Path(__file__).resolve().parents[1] / "config" / "wheel_on_sand.yaml"))
+    fraction = near_fraction(w.stepper.a.x, w.model.constants.radius, w.model.colliders, w.model.precision)
+    assert 0.15 < fraction < 0.25  # docs/physics.md: 20%
+    assert w.solver.colliders_out_of_line(w.stepper.a) is False
