@@ -1,9 +1,9 @@
-"""Where the step kernel's collider code goes: inlined unless the launch settings ask for it out of
-line, or a loaded world was saved so; the same physics either way (bit for bit on the CPU)."""
+"""Where the step kernel's collider code goes: out of line for a tool over a bed, inlined for a bed
+on collider walls; the same physics either way (bit for bit on the CPU)."""
 import numpy as np
 import pytest
 
-from impetus_ros.physics.collider_calls import AUTO, resolve
+from impetus_ros.physics.collider_calls import AUTO, OUT_OF_LINE_BELOW, near_fraction, resolve
 from impetus_ros.physics import World
 from impetus_ros.physics.stepper import LaunchSettings
 
@@ -33,13 +33,39 @@ FLOOR = {"name": "floor", "shape": {"box": {"size": [WIDTH + 0.02, WIDTH + 0.02,
          "position": [0.5 * WIDTH, 0.5 * WIDTH, -0.01], "mode": "static"}
 
 
-def test_auto_inlines_and_a_setting_is_kept(make_world):
+def test_auto_calls_a_tool_out_of_line_and_inlines_collider_walls(make_world):
+    tool = make_world(bed([TOOL]))
+    assert tool.solver.colliders_out_of_line(tool.stepper.a) is True  # it touches none yet
+    floor = make_world(bed([FLOOR, TOOL], planes=False))
+    assert floor.solver.colliders_out_of_line(floor.stepper.a) is False  # a layer rests on it
+    fixed = make_world(bed([FLOOR, TOOL], planes=False), launch=LaunchSettings(colliders_out_of_line=True))
+    assert fixed.solver.colliders_out_of_line(fixed.stepper.a) is True
+
+
+def test_resolve_keeps_a_setting_and_asks_the_fraction_only_for_auto():
+    def never():
+        raise AssertionError("asked")
+    assert resolve(True, never) is True and resolve(False, never) is False
+    assert resolve(AUTO, lambda: 0.0) is True
+    assert resolve(AUTO, lambda: OUT_OF_LINE_BELOW) is False
     assert LaunchSettings().colliders_out_of_line == AUTO
-    assert resolve(AUTO) is False and resolve(True) is True and resolve(False) is False
-    for scene in (bed([TOOL]), bed([FLOOR, TOOL], planes=False)):  # a tool over a bed, collider walls
-        assert make_world(scene).solver.colliders_out_of_line() is False
-    fixed = make_world(bed([TOOL]), launch=LaunchSettings(colliders_out_of_line=True))
-    assert fixed.solver.colliders_out_of_line() is True
+
+
+def test_the_near_fraction_is_the_box_and_sphere_test_of_each_collider(make_world):
+    slab = {"name": "slab", "shape": {"box": {"size": [0.03, 0.02, 0.01]}}, "position": [0.02, 0.03, 0.012],
+            "mode": "kinematic"}
+    w = make_world(bed([TOOL, slab], precision="float64"))
+    x = w.stepper.a.x.numpy()
+    r = w.model.constants.radius.numpy()
+    near = np.zeros(len(x), dtype=bool)
+    shapes = (((0.06, 0.06, 0.06), np.full(3, 2 * R)), ((0.02, 0.03, 0.012), np.array([0.015, 0.01, 0.005])))
+    for centre, half in shapes:
+        rel = x - np.asarray(centre)
+        bound = 2 * R if half[0] == 2 * R else np.linalg.norm(half)  # a sphere's box is its bound's
+        near |= np.all(np.abs(rel) < half + r[:, None], axis=1) & (np.linalg.norm(rel, axis=1) < bound + r)
+    assert near.sum() > 10  # the slab sits among the grains
+    got = near_fraction(w.stepper.a.x, w.model.constants.radius, w.model.colliders, w.model.precision)
+    assert got == pytest.approx(near.mean(), abs=0.5 / len(x))
 
 
 def test_both_placements_step_the_same_physics(make_world, device):
@@ -73,18 +99,26 @@ def test_the_setting_reaches_the_generated_kernel(make_world):
 
 
 def test_a_loaded_world_runs_the_kernel_of_the_world_that_saved_it(make_world, tmp_path):
-    # saved out of line: loaded with AUTO it keeps that kernel (and its bits); a setting of the
-    # loader's own wins, and the same grains built as a new scene inline
-    w = make_world(bed([FLOOR], planes=False, n_side=8, layers=2, lift=0.2 * R, vz=-0.5),
-                   launch=LaunchSettings(colliders_out_of_line=True))
+    # built with none near the floor (out of line), saved once a layer lies on it: loaded, the
+    # scene of the saved world has that layer near it, yet the loaded world keeps the choice
+    w = make_world(bed([FLOOR], planes=False, n_side=8, layers=2, lift=0.2 * R, vz=-0.5))
+    assert w.solver.colliders_out_of_line(w.stepper.a) is True
     w.step(200)  # the bottom layer has landed: pressed into the floor
-    saved = w.save_state(tmp_path / "w.npz")
-    loaded = World.from_state(saved, device=w.device)
-    assert loaded.solver.colliders_out_of_line() is True
+    assert near_fraction(w.stepper.a.x, w.model.constants.radius, w.model.colliders, w.model.precision) > 0.3
+    loaded = World.from_state(w.save_state(tmp_path / "w.npz"), device=w.device)
+    assert loaded.solver.colliders_out_of_line(loaded.stepper.a) is True
     for a in (w, loaded):
         a.step(20)
     np.testing.assert_array_equal(loaded.positions(), w.positions())
-    told = World.from_state(saved, device=w.device, launch=LaunchSettings(colliders_out_of_line=False))
-    assert told.solver.colliders_out_of_line() is False
-    built = make_world(loaded.scene)
-    assert built.solver.colliders_out_of_line() is False
+    built = make_world(loaded.scene)  # the same grains as a new scene: its own choice
+    assert built.solver.colliders_out_of_line(built.stepper.a) is False
+
+
+def test_the_wheel_scene_inlines_and_its_bed_is_a_fifth_near_its_walls(make_world):
+    # the scene this choice was made for: its bed lies on collider walls and floor
+    from pathlib import Path
+    from impetus_ros.physics import load_scene
+    w = make_world(load_scene(Path(__file__).resolve().parents[1] / "config" / "wheel_on_sand.yaml"))
+    fraction = near_fraction(w.stepper.a.x, w.model.constants.radius, w.model.colliders, w.model.precision)
+    assert 0.15 < fraction < 0.25  # docs/physics.md: 20%
+    assert w.solver.colliders_out_of_line(w.stepper.a) is False

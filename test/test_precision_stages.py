@@ -36,7 +36,7 @@ PASS_SOURCE = {"planes": "pl = planes[p]",
 
 def generated_source(world) -> str:
     """The C++ Warp generated for this world's step kernel (on the CPU, from the kernel cache)."""
-    module = world.solver.step_kernel(world.variant()).module
+    module = world.solver.step_kernel(world.variant(), world.stepper.a).module
     # the cache folder is wp_<module name>_<content hash>; the name is unique per variant
     found = sorted([*Path(wp.config.kernel_cache_dir).glob(f"wp_{module.name}_*/*.cpp"),
                     *Path(wp.config.kernel_cache_dir).glob(f"wp_{module.name}_*/*.cu")],

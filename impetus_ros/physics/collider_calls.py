@@ -1,15 +1,15 @@
-"""Whether the step kernel calls its collider code out of line.
+"""Whether the step kernel calls its collider code out of line, chosen for the scene it serves.
 
 Only a particle inside a collider's box and bounding sphere runs the collider contacts and the
 kinematic hard stop. Inlined, that code costs every thread of the fused kernel registers
-(occupancy, spills), used or not; called out of line (CUDA ``__noinline__``), it costs the call's
-saving and restoring of the caller's registers, and its mere presence costs the kernel's register
-allocation around it. Inlined is the faster in every scene measured on CUDA, a tool touching few
-grains of a large bed (bed_rate's stirrer) as well as a wheel on a bed between collider walls, so
-AUTO inlines. ``colliders_out_of_line=True`` asks for the other placement; a saved world keeps
-the placement of the world that saved it (on CUDA the two may round their multiply-adds
-differently, and a loaded world promises to continue bit for bit). On the CPU the choice changes
-no bit.
+(occupancy, spills), used or not; called out of line (CUDA ``__noinline__``), it costs each call
+the saving and restoring of the caller's registers. A tool in a large bed (a stirrer, a plate over
+a bed between planes) touches few grains: out of line. Walls and a floor made of colliders touch
+a whole layer of grains every step: inline. So: out of line while under OUT_OF_LINE_BELOW of the
+particles start near a collider, counted when the world is built (where the scene puts the
+particles and the colliders); a saved world keeps the choice of the world that saved it. On the
+CPU the choice changes no bit; on CUDA the compiler may round the two codes' multiply-adds
+differently.
 """
 
 import functools
@@ -19,6 +19,8 @@ import warp as wp
 from .kernel_args import arg_structs, scalar_type
 
 AUTO = "auto"
+# Out of line below this fraction of the particles near a collider when the world is built.
+OUT_OF_LINE_BELOW = 0.02
 
 
 @functools.lru_cache(maxsize=None)
@@ -39,7 +41,42 @@ def make_near_collider(precision: str):
     return near_collider
 
 
-def resolve(setting) -> bool:
-    """LaunchSettings.colliders_out_of_line: AUTO inlines (see the module docstring); a bool is
-    kept."""
-    return False if setting == AUTO else bool(setting)
+@functools.lru_cache(maxsize=None)
+def make_count_kernel(precision: str):
+    scalar = scalar_type(precision)
+    vec3 = wp.types.vector(3, scalar)
+    ColliderArgs = arg_structs(precision).colliders
+    near_collider = make_near_collider(precision)
+
+    @wp.kernel(module="unique")
+    def count_near(x: wp.array(dtype=vec3), radius: wp.array(dtype=scalar), col: ColliderArgs,
+                   near: wp.array(dtype=wp.int32)):
+        i = wp.tid()
+        for c in range(col.count):
+            if near_collider(x[i], radius[i], col, c):
+                wp.atomic_add(near, 0, 1)
+                break
+
+    return count_near
+
+
+def near_fraction(x: wp.array, radius: wp.array, colliders, precision: str) -> float:
+    """The fraction of the particles (positions ``x``) inside some collider's box and bounding
+    sphere, as the step kernel tests it (the colliders as last uploaded: the world's reset uploads
+    them before its first step kernel)."""
+    n = len(x)
+    if n == 0 or not colliders.count:
+        return 0.0
+    near = wp.zeros(1, dtype=wp.int32, device=x.device)
+    wp.launch(make_count_kernel(precision), dim=n, device=x.device,
+              inputs=[x, radius, colliders.kernel_args(arg_structs(precision).colliders), near])
+    return float(near.numpy()[0]) / n
+
+
+def resolve(setting, fraction) -> bool:
+    """LaunchSettings.colliders_out_of_line: AUTO picks by the fraction near a collider
+    (``fraction()``, asked only then; see the module docstring); a bool is kept."""
+    if setting != AUTO:
+        return bool(setting)
+    return bool(fraction() < OUT_OF_LINE_BELOW)
+

@@ -145,7 +145,7 @@ def save(world, path: str | Path) -> Path:
             "count": world.count, "n_all": world.model.n_all, "bodies": world.body_count,
             "colliders": cols.count, "collider_set": host["set"],
             "collider_taken_time": [float(t) for t in host["taken_time"]],
-            "colliders_out_of_line": world.solver.colliders_out_of_line()}
+            "colliders_out_of_line": world.solver.colliders_out_of_line(st.a)}
     entries = {"format": np.array(FORMAT), "version": np.array(FORMAT_VERSION),
                "meta": np.array(json.dumps(meta)),
                "scene/raw": np.array(json.dumps(scene.raw, default=_plain)),

@@ -53,7 +53,7 @@ class Solver:
         dev, n = model.device, model.count
         self.max_registers = register_cap.resolve(launch.max_registers, model.n_all, launch.block_dim,
                                                   wp.get_device(dev))
-        self._out_of_line = None  # collider code out of line (collider_calls): resolved at the first step kernel
+        self._out_of_line = None  # collider code out of line: chosen at the first step kernel (collider_calls)
         self.grid = None
         self.neighbours = None
         if model.has_pairs:
@@ -168,7 +168,7 @@ class Solver:
         if cmd is None:
             args = self._fixed_args(src, dst, update)
             args.update(varying)
-            kernel = self.step_kernel(var)
+            kernel = self.step_kernel(var, src)
             names = [a.label for a in kernel.adj.args]
             cmd = wp.launch(kernel, dim=self.model.n_all, device=self.model.device,
                             inputs=[args[n] for n in names], record_cmd=True,
@@ -181,16 +181,21 @@ class Solver:
                 cmd.set_param_at_index(cmd.index[name], value)
         cmd.launch()
 
-    def step_kernel(self, var: Variant):
-        """The step kernel this world launches for ``var``."""
+    def step_kernel(self, var: Variant, src: State):
+        """The step kernel this world launches for ``var`` (src: see colliders_out_of_line)."""
         return make_step_kernel(var, self.max_registers, self.launch.fast_math,
-                                self.colliders_out_of_line())
+                                self.colliders_out_of_line(src))
 
-    def colliders_out_of_line(self) -> bool:
-        """Whether the step kernel calls its collider code out of line (collider_calls.py): as the
-        launch settings ask, or as a loaded world was saved."""
+    def colliders_out_of_line(self, src: State) -> bool:
+        """Whether the step kernel calls its collider code out of line (collider_calls.py):
+        chosen once, at the first step kernel (the world's construction counts its initial
+        contacts with one), from where ``src`` has the particles and the colliders are posed."""
         if self._out_of_line is None:
-            self._out_of_line = collider_calls.resolve(self.launch.colliders_out_of_line)
+            model = self.model
+            self._out_of_line = collider_calls.resolve(
+                self.launch.colliders_out_of_line,
+                lambda: collider_calls.near_fraction(src.x, model.constants.radius, model.colliders,
+                                                     model.precision))
         return self._out_of_line
 
     def keep_colliders_out_of_line(self, saved) -> bool:

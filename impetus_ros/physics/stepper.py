@@ -54,8 +54,8 @@ class LaunchSettings:
     step kernel's register cap (AUTO: chosen for the launch, see register_cap.py) and threads a
     block on CUDA; fast_math: CUDA's fast division and square root in the step kernel, a few ulp
     from IEEE's (see kernels/step.py; the CPU ignores all three). colliders_out_of_line: the
-    step kernel's collider code called out of line or inlined (AUTO: inlined, or as a loaded world
-    was saved; see collider_calls.py; on CUDA the two may round differently)."""
+    step kernel's collider code called out of line or inlined (AUTO: chosen for the scene, see
+    collider_calls.py; on CUDA the two may round differently)."""
     graphs: bool | None = None
     max_registers: int | str | None = AUTO
     block_dim: int = BLOCK_DIM

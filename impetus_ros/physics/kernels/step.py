@@ -91,7 +91,7 @@ def make_half_turn(precision: str):
 
 @functools.lru_cache(maxsize=None)
 def make_step_kernel(var: Variant, max_registers: int | None = MAX_REGISTERS, fast_math: bool = FAST_MATH,
-                     colliders_out_of_line: bool = False):
+                     colliders_out_of_line: bool = True):
     """The step kernel of a scene variant; ``colliders_out_of_line``: its collider contacts and
     hard stop called as functions of their own (collider_calls.py), else inlined."""
     scalar = scalar_type(var.precision)
@@ -394,9 +394,9 @@ def make_step_kernel(var: Variant, max_registers: int | None = MAX_REGISTERS, fa
             sums = neighbour_contacts(me, src, law, hist, nbr, slots, bod, sums, rec)
 
         # The colliders after the pairs: their contacts and the hard stop (collider_contacts,
-        # hard_stop: inlined, or called out of line where the launch settings ask;
-        # collider_calls.py). Out of line, a cheap test first spares the particles near none the
-        # call.
+        # hard_stop: out of line where few particles touch one, inlined they would cost every
+        # particle registers; collider_calls.py). Out of line, a cheap test first spares the
+        # particles near none the call.
         kin_c = int(-1)  # the kinematic collider i overlaps most, for the hard stop below
         if wp.static(COLLIDERS):
             near = int(1)
