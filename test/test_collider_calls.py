@@ -1,9 +1,12 @@
-"""Where the step kernel's collider code goes: out of line for a tool over a bed, inlined for a bed
-on collider walls; the same physics either way (bit for bit on the CPU)."""
+"""Where the step kernel's collider code goes: out of line for a shaped tool over a bed, inlined for
+a bed on collider walls and for spheres alone; the same physics either way (bit for bit on the
+CPU)."""
+import re
+
 import numpy as np
 import pytest
 
-from impetus_ros.physics.collider_calls import AUTO, OUT_OF_LINE_BELOW, near_fraction, resolve
+from impetus_ros.physics.collider_calls import AUTO, OUT_OF_LINE_BELOW, SMALL_KIND, near_fraction, resolve
 from impetus_ros.physics import World
 from impetus_ros.physics.stepper import LaunchSettings
 
@@ -33,21 +36,28 @@ FLOOR = {"name": "floor", "shape": {"box": {"size": [WIDTH + 0.02, WIDTH + 0.02,
          "position": [0.5 * WIDTH, 0.5 * WIDTH, -0.01], "mode": "static"}
 
 
-def test_auto_calls_a_tool_out_of_line_and_inlines_collider_walls(make_world):
-    tool = make_world(bed([TOOL]))
-    assert tool.solver.colliders_out_of_line(tool.stepper.a) is True  # it touches none yet
-    floor = make_world(bed([FLOOR, TOOL], planes=False))
+BLADE = {"name": "blade", "shape": {"box": {"size": [0.04, 0.01, 0.02]}}, "position": [0.06, 0.06, 0.08],
+         "mode": "kinematic"}
+
+
+def test_auto_calls_a_shaped_tool_out_of_line_and_inlines_collider_walls_and_spheres(make_world):
+    blade = make_world(bed([BLADE, TOOL]))
+    assert blade.solver.colliders_out_of_line(blade.stepper.a) is True  # it touches none yet
+    sphere = make_world(bed([TOOL]))  # as few near, but a sphere's code alone is cheaper inlined
+    assert sphere.solver.colliders_out_of_line(sphere.stepper.a) is False
+    floor = make_world(bed([FLOOR, BLADE], planes=False))
     assert floor.solver.colliders_out_of_line(floor.stepper.a) is False  # a layer rests on it
     fixed = make_world(bed([FLOOR, TOOL], planes=False), launch=LaunchSettings(colliders_out_of_line=True))
     assert fixed.solver.colliders_out_of_line(fixed.stepper.a) is True
 
 
-def test_resolve_keeps_a_setting_and_asks_the_fraction_only_for_auto():
+def test_resolve_keeps_a_setting_and_asks_the_fraction_only_where_it_decides():
     def never():
         raise AssertionError("asked")
-    assert resolve(True, never) is True and resolve(False, never) is False
-    assert resolve(AUTO, lambda: 0.0) is True
-    assert resolve(AUTO, lambda: OUT_OF_LINE_BELOW) is False
+    assert resolve(True, never, ("box",)) is True and resolve(False, never, ("box",)) is False
+    assert resolve(AUTO, never, (SMALL_KIND,)) is False and resolve(AUTO, never, ()) is False
+    assert resolve(AUTO, lambda: 0.0, (SMALL_KIND, "mesh")) is True
+    assert resolve(AUTO, lambda: OUT_OF_LINE_BELOW, ("box",)) is False
     assert LaunchSettings().colliders_out_of_line == AUTO
 
 
@@ -95,7 +105,8 @@ def test_the_setting_reaches_the_generated_kernel(make_world):
         code = generated_source(w)
         called = "make_step_kernel__locals__collider_contacts"
         assert called in code
-        assert ("WP_NOINLINE void " + called in code) is out_of_line
+        # the CPU's C++ reads "WP_NOINLINE void f", CUDA's "WP_NOINLINE CUDA_CALLABLE void f"
+        assert bool(re.search(r"WP_NOINLINE (CUDA_CALLABLE )?void " + called, code)) is out_of_line
 
 
 def test_a_loaded_world_runs_the_kernel_of_the_world_that_saved_it(make_world, tmp_path):

@@ -2,14 +2,16 @@
 
 Only a particle inside a collider's box and bounding sphere runs the collider contacts and the
 kinematic hard stop. Inlined, that code costs every thread of the fused kernel registers
-(occupancy, spills), used or not; called out of line (CUDA ``__noinline__``), it costs each call
-the saving and restoring of the caller's registers. A tool in a large bed (a stirrer, a plate over
-a bed between planes) touches few grains: out of line. Walls and a floor made of colliders touch
-a whole layer of grains every step: inline. So: out of line while under OUT_OF_LINE_BELOW of the
-particles start near a collider, counted when the world is built (where the scene puts the
-particles and the colliders); a saved world keeps the choice of the world that saved it. On the
-CPU the choice changes no bit; on CUDA the compiler may round the two codes' multiply-adds
-differently.
+(occupancy, spills), used or not, and the more so the more shapes' distance code it holds; called
+out of line (CUDA ``__noinline__``), it costs each call the saving and restoring of the caller's
+registers, and the kernel its register allocation around the call. Walls and a floor made of
+colliders touch a whole layer of grains every step: inline. A tool in a large bed (a stirrer, a
+plate over a bed between planes) touches few grains: out of line, unless every collider is a
+sphere, whose contact code is small enough that inlining it costs less than the call. So: out of
+line while under OUT_OF_LINE_BELOW of the particles start near a collider and some collider is not
+a sphere, counted when the world is built (where the scene puts the particles and the colliders);
+a saved world keeps the choice of the world that saved it. On the CPU the choice changes no bit;
+on CUDA the compiler may round the two codes' multiply-adds differently.
 """
 
 import functools
@@ -21,6 +23,8 @@ from .kernel_args import arg_structs, scalar_type
 AUTO = "auto"
 # Out of line below this fraction of the particles near a collider when the world is built.
 OUT_OF_LINE_BELOW = 0.02
+# The collider kind whose contact code alone is cheaper inlined, near a collider or not.
+SMALL_KIND = "sphere"
 
 
 @functools.lru_cache(maxsize=None)
@@ -73,10 +77,12 @@ def near_fraction(x: wp.array, radius: wp.array, colliders, precision: str) -> f
     return float(near.numpy()[0]) / n
 
 
-def resolve(setting, fraction) -> bool:
-    """LaunchSettings.colliders_out_of_line: AUTO picks by the fraction near a collider
-    (``fraction()``, asked only then; see the module docstring); a bool is kept."""
+def resolve(setting, fraction, kinds) -> bool:
+    """LaunchSettings.colliders_out_of_line: AUTO picks by the collider ``kinds`` present and the
+    fraction of the particles near a collider (``fraction()``, asked only where it decides; see
+    the module docstring); a bool is kept."""
     if setting != AUTO:
         return bool(setting)
+    if all(kind == SMALL_KIND for kind in kinds):
+        return False
     return bool(fraction() < OUT_OF_LINE_BELOW)
-

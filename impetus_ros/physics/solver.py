@@ -195,7 +195,8 @@ class Solver:
             self._out_of_line = collider_calls.resolve(
                 self.launch.colliders_out_of_line,
                 lambda: collider_calls.near_fraction(src.x, model.constants.radius, model.colliders,
-                                                     model.precision))
+                                                     model.precision),
+                model.colliders.kinds)
         return self._out_of_line
 
     def keep_colliders_out_of_line(self, saved) -> bool:
