@@ -77,6 +77,11 @@ BENCHES = (
      "rolling resistance, friction, the linear law, the unsettled lattice's packing), each row with "
      "the list candidates, contacts and rebuilds it stepped and the GPU time of each kernel: what a "
      "bed's rate is made of, and why it differs from the lattice pile's."),
+    ("collider_placement", "The collider code, inlined and out of line",
+     "python -m impetus_ros.bench.collider_placement --sizes 1000000 --beds BEDS --device cuda",
+     "bed_rate's stirred bed with its sphere alone and with four shaped colliders parked over it, "
+     "each stepped with the step kernel's collider code inlined and out of line, alternated in one "
+     "run, beside what the AUTO placement picks for that scene (collider_calls.py)."),
     ("accuracy", "Error against run time", "python -m impetus_ros.bench.accuracy [--only incline,tumble]",
      "Each scene's error against its analytic answer (rebound, pair, rolling, oblique impact, "
      "tumbling body, box on an incline) or, for the piles, against float64 at a quarter of the "

@@ -267,15 +267,20 @@ def planes(b: Bed) -> list[dict]:
             {"normal": [0, 1, 0], "offset": -y0}, {"normal": [0, -1, 0], "offset": y1}]
 
 
-def ours_scene(b: Bed, device: str):
+def ours_scene(b: Bed, device: str, more_colliders: tuple = ()):
+    """The bed as our scene; ``more_colliders``: scene entries of colliders besides the stirrer
+    (bench/collider_placement.py parks some over the bed)."""
     from impetus_ros.physics import load_scene
 
     scene = {"world": {"dt": b.dt, "solver": "dem", "neighbours": "verlet_list", "device": device,
                        "gravity": list(b.gravity), "max_separation_speed": b.max_separation_speed},
              "material": dict(b.material), "planes": planes(b), "particles": []}
+    colliders = list(more_colliders)
     if b.stirrer is not None:  # rigid: no material of its own
-        scene["colliders"] = [{"name": "stirrer", "shape": {"sphere": {"radius": b.stirrer.radius}},
-                               "position": list(b.stirrer.park), "mode": "kinematic"}]
+        colliders.insert(0, {"name": "stirrer", "shape": {"sphere": {"radius": b.stirrer.radius}},
+                             "position": list(b.stirrer.park), "mode": "kinematic"})
+    if colliders:
+        scene["colliders"] = colliders
     return load_scene(scene).with_particles(b.positions, b.radius)
 
 
