@@ -51,6 +51,21 @@ def test_auto_calls_a_shaped_tool_out_of_line_and_inlines_collider_walls_and_sph
     assert fixed.solver.colliders_out_of_line(fixed.stepper.a) is True
 
 
+def test_a_tool_a_few_percent_of_the_grains_are_near_is_inlined(make_world):
+    # the blade lowered into the top two layers: 3.5% of the grains are near it
+    low = dict(BLADE, position=[0.06, 0.0605, 0.0357])
+    w = make_world(bed([low]))
+    fraction = near_fraction(w.stepper.a.x, w.model.constants.radius, w.model.colliders, w.model.precision)
+    assert OUT_OF_LINE_BELOW < fraction < 2 * OUT_OF_LINE_BELOW  # docs/physics.md: "fewer than 2%"
+    assert w.solver.colliders_out_of_line(w.stepper.a) is False
+
+
+def test_a_setting_that_is_not_true_false_or_auto_is_refused():
+    for bad in ("false", "Auto", "inline", None, 0, 1.0):
+        with pytest.raises(ValueError, match="colliders_out_of_line"):
+            LaunchSettings(colliders_out_of_line=bad)
+
+
 def test_resolve_keeps_a_setting_and_asks_the_fraction_only_where_it_decides():
     def never():
         raise AssertionError("asked")
@@ -103,10 +118,10 @@ def test_the_setting_reaches_the_generated_kernel(make_world):
         w = make_world(bed([FLOOR, TOOL], planes=False), launch=LaunchSettings(colliders_out_of_line=out_of_line))
         w.step(1)
         code = generated_source(w)
-        called = "make_step_kernel__locals__collider_contacts"
-        assert called in code
-        # the CPU's C++ reads "WP_NOINLINE void f", CUDA's "WP_NOINLINE CUDA_CALLABLE void f"
-        assert bool(re.search(r"WP_NOINLINE (CUDA_CALLABLE )?void " + called, code)) is out_of_line
+        for called in ("make_step_kernel__locals__collider_contacts", "make_step_kernel__locals__hard_stop"):
+            assert called in code
+            # the CPU's C++ reads "WP_NOINLINE <type> f(", CUDA's "WP_NOINLINE CUDA_CALLABLE <type> f("
+            assert bool(re.search(r"WP_NOINLINE (CUDA_CALLABLE )?[\w:<>, ]+ " + called, code)) is out_of_line
 
 
 def test_a_loaded_world_runs_the_kernel_of_the_world_that_saved_it(make_world, tmp_path):

@@ -5,9 +5,10 @@ kinematic hard stop. Inlined, that code costs every thread of the fused kernel r
 (occupancy, spills), used or not, and the more so the more shapes' distance code it holds; called
 out of line (CUDA ``__noinline__``), it costs each call the saving and restoring of the caller's
 registers, and the kernel its register allocation around the call. Walls and a floor made of
-colliders touch a whole layer of grains every step: inline. A tool in a large bed (a stirrer, a
-plate over a bed between planes) touches few grains: out of line, unless every collider is a
-sphere, whose contact code is small enough that inlining it costs less than the call. So: out of
+colliders touch a whole layer of grains every step: inline. A tool over a large bed (a plate or a
+blade over a bed between planes) touches few grains: out of line, unless every collider is a
+sphere (a stirring ball), whose contact code is small enough that inlining it costs less than the
+call. So: out of
 line while under OUT_OF_LINE_BELOW of the particles start near a collider and some collider is not
 a sphere, counted when the world is built (where the scene puts the particles and the colliders);
 a saved world keeps the choice of the world that saved it. On the CPU the choice changes no bit;
@@ -16,12 +17,14 @@ on CUDA the compiler may round the two codes' multiply-adds differently.
 
 import functools
 
+import numpy as np
 import warp as wp
 
 from .kernel_args import arg_structs, scalar_type
 
 AUTO = "auto"
-# Out of line below this fraction of the particles near a collider when the world is built.
+# AUTO: out of line below this fraction of the particles near a collider when the world is
+# built (where some collider is not a sphere).
 OUT_OF_LINE_BELOW = 0.02
 # The collider kind whose contact code alone is cheaper inlined, near a collider or not.
 SMALL_KIND = "sphere"
@@ -77,11 +80,19 @@ def near_fraction(x: wp.array, radius: wp.array, colliders, precision: str) -> f
     return float(near.numpy()[0]) / n
 
 
+def checked(setting):
+    """A LaunchSettings.colliders_out_of_line value as given: True, False or AUTO (ValueError
+    otherwise: a string such as "false" must not read as True)."""
+    if isinstance(setting, (bool, np.bool_)) or (isinstance(setting, str) and setting == AUTO):
+        return setting
+    raise ValueError(f"colliders_out_of_line: True, False or {AUTO!r}, got {setting!r}")
+
+
 def resolve(setting, fraction, kinds) -> bool:
     """LaunchSettings.colliders_out_of_line: AUTO picks by the collider ``kinds`` present and the
     fraction of the particles near a collider (``fraction()``, asked only where it decides; see
     the module docstring); a bool is kept."""
-    if setting != AUTO:
+    if checked(setting) != AUTO:
         return bool(setting)
     if all(kind == SMALL_KIND for kind in kinds):
         return False

@@ -189,7 +189,8 @@ class Solver:
     def colliders_out_of_line(self, src: State) -> bool:
         """Whether the step kernel calls its collider code out of line (collider_calls.py):
         chosen once, at the first step kernel (the world's construction counts its initial
-        contacts with one), from where ``src`` has the particles and the colliders are posed."""
+        contacts with one), from the colliders' kinds and, where that decides, from where ``src``
+        has the particles and the colliders are posed."""
         if self._out_of_line is None:
             model = self.model
             self._out_of_line = collider_calls.resolve(

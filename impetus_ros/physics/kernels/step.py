@@ -394,9 +394,8 @@ def make_step_kernel(var: Variant, max_registers: int | None = MAX_REGISTERS, fa
             sums = neighbour_contacts(me, src, law, hist, nbr, slots, bod, sums, rec)
 
         # The colliders after the pairs: their contacts and the hard stop (collider_contacts,
-        # hard_stop: out of line where few particles touch one, inlined they would cost every
-        # particle registers; collider_calls.py). Out of line, a cheap test first spares the
-        # particles near none the call.
+        # hard_stop: inlined or out of line, as collider_calls.py picks for the scene). Out of
+        # line, a cheap test first spares the particles near none the call.
         kin_c = int(-1)  # the kinematic collider i overlaps most, for the hard stop below
         if wp.static(COLLIDERS):
             near = int(1)
