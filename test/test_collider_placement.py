@@ -24,7 +24,8 @@ def test_the_scenes_add_parked_shapes_to_the_stirred_bed_and_touch_no_grain():
 
 
 def test_a_tiny_run_steps_the_same_bits_both_ways_and_says_what_auto_picks(tmp_path):
-    assert cp.main(["--sizes", "300", "--steps", "64", "--repeats", "1", "--device", "cpu", "--out", str(tmp_path)]) == 0
+    args = ["--sizes", "300", "--steps", "64", "--repeats", "1", "--device", "cpu", "--out", str(tmp_path)]
+    assert cp.main(args) == 0
     d = json.loads((tmp_path / "collider_placement_cpu.json").read_text())
     rows = {(r["scene"], r["placement"]): r for r in d["rows"]}
     assert set(rows) == {(s, p) for s in cp.SCENES for p, _ in cp.PLACEMENTS}
