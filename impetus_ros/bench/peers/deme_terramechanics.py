@@ -34,10 +34,14 @@ What differs, and is DEME's own:
     over each sample (ours: the impulse summed on the device over the interval);
   - the contact law, as DEME 3.0.19's share/DEME/kernel/DEMCustomizablePolicies/
     FullHertzianForceModel.cu has it: rolling resistance is a "torque-only force" Crr |F_n| at the
-    contact point against the rolling velocity there (Schwartz), left out of contacts shorter than
+    contact point along v_rot = rotVelCPB - rotVelCPA (Schwartz), left out of contacts shorter than
     a collision time; ours is EPSD (Ai et al. 2011: a rotational spring capped at mu_r R* F_n). On
-    a wall both resist up to mu_r R F_n; between two like grains DEME's lever is R and ours R* =
-    R / 2, so the same coefficient resists grain-on-grain rolling up to twice as much in DEME. Its
+    a wall both resist rolling, up to mu_r R F_n. Between two grains DEME's v_rot is the contact
+    points' velocity from spin alone, R_A w_A x n + R_B w_B x n (n from B to A), and both grains
+    get the moment -Crr |F_n| R along it (ForceInKernelReductionStrat.cu applies the force at A's
+    contact point and its negative at B's): it damps their common spin, the spin part of their
+    slip, not their relative rolling w_A - w_B (EPSD's), and two grains rolling on each other
+    like gears (w_A = -w_B, equal radii) feel none of it. Its
     normal dashpot is 2 sqrt(5/6) beta sqrt(S_n m*), which rebounds e = 0.5 at ~0.55 (ours is solved
     for the exact e: docs/physics.md); its tangential dashpot takes m*, ours the contact point's m_t.
 Timing: the wall time of each run's pressing or driving (reads included), over its simulated

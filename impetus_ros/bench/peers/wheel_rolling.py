@@ -7,9 +7,12 @@ three rolling laws, beside DEME's run of the same scene.
 Ours and DEME differ in the wheel's drawbar pull and sinkage beyond what ours differs from itself
 (terra_compare). The peer's docstring (deme_terramechanics.py) names the rolling laws as a known
 difference: ours is EPSD, a rotational spring capped at mu_r R* F_n, which holds a contact still;
-DEME's resists rolling with a constant torque Crr |F_n| against the rolling velocity, so nothing
-holds a contact that is not rolling. Its lever is R where ours is R* = R / 2 between two like
-grains. The variants, each from the shipped bed's grains at rest with no history (as DEME starts
+DEME's is a constant torque Crr |F_n| with the lever R (ours R* = R / 2 between two like grains),
+against the contact points' velocity from spin, so nothing holds a contact that is not rolling.
+Between two grains that velocity is R (w_A + w_B) x n: DEME's term damps their common spin and
+leaves their relative rolling free (the peer's docstring has the lines): between grains it is
+nearer to "none" below than to EPSD.
+The variants, each from the shipped bed's grains at rest with no history (as DEME starts
 from them):
   as_shipped   EPSD, mu_r 0.05 on every contact (config/wheel_on_sand.yaml);
   deme_lever   EPSD with DEME's cap: mu_r 0.10 grain on grain, 0.05 on the walls and the wheel.
