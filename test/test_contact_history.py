@@ -173,3 +173,37 @@ def test_a_resting_sphere_stops_spinning_against_full_rolling_resistance(make_wo
     w = make_world(scene)
     run_for(w, 0.2)
     assert np.linalg.norm(w.state()["angular_velocity"][0]) < 1.0e-3
+
+
+def test_two_grains_rolling_on_each_other_like_gears_stop_against_rolling_resistance(make_world):
+    # Grain A rests on grain B, B on a floor with no friction and no rolling resistance: A spins
+    # +w about y, B -w, so their contact points move together (no slip, no friction) and only
+    # their relative rolling w_A - w_B = 2w is resisted. EPSD holds the pair at mu_r R* F_n with
+    # R* = R / 2 and F_n A's weight: each spin slows at that moment over I = 2/5 m R^2 until
+    # both stop, with opposite moments (the pair's spin stays zero). (DEME's rolling term acts on
+    # w_A + w_B between grains, so it leaves this pair spinning: bench/peers/deme_terramechanics.)
+    k, mu_r, rho, w0 = 1.0e5, 0.1, 2500.0, 1.0
+    m = rho * 4.0 / 3.0 * math.pi * R ** 3
+    d = m * G / k  # the linear spring's overlap under one grain's weight
+    grain = {"friction": 0.5, "restitution": 0.5, "stiffness": k, "density": rho, "rolling_friction": mu_r}
+    slick = dict(grain, friction=0.0, rolling_friction=0.0)
+    scene = {"world": {"dt": 2.0e-5, "gravity": [0, 0, -G], "precision": "float64"},
+             "material": grain, "materials": {"slick": slick},
+             "material_pairs": [{"materials": ["default", "slick"], "friction": 0.0, "rolling_friction": 0.0}],
+             "colliders": [{"name": "floor", "shape": {"box": {"size": [0.2, 0.2, 0.02]}},
+                            "position": [0, 0, -0.01], "material": "slick"}],
+             "particles": [{"position": [0, 0, R - 2 * d], "radius": R, "angular_velocity": [0, -w0, 0]},
+                           {"position": [0, 0, 3 * R - 3 * d], "radius": R, "angular_velocity": [0, w0, 0]}]}
+    w = make_world(scene)
+    spin = lambda: w.state()["angular_velocity"][:, 1].copy()  # noqa: E731  (B, A)
+    run_for(w, 0.002)  # the rolling spring is at its cap within ~0.5 ms
+    s1 = spin()
+    run_for(w, 0.004)
+    s2 = spin()
+    decel = mu_r * 0.5 * R * m * G / (0.4 * m * R ** 2)
+    assert (s1[1] - s2[1]) / 0.004 == pytest.approx(decel, rel=0.03)  # A slows at the cap
+    assert (s2[0] - s1[0]) / 0.004 == pytest.approx(decel, rel=0.03)  # B as much, the other way
+    assert abs(s2[0] + s2[1]) < 1.0e-9 * w0  # equal and opposite moments
+    run_for(w, 0.05)
+    assert np.abs(spin()).max() < 0.01 * w0  # stopped; the stack stands where it stood
+    assert np.abs(w.positions()[:, :2]).max() < 1.0e-9
