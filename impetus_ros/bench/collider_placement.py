@@ -24,6 +24,7 @@ import numpy as np
 import warp as wp
 
 from impetus_ros.physics import World
+from impetus_ros.physics.collider_calls import AUTO
 from impetus_ros.physics.world import LaunchSettings
 
 from .colliders_throughput import shape
@@ -45,7 +46,7 @@ def parked_colliders(scene: str) -> tuple:
                  for k, kind in enumerate(PARKED_KINDS))
 
 
-def world(b: br.Bed, scene: str, device: str, out_of_line) -> World:
+def world(b: br.Bed, scene: str, device: str, out_of_line=AUTO) -> World:
     w = World.from_scene(br.ours_scene(b, device, parked_colliders(scene)),
                          launch=LaunchSettings(colliders_out_of_line=out_of_line))
     w.set_collider_pose("stirrer", b.stirrer_start(w.positions().astype(np.float64)),
@@ -81,7 +82,7 @@ def _digest(x: np.ndarray) -> str:
 
 
 def auto_picks(b: br.Bed, scene: str, device: str) -> bool:
-    w = World.from_scene(br.ours_scene(b, device, parked_colliders(scene)))
+    w = world(b, scene, device)  # (the placement is picked as the world is built)
     return w.solver.colliders_out_of_line(w.stepper.a)
 
 

@@ -8,11 +8,10 @@ registers, and the kernel its register allocation around the call. Walls and a f
 colliders touch a whole layer of grains every step: inline. A tool over a large bed (a plate or a
 blade over a bed between planes) touches few grains: out of line, unless every collider is a
 sphere (a stirring ball), whose contact code is small enough that inlining it costs less than the
-call. So: out of
-line while under OUT_OF_LINE_BELOW of the particles start near a collider and some collider is not
-a sphere, counted when the world is built (where the scene puts the particles and the colliders);
-a saved world keeps the choice of the world that saved it. On the CPU the choice changes no bit;
-on CUDA the compiler may round the two codes' multiply-adds differently.
+call. So: out of line while under OUT_OF_LINE_BELOW of the particles start near a collider and
+some collider is not a sphere, counted when the world is built (where the scene puts the particles
+and the colliders); a saved world keeps the choice of the world that saved it. On the CPU the
+choice changes no bit; on CUDA the compiler may round the two codes' multiply-adds differently.
 """
 
 import functools
