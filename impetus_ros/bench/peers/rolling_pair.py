@@ -150,12 +150,13 @@ def run_deme(case: str, mat: dict, gpu: int) -> dict:
     x, w = start(case, mat, RIGID_E * mat["E"])
     sphere = sim.LoadSphereType(grain_mass(mat), R, grains)
     batch = sim.AddClumps([sphere] * len(x), x)
-    batch.SetAngVel([[0.0, s, 0.0] for s in w])
     sim.SetGravitationalAcceleration([0.0, 0.0, -G])
     sim.SetInitTimeStep(DT)
     sim.SetMaxVelocity(5.0)
     tracker = sim.Track(batch)
     sim.Initialize()
+    for k, s in enumerate(w):  # (a clump batch takes linear velocities only, from Python)
+        tracker.SetAngVel([0.0, s, 0.0], k)
 
     def read():
         spin = [float(np.asarray(tracker.AngVelGlobal(k), float)[1]) for k in range(len(x))]
@@ -187,13 +188,13 @@ def card(device: str, gpu: int) -> str:
     return out or device
 
 
-def report(rows: list[dict], cards: dict) -> str:
+def report(rows: list[dict], cards: dict, commits: dict) -> str:
     mat = sand()
     lines = ["# Rolling resistance between grains: ours and DEME on two small scenes", "",
              f"Sand of config/plate_sinkage.yaml (mu {mat['mu']}, mu_r {mat['mu_r']}, E {mat['E']:g} Pa), "
              f"R {R * 1e3:g} mm, dt {DT:g} s, start spin {W0:g} rad/s; rates are the slope of each grain's "
              f"spin about y over {WINDOW[0] * 1e3:g}-{WINDOW[1] * 1e3:g} ms. "
-             + "; ".join(f"{e} on {c}" for e, c in cards.items())
+             + "; ".join(f"{e} on {c} (impetus_ros {commits.get(e)})" for e, c in cards.items())
              + ". `python -m impetus_ros.bench.peers.rolling_pair` (its docstring has the scenes).", "",
              "| case | grain | engine | dw/dt measured (rad/s^2) | EPSD (ours) predicts | DEME's law predicts "
              "| spin at end (rad/s) | drift in x, y (um) |",
@@ -222,7 +223,8 @@ def main(argv=None) -> int:
         if not got:
             print(f"rolling_pair: no rolling_pair_*.json in {a.compare}", file=sys.stderr)
             return 2
-        text = report([r for g in got for r in g["rows"]], {g["engine"]: g["card"] for g in got})
+        text = report([r for g in got for r in g["rows"]], {g["engine"]: g["card"] for g in got},
+                      {g["engine"]: g.get("commit") for g in got})
         (a.compare / "rolling_pair.md").write_text(text)
         print(text)
         return 0
@@ -243,8 +245,10 @@ def main(argv=None) -> int:
               f"{', '.join(f'{v:.1f}' for v in r['predicted']['deme'])}); drift {r['drift'] * 1e6:.2f} um "
               f"({time.perf_counter() - t0:.1f} s)", flush=True)
     where = card(a.device if a.engine == "ours" else "cuda", a.gpu)
+    from ..throughput import source_commit
     (a.out / f"rolling_pair_{a.engine}.json").write_text(json.dumps({"engine": a.engine, "card": where,
-                                                                      "rows": rows}, indent=1))
+                                                                      "commit": source_commit(), "rows": rows},
+                                                                     indent=1))
     return 0
 
 
