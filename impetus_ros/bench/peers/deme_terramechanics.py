@@ -128,9 +128,10 @@ def material_of(raw: dict) -> dict:
             "density": float(m["density"])}
 
 
-def new_solver(deme, gpu: int, raw: dict, positions, radii, dt: float):
+def new_solver(deme, gpu: int, raw: dict, positions, radii, dt: float, grain_rolling: float | None = None):
     """A DEME solver holding the bed: domain, walls, grains, gravity, step. Returns (solver,
-    rigid material) before any tool is added."""
+    rigid material) before any tool is added. ``grain_rolling``: Crr between two grains instead
+    of the material's (a pair value; the walls and the tools keep the material's)."""
     mat = material_of(raw)
     try:
         sim = deme.DEMSolver([gpu])
@@ -140,6 +141,8 @@ def new_solver(deme, gpu: int, raw: dict, positions, radii, dt: float):
     grains = sim.LoadMaterial({k: mat[k] for k in ("E", "nu", "CoR", "mu", "Crr")})
     rigid = sim.LoadMaterial({"E": RIGID_E * mat["E"], "nu": mat["nu"], "CoR": mat["CoR"], "mu": mat["mu"],
                               "Crr": mat["Crr"]})
+    if grain_rolling is not None:
+        sim.SetMaterialPropertyPair("Crr", grains, grains, float(grain_rolling))
     (x0, x1), (y0, y1), (z0, z1) = tm.box_inside(raw)
     sim.InstructBoxDomainDimension((x0, x1), (y0, y1), (z0, z1))
     sim.InstructBoxDomainBoundingBC("top_open", rigid)
@@ -173,7 +176,8 @@ def advance(sim, steps: int, dt: float):
 
 # ---- the two measurements -----------------------------------------------------------------------
 
-def plate_run(deme, gpu: int, raw: dict, bed: Path, name: str, speed: float, depth: float, workdir: Path):
+def plate_run(deme, gpu: int, raw: dict, bed: Path, name: str, speed: float, depth: float, workdir: Path,
+              grain_rolling: float | None = None):
     """One plate pressed as terramechanics.press_plate does; (PlateRun, Initialize seconds)."""
     _, item = tm.collider_entry(raw, name, "box")
     sx, sy, thick = (float(v) for v in item["shape"]["box"]["size"])
@@ -185,7 +189,7 @@ def plate_run(deme, gpu: int, raw: dict, bed: Path, name: str, speed: float, dep
     top = tm.highest_top(positions, radii, xr, yr)
     bottom0 = max(surface, top) + tm.PLATE_GAP
     dt = float(raw["world"]["dt"])
-    sim, rigid = new_solver(deme, gpu, raw, positions, radii, dt)
+    sim, rigid = new_solver(deme, gpu, raw, positions, radii, dt, grain_rolling)
     mesh = write_obj(workdir / f"{name}.obj", *box_mesh((sx, sy, thick)))
     plate = sim.AddWavefrontMeshObject(str(mesh), rigid)
     mass = 1.0  # dictated: the mass only turns its contact acceleration back into a force
@@ -238,7 +242,8 @@ def plate_run(deme, gpu: int, raw: dict, bed: Path, name: str, speed: float, dep
 
 
 def wheel_run(deme, gpu: int, raw: dict, bed: Path, slip: float, travel: float, sink_time: float,
-              workdir: Path, speed: float = tm.WHEEL_SPEED, load: float = tm.WHEEL_LOAD):
+              workdir: Path, speed: float = tm.WHEEL_SPEED, load: float = tm.WHEEL_LOAD,
+              grain_rolling: float | None = None):
     """The wheel driven as terramechanics.drive_wheel does; (WheelRun, Initialize seconds)."""
     _, item = tm.collider_entry(raw, tm.WHEEL, "cylinder")
     radius, width = float(item["shape"]["cylinder"]["radius"]), float(item["shape"]["cylinder"]["length"])
@@ -250,7 +255,7 @@ def wheel_run(deme, gpu: int, raw: dict, bed: Path, slip: float, travel: float, 
     g = abs(float(raw["world"].get("gravity", [0.0, 0.0, -tm.G])[2]))
     mass = load / g  # its weight is the load
     spin = speed / ((1.0 - slip) * radius)
-    sim, rigid = new_solver(deme, gpu, raw, positions, radii, dt)
+    sim, rigid = new_solver(deme, gpu, raw, positions, radii, dt, grain_rolling)
     mesh = write_obj(workdir / "wheel.obj", *cylinder_mesh(radius, width))
     wheel = sim.AddWavefrontMeshObject(str(mesh), rigid)
     i_axis = 0.5 * mass * radius ** 2
@@ -330,8 +335,13 @@ def main(argv=None) -> int:
     ap.add_argument("--quick", action="store_true")
     ap.add_argument("--only", choices=("plate", "wheel"))
     ap.add_argument("--slips", type=float, nargs="+", default=None)
+    ap.add_argument("--grain-rolling", type=float, default=None, metavar="CRR",
+                    help="Crr between two grains instead of the material's (walls and tools keep it); "
+                         "the files get a _grainrolling<CRR> suffix")
     ap.add_argument("--out", type=Path, default=tm.RESULTS)
     args = ap.parse_args(argv)
+    if args.grain_rolling is not None and not 0.0 <= args.grain_rolling <= 1.0:
+        ap.error(f"--grain-rolling: a coefficient in [0, 1], got {args.grain_rolling:g}")
     if not args.bed.is_file():
         ap.error(f"--bed: no such file: {args.bed}")
     slips = tuple(args.slips) if args.slips else ((0.2, 0.6) if args.quick else tm.SLIPS)
@@ -354,7 +364,7 @@ def main(argv=None) -> int:
         plates = []
         for name in tm.PLATES:
             run, init = plate_run(deme, args.gpu, raw, args.bed, name, 0.05 if args.quick else tm.PLATE_SPEED,
-                                  0.01 if args.quick else tm.PLATE_DEPTH, workdir)
+                                  0.01 if args.quick else tm.PLATE_DEPTH, workdir, args.grain_rolling)
             plates.append(run)
             inits.append(init)
             n, k, r2 = tm.fit_power(run.sinkage, run.pressure)
@@ -367,14 +377,15 @@ def main(argv=None) -> int:
         wheels = []
         for s in slips:
             run, init = wheel_run(deme, args.gpu, raw, args.bed, s, 0.05 if args.quick else tm.WHEEL_TRAVEL,
-                                  0.1 if args.quick else tm.SINK_TIME, workdir)
+                                  0.1 if args.quick else tm.SINK_TIME, workdir, grain_rolling=args.grain_rolling)
             wheels.append(run)
             inits.append(init)
             print(f"  slip {s:g}: Initialize {init:.1f} s; DP {run.drawbar_pull:.3g} N, torque {run.torque:.3g} N m, "
                   f"sinkage {run.sinkage * 1e3:.2f} mm, F_z {run.vertical_force:.3g} N, RTF {run.rtf:.3g}", flush=True)
     command = ("python -m impetus_ros.bench.peers.deme_terramechanics" + (" --quick" if args.quick else "")
                + (f" --only {args.only}" if args.only else "")
-               + (f" --scale {args.scale:g} --bed {args.bed.name}" if args.scale != 1 else ""))
+               + (f" --scale {args.scale:g} --bed {args.bed.name}" if args.scale != 1 else "")
+               + (f" --grain-rolling {args.grain_rolling:g}" if args.grain_rolling is not None else ""))
     text = tm.report(f"{card}, DEME {version}", command, args.scale, len(radii), dt, 1, plates, bekker, wheels,
                      speed=0.05 if args.quick else tm.PLATE_SPEED)
     text = text.replace("float32; scenes", "DEME's own precision; scenes", 1)
@@ -382,8 +393,12 @@ def main(argv=None) -> int:
              "This run's scenes are ours rebuilt in DEME (bench/peers/deme_terramechanics.py's docstring "
              "lists what is the same and what differs).\n")
     stem = tm.file_stem(f"terramechanics_deme_{card_tag(card)}", args.scale, args.quick)
+    if args.grain_rolling is not None:
+        stem += f"_grainrolling{args.grain_rolling:g}"
+        text += f"Crr between two grains: {args.grain_rolling:g} (walls, plates and the wheel: the material's).\n"
     tm.write_files(args.out, stem, text, {"code": f"DEME {version}", "card": card, "scale": args.scale,
-                                          "grains": len(radii), "dt": dt, "initialize_s": inits},
+                                          "grains": len(radii), "dt": dt, "initialize_s": inits,
+                                          "grain_rolling": args.grain_rolling},
                    plates, bekker, wheels)
     print(text)
     print(f"wrote {args.out / (stem + '.md')}")
