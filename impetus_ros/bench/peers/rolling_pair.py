@@ -194,7 +194,8 @@ def report(rows: list[dict], cards: dict, commits: dict) -> str:
              f"Sand of config/plate_sinkage.yaml (mu {mat['mu']}, mu_r {mat['mu_r']}, E {mat['E']:g} Pa), "
              f"R {R * 1e3:g} mm, dt {DT:g} s, start spin {W0:g} rad/s; rates are the slope of each grain's "
              f"spin about y over {WINDOW[0] * 1e3:g}-{WINDOW[1] * 1e3:g} ms. "
-             + "; ".join(f"{e} on {c} (impetus_ros {commits.get(e)})" for e, c in cards.items())
+             + "; ".join(f"{'DEME 3.0.19' if e == 'deme' else 'ours'} on {c} (impetus_ros {commits.get(e)})"
+                         for e, c in cards.items())
              + ". `python -m impetus_ros.bench.peers.rolling_pair` (its docstring has the scenes).", "",
              "| case | grain | engine | dw/dt measured (rad/s^2) | EPSD (ours) predicts | DEME's law predicts "
              "| spin at end (rad/s) | drift in x, y (um) |",

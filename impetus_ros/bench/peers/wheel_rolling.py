@@ -18,6 +18,10 @@ from them):
   deme_lever   EPSD with DEME's cap: mu_r 0.10 grain on grain, 0.05 on the walls and the wheel.
                They then need a material of their own, the grains' (E* = E / 2(1 - nu^2) on
                them, half a rigid tool's; a stiffer one would raise every contact's substeps);
+  tools_only   EPSD on the walls and the wheel (mu_r 0.05), none between grains (mu_r 0): where
+               DEME's term and EPSD agree (a wall: rolling_pair's `wall`) it is kept, where DEME's
+               leaves relative rolling free (rolling_pair's `gear`) it is dropped. (DEME's term
+               also damps two grains' common spin, which no EPSD setting does.)
   none         no rolling resistance (mu_r 0), the limit of a law that holds nothing still.
 If the engines' gap is a matter of the rolling law, DEME's figures lie between the variants that
 hold less and more; the table gives each variant's figures and DEME's, slip by slip.
@@ -32,7 +36,7 @@ from pathlib import Path
 
 from .. import terramechanics as tm
 
-VARIANTS = ("as_shipped", "deme_lever", "none")
+VARIANTS = ("as_shipped", "deme_lever", "tools_only", "none")
 
 
 def variant_scene(name: str) -> dict:
@@ -47,6 +51,8 @@ def variant_scene(name: str) -> dict:
         raw["material_pairs"] = [{"materials": ["default", "tool"], "rolling_friction": mu_r}]
         for c in raw["colliders"]:
             c["material"] = "tool"
+    elif name == "tools_only":  # the walls and the wheel stay rigid, taking the grains' mu_r
+        raw["material_pairs"] = [{"materials": ["default", "default"], "rolling_friction": 0.0}]
     elif name == "none":
         raw["material"]["rolling_friction"] = 0.0
     elif name != "as_shipped":
@@ -74,13 +80,19 @@ def run(name: str, slips, device: str, log=print) -> list[dict]:
     return rows
 
 
-def report(rows: list[dict], deme: dict | None, card: str, command: str) -> str:
-    d_at = {w["slip"]: w for w in (deme or {}).get("wheels", [])}
+def deme_label(d: dict) -> str:
+    crr = d.get("grain_rolling")
+    return f"DEME ({d['card']})" if crr is None else f"DEME, Crr {crr:g} between grains ({d['card']})"
+
+
+def report(rows: list[dict], demes: list[dict], card: str, command: str, commit: str | None = None) -> str:
+    d_at = [{w["slip"]: w for w in d.get("wheels", [])} for d in demes]
     names = [v for v in VARIANTS if any(r["variant"] == v for r in rows)]
     by = {(r["variant"], r["slip"]): r for r in rows}
     slips = sorted({r["slip"] for r in rows})
-    head = ["slip", *(f"{v}" for v in names)] + ([f"DEME ({deme['card']})"] if deme else [])
+    head = ["slip", *(f"{v}" for v in names)] + [deme_label(d) for d in demes]
     out = [f"# The wheel against the rolling-resistance law, {card}", "",
+           f"Ours at impetus_ros {commit} on {card}; each DEME column from its own run, on the card it names.", "",
            f"`{command}` (`bench/peers/wheel_rolling.py`: its docstring has the variants). Ours from the shipped "
            f"bed's grains at rest, no history; each cell drawbar pull (N) / driving torque (N m) / sinkage (mm), "
            f"static sinkage below.", "",
@@ -88,13 +100,13 @@ def report(rows: list[dict], deme: dict | None, card: str, command: str) -> str:
     for s in slips:
         cells = [f"{by[(v, s)]['drawbar_pull']:.3g} / {by[(v, s)]['torque']:.3g} / {1e3 * by[(v, s)]['sinkage']:.2f}"
                  if (v, s) in by else "—" for v in names]
-        if deme:
-            w = d_at.get(s)
+        for at in d_at:
+            w = at.get(s)
             cells.append(f"{w['drawbar_pull']:.3g} / {w['torque']:.3g} / {1e3 * w['sinkage']:.2f}" if w else "—")
         out.append(f"| {s:g} | " + " | ".join(cells) + " |")
     statics = [f"{v} {1e3 * by[(v, slips[0])]['sinkage_static']:.2f} mm" for v in names if (v, slips[0]) in by]
-    if deme and slips[0] in d_at:
-        statics.append(f"DEME {1e3 * d_at[slips[0]]['sinkage_static']:.2f} mm")
+    statics += [f"{deme_label(d)} {1e3 * at[slips[0]]['sinkage_static']:.2f} mm"
+                for d, at in zip(demes, d_at) if slips[0] in at]
     out += ["", "Static sinkage (before the drive, slip " + f"{slips[0]:g}): " + ", ".join(statics) + "."]
     return "\n".join(out) + "\n"
 
@@ -104,7 +116,11 @@ def main(argv=None) -> int:
                                  formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--variants", nargs="+", choices=VARIANTS, default=list(VARIANTS))
     ap.add_argument("--slips", type=float, nargs="+", default=list(tm.SLIPS))
-    ap.add_argument("--deme", type=Path, default=None, help="a DEME terramechanics JSON to set beside ours")
+    ap.add_argument("--deme", type=Path, nargs="+", default=[],
+                    help="DEME terramechanics JSONs to set beside ours (deme_terramechanics [--grain-rolling])")
+    ap.add_argument("--rows", type=Path, nargs="+", default=[],
+                    help="write ours' rows to this JSON; with --from-rows, read these (one device) instead")
+    ap.add_argument("--from-rows", action="store_true", help="only rewrite the table from --rows")
     ap.add_argument("--device", default="cpu")
     ap.add_argument("--out", type=Path, default=tm.RESULTS)
     args = ap.parse_args(argv)
@@ -113,26 +129,44 @@ def main(argv=None) -> int:
             ap.error(f"--slips: each must be in [0, 1), got {s:g}")
     if not args.out.is_dir():
         ap.error(f"--out {args.out}: not a directory")
-    deme = None
-    if args.deme:
+    demes = []
+    for path in args.deme:
         try:
-            deme = json.loads(args.deme.read_text())
-            if not isinstance(deme, dict) or "DEME" not in str(deme.get("code", "")) or "wheels" not in deme:
+            d = json.loads(path.read_text())
+            if not isinstance(d, dict) or "DEME" not in str(d.get("code", "")) or "wheels" not in d:
                 raise ValueError("not a DEME terramechanics results file")
         except (OSError, ValueError) as exc:
-            ap.error(f"--deme {args.deme}: {exc}")
+            ap.error(f"--deme {path}: {exc}")
+        demes.append(d)
+    if args.from_rows and not args.rows:
+        ap.error("--from-rows needs --rows")
+    if not args.from_rows and len(args.rows) > 1:
+        ap.error("--rows: one file to write")
     from ..results_files import bench_device, device_tag
     device = bench_device(args.device)
     import warp as wp
     card = "cpu" if device == "cpu" else wp.get_device(device).name
-    rows = []
-    for v in args.variants:
-        rows += run(v, args.slips, device)
+    from ..throughput import source_commit
+    commit = source_commit()
+    if args.from_rows:
+        saved = [json.loads(p.read_text()) for p in args.rows]
+        if len({(d["card"], d["commit"]) for d in saved}) != 1:
+            ap.error("--rows: files from more than one device or commit")
+        rows = [r for d in saved for r in d["rows"]]
+        card, device, commit = saved[0]["card"], saved[0]["device"], saved[0]["commit"]
+    else:
+        rows = []
+        for v in args.variants:
+            rows += run(v, args.slips, device)
+        if args.rows:
+            args.rows[0].write_text(json.dumps({"card": card, "device": device, "commit": commit, "rows": rows},
+                                               indent=1))
+    slips_run = sorted({r["slip"] for r in rows})
     command = ("python -m impetus_ros.bench.peers.wheel_rolling"
-               + (f" --deme {args.deme.name}" if args.deme else "")
+               + "".join(f" --deme {p.name}" for p in args.deme)
                + (f" --device {args.device}" if device != "cpu" else "")
-               + (f" --slips {' '.join(f'{s:g}' for s in args.slips)}" if list(args.slips) != list(tm.SLIPS) else ""))
-    text = report(rows, deme, "CPU" if card == "cpu" else card, command)
+               + (f" --slips {' '.join(f'{s:g}' for s in slips_run)}" if slips_run != sorted(tm.SLIPS) else ""))
+    text = report(rows, demes, "CPU" if card == "cpu" else card, command, commit)
     path = args.out / f"wheel_rolling_{device_tag(device, card)}.md"
     path.write_text(text)
     print(text + f"wrote {path}")
