@@ -1,4 +1,5 @@
 """bench/peers/wheel_rolling: the variants are the scenes they say, and the table reads the rows."""
+import json
 import math
 
 import pytest
@@ -31,6 +32,16 @@ def test_deme_lever_doubles_grain_on_grain_rolling_only():
     assert math.isnan(rule.friction) and math.isnan(rule.restitution)
 
 
+def test_tools_only_drops_rolling_resistance_between_grains_alone():
+    s = scene("tools_only")
+    shipped = scene("as_shipped")
+    assert s.material(0) == shipped.material(0) and not s.materials  # the walls and the wheel: rigid, mu_r 0.05
+    assert [c.material for c in s.colliders] == [-1] * len(s.colliders)
+    (rule,) = s.material_pairs
+    assert (rule.a, rule.b) == (0, 0) and rule.rolling_friction == 0.0
+    assert math.isnan(rule.friction) and math.isnan(rule.restitution)
+
+
 def test_none_has_no_rolling_resistance():
     assert scene("none").material(0).rolling_friction == 0.0
     with pytest.raises(ValueError, match="one of as_shipped"):
@@ -42,11 +53,33 @@ def test_the_table_sets_each_variant_beside_deme_slip_by_slip():
              "sinkage_static": 0.011 + 0.001 * k, "rtf": 0.01} for k, v in enumerate(wr.VARIANTS) for s in (0.1, 0.5)]
     deme = {"card": "NVIDIA H200", "code": "DEME 3.0.19",
             "wheels": [{"slip": 0.1, "drawbar_pull": -1.5, "torque": 0.03, "sinkage": 0.013, "sinkage_static": 0.0125}]}
-    text = wr.report(rows, deme, "CPU", "cmd")
-    assert "| slip | as_shipped | deme_lever | none | DEME (NVIDIA H200) |" in text
-    assert "| 0.1 | -0.9 / 0.05 / 10.00 | 0.1 / 0.05 / 11.00 | 1.1 / 0.05 / 12.00 | -1.5 / 0.03 / 13.00 |" in text
-    assert "| 0.5 | -0.5 / 0.05 / 10.00 | 0.5 / 0.05 / 11.00 | 1.5 / 0.05 / 12.00 | — |" in text
-    assert "as_shipped 11.00 mm, deme_lever 12.00 mm, none 13.00 mm, DEME 12.50 mm" in text
+    free = dict(deme, grain_rolling=0.0, wheels=[dict(deme["wheels"][0], drawbar_pull=-1.2),
+                                                  {"slip": 0.5, "drawbar_pull": -0.6, "torque": 0.05,
+                                                   "sinkage": 0.016, "sinkage_static": 0.017}])
+    text = wr.report(rows, [deme, free], "CPU", "cmd", "abc1234")
+    assert ("| slip | as_shipped | deme_lever | tools_only | none | DEME (NVIDIA H200) "
+            "| DEME, Crr 0 between grains (NVIDIA H200) |") in text
+    assert ("| 0.1 | -0.9 / 0.05 / 10.00 | 0.1 / 0.05 / 11.00 | 1.1 / 0.05 / 12.00 | 2.1 / 0.05 / 13.00 "
+            "| -1.5 / 0.03 / 13.00 | -1.2 / 0.03 / 13.00 |") in text
+    assert "| 0.5 | -0.5 / 0.05 / 10.00 | 0.5 / 0.05 / 11.00 | 1.5 / 0.05 / 12.00 | 2.5 / 0.05 / 13.00 | — | -0.6 / 0.05 / 16.00 |" in text
+    assert ("as_shipped 11.00 mm, deme_lever 12.00 mm, tools_only 13.00 mm, none 14.00 mm, DEME (NVIDIA H200) 12.50 mm, "
+            "DEME, Crr 0 between grains (NVIDIA H200) 12.50 mm") in text
+    assert "impetus_ros abc1234 on CPU" in text
+
+
+def test_rows_saved_by_two_runs_make_one_table(tmp_path):
+    row = {"slip": 0.1, "drawbar_pull": -1.0, "torque": 0.03, "sinkage": 0.01, "sinkage_static": 0.011, "rtf": 0.01}
+    for name, v in (("a.json", "as_shipped"), ("b.json", "none")):
+        (tmp_path / name).write_text(json.dumps({"card": "cpu", "device": "cpu", "commit": "abc1234",
+                                                 "rows": [dict(row, variant=v)]}))
+    assert wr.main(["--rows", str(tmp_path / "a.json"), str(tmp_path / "b.json"), "--from-rows", "--slips", "0.1",
+                    "--out", str(tmp_path)]) == 0
+    text = (tmp_path / "wheel_rolling_cpu.md").read_text()
+    assert "| 0.1 | -1 / 0.03 / 10.00 | -1 / 0.03 / 10.00 |" in text and "| slip | as_shipped | none |" in text
+    (tmp_path / "b.json").write_text(json.dumps({"card": "cpu", "device": "cpu", "commit": "other",
+                                                 "rows": [dict(row, variant="none")]}))
+    with pytest.raises(SystemExit):
+        wr.main(["--rows", str(tmp_path / "a.json"), str(tmp_path / "b.json"), "--from-rows", "--out", str(tmp_path)])
 
 
 def test_a_file_that_is_not_deme_s_is_refused(tmp_path, capsys):
