@@ -61,9 +61,10 @@ def test_the_table_sets_each_variant_beside_deme_slip_by_slip():
             "| DEME, Crr 0 between grains (NVIDIA H200) |") in text
     assert ("| 0.1 | -0.9 / 0.05 / 10.00 | 0.1 / 0.05 / 11.00 | 1.1 / 0.05 / 12.00 | 2.1 / 0.05 / 13.00 "
             "| -1.5 / 0.03 / 13.00 | -1.2 / 0.03 / 13.00 |") in text
-    assert "| 0.5 | -0.5 / 0.05 / 10.00 | 0.5 / 0.05 / 11.00 | 1.5 / 0.05 / 12.00 | 2.5 / 0.05 / 13.00 | — | -0.6 / 0.05 / 16.00 |" in text
-    assert ("as_shipped 11.00 mm, deme_lever 12.00 mm, tools_only 13.00 mm, none 14.00 mm, DEME (NVIDIA H200) 12.50 mm, "
-            "DEME, Crr 0 between grains (NVIDIA H200) 12.50 mm") in text
+    assert ("| 0.5 | -0.5 / 0.05 / 10.00 | 0.5 / 0.05 / 11.00 | 1.5 / 0.05 / 12.00 | 2.5 / 0.05 / 13.00 | — "
+            "| -0.6 / 0.05 / 16.00 |") in text
+    assert ("as_shipped 11.00 mm, deme_lever 12.00 mm, tools_only 13.00 mm, none 14.00 mm, "
+            "DEME (NVIDIA H200) 12.50 mm, DEME, Crr 0 between grains (NVIDIA H200) 12.50 mm") in text
     assert "impetus_ros abc1234 on CPU" in text
 
 
