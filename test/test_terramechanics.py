@@ -272,3 +272,26 @@ def test_the_peers_plate_and_wheel_meshes_are_closed_and_face_outward(tmp_path):
     assert np.ptp(v[:, 1]) == pytest.approx(0.04) and np.abs(v[:, [0, 2]]).max() == pytest.approx(0.05)
     text = peer.write_obj(tmp_path / "w.obj", v, t).read_text()
     assert text.count("\nv ") + text.startswith("v ") == len(v) and text.count("\nf ") == len(t)
+
+
+def test_the_peers_report_is_written_where_warp_is_not_installed(tmp_path):
+    """DEME runs on a GPU machine that may have no Warp: its figures must still reach a file."""
+    import json
+    import subprocess
+    import sys
+    code = f"""
+import sys
+sys.modules["warp"] = None  # import warp now fails, as where it is not installed
+from pathlib import Path
+from impetus_ros.bench import terramechanics as tm
+w = tm.WheelRun(slip=0.3, speed=0.1, spin=2.86, load=4.0, drawbar_pull=-1.0, torque=0.04, sinkage=0.015,
+                sinkage_static=0.014, vertical_force=4.0, sim_time=0.9, wall_time=30.0)
+text = tm.report("a card, DEME 3.0.19", "cmd", 1.0, 3132, 5e-5, 1, None, None, [w])
+tm.write_files(Path({str(tmp_path)!r}), "peer", text, {{"code": "DEME"}}, None, None, [w])
+"""
+    env = {"IMPETUS_COMMIT": "abc1234", "PATH": "/usr/bin:/bin"}
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env,
+                          cwd=tm.REPO, timeout=120)
+    assert done.returncode == 0, done.stderr
+    assert "commit abc1234" in (tmp_path / "peer.md").read_text()
+    assert json.loads((tmp_path / "peer.json").read_text())["wheels"][0]["drawbar_pull"] == -1.0

@@ -34,7 +34,7 @@ from impetus_ros.physics.world import LaunchSettings
 from .peers import bed_rate as br
 from .results_files import bench_device, write_results
 from .step_profile import profile as kernel_profile
-from .throughput import source_commit
+from .source_commit import source_commit
 from .validation.impacts import hertz
 
 RESULTS = Path(__file__).parent / "results"

@@ -30,7 +30,7 @@ from impetus_ros.physics.world import LaunchSettings
 from .colliders_throughput import shape
 from .peers import bed_rate as br
 from .results_files import bench_device, write_results
-from .throughput import source_commit
+from .source_commit import source_commit
 
 RESULTS = Path(__file__).parent / "results"
 SCENES = ("sphere", "shaped")

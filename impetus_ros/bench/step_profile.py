@@ -28,7 +28,8 @@ from impetus_ros.physics.world import LaunchSettings
 
 from .bandwidth import copy_bandwidth, state_bytes
 from .results_files import bench_device, write_results
-from .throughput import RADIUS, SUBSTEPS, lattice, scene, source_commit
+from .source_commit import source_commit
+from .throughput import RADIUS, SUBSTEPS, lattice, scene
 
 RESULTS = Path(__file__).parent / "results"
 FULL = dict(solver="dem", grid="sorted")

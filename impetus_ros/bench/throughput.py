@@ -47,9 +47,7 @@ import argparse
 import inspect
 import json
 import math
-import os
 import platform
-import subprocess
 import time
 from pathlib import Path
 
@@ -61,6 +59,7 @@ from impetus_ros.physics.scene import OLD_GRID_KEY
 
 from .bandwidth import copy_bandwidth, state_bytes
 from .results_files import bench_device, device_tag
+from .source_commit import source_commit
 
 RESULTS = Path(__file__).parent / "results"
 RADIUS = 0.01
@@ -378,18 +377,6 @@ def _line(n, label, r, ratio=None):
             f"nb {r['neighbours_start']:.2f}->{r['neighbours_end']:.2f}  "
             f"low {r['lowest_centre_over_r']:.2f} r{flag}"
             + (f"  dropped {r['dropped']}" if r["dropped"] else ""))
-
-
-def source_commit() -> str | None:
-    """The commit measured: IMPETUS_COMMIT when set (a tree that travelled as an archive may sit
-    inside another checkout, whose HEAD git would report), else git's."""
-    if os.environ.get("IMPETUS_COMMIT"):
-        return os.environ["IMPETUS_COMMIT"]
-    try:
-        return subprocess.run(["git", "rev-parse", "--short", "HEAD"], cwd=Path(__file__).parent,
-                              capture_output=True, text=True, check=True).stdout.strip()
-    except (OSError, subprocess.CalledProcessError):
-        return None
 
 
 def main(argv=None):

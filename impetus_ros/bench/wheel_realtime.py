@@ -192,7 +192,7 @@ def main(argv=None) -> int:
     command = ("python -m impetus_ros.bench.wheel_realtime " + " ".join(sys.argv[1:] if argv is None else argv)).strip()
     lines = report(card, command, rows, diffs, args.length, args.travel)
     print("\n".join(lines))
-    from .throughput import source_commit
+    from .source_commit import source_commit
     write_results(args.out, "wheel_realtime", device, card, rows, lines, commit=source_commit(),
                   length=args.length, travel=args.travel, command=command, against_smallest_dt=diffs)
     return 0

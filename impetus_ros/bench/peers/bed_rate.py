@@ -682,7 +682,7 @@ def main(argv=None) -> int:
         import warp as wp
 
         from ..results_files import bench_device
-        from ..throughput import source_commit
+        from ..source_commit import source_commit
 
         device = bench_device(args.device)
         meta |= {"card": wp.get_device(device).name, "device": device,

@@ -246,7 +246,7 @@ def main(argv=None) -> int:
               f"{', '.join(f'{v:.1f}' for v in r['predicted']['deme'])}); drift {r['drift'] * 1e6:.2f} um "
               f"({time.perf_counter() - t0:.1f} s)", flush=True)
     where = card(a.device if a.engine == "ours" else "cuda", a.gpu)
-    from ..throughput import source_commit
+    from ..source_commit import source_commit
     (a.out / f"rolling_pair_{a.engine}.json").write_text(json.dumps({"engine": a.engine, "card": where,
                                                                       "commit": source_commit(), "rows": rows},
                                                                      indent=1))

@@ -36,9 +36,9 @@ def start(module: str, description: str, quick_help: str, prefix: str, argv=None
 
 
 def header(device: str, command: str) -> str:
-    """The report's first line: device, commit (throughput.source_commit: IMPETUS_COMMIT where a
+    """The report's first line: device, commit (source_commit: IMPETUS_COMMIT where a
     tree travelled without its .git), date, command."""
-    from ..throughput import source_commit
+    from ..source_commit import source_commit
     commit = source_commit() or "?"
     return f"Device **{device}**, commit {commit}, {time.strftime('%Y-%m-%d %H:%M')}, `{command}`"
 
