@@ -88,3 +88,15 @@ def test_a_file_that_is_not_deme_s_is_refused(tmp_path, capsys):
     with pytest.raises(SystemExit) as exc:
         wr.main(["--deme", str(tmp_path / "ours.json"), "--out", str(tmp_path)])
     assert exc.value.code == 2 and "not a DEME terramechanics results file" in capsys.readouterr().err
+
+
+def test_deme_runs_with_the_materials_crr_replaced_say_so():
+    from impetus_ros.bench import terramechanics as tm
+    from impetus_ros.bench.peers import deme_terramechanics as peer
+    raw = peer.with_rolling(tm.read_scene(tm.WHEEL_SCENE), 0.0)
+    assert peer.material_of(raw)["Crr"] == 0.0
+    shipped = tm.read_scene(tm.WHEEL_SCENE)
+    assert peer.material_of(peer.with_rolling(shipped, None))["Crr"] == float(shipped["material"]["rolling_friction"])
+    assert wr.deme_label({"card": "H200", "rolling": 0.0}) == "DEME, Crr 0 (H200)"
+    assert wr.deme_label({"card": "H200", "rolling": 0.1, "grain_rolling": 0.0}) == \
+        "DEME, Crr 0.1, Crr 0 between grains (H200)"

@@ -306,6 +306,13 @@ def wheel_run(deme, gpu: int, raw: dict, bed: Path, slip: float, travel: float, 
 
 # ---- the report ---------------------------------------------------------------------------------
 
+def with_rolling(raw: dict, crr: float | None) -> dict:
+    """The scene's mapping with its material's mu_r (DEME's Crr) replaced; None: as it is."""
+    if crr is not None:
+        raw["material"]["rolling_friction"] = float(crr)
+    return raw
+
+
 def card_name(gpu: int) -> str:
     try:
         out = subprocess.run(["nvidia-smi", "--query-gpu=name", "--format=csv,noheader", "-i", str(gpu)],
@@ -338,8 +345,13 @@ def main(argv=None) -> int:
     ap.add_argument("--grain-rolling", type=float, default=None, metavar="CRR",
                     help="Crr between two grains instead of the material's (walls and tools keep it); "
                          "the files get a _grainrolling<CRR> suffix")
+    ap.add_argument("--rolling", type=float, default=None, metavar="CRR",
+                    help="Crr of the material instead of the scene's mu_r: every contact's, walls and tools "
+                         "too (with --grain-rolling, all but two grains'); the files get a _rolling<CRR> suffix")
     ap.add_argument("--out", type=Path, default=tm.RESULTS)
     args = ap.parse_args(argv)
+    if args.rolling is not None and not 0.0 <= args.rolling <= 1.0:
+        ap.error(f"--rolling: a coefficient in [0, 1], got {args.rolling:g}")
     if args.grain_rolling is not None and not 0.0 <= args.grain_rolling <= 1.0:
         ap.error(f"--grain-rolling: a coefficient in [0, 1], got {args.grain_rolling:g}")
     if not args.bed.is_file():
@@ -359,7 +371,7 @@ def main(argv=None) -> int:
     plates = bekker = wheels = None
     dt = None
     if args.only != "wheel":
-        raw = tm.scaled(tm.read_scene(tm.PLATE_SCENE), args.scale, args.bed)
+        raw = with_rolling(tm.scaled(tm.read_scene(tm.PLATE_SCENE), args.scale, args.bed), args.rolling)
         dt = float(raw["world"]["dt"])
         plates = []
         for name in tm.PLATES:
@@ -372,7 +384,7 @@ def main(argv=None) -> int:
                   f"max p {max(run.pressure) / 1e3:.3g} kPa, n {n:.3f} (R² {r2:.3f}), RTF {run.rtf:.3g}", flush=True)
         bekker = tm.fit_bekker(plates)
     if args.only != "plate":
-        raw = tm.scaled(tm.read_scene(tm.WHEEL_SCENE), args.scale, args.bed)
+        raw = with_rolling(tm.scaled(tm.read_scene(tm.WHEEL_SCENE), args.scale, args.bed), args.rolling)
         dt = float(raw["world"]["dt"])
         wheels = []
         for s in slips:
@@ -385,7 +397,8 @@ def main(argv=None) -> int:
     command = ("python -m impetus_ros.bench.peers.deme_terramechanics" + (" --quick" if args.quick else "")
                + (f" --only {args.only}" if args.only else "")
                + (f" --scale {args.scale:g} --bed {args.bed.name}" if args.scale != 1 else "")
-               + (f" --grain-rolling {args.grain_rolling:g}" if args.grain_rolling is not None else ""))
+               + (f" --grain-rolling {args.grain_rolling:g}" if args.grain_rolling is not None else "")
+               + (f" --rolling {args.rolling:g}" if args.rolling is not None else ""))
     text = tm.report(f"{card}, DEME {version}", command, args.scale, len(radii), dt, 1, plates, bekker, wheels,
                      speed=0.05 if args.quick else tm.PLATE_SPEED)
     text = text.replace("float32; scenes", "DEME's own precision; scenes", 1)
@@ -396,9 +409,12 @@ def main(argv=None) -> int:
     if args.grain_rolling is not None:
         stem += f"_grainrolling{args.grain_rolling:g}"
         text += f"Crr between two grains: {args.grain_rolling:g} (walls, plates and the wheel: the material's).\n"
+    if args.rolling is not None:
+        stem += f"_rolling{args.rolling:g}"
+        text += f"Crr of the material: {args.rolling:g} (the scene's mu_r replaced).\n"
     tm.write_files(args.out, stem, text, {"code": f"DEME {version}", "card": card, "scale": args.scale,
                                           "grains": len(radii), "dt": dt, "initialize_s": inits,
-                                          "grain_rolling": args.grain_rolling},
+                                          "grain_rolling": args.grain_rolling, "rolling": args.rolling},
                    plates, bekker, wheels)
     print(text)
     print(f"wrote {args.out / (stem + '.md')}")

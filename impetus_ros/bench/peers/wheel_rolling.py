@@ -1,5 +1,5 @@
 """How much the wheel's figures hang on the rolling-resistance law: ours on the wheel scene with
-three rolling laws, beside DEME's run of the same scene.
+four rolling-resistance settings, beside DEME's runs of the same scene.
 
     python -m impetus_ros.bench.peers.wheel_rolling [--deme results/terramechanics_deme_<card>.json]
                                                      [--slips 0.1 0.5] [--device cpu] [--out DIR]
@@ -81,8 +81,10 @@ def run(name: str, slips, device: str, log=print) -> list[dict]:
 
 
 def deme_label(d: dict) -> str:
-    crr = d.get("grain_rolling")
-    return f"DEME ({d['card']})" if crr is None else f"DEME, Crr {crr:g} between grains ({d['card']})"
+    crr, every = d.get("grain_rolling"), d.get("rolling")
+    parts = ([f"Crr {every:g}"] if every is not None else []) + (
+        [f"Crr {crr:g} between grains"] if crr is not None else [])
+    return f"DEME, {', '.join(parts)} ({d['card']})" if parts else f"DEME ({d['card']})"
 
 
 def report(rows: list[dict], demes: list[dict], card: str, command: str, commit: str | None = None) -> str:
@@ -146,7 +148,7 @@ def main(argv=None) -> int:
     device = bench_device(args.device)
     import warp as wp
     card = "cpu" if device == "cpu" else wp.get_device(device).name
-    from ..throughput import source_commit
+    from ..source_commit import source_commit
     commit = source_commit()
     if args.from_rows:
         saved = [json.loads(p.read_text()) for p in args.rows]
