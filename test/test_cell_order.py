@@ -44,6 +44,36 @@ def test_particles_keep_their_identity_in_cell_order(make_world):
     np.testing.assert_array_equal(w.positions(), x0.astype(np.float32))
 
 
+def test_a_particles_four_constants_sit_in_one_row_that_moves_with_it(make_world):
+    """radius, 1/m, 1/I and the tangential 1/m_t are columns of one row per slot (a contact reads
+    all four of its neighbour's), and the cell order carries the row with the particle."""
+    rng = np.random.default_rng(5)
+    n = 200
+    cells = rng.permutation(np.indices((10, 10, 10)).reshape(3, -1).T)[:n]
+    x = cells * 0.5 + rng.uniform(-0.05, 0.05, (n, 3))
+    r = rng.uniform(0.5 * R, 1.5 * R, n)
+    base = load_scene({"world": {"device": "cpu", "dt": 1e-3}, "material": {"friction": 0.0}, "particles": []})
+    w = make_world(base.with_particles(x, r, velocity=rng.uniform(-1.0, 1.0, (n, 3))))
+    w.step(20)
+    slots = w.storage_order
+    assert not np.array_equal(slots, np.arange(n))
+    c = w.model.constants
+    item = c.packed.numpy().dtype.itemsize
+    assert c.packed.shape == (n, 4)
+    for k, name in enumerate(c.NAMES):
+        col = getattr(c, name)
+        assert col.strides == (4 * item,) and col.ptr == c.packed.ptr + k * item, name
+    rows = c.packed.numpy()[:n]
+    m, rad = w.state()["mass"][slots], w.state()["radius"][slots]
+    np.testing.assert_allclose(rows[:, 0], rad, rtol=1e-6)
+    np.testing.assert_allclose(rows[:, 1], 1.0 / m, rtol=1e-6)
+    np.testing.assert_allclose(rows[:, 2], 1.0 / (0.4 * m * rad * rad), rtol=1e-6)
+    np.testing.assert_allclose(rows[:, 3], 3.5 / m, rtol=1e-6)
+    np.testing.assert_array_equal(c.radius.numpy()[:n], rows[:, 0])
+    w.reset()
+    np.testing.assert_allclose(c.packed.numpy()[:n, 0], r, rtol=1e-6)
+
+
 def test_the_order_follows_the_flow(make_world):
     # grains poured onto a floor: as they move, their slots are sorted again
     w = make_world({"world": {"device": "cpu", "dt": 2e-4},

@@ -60,15 +60,21 @@ class ParticleConstants:
     """The per-particle constants on the device: ``radius``, ``inv_mass``, ``inv_inertia``,
     ``inv_mass_t`` (the tangential inverse mass at a contact point, friction's stick limit: 1/m +
     r^2/I for a loose sphere; the body pass writes its spheres' every substep) and ``material``
-    (its index in scene.materials, 0 the default; one entry where the scene has one material)."""
+    (its index in scene.materials, 0 the default; one entry where the scene has one material).
+
+    The four float constants of a particle sit side by side in one ``packed`` row and each name is
+    a strided column of it: a contact reads all four of its neighbour's, and this way they come
+    in one memory sector instead of four."""
 
     NAMES = ("radius", "inv_mass", "inv_inertia", "inv_mass_t")
 
     def __init__(self, values: dict, material: np.ndarray | None, scalar, np_dtype, device: str):
         # what reset writes back (the cell order permutes the arrays with the state)
         self.initial = {name: values[name].astype(np_dtype) for name in self.NAMES}
-        for name in self.NAMES:
-            setattr(self, name, wp.array(self.initial[name], dtype=scalar, device=device))
+        rows = np.stack([self.initial[name] for name in self.NAMES], axis=1).reshape(-1, len(self.NAMES))
+        self.packed = wp.array(rows, dtype=scalar, device=device)
+        for k, name in enumerate(self.NAMES):  # (Warp cannot slice an empty array)
+            setattr(self, name, self.packed[:, k] if len(rows) else wp.zeros(0, dtype=scalar, device=device))
         self.initial_material = (np.zeros(1, np.int32) if material is None else material.astype(np.int32))
         self.material = wp.array(self.initial_material, dtype=wp.int32, device=device)
         self.per_particle_material = material is not None
@@ -84,8 +90,7 @@ class ParticleConstants:
         return [self.material] if self.per_particle_material else []
 
     def reset(self):
-        for name in self.NAMES:
-            getattr(self, name).assign(self.initial[name])
+        self.packed.assign(np.stack([self.initial[name] for name in self.NAMES], axis=1).reshape(-1, len(self.NAMES)))
         self.material.assign(self.initial_material)
 
 
