@@ -1,6 +1,7 @@
 """The World checks its device's free memory against what the scene holds there per particle
 before it allocates anything on it."""
 import pytest
+import warp as wp
 
 from impetus_ros.physics import World, limits, load_scene
 from impetus_ros.physics import model as model_module
@@ -41,3 +42,18 @@ def test_the_figure_is_never_less_than_what_the_world_holds(radii):
     w.step(2)
     holds = arrays_bytes(w) / w.count
     assert holds <= w.model.device_bytes_per_particle() < 2.0 * holds
+
+
+def test_the_packed_constants_are_counted_once():
+    """radius, 1/m, 1/I and 1/m_t are columns of one buffer: a view's capacity spans its owner."""
+    from impetus_ros.bench.commit_rate import arrays_bytes
+    from impetus_ros.physics.snapshot import device_arrays_nbytes
+
+    w = World.from_scene(load_scene(SCENE))
+    c = w.model.constants
+    assert all(getattr(c, name).capacity == c.packed.capacity for name in c.NAMES)  # why it matters
+    assert arrays_bytes(c) == c.packed.capacity + c.material.capacity
+    assert arrays_bytes(w) == arrays_bytes(w, seen={id(getattr(c, name)) for name in c.NAMES})
+    before = device_arrays_nbytes(w)
+    c.radius = wp.clone(c.radius)  # a buffer of its own is one more buffer
+    assert device_arrays_nbytes(w) == before + c.radius.capacity

@@ -28,6 +28,7 @@ import warp as wp
 wp.config.quiet = True
 from impetus_ros.bench.throughput import RADIUS, lattice, run_world, scene  # noqa: E402
 from impetus_ros.physics import World  # noqa: E402
+from impetus_ros.physics.model import owning_array  # noqa: E402
 
 TILT = math.radians(30.0)
 CASES = ("pile", "tilted", "rolling", "hertz", "tilted_rolling", "two_materials", "hertz_rolling")
@@ -57,8 +58,9 @@ def arrays_bytes(obj, seen=None, depth: int = 0) -> int:
     if id(obj) in seen or depth > 6:
         return 0
     seen.add(id(obj))
-    if isinstance(obj, wp.array):
-        return obj.capacity
+    if isinstance(obj, wp.array):  # a view counts as its owner, once
+        owner = owning_array(obj)
+        return obj.capacity if owner is obj else arrays_bytes(owner, seen, depth)
     if isinstance(obj, dict):
         return sum(arrays_bytes(v, seen, depth + 1) for v in obj.values())
     if isinstance(obj, (list, tuple, set)):

@@ -56,6 +56,14 @@ def make_colliders(scene: Scene, precision: str, device: str) -> Colliders:
     return Colliders(specs, precision, device, [s.velocity for s in specs])
 
 
+def owning_array(a: wp.array) -> wp.array:
+    """The array whose memory a view (a slice, a strided column) lies in; an array that owns its
+    memory is its own. Memory is counted by owners: a view's capacity spans its whole owner."""
+    while isinstance(getattr(a, "_ref", None), wp.array):
+        a = a._ref
+    return a
+
+
 class ParticleConstants:
     """The per-particle constants on the device: ``radius``, ``inv_mass``, ``inv_inertia``,
     ``inv_mass_t`` (the tangential inverse mass at a contact point, friction's stick limit: 1/m +

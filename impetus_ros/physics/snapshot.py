@@ -33,6 +33,7 @@ import warp as wp
 
 from . import limits
 from .faults import NO_FAULT
+from .model import owning_array
 from .neighbours.cell_order import slots_of
 from .scene import SceneError, load_scene
 from .scene.mesh_file import embedded
@@ -95,8 +96,10 @@ def _device_arrays(world) -> dict[str, wp.array]:
 
 
 def device_arrays_nbytes(world) -> int:
-    """Bytes of the device arrays a saved world holds."""
-    return sum(a.capacity for a in _device_arrays(world).values())
+    """Bytes of the device arrays a saved world holds (each buffer once: four of them are columns
+    of one)."""
+    owners = {id(o): o for o in map(owning_array, _device_arrays(world).values())}
+    return sum(o.capacity for o in owners.values())
 
 
 def _materials_json(scene) -> str:
