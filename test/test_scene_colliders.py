@@ -58,6 +58,7 @@ def test_each_analytic_shape_keeps_its_parameters_and_defaults_apply():
     assert ball.mode == "static"  # the default: a fixed obstacle
     assert math.isnan(ball.restitution) and math.isnan(ball.friction)  # the scene's material
     assert math.isnan(auger.restitution) and auger.friction == 0.8
+    assert math.isnan(ball.rolling_friction) and math.isnan(auger.rolling_friction)
     np.testing.assert_allclose(auger.orientation, [0.0, 0.0, 0.6, 0.8], rtol=0, atol=1e-15)  # normalised
     np.testing.assert_array_equal(ball.orientation, [0.0, 0.0, 0.0, 1.0])
 
@@ -156,6 +157,7 @@ def test_the_shipped_meshes_and_the_scoop_scene():
     (collider(mode="dynamic"), "colliders[0].mode", "must be one of static, kinematic"),
     (collider(material={"restitution": 1.5}), "colliders[0].material.restitution", "<= 1"),
     (collider(material={"friction": -1}), "colliders[0].material.friction", ">= 0"),
+    (collider(material={"rolling_friction": 1.5}), "colliders[0].material.rolling_friction", "<= 1"),
     (collider(material={"stiffness": 1e4}), "colliders[0].material.stiffness", "unknown key"),
     (collider(material=0.3), "colliders[0].material", "must be a material's name or a mapping of restitution"),
     ("sphere", "colliders[0]", "must be a mapping"),
@@ -282,3 +284,17 @@ def test_grains_far_from_a_closed_mesh_of_no_volume_stay_where_they_are(tmp_path
                                                  position=[0, 0, 0])]}, device="cpu")
     w.step(20)
     np.testing.assert_array_equal(w.positions(), np.array(grains, dtype=w.positions().dtype))
+
+
+def test_a_colliders_own_rolling_friction_is_its_contacts_and_puts_the_scene_on_a_table():
+    from impetus_ros.physics.material_table import contact_materials, needs_table, rolling_resistance
+    plain = load_scene(scene(collider()))
+    assert not needs_table(plain)
+    own = load_scene(scene(collider(material={"rolling_friction": 0.2}), collider(name="d")))
+    assert own.colliders[0].rolling_friction == 0.2 and needs_table(own) and rolling_resistance(own)
+    table = contact_materials(own, own.colliders, own.restitution, own.friction)
+    *_, wall, first, second = table  # the planes' column, then each collider's
+    assert (first.mu_roll, second.mu_roll) == (0.2, own.rolling_friction) and first.mu == second.mu
+    free = load_scene(dict(scene(collider(material={"rolling_friction": 0.0})), material={"rolling_friction": 0.1}))
+    assert needs_table(free)
+    assert contact_materials(free, free.colliders, free.restitution, free.friction)[-1].mu_roll == 0.0

@@ -9,8 +9,9 @@ How two materials combine, where material_pairs says nothing:
 - linear: the two springs in series, each body half the contact: k = 2 k_a k_b / (k_a + k_b),
   and k_t likewise (one material gives its own k and k_t back).
 A plane, and a collider that names no material, is rigid and takes the particle's material (E* =
-E/(1 - nu^2), k as the particle's) with the collider's own restitution and friction where it
-gives them.
+E/(1 - nu^2), k as the particle's) with the collider's own restitution, friction and rolling
+friction where it gives them. A collider's own rolling friction needs the table (the one-material
+step reads mu_r as a scalar).
 """
 from __future__ import annotations
 
@@ -90,14 +91,25 @@ def contact_materials(scene: Scene, colliders, restitution: float, friction: flo
                 cm = replace(cm, e=float(c.restitution))
             if math.isfinite(c.friction):
                 cm = replace(cm, mu=float(c.friction))
+            if math.isfinite(c.rolling_friction):
+                cm = replace(cm, mu_roll=float(c.rolling_friction))
             out.append(replace(cm, wall=True))
     return out
 
 
 def rolling_resistance(scene: Scene) -> bool:
-    """Whether any contact of the scene resists rolling (a material's or a pair's coefficient)."""
+    """Whether any contact of the scene resists rolling (a material's, a pair's or a collider's
+    coefficient)."""
     return (scene.rolling_friction > 0 or any(m.rolling_friction > 0 for m in scene.materials)
-            or any(r.rolling_friction > 0 for r in scene.material_pairs))  # NaN: the pair says nothing
+            or any(r.rolling_friction > 0 for r in scene.material_pairs)  # NaN: the pair says nothing
+            or any(c.rolling_friction > 0 for c in scene.colliders))
+
+
+def needs_table(scene: Scene) -> bool:
+    """Whether contacts look their law up in a table: more than one material, a pair rule, or a
+    collider with a rolling friction of its own."""
+    return bool(scene.materials or scene.material_pairs
+                or any(math.isfinite(c.rolling_friction) for c in scene.colliders))
 
 
 def columns(scene: Scene, colliders) -> int:

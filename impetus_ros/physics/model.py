@@ -15,7 +15,7 @@ from . import limits
 from .colliders import Colliders
 from .contact_history import HISTORY_SLOTS
 from .neighbours.verlet import CAPACITY_MAX, capacity_for
-from .material_table import rolling_resistance
+from .material_table import needs_table, rolling_resistance
 from .kernel_args import scalar_type
 from .rigid_bodies import RigidBodies
 from .scene import Scene, SceneError
@@ -135,7 +135,7 @@ class Model:
         inertia = 0.4 * self.mass_all * self.radius_all ** 2  # solid sphere, 2/5 m r^2
         # each particle's material (the material table's row), where the scene has more than one
         material = None
-        if scene.materials or scene.material_pairs:
+        if needs_table(scene):
             material = np.zeros(self.n_all, dtype=np.int32)
             if scene.particle_material is not None:
                 material[:n] = scene.particle_material
@@ -167,7 +167,7 @@ class Model:
                 entries = (capacity_for(float(r.min()), float(r.max())) if len(r) and scene.bodies is None
                            else CAPACITY_MAX)
                 per += entries * (springs + 4) + 8
-        return per + (4 if scene.materials or scene.material_pairs else 0)
+        return per + (4 if needs_table(scene) else 0)
 
     def check_device_memory(self, count: int):
         """SceneError (key particles) before anything is allocated when the device cannot hold

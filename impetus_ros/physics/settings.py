@@ -9,7 +9,7 @@ from . import limits
 from .contact_law import (BOUNCE_TABLE_SIZE, bounce_table, damping_for_restitution,
                           hertz_damping_for_restitution, hertz_impact_stiffness, hertz_moduli)
 from .kernel_args import arg_structs
-from .material_table import ContactMaterial, columns, contact_materials
+from .material_table import ContactMaterial, columns, contact_materials, needs_table
 
 # A sphere's tangential (and rolling) modes at a contact point are faster than its normal one by
 # these factors on the stiffness: 1/m + r^2/I = 3.5/m (friction); EPSD's k_r = 2.25 mu_r^2 r^2 k
@@ -45,7 +45,7 @@ class Settings:
         scalar = wp.float64 if precision_np == np.float64 else wp.float32
         self.columns = 0
         self.table = None  # one material: the kernel's scalars say it all
-        if scene.materials or scene.material_pairs:
+        if needs_table(scene):
             self.columns = columns(scene, colliders.specs)
             self._struct = arg_structs("float64" if precision_np == np.float64 else "float32").material
             self.table = wp.zeros(self.columns * (1 + len(scene.materials)), dtype=self._struct, device=device)

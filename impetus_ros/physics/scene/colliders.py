@@ -49,6 +49,7 @@ class ColliderSpec:
     # its named material (scene.materials index, 0 the default); -1: none, a rigid surface that
     # takes the touching particle's material (with the restitution and friction above, if given)
     material: int = -1
+    rolling_friction: float = math.nan  # NaN: the particle's (or the pair's) mu_r
 
 
 _ITEM = {"name", "shape", "position", "orientation", "mode", "material"}
@@ -114,10 +115,11 @@ def _collider(item: Any, path: str, base_dir: Path, seen: dict[str, str], materi
     position = vector(item["position"], f"{path}.position", limits.COORDINATE)
     orientation = quaternion(item.get("orientation", _IDENTITY), f"{path}.orientation")
     mode = choice(item.get("mode", "static"), f"{path}.mode", MODES)
-    material, restitution, friction = _material(item.get("material"), f"{path}.material", materials)
+    material, restitution, friction, rolling = _material(item.get("material"), f"{path}.material", materials)
     vertices, triangles, closed = mesh if mesh else (None, None, True)
     return ColliderSpec(name, kind, params, frozen(position), frozen(orientation), mode,
-                        restitution, friction, vertices, triangles, closed, material=material)
+                        restitution, friction, vertices, triangles, closed, material=material,
+                        rolling_friction=rolling)
 
 
 def _shape(g: Any, path: str, base_dir: Path):
@@ -160,18 +162,21 @@ def load_collider_mesh(file: Path, scale: float, path: str) -> tuple[np.ndarray,
     return frozen(mesh.vertices), frozen(mesh.faces, np.int32), mesh.closed
 
 
-def _material(mat: Any, path: str, materials: tuple) -> tuple[int, float, float]:
-    """(material index or -1, restitution, friction; NaN: not given) of a collider's ``material:``:
-    a name of the scene's materials, or an inline {restitution?, friction?} over the touching
-    particle's material."""
+def _material(mat: Any, path: str, materials: tuple) -> tuple[int, float, float, float]:
+    """(material index or -1, restitution, friction, rolling friction; NaN: not given) of a
+    collider's ``material:``: a name of the scene's materials, or an inline {restitution?,
+    friction?, rolling_friction?} over the touching particle's material."""
     if mat is None:
-        return -1, math.nan, math.nan
+        return -1, math.nan, math.nan, math.nan
     if isinstance(mat, str):
-        return material_index(mat, path, materials), math.nan, math.nan
+        return material_index(mat, path, materials), math.nan, math.nan, math.nan
     if not isinstance(mat, dict):
-        fail(path, f"must be a material's name or a mapping of restitution and friction, got {quote(mat)}")
-    mat = mapping(mat, path, {"restitution", "friction"})
+        fail(path, f"must be a material's name or a mapping of restitution, friction and rolling_friction, "
+                   f"got {quote(mat)}")
+    mat = mapping(mat, path, {"restitution", "friction", "rolling_friction"})
     restitution = (ranged(mat["restitution"], f"{path}.restitution", limits.RESTITUTION)
                    if "restitution" in mat else math.nan)
     friction = ranged(mat["friction"], f"{path}.friction", limits.FRICTION) if "friction" in mat else math.nan
-    return -1, restitution, friction
+    rolling = (ranged(mat["rolling_friction"], f"{path}.rolling_friction", limits.ROLLING_FRICTION)
+               if "rolling_friction" in mat else math.nan)
+    return -1, restitution, friction, rolling
