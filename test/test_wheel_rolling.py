@@ -32,6 +32,16 @@ def test_deme_lever_doubles_grain_on_grain_rolling_only():
     assert math.isnan(rule.friction) and math.isnan(rule.restitution)
 
 
+def test_walls_only_also_frees_the_wheel():
+    s = scene("walls_only")
+    tools = scene("tools_only")
+    assert s.material(0) == tools.material(0) and [(r.a, r.b, r.rolling_friction) for r in s.material_pairs] == \
+        [(0, 0, 0.0)]
+    rolling = {c.name: c.rolling_friction for c in s.colliders}
+    assert rolling.pop(tm.WHEEL) == 0.0 and all(math.isnan(v) for v in rolling.values())  # the walls: the grain's
+    assert [c.material for c in s.colliders] == [-1] * len(s.colliders)  # all rigid
+
+
 def test_tools_only_drops_rolling_resistance_between_grains_alone():
     s = scene("tools_only")
     shipped = scene("as_shipped")
@@ -57,13 +67,13 @@ def test_the_table_sets_each_variant_beside_deme_slip_by_slip():
                                                   {"slip": 0.5, "drawbar_pull": -0.6, "torque": 0.05,
                                                    "sinkage": 0.016, "sinkage_static": 0.017}])
     text = wr.report(rows, [deme, free], "CPU", "cmd", "abc1234")
-    assert ("| slip | as_shipped | deme_lever | tools_only | none | DEME (NVIDIA H200) "
+    assert ("| slip | as_shipped | deme_lever | tools_only | walls_only | none | DEME (NVIDIA H200) "
             "| DEME, Crr 0 between grains (NVIDIA H200) |") in text
     assert ("| 0.1 | -0.9 / 0.05 / 10.00 | 0.1 / 0.05 / 11.00 | 1.1 / 0.05 / 12.00 | 2.1 / 0.05 / 13.00 "
-            "| -1.5 / 0.03 / 13.00 | -1.2 / 0.03 / 13.00 |") in text
-    assert ("| 0.5 | -0.5 / 0.05 / 10.00 | 0.5 / 0.05 / 11.00 | 1.5 / 0.05 / 12.00 | 2.5 / 0.05 / 13.00 | — "
-            "| -0.6 / 0.05 / 16.00 |") in text
-    assert ("as_shipped 11.00 mm, deme_lever 12.00 mm, tools_only 13.00 mm, none 14.00 mm, "
+            "| 3.1 / 0.05 / 14.00 | -1.5 / 0.03 / 13.00 | -1.2 / 0.03 / 13.00 |") in text
+    assert ("| 0.5 | -0.5 / 0.05 / 10.00 | 0.5 / 0.05 / 11.00 | 1.5 / 0.05 / 12.00 | 2.5 / 0.05 / 13.00 "
+            "| 3.5 / 0.05 / 14.00 | — | -0.6 / 0.05 / 16.00 |") in text
+    assert ("as_shipped 11.00 mm, deme_lever 12.00 mm, tools_only 13.00 mm, walls_only 14.00 mm, none 15.00 mm, "
             "DEME (NVIDIA H200) 12.50 mm, DEME, Crr 0 between grains (NVIDIA H200) 12.50 mm") in text
     assert "impetus_ros abc1234 on CPU" in text
 

@@ -1,5 +1,5 @@
 """How much the wheel's figures hang on the rolling-resistance law: ours on the wheel scene with
-four rolling-resistance settings, beside DEME's runs of the same scene.
+five rolling-resistance settings, beside DEME's runs of the same scene.
 
     python -m impetus_ros.bench.peers.wheel_rolling [--deme results/terramechanics_deme_<card>.json]
                                                      [--slips 0.1 0.5] [--device cpu] [--out DIR]
@@ -22,6 +22,9 @@ from them):
                DEME's term and EPSD agree (a wall: rolling_pair's `wall`) it is kept, where DEME's
                leaves relative rolling free (rolling_pair's `gear`) it is dropped. (DEME's term
                also damps two grains' common spin, which no EPSD setting does.)
+  walls_only   tools_only without it on the wheel too (its inline material: rolling_friction 0):
+               a grain rolling on the spinning rim without slip is the gear case again, which
+               DEME's term leaves free and EPSD resists; only the still walls keep mu_r 0.05.
   none         no rolling resistance (mu_r 0), the limit of a law that holds nothing still.
 If the engines' gap is a matter of the rolling law, DEME's figures lie between the variants that
 hold less and more; the table gives each variant's figures and DEME's, slip by slip.
@@ -36,7 +39,7 @@ from pathlib import Path
 
 from .. import terramechanics as tm
 
-VARIANTS = ("as_shipped", "deme_lever", "tools_only", "none")
+VARIANTS = ("as_shipped", "deme_lever", "tools_only", "walls_only", "none")
 
 
 def variant_scene(name: str) -> dict:
@@ -51,8 +54,11 @@ def variant_scene(name: str) -> dict:
         raw["material_pairs"] = [{"materials": ["default", "tool"], "rolling_friction": mu_r}]
         for c in raw["colliders"]:
             c["material"] = "tool"
-    elif name == "tools_only":  # the walls and the wheel stay rigid, taking the grains' mu_r
+    elif name in ("tools_only", "walls_only"):  # the walls (and the wheel) stay rigid, with the grains' mu_r
         raw["material_pairs"] = [{"materials": ["default", "default"], "rolling_friction": 0.0}]
+        if name == "walls_only":
+            wheel = next(c for c in raw["colliders"] if c["name"] == tm.WHEEL)
+            wheel["material"] = {**(wheel.get("material") or {}), "rolling_friction": 0.0}
     elif name == "none":
         raw["material"]["rolling_friction"] = 0.0
     elif name != "as_shipped":
