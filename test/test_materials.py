@@ -231,3 +231,22 @@ BASE = {"particles": [{"position": [0, 0, 0], "radius": 0.01}]}
 def test_bad_materials_name_the_key_and_the_reason(extra, match):
     with pytest.raises(SceneError, match=match):
         load_scene({**BASE, **extra})
+
+
+def test_a_colliders_own_rolling_friction_stays_through_the_nodes_parameters_and_a_saved_world(tmp_path):
+    from impetus_ros.physics import World
+    raw = {"world": {"device": "cpu", "dt": 1e-4}, "material": {"rolling_friction": 0.05},
+           "particles": [{"position": [0.0, 0.0, 0.0105], "radius": 0.01}],
+           "colliders": [{"name": "floor", "shape": {"box": {"size": [0.1, 0.1, 0.02]}}, "position": [0, 0, -0.01],
+                          "material": {"rolling_friction": 0.7}}]}
+    w = World.from_scene(raw, device="cpu")
+    w.set_material(restitution=0.3, friction=0.2)
+    floor = w.settings.contact_materials()[-1]
+    assert (floor.e, floor.mu, floor.mu_roll) == pytest.approx((0.3, 0.2, 0.7))
+    w.step(3)
+    saved = World.from_state(w.save_state(tmp_path / "w.npz"), device="cpu")
+    assert saved.settings.contact_materials()[-1].mu_roll == pytest.approx(0.7)
+    w.step(3)
+    saved.step(3)
+    np.testing.assert_array_equal(saved.positions(), w.positions())
+    np.testing.assert_array_equal(saved.state()["angular_velocity"], w.state()["angular_velocity"])

@@ -130,8 +130,9 @@ BENCHES = (
      "their standard errors, and how far each moves from the smallest step's waiting run."),
     ("wheel_rolling", "The wheel against the rolling-resistance law",
      "python -m impetus_ros.bench.peers.wheel_rolling --deme results/terramechanics_deme_NVIDIA_H200.json",
-     "Ours on the wheel scene with four rolling-resistance settings (as shipped, DEME's lever, on the "
-     "tools only, none), beside DEME's run: how far the law alone moves the drawbar pull and the sinkage."),
+     "Ours on the wheel scene with five rolling-resistance settings (as shipped, DEME's lever, on the "
+     "tools only, on the walls only, none), beside DEME's runs: how far the law alone moves the drawbar "
+     "pull and the sinkage."),
     ("rolling_pair", "Rolling resistance between grains, ours and DEME",
      "python -m impetus_ros.bench.peers.rolling_pair --engine ours|deme --out DIR ; --compare DIR",
      "A grain spinning on a frictionless floor, and two grains rolling on each other like gears, in "

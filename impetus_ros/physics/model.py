@@ -68,7 +68,7 @@ class ParticleConstants:
     """The per-particle constants on the device: ``radius``, ``inv_mass``, ``inv_inertia``,
     ``inv_mass_t`` (the tangential inverse mass at a contact point, friction's stick limit: 1/m +
     r^2/I for a loose sphere; the body pass writes its spheres' every substep) and ``material``
-    (its index in scene.materials, 0 the default; one entry where the scene has one material).
+    (its index in scene.materials, 0 the default; one entry where the scene has no table).
 
     The four float constants of a particle sit side by side in one ``packed`` row and each name is
     a strided column of it: a contact reads all four of its neighbour's, and this way they come
@@ -133,7 +133,7 @@ class Model:
         self.mass_all = np.concatenate([self.mass, self.bodies.sphere_mass]) if spheres else self.mass
         self.radius_all = np.concatenate([self.radius, self.bodies.sphere_radius]) if spheres else self.radius
         inertia = 0.4 * self.mass_all * self.radius_all ** 2  # solid sphere, 2/5 m r^2
-        # each particle's material (the material table's row), where the scene has more than one
+        # each particle's material (the material table's row), where the scene has a table
         material = None
         if needs_table(scene):
             material = np.zeros(self.n_all, dtype=np.int32)
@@ -155,7 +155,7 @@ class Model:
 
     def device_bytes_per_particle(self) -> int:
         """What the device holds per particle: the engine's arrays, the contact history (dem) and
-        a material index where the scene has more than one."""
+        a material index where the scene has a material table."""
         scene = self.scene
         scalar = 8 if self.precision == "float64" else 4
         per = limits.BYTES_PER_PARTICLE + (90 if scalar == 8 else 0)

@@ -20,7 +20,7 @@ ROLLING_MODE = 2.25 / 0.4
 
 class Settings:
     """Scene-wide contact material and step settings. The step kernel reads the bounce tables from
-    ``bounce`` and, in a scene of more than one material, every contact's law from ``table``
+    ``bounce`` and, in a scene that needs one (material_table.needs_table), every contact's law from ``table``
     (fixed device arrays, so recorded launches keep them), the rest as scalars."""
 
     def __init__(self, scene, colliders, precision_np, device: str):
@@ -44,7 +44,7 @@ class Settings:
         own_e = [c.restitution for c in colliders.specs if np.isfinite(c.restitution)]
         scalar = wp.float64 if precision_np == np.float64 else wp.float32
         self.columns = 0
-        self.table = None  # one material: the kernel's scalars say it all
+        self.table = None  # no table: the kernel's scalars say it all
         if needs_table(scene):
             self.columns = columns(scene, colliders.specs)
             self._struct = arg_structs("float64" if precision_np == np.float64 else "float32").material

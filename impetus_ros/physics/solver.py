@@ -92,7 +92,7 @@ class Solver:
             x=self._dummy_vec3, force=self._dummy_vec3, torque=self._dummy_vec3,
             touching=self.dummy_i32))
         self._launches = {}  # recorded step launches, per (variant, source, destination buffer)
-        # the material table (a one-entry dummy where the scene has one material)
+        # the material table (a one-entry dummy where the scene has none)
         self._table = settings.table if settings.table is not None else wp.zeros(
             1, dtype=arg_structs(model.precision).material, device=dev)
 

@@ -58,7 +58,10 @@ def variant_scene(name: str) -> dict:
         raw["material_pairs"] = [{"materials": ["default", "default"], "rolling_friction": 0.0}]
         if name == "walls_only":
             wheel = next(c for c in raw["colliders"] if c["name"] == tm.WHEEL)
-            wheel["material"] = {**(wheel.get("material") or {}), "rolling_friction": 0.0}
+            own = wheel.get("material")
+            if own is not None and not isinstance(own, dict):
+                raise ValueError(f"walls_only: the wheel's material must be inline, got {own!r}")
+            wheel["material"] = {**(own or {}), "rolling_friction": 0.0}
     elif name == "none":
         raw["material"]["rolling_friction"] = 0.0
     elif name != "as_shipped":

@@ -37,7 +37,7 @@ ROLLING_STIFFNESS = 2.25
 def make_contact_funcs(precision: str, dem: bool, friction: bool, materials: bool,
                        hertz: bool = False, rolling: bool = False):
     """The contact functions of one solver (dem or impulse), with or without friction, rolling
-    resistance and a material table (material_table.py: more than one material), with the linear
+    resistance and a material table (material_table.needs_table), with the linear
     or the Hertz normal law (what is off is not compiled)."""
     scalar = scalar_type(precision)
     vec3 = wp.types.vector(3, scalar)

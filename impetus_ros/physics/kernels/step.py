@@ -49,7 +49,7 @@ class Variant:
     neighbours: str  # "verlet_list" | "slots" | "none" (without particle contacts)
     record_pairs: bool = False  # test hook: also list every contact pair found
     bodies: bool = False  # particles from first_sphere on are rigid bodies' spheres
-    materials: bool = False  # more than one material: contacts look their law up in a table
+    materials: bool = False  # contacts look their law up in a table (material_table.needs_table)
     hertz: bool = False  # dem: Hertz-Mindlin normal and tangential laws (else linear)
     rolling: bool = False  # dem: rolling resistance
 

@@ -47,9 +47,10 @@ class ColliderSpec:
     closed: bool = True  # mesh: has an inside (watertight, every part wound one way around a volume); analytic: True
     velocity: np.ndarray = field(default_factory=lambda: frozen(np.zeros(3)))  # (3,) initial, world frame
     # its named material (scene.materials index, 0 the default); -1: none, a rigid surface that
-    # takes the touching particle's material (with the restitution and friction above, if given)
+    # takes the touching particle's material (with the restitution, friction and rolling friction
+    # given inline)
     material: int = -1
-    rolling_friction: float = math.nan  # NaN: the particle's (or the pair's) mu_r
+    rolling_friction: float = math.nan  # NaN: the touching particle's mu_r
 
 
 _ITEM = {"name", "shape", "position", "orientation", "mode", "material"}
