@@ -297,4 +297,9 @@ def test_a_colliders_own_rolling_friction_is_its_contacts_and_puts_the_scene_on_
     assert (first.mu_roll, second.mu_roll) == (0.2, own.rolling_friction) and first.mu == second.mu
     free = load_scene(dict(scene(collider(material={"rolling_friction": 0.0})), material={"rolling_friction": 0.1}))
     assert needs_table(free)
+    same = load_scene(dict(scene(collider(material={"rolling_friction": 0.1})), material={"rolling_friction": 0.1}))
+    assert not needs_table(same)  # the grains' own value: the one-material step gives it already
+    impulse = load_scene(dict(scene(collider(material={"rolling_friction": 0.2})), world={"device": "cpu",
+                                                                                          "solver": "impulse"}))
+    assert not needs_table(impulse)  # no rolling law to look up
     assert contact_materials(free, free.colliders, free.restitution, free.friction)[-1].mu_roll == 0.0

@@ -107,9 +107,12 @@ def rolling_resistance(scene: Scene) -> bool:
 
 def needs_table(scene: Scene) -> bool:
     """Whether contacts look their law up in a table: more than one material, a pair rule, or a
-    collider with a rolling friction of its own."""
+    collider whose own rolling friction differs from the grains' (under the dem solver: the
+    impulse solver has no rolling law)."""
     return bool(scene.materials or scene.material_pairs
-                or any(math.isfinite(c.rolling_friction) for c in scene.colliders))
+                or (scene.solver == "dem" and any(math.isfinite(c.rolling_friction)
+                                                  and c.rolling_friction != scene.rolling_friction
+                                                  for c in scene.colliders)))
 
 
 def columns(scene: Scene, colliders) -> int:
