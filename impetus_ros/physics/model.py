@@ -77,12 +77,12 @@ class ParticleConstants:
     NAMES = ("radius", "inv_mass", "inv_inertia", "inv_mass_t")
 
     def __init__(self, values: dict, material: np.ndarray | None, scalar, np_dtype, device: str):
-        # what reset writes back (the cell order permutes the arrays with the state)
-        self.initial = {name: values[name].astype(np_dtype) for name in self.NAMES}
-        rows = np.stack([self.initial[name] for name in self.NAMES], axis=1).reshape(-1, len(self.NAMES))
-        self.packed = wp.array(rows, dtype=scalar, device=device)
+        # what reset writes back (the cell order permutes the rows with the state)
+        self.initial_rows = np.stack([values[name] for name in self.NAMES], axis=1).astype(np_dtype)
+        self.packed = wp.array(self.initial_rows, dtype=scalar, device=device)
         for k, name in enumerate(self.NAMES):  # (Warp cannot slice an empty array)
-            setattr(self, name, self.packed[:, k] if len(rows) else wp.zeros(0, dtype=scalar, device=device))
+            setattr(self, name, self.packed[:, k] if len(self.initial_rows)
+                    else wp.zeros(0, dtype=scalar, device=device))
         self.initial_material = (np.zeros(1, np.int32) if material is None else material.astype(np.int32))
         self.material = wp.array(self.initial_material, dtype=wp.int32, device=device)
         self.per_particle_material = material is not None
@@ -98,7 +98,7 @@ class ParticleConstants:
         return [self.material] if self.per_particle_material else []
 
     def reset(self):
-        self.packed.assign(np.stack([self.initial[name] for name in self.NAMES], axis=1).reshape(-1, len(self.NAMES)))
+        self.packed.assign(self.initial_rows)
         self.material.assign(self.initial_material)
 
 
