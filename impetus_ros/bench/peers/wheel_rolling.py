@@ -128,7 +128,8 @@ def main(argv=None) -> int:
     ap.add_argument("--variants", nargs="+", choices=VARIANTS, default=list(VARIANTS))
     ap.add_argument("--slips", type=float, nargs="+", default=list(tm.SLIPS))
     ap.add_argument("--deme", type=Path, nargs="+", default=[],
-                    help="DEME terramechanics JSONs to set beside ours (deme_terramechanics [--grain-rolling])")
+                    help="DEME terramechanics JSONs to set beside ours "
+                         "(deme_terramechanics [--grain-rolling] [--rolling])")
     ap.add_argument("--rows", type=Path, nargs="+", default=[],
                     help="write ours' rows to this JSON; with --from-rows, read these (one device) instead")
     ap.add_argument("--from-rows", action="store_true", help="only rewrite the table from --rows")
