@@ -73,11 +73,13 @@ def test_the_carry_moves_every_spring_to_its_partners_new_entry(device, seed):
     for a, v in ((h.spring, spring), (h.roll, roll), (h.pair_spring, pair_spring), (h.pair_roll, pair_roll)):
         a.assign(v)
     h.pair_held.assign(held.astype(np.uint32).view(np.int32))
-    arrays = [wp.array(a, dtype=wp.int32, device=dev) for a in (count, items, fresh_count, fresh_items)]
+    # (built here [particle, entry]; the device keeps the lists [entry, particle])
+    arrays = [wp.array(np.ascontiguousarray(a.T), dtype=wp.int32, device=dev)
+              for a in (count, items, fresh_count, fresh_items)]
     stale = wp.ones(1, dtype=wp.int32, device=dev)
     wp.launch(make_carry_kernel("float32", True), dim=n, device=dev,
               inputs=[stale, ENTRIES, *arrays, h.kernel_args(arg_structs("float32").history)])
-    count2, items2 = arrays[0].numpy(), arrays[1].numpy()
+    count2, items2 = arrays[0].numpy(), arrays[1].numpy().T
     held2 = h.pair_held.numpy().astype(np.int64) & 0xFFFFFFFF
     key2, spring2, roll2 = h.key.numpy(), h.spring.numpy(), h.roll.numpy()
     ps2, pr2 = h.pair_spring.numpy(), h.pair_roll.numpy()
@@ -282,13 +284,13 @@ def test_a_reorder_renames_only_the_lists_a_particle_holds(device):
     nb = NeighbourList(n, 0.002, R, "float32", device, bodies=False, capacity=cap)
     rows = np.array([[1, 2, 0, 0], [0, 0, 0, 0], [0, 1, 5, 0]] + [[-2 ** 30] * cap] * 3, np.int32)
     counts = np.array([2, 1, 3, cap + 5, cap + 1, cap + 9], np.int32)  # 3, 4, 5 walk the grid
-    nb.items.assign(rows)
+    nb.items.assign(np.ascontiguousarray(rows.T))  # the device keeps [entry, particle]
     nb.count.assign(counts)
     nb.x_built.assign(np.arange(3 * n, dtype=np.float32).reshape(n, 3))
     order = np.array([5, 3, 0, 2, 4, 1], np.int32)  # new slot s holds old slot order[s]
     new_of_old = np.argsort(order).astype(np.int32)
     nb.permute(wp.array(order, device=device), wp.array(new_of_old, device=device), n)
-    got_counts, got_rows, got_x = nb.count.numpy(), nb.items.numpy(), nb.x_built.numpy()
+    got_counts, got_rows, got_x = nb.count.numpy(), nb.items.numpy().T, nb.x_built.numpy()
     np.testing.assert_array_equal(got_counts, counts[order])
     np.testing.assert_array_equal(got_x, np.arange(3 * n).reshape(n, 3)[order])
     for s, o in enumerate(order):

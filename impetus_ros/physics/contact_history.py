@@ -138,8 +138,8 @@ class ContactHistory:
 
     def open_contacts(self, items: np.ndarray | None = None) -> dict:
         """Host copy (not a view, on the CPU either), for tests and diagnostics:
-        {(particle slot, key): (spring, roll)}. ``items``: the neighbour list's entries ([particle,
-        entry]: the listed contacts' partners), needed where the list holds histories."""
+        {(particle slot, key): (spring, roll)}. ``items``: the neighbour list's entries ([entry,
+        particle]: the listed contacts' partners), needed where the list holds histories."""
         key = self.key.numpy()
         spring = self.spring.numpy().copy()
         roll = self.roll.numpy().copy() if self.rolling else None
@@ -152,6 +152,6 @@ class ContactHistory:
             pair_spring = self.pair_spring.numpy().copy()
             pair_roll = self.pair_roll.numpy().copy() if self.rolling else None
             for s, i in zip(*np.nonzero(bits)):
-                out[(int(i), int(items[i, s]))] = (pair_spring[s, i],
+                out[(int(i), int(items[s, i]))] = (pair_spring[s, i],
                                                     None if pair_roll is None else pair_roll[s, i])
         return out

@@ -165,7 +165,7 @@ def save(world, path: str | Path) -> Path:
         for key, value in world.bodies.state().items():
             entries[f"bodies/{key}"] = value
     for name, array in _device_arrays(world).items():
-        entries[f"device/{name}"] = array.numpy()
+        entries[f"device/{name}"] = array.numpy().T if name in _TRANSPOSED else array.numpy()
     for name in ("x", "q", "v", "w", "taken", "last_wrench"):
         entries[f"colliders/{name}"] = host[name]
     fd, tmp = tempfile.mkstemp(dir=target.parent, prefix=f".{target.name}.", suffix=".tmp")
@@ -349,6 +349,8 @@ _MAY_BE_MISSING = ("list.dims", "list.count", "list.items", "history.pair_spring
                    "history.pair_held")
 # ... and what such a file holds as one sum a collider: the wrench sums, now in lanes
 _LANED = ("colliders.impulse", "colliders.moment")
+# The file holds these [particle, entry]; the device keeps them [entry, particle] (verlet.py)
+_TRANSPOSED = ("list.items",)
 
 
 def _into_first_lane(sums: np.ndarray, shape: tuple) -> np.ndarray:
@@ -386,6 +388,8 @@ def apply(world, data: dict, path: str | Path, whole: bool = True):
         if name == "list.dims" and saved is not None and not solver.neighbours.grid.accepts(saved):
             raise SnapshotError(f"{path}: device/list.dims {np.asarray(saved).tolist()} does not split "
                                 f"the list's table of 2^{solver.neighbours.grid.bits} buckets")
+        if name in _TRANSPOSED and saved is not None:
+            saved = np.ascontiguousarray(np.asarray(saved).T)
         want = tuple(array.shape) + tuple(getattr(array.dtype, "_shape_", ()))
         if name in _LANED and saved is not None and saved.shape == (want[0], 3):
             saved = _into_first_lane(saved, want)

@@ -181,7 +181,7 @@ def make_carry_kernel(precision: str, rolling: bool):
         """Where partner j is in particle i's list of n entries; -1 if not there."""
         found = int(-1)
         for a in range(n):
-            if items[i, a] == j:
+            if items[a, i] == j:
                 found = a
                 break
         return found
@@ -216,7 +216,7 @@ def make_carry_kernel(precision: str, rolling: bool):
                     going = int(1)
                     while going != 0:
                         going = int(0)
-                        dst = entry_of(fresh_items, i, n_new, items[i, p])
+                        dst = entry_of(fresh_items, i, n_new, items[p, i])
                         if dst >= 0:  # else the pair is no candidate any more: it opened
                             ns = cs
                             nr = cr
@@ -244,7 +244,7 @@ def make_carry_kernel(precision: str, rolling: bool):
             if keyed != 0:
                 for a in range(n_new):
                     if ((new_held >> a) & 1) == 0:
-                        j = fresh_items[i, a]
+                        j = fresh_items[a, i]
                         for k in range(h.slots):
                             if ((keyed >> k) & 1) != 0:
                                 if h.key[k, i] == j:
@@ -257,7 +257,7 @@ def make_carry_kernel(precision: str, rolling: bool):
                                     new_held = new_held | (1 << a)
                                     break
             for a in range(n_new):
-                items[i, a] = fresh_items[i, a]
+                items[a, i] = fresh_items[a, i]
         else:  # more candidates than the list holds: it walks the grid, its contacts keyed
             for b in range(n_old):
                 if ((held >> b) & 1) != 0:
@@ -267,7 +267,7 @@ def make_carry_kernel(precision: str, rolling: bool):
                             slot = k
                             break
                     if slot >= 0:
-                        h.key[slot, i] = items[i, b]
+                        h.key[slot, i] = items[b, i]
                         h.held[i] = h.held[i] | (1 << slot)
                         h.spring[slot, i] = h.pair_spring[b, i]
                         if wp.static(ROLLING):

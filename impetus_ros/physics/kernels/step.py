@@ -335,11 +335,11 @@ def make_step_kernel(var: Variant, max_registers: int | None = MAX_REGISTERS, fa
         listed = nbr.count[i]
         if listed <= nbr.capacity:  # the list holds no pair of one body's spheres
             last = nbr.capacity - 1
-            j = nbr.items[i, 0]
+            j = nbr.items[0, i]
             for s in range(listed):
                 # the next partner's index before this contact's stores: the compiler may not
                 # move a load past stores it cannot prove do not alias it (the read waits less)
-                j_next = nbr.items[i, wp.min(s + 1, last)]
+                j_next = nbr.items[wp.min(s + 1, last), i]
                 # the entry's history is read here, before the partner's position decides whether
                 # they touch: its load (from DRAM, no other thread reads it) then overlaps that one
                 spring, roll = kept_history(me, s, hist)

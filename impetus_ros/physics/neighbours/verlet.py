@@ -14,8 +14,10 @@ of the 27 cells around it. Every substep:
 
 Step 1 is a conditional node in a recorded CUDA graph (skipped whole while the list holds) and
 kernels that return at once elsewhere; nothing is read back on the host, so a recorded graph of
-many steps refreshes by itself. The list is sorted by slot, so the step sums a particle's contacts
-in the same order on every run whatever order the grid's atomics left. A particle with more than
+many steps refreshes by itself. The list is kept entry by entry ([entry, particle], like the
+histories), so neighbouring threads read their n-th entries from one line. Each particle's entries
+are sorted by slot, so the step sums its contacts in the same order on every run whatever order
+the grid's atomics left. A particle with more than
 ``capacity`` candidates (a dense overlap, a big sphere among small ones) is marked and walks the
 bucket grid in the step instead: no contact is ever left out. That grid is as old as the list,
 which is enough: every particle is within half a skin of where the grid saw it, so a partner in
@@ -100,18 +102,18 @@ def make_list_kernels(precision: str, bodies: bool):
                     d = xi - x[j]
                     if not same and wp.dot(d, d) < reach * reach:
                         if n < capacity:
-                            items[i, n] = j
+                            items[n, i] = j
                         n += 1
                 j = next_of[j]
         count[i] = n  # > capacity: the step walks the grid for i
         # insertion sort by slot: the same list whatever order the buckets were filled in
         for a in range(1, wp.min(n, capacity)):
-            v = items[i, a]
+            v = items[a, i]
             b = a - 1
-            while b >= 0 and items[i, b] > v:
-                items[i, b + 1] = items[i, b]
+            while b >= 0 and items[b, i] > v:
+                items[b + 1, i] = items[b, i]
                 b -= 1
-            items[i, b + 1] = v
+            items[b + 1, i] = v
 
     @wp.kernel(module="unique")
     def permute_rows(order: wp.array(dtype=wp.int32), new_of_old: wp.array(dtype=wp.int32), count: int,
@@ -127,10 +129,10 @@ def make_list_kernels(precision: str, bodies: bool):
         x_built_out[s] = x_built[o]
         if n <= capacity:  # (a row past it is not the particle's: it walks the grid)
             for a in range(n):
-                j = items[o, a]
+                j = items[a, o]
                 if j < count:
                     j = new_of_old[j]
-                items_out[s, a] = j
+                items_out[a, s] = j
 
     return flag_spheres, lower_flags, refresh_neighbours, permute_rows
 
@@ -165,8 +167,8 @@ class NeighbourList:
         self.grid = BucketGrid(count, cell, table_bits_for(count), precision, device)
         self.x_built = wp.zeros(count, dtype=vec3, device=device)
         self.count = wp.zeros(count, dtype=wp.int32, device=device)
-        # 2-D: more than 2^31 entries in all stay addressable
-        self.items = wp.zeros((count, self.capacity), dtype=wp.int32, device=device)
+        # 2-D: more than 2^31 entries in all stay addressable; entry-major (module docstring)
+        self.items = wp.zeros((self.capacity, count), dtype=wp.int32, device=device)
         self.builds = wp.zeros(1, dtype=wp.int32, device=device)
         # Conditional graph nodes for the rebuild (CUDA); off once a graph holding one failed to
         # instantiate (the rebuild kernels then return at once when nothing moved enough).
