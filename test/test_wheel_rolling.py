@@ -76,6 +76,8 @@ def test_the_table_sets_each_variant_beside_deme_slip_by_slip():
     assert ("as_shipped 11.00 mm, deme_lever 12.00 mm, tools_only 13.00 mm, walls_only 14.00 mm, none 15.00 mm, "
             "DEME (NVIDIA H200) 12.50 mm, DEME, Crr 0 between grains (NVIDIA H200) 12.50 mm") in text
     assert "impetus_ros abc1234 on CPU" in text
+    # terra_compare's measure, over the slips each DEME column shares with ours
+    assert "| as_shipped | 40% / 67% / 23% (1 slip) | 22% / 25% / 31% |" in text
 
 
 def test_rows_saved_by_two_runs_make_one_table(tmp_path):

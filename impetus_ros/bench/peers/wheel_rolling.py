@@ -38,6 +38,7 @@ import sys
 from pathlib import Path
 
 from .. import terramechanics as tm
+from .terra_compare import GOAL, measure_difference
 
 VARIANTS = ("as_shipped", "deme_lever", "tools_only", "walls_only", "none")
 
@@ -119,7 +120,30 @@ def report(rows: list[dict], demes: list[dict], card: str, command: str, commit:
     statics += [f"{deme_label(d)} {1e3 * at[slips[0]]['sinkage_static']:.2f} mm"
                 for d, at in zip(demes, d_at) if slips[0] in at]
     out += ["", "Static sinkage (before the drive, slip " + f"{slips[0]:g}): " + ", ".join(statics) + "."]
+    if demes:
+        out += agreement(names, by, demes, d_at)
     return "\n".join(out) + "\n"
+
+
+def agreement(names: list[str], by: dict, demes: list[dict], d_at: list[dict]) -> list[str]:
+    """Each variant against each DEME column, as terra_compare measures a wheel: the mean over
+    the slips both ran of |ours - DEME| over DEME's mean |figure|, per figure."""
+    head = ["variant"] + [deme_label(d) for d in demes]
+    out = ["", f"Difference from each DEME column over the slips both ran (terra_compare's measure: mean "
+           f"|ours - DEME| / mean |DEME|; drawbar pull / torque / sinkage; goal <= {GOAL:.0%}):", "",
+           "| " + " | ".join(head) + " |", "|---|" + "---|" * (len(head) - 1)]
+    for v in names:
+        cells = []
+        for at in d_at:
+            shared = [s for s in sorted(at) if (v, s) in by]
+            if not shared:
+                cells.append("—")
+                continue
+            diffs = [measure_difference([by[(v, s)][k] for s in shared], [at[s][k] for s in shared])[0]
+                     for k in ("drawbar_pull", "torque", "sinkage")]
+            cells.append(" / ".join(f"{d:.0%}" for d in diffs) + ("" if len(shared) > 1 else " (1 slip)"))
+        out.append(f"| {v} | " + " | ".join(cells) + " |")
+    return out
 
 
 def main(argv=None) -> int:
