@@ -93,7 +93,7 @@ def arg_structs(precision: str) -> ArgStructs:
     @wp.struct
     class NeighbourArgs:
         count: wp.array(dtype=wp.int32)  # candidates of each particle; > capacity: walk the grid
-        items: wp.array2d(dtype=wp.int32)  # [particle, k]: capacity entries a particle
+        items: wp.array2d(dtype=wp.int32)  # [k, particle]: capacity entries a particle
         capacity: int
         head: wp.array(dtype=wp.int32)  # neighbours/buckets.py: the grid the list was built from
         next_of: wp.array(dtype=wp.int32)
