@@ -112,3 +112,20 @@ def test_deme_runs_with_the_materials_crr_replaced_say_so():
     assert wr.deme_label({"card": "H200", "rolling": 0.0}) == "DEME, Crr 0 (H200)"
     assert wr.deme_label({"card": "H200", "rolling": 0.1, "grain_rolling": 0.0}) == \
         "DEME, Crr 0.1, Crr 0 between grains (H200)"
+
+
+def test_the_table_s_command_names_every_deme_file_after_one_flag(tmp_path):
+    """--deme takes its files after one flag (a second --deme would replace the first's)."""
+    rows = [{"variant": "none", "slip": 0.1, "drawbar_pull": -1.0, "torque": 0.05, "sinkage": 0.01,
+             "sinkage_static": 0.011, "rtf": 0.01}]
+    (tmp_path / "rows.json").write_text(json.dumps({"card": "cpu", "device": "cpu", "commit": "abc1234", "rows": rows}))
+    names = []
+    for k in range(2):
+        d = {"card": f"GPU {k}", "code": "DEME 3.0.19", "rolling": float(k),
+             "wheels": [{"slip": 0.1, "drawbar_pull": -1.1, "torque": 0.05, "sinkage": 0.01, "sinkage_static": 0.01}]}
+        (tmp_path / f"d{k}.json").write_text(json.dumps(d))
+        names.append(str(tmp_path / f"d{k}.json"))
+    assert wr.main(["--from-rows", "--rows", str(tmp_path / "rows.json"), "--deme", *names, "--out", str(tmp_path)]) == 0
+    text = (tmp_path / "wheel_rolling_cpu.md").read_text()
+    assert "`python -m impetus_ros.bench.peers.wheel_rolling --deme d0.json d1.json --slips 0.1`" in text
+    assert "DEME, Crr 0 (GPU 0)" in text and "DEME, Crr 1 (GPU 1)" in text

@@ -199,7 +199,7 @@ def main(argv=None) -> int:
                                                indent=1))
     slips_run = sorted({r["slip"] for r in rows})
     command = ("python -m impetus_ros.bench.peers.wheel_rolling"
-               + "".join(f" --deme {p.name}" for p in args.deme)
+               + (" --deme " + " ".join(p.name for p in args.deme) if args.deme else "")
                + (f" --device {args.device}" if device != "cpu" else "")
                + (f" --slips {' '.join(f'{s:g}' for s in slips_run)}" if slips_run != sorted(tm.SLIPS) else ""))
     text = report(rows, demes, "CPU" if card == "cpu" else card, command, commit)
