@@ -90,6 +90,29 @@ def test_the_file_is_the_state_and_little_more(tmp_path):
     assert path.stat().st_size < 1.2 * device_bytes  # the device arrays, and radius and mass in float64
 
 
+def test_the_neighbour_list_is_saved_particle_by_particle(tmp_path):
+    """The device keeps the list [entry, particle]; files hold it [particle, entry], as files
+    always have, so a file from before the device's layout changed loads the same list."""
+    w = World.from_scene(scene("float32"))
+    w.step(20)
+    nb = w.solver.neighbours
+    path = w.save_state(tmp_path / "bed.npz")
+    with np.load(path) as z:
+        entries = {k: z[k] for k in z.files}
+    rows = entries["device/list.items"]
+    assert rows.shape == (w.model.n_all, nb.capacity) and nb.capacity != w.model.n_all
+    np.testing.assert_array_equal(rows, nb.items.numpy().T)
+    listed = entries["device/list.count"]
+    i = int(np.argmax(np.minimum(listed, nb.capacity)))  # a particle with partners
+    assert listed[i] > 0 and set(rows[i, :listed[i]].tolist()) <= set(range(w.model.n_all))
+    np.testing.assert_array_equal(World.from_state(path).solver.neighbours.items.numpy(), nb.items.numpy())
+    entries["device/list.items"] = np.ascontiguousarray(rows.T)  # the device's layout is not the file's
+    np.savez(tmp_path / "device_layout.npz", **entries)
+    with pytest.raises(SnapshotError, match=r"device/list\.items is missing or has another shape "
+                                            rf"\(\({nb.capacity}, {w.model.n_all}\) for \({w.model.n_all}, {nb.capacity}\)\)"):
+        World.from_state(tmp_path / "device_layout.npz")
+
+
 def test_bad_files_are_refused_with_the_reason(tmp_path):
     w = World.from_scene(scene("float32"))
     good = w.save_state(tmp_path / "bed.npz")

@@ -388,9 +388,9 @@ def apply(world, data: dict, path: str | Path, whole: bool = True):
         if name == "list.dims" and saved is not None and not solver.neighbours.grid.accepts(saved):
             raise SnapshotError(f"{path}: device/list.dims {np.asarray(saved).tolist()} does not split "
                                 f"the list's table of 2^{solver.neighbours.grid.bits} buckets")
-        if name in _TRANSPOSED and saved is not None:
-            saved = np.ascontiguousarray(np.asarray(saved).T)
         want = tuple(array.shape) + tuple(getattr(array.dtype, "_shape_", ()))
+        if name in _TRANSPOSED:  # (2-D int arrays) the file's layout
+            want = want[::-1]
         if name in _LANED and saved is not None and saved.shape == (want[0], 3):
             saved = _into_first_lane(saved, want)
         if not whole and name in _BED_MAY_RESHAPE and saved is not None and saved.shape != want:
@@ -398,7 +398,7 @@ def apply(world, data: dict, path: str | Path, whole: bool = True):
         if saved is None or saved.shape != want:
             raise SnapshotError(f"{path}: device/{name} is missing or has another shape "
                                 f"({None if saved is None else saved.shape} for {want})")
-        array.assign(saved)
+        array.assign(np.ascontiguousarray(saved.T) if name in _TRANSPOSED else saved)
     world.colliders.forget_sums()
     if not whole:
         _forget_colliders(world, data)
