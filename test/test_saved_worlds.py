@@ -108,8 +108,9 @@ def test_the_neighbour_list_is_saved_particle_by_particle(tmp_path):
     np.testing.assert_array_equal(World.from_state(path).solver.neighbours.items.numpy(), nb.items.numpy())
     entries["device/list.items"] = np.ascontiguousarray(rows.T)  # the device's layout is not the file's
     np.savez(tmp_path / "device_layout.npz", **entries)
+    n, cap = w.model.n_all, nb.capacity
     with pytest.raises(SnapshotError, match=r"device/list\.items is missing or has another shape "
-                                            rf"\(\({nb.capacity}, {w.model.n_all}\) for \({w.model.n_all}, {nb.capacity}\)\)"):
+                                            rf"\(\({cap}, {n}\) for \({n}, {cap}\)\)"):
         World.from_state(tmp_path / "device_layout.npz")
 
 

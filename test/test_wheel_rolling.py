@@ -125,7 +125,8 @@ def test_the_table_s_command_names_every_deme_file_after_one_flag(tmp_path):
              "wheels": [{"slip": 0.1, "drawbar_pull": -1.1, "torque": 0.05, "sinkage": 0.01, "sinkage_static": 0.01}]}
         (tmp_path / f"d{k}.json").write_text(json.dumps(d))
         names.append(str(tmp_path / f"d{k}.json"))
-    assert wr.main(["--from-rows", "--rows", str(tmp_path / "rows.json"), "--deme", *names, "--out", str(tmp_path)]) == 0
+    rows_file = str(tmp_path / "rows.json")
+    assert wr.main(["--from-rows", "--rows", rows_file, "--deme", *names, "--out", str(tmp_path)]) == 0
     text = (tmp_path / "wheel_rolling_cpu.md").read_text()
     assert "`python -m impetus_ros.bench.peers.wheel_rolling --deme d0.json d1.json --slips 0.1`" in text
     assert "DEME, Crr 0 (GPU 0)" in text and "DEME, Crr 1 (GPU 1)" in text
