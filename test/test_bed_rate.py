@@ -166,3 +166,30 @@ def test_rows_refuse_unknown_or_missing_fields():
     with pytest.raises(KeyError, match="extra"):
         br.make_row(**fields)
     assert math.isclose(br.sphere_mass(2600.0, 0.005), 2600.0 * 4 / 3 * math.pi * 0.005 ** 3)
+
+
+def test_settle_stops_at_rest_and_the_timed_run_starts_from_that_bed(tmp_path, capsys):
+    """--engine settle steps until the bed's kinetic energy is below REST_KE a grain, saves it,
+    and a timed run from --beds starts there with the grains still."""
+    n = 64  # 4 layers
+    assert br.main(["--engine", "settle", "--sizes", str(n), "--device", "cpu", "--out", str(tmp_path)]) == 0
+    line = capsys.readouterr().out
+    assert f"settled N={n}: at rest after" in line
+    with np.load(br.bed_file(tmp_path, n)) as saved:
+        assert saved["kinetic_energy_per_grain"] < br.REST_KE
+        assert 0.0 < float(saved["settle_s"]) < br.SETTLE_MAX
+        start = saved["positions"]
+    r = br.run_ours(br.bed(n, "resting", steps=128, settle=0.0, start=br.load_start(tmp_path, n)), "cpu")
+    assert r["settle_steps"] == 0 and r["grains_moved_over_r"] == 0
+    assert r["kinetic_energy_per_grain"] < 10 * br.REST_KE and r["lowest_centre_over_r"] < 1.0
+    assert start.shape == (n, 3)
+
+
+def test_settle_that_ends_before_rest_refuses_and_saves_nothing(tmp_path, capsys):
+    assert br.main(["--engine", "settle", "--sizes", "64", "--settle", "0.01", "--device", "cpu",
+                    "--out", str(tmp_path)]) == 2
+    err = capsys.readouterr().err
+    assert "N=64: not at rest after 0.01 s (kinetic energy" in err and "--settle S" in err
+    assert not br.bed_file(tmp_path, 64).exists()
+    with pytest.raises(SystemExit):
+        br.main(["--engine", "settle", "--sizes", "64", "--settle", "0", "--out", str(tmp_path)])

@@ -7,8 +7,9 @@ same physics:
         [--gpu 0] --out DIR
     python -m impetus_ros.bench.peers.bed_rate --compare DIR
 
-A bed at rest: `--engine settle --sizes ... --out BEDS` has our World settle each lattice for
-SETTLE_TO_REST s and saves the grains; `--beds BEDS` then starts both engines' timed runs from
+A bed at rest: `--engine settle --sizes ... --out BEDS` has our World settle each lattice until
+it is at rest (kinetic energy below REST_KE a grain; --settle s at most, else it refuses and saves
+nothing) and saves the grains; `--beds BEDS` then starts both engines' timed runs from
 those same positions (no settle of their own unless --settle is given). Without --beds each
 engine settles the lattice itself for --settle s (default 0.02: not at rest, see below).
 
@@ -18,9 +19,8 @@ ours beside DEME, row by row (a later file's row replaces an earlier one's).
 
 The DEME side was written from the deme wheel's own pybind signatures and headers
 (include/DEM/API.h) and its kernel sources (share/DEME/kernel), and ran on an NVIDIA H200 beside
-ours (results/bed_rate_NVIDIA_H200.md; installed as peers/offline/README.md says). A bed settled
-0.3 s is not at rest at 1M grains (170 R deep): settle it longer (--settle 1.5) for the resting
-rows there.
+ours (results/bed_rate_NVIDIA_H200.md; installed as peers/offline/README.md says). A 20-layer bed
+comes to rest in about 0.3 s, the 1M one (170 R deep) in over a second.
 
 The bed (`bed`, numpy only but for throughput.lattice: both sides build from it):
   - grains: throughput.lattice(n, R), R = 5 mm (a cubic lattice of spacing 2R, 0.1R jitter, the
@@ -41,7 +41,7 @@ A settle of 0.02 s does not bring the lattice to rest: it is releasing its initi
 starting to collapse (ours, 9,680 grains, KE per grain: 5e-6 J at 0.02 s, a peak of 3e-5 J near
 0.09 s, 1e-8 J by 0.3 s; contacts per grain 2.2, then 4.7; a third of its grains move more than R
 in the default timed steps). The sanity columns show how far each engine's bed is from rest;
---settle 0.3 times a 20-layer bed at rest (a taller one may need longer).
+--engine settle's beds (--beds) time a bed at rest.
 Figures per row: sphere-steps/s = N x steps / wall; the real-time factor = steps x dt / wall;
 setup seconds apart (ours: the World's build; DEME: Initialize, its JIT compile, kept in
 DEME_PERSISTENT_JITIFY_CACHE's file between runs). Sanity after the timed steps: contacts per
@@ -101,7 +101,9 @@ from .deme_terramechanics import RIGID_E, card_name, card_tag, deme_duration, in
 
 RADIUS = 0.005  # m, every grain
 DT, STEPS, SETTLE = 2e-5, 2048, 0.02  # s, timed steps, s
-SETTLE_TO_REST = 0.3  # s: a 20-layer lattice comes to rest (KE/grain ~1e-8 J) by then
+# --engine settle: at rest below this kinetic energy a grain (a mean speed of ~4 mm/s), checked
+# every REST_CHECK s, for at most SETTLE_MAX s unless --settle says otherwise
+REST_KE, REST_CHECK, SETTLE_MAX = 1.0e-8, 0.02, 3.0  # J, s, s
 CHUNK = 64  # steps per timed call (ours: one recorded graph; DEME: one DoDynamicsThenSync)
 # Untimed steps once the stirrer moves: ours runs a new variant's first chunks plainly and records
 # its graph on the third (Stepper._replay), so the timed chunks are all replays, as in a long run.
@@ -338,23 +340,38 @@ def run_ours(b: Bed, device: str) -> dict:
         list_rebuilds=st["neighbour_rebuilds"] - built)
 
 
-def settle_ours(n: int, seconds: float, dt: float, device: str, folder: Path) -> str:
-    """Our World steps the ``n``-grain lattice for ``seconds`` (the resting case's box, no
-    stirrer) and saves its grains' positions: the start both engines' timed runs share."""
+class NotAtRest(Exception):
+    """--engine settle: the bed still moved after the most time it was given."""
+
+
+def settle_ours(n: int, most: float, dt: float, device: str, folder: Path) -> str:
+    """Our World steps the ``n``-grain lattice (the resting case's box, no stirrer) until it is
+    at rest (REST_KE), at most ``most`` s, and saves its grains' positions: the start both
+    engines' timed runs share. NotAtRest, and no file, if it still moves then."""
     import warp as wp
 
     from impetus_ros.physics import World
 
-    b = bed(n, "resting", dt, CHUNK, seconds)
+    b = bed(n, "resting", dt, CHUNK, 0.0)
     w = World.from_scene(ours_scene(b, device))
-    t0 = time.perf_counter()
-    step_chunks(w, b.settle_steps, lambda: wp.synchronize_device(device))
-    st = w.stats()
+    check, limit = max(1, round(REST_CHECK / dt)), max(1, round(most / dt))
+    t0, done = time.perf_counter(), 0
+    while True:
+        steps = min(check, limit - done)
+        step_chunks(w, steps, lambda: wp.synchronize_device(device))
+        done += steps
+        st = w.stats()
+        ke = st["kinetic_energy"] / b.count
+        if ke < REST_KE or done >= limit:
+            break
+    if not ke < REST_KE:
+        raise NotAtRest(f"N={b.count}: not at rest after {done * dt:g} s (kinetic energy {ke:.3g} J a grain, "
+                        f"rest is below {REST_KE:g}); give it longer with --settle S")
     folder.mkdir(parents=True, exist_ok=True)
-    np.savez(bed_file(folder, n), positions=w.positions().astype(np.float64), settle_s=seconds, dt=dt,
-             kinetic_energy_per_grain=st["kinetic_energy"] / b.count, contacts_per_grain=st["contacts"] / b.count)
-    return (f"settled N={b.count}: {b.settle_steps} steps of {dt:g} s in {time.perf_counter() - t0:.1f} s; "
-            f"KE/grain {st['kinetic_energy'] / b.count:.3g} J, contacts/grain {st['contacts'] / b.count:.2f}, "
+    np.savez(bed_file(folder, n), positions=w.positions().astype(np.float64), settle_s=done * dt, dt=dt,
+             kinetic_energy_per_grain=ke, contacts_per_grain=st["contacts"] / b.count)
+    return (f"settled N={b.count}: at rest after {done} steps of {dt:g} s ({done * dt:g} s) in "
+            f"{time.perf_counter() - t0:.1f} s; KE/grain {ke:.3g} J, contacts/grain {st['contacts'] / b.count:.2f}, "
             f"lowest centre {float(w.positions()[:, 2].min()) / b.radius:.3f} R -> {bed_file(folder, n)}")
 
 
@@ -573,14 +590,15 @@ def parse(argv):
     ap = argparse.ArgumentParser(prog="python -m impetus_ros.bench.peers.bed_rate", description=__doc__,
                                  formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--engine", choices=("ours", "deme", "settle"),
-                    help="settle: our World settles each size's lattice for --settle s and saves it to --out")
+                    help="settle: our World settles each size's lattice until it is at rest (at most "
+                         "--settle s) and saves it to --out")
     ap.add_argument("--sizes", type=int, nargs="+", default=[10_000, 100_000, 1_000_000])
     ap.add_argument("--cases", nargs="+", choices=CASES, default=list(CASES))
     ap.add_argument("--dt", type=float, default=DT)
     ap.add_argument("--steps", type=int, default=STEPS, help=f"timed steps, a multiple of {CHUNK}")
     ap.add_argument("--settle", type=float, default=None,
-                    help=f"untimed seconds from the start (default {SETTLE:g}; 0 with --beds; "
-                         f"{SETTLE_TO_REST:g} for --engine settle)")
+                    help=f"untimed seconds from the start (default {SETTLE:g}; 0 with --beds); "
+                         f"--engine settle: the most it settles for (default {SETTLE_MAX:g})")
     ap.add_argument("--beds", type=Path, default=None, metavar="DIR",
                     help="start from the settled beds --engine settle saved in DIR (both engines alike)")
     ap.add_argument("--device", default=None, help="ours: a Warp device (default cuda:0 if there is one)")
@@ -594,13 +612,15 @@ def parse(argv):
     if args.steps <= 0 or args.steps % CHUNK:
         ap.error(f"--steps must be a positive multiple of {CHUNK}")
     if args.settle is None:
-        args.settle = SETTLE_TO_REST if args.engine == "settle" else 0.0 if args.beds else SETTLE
+        args.settle = SETTLE_MAX if args.engine == "settle" else 0.0 if args.beds else SETTLE
     if any(n < 8 for n in args.sizes):
         ap.error("--sizes: each at least 8 grains (one lattice cell)")
     if args.beds is not None and not args.beds.is_dir():
         ap.error(f"--beds {args.beds}: no such directory (make the beds with --engine settle --out DIR)")
     if not (math.isfinite(args.dt) and math.isfinite(args.settle) and args.dt > 0 and args.settle >= 0):
         ap.error("--dt must be finite and positive, --settle finite and not negative")
+    if args.engine == "settle" and not args.settle > 0:
+        ap.error("--engine settle: --settle (the most it settles for) must be positive")
     return args
 
 
@@ -665,7 +685,11 @@ def main(argv=None) -> int:
         from ..results_files import bench_device
         device = bench_device(args.device)
         for n in args.sizes:
-            print(settle_ours(n, args.settle, args.dt, device, args.out), flush=True)
+            try:
+                print(settle_ours(n, args.settle, args.dt, device, args.out), flush=True)
+            except NotAtRest as exc:
+                print(f"bed_rate --engine settle: {exc}", file=sys.stderr)
+                return 2
         return 0
     if args.engine == "deme":
         try:
