@@ -101,6 +101,7 @@ def test_the_neighbour_list_is_saved_particle_by_particle(tmp_path):
         entries = {k: z[k] for k in z.files}
     rows = entries["device/list.items"]
     assert rows.shape == (w.model.n_all, nb.capacity) and nb.capacity != w.model.n_all
+    assert rows.flags.c_contiguous  # row by row in the file too, as a reader that ignores numpy's flag reads it
     np.testing.assert_array_equal(rows, nb.items.numpy().T)
     listed = entries["device/list.count"]
     i = int(np.argmax(np.minimum(listed, nb.capacity)))  # a particle with partners
@@ -112,6 +113,24 @@ def test_the_neighbour_list_is_saved_particle_by_particle(tmp_path):
     with pytest.raises(SnapshotError, match=r"device/list\.items is missing or has another shape "
                                             rf"\(\({cap}, {n}\) for \({n}, {cap}\)\)"):
         World.from_state(tmp_path / "device_layout.npz")
+
+
+def test_the_same_run_saves_the_same_bytes(tmp_path):
+    """Every array a saved world holds is the run's own, placeholders too (rolling resistance off:
+    one-entry rolling springs, moved by each reorder): two runs of one scene save the same."""
+    sc = scene("float32")
+    sc["material"]["rolling_friction"] = 0.0
+    saved = []
+    for k in range(2):
+        w = World.from_scene(sc)
+        w.step(150)
+        assert w.solver.cell_order.permuted and not w.solver.history.rolling
+        with np.load(w.save_state(tmp_path / f"run{k}.npz")) as z:
+            saved.append({name: z[name].tobytes() for name in z.files if name.startswith("device/")})
+        del w
+        [np.full(4096, np.nan, np.float32) for _ in range(64)]  # memory a fresh array could reuse
+    assert saved[0].keys() == saved[1].keys() and "device/history.pair_roll" in saved[0]
+    assert [k for k in saved[0] if saved[0][k] != saved[1][k]] == []
 
 
 def test_bad_files_are_refused_with_the_reason(tmp_path):

@@ -125,7 +125,7 @@ class ContactHistory:
     def permute(self, order: wp.array, new_of_old: wp.array, count: int):
         """The loose particles moved: new slot s holds what old slot ``order[s]`` held (s < count),
         old slot k is now ``new_of_old[k]``."""
-        out = [wp.empty_like(a) for a in self.arrays]
+        out = [wp.zeros_like(a) for a in self.arrays]  # (a placeholder array too: a saved world holds it)
         wp.launch(make_permute_kernel(self.precision), dim=self.total, inputs=[
             order, new_of_old, count, self.slots, int(self.rolling), *self.arrays[:4], *out[:4],
             self.entries, *self.arrays[4:], *out[4:]], device=self.device)

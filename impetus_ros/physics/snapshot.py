@@ -165,7 +165,7 @@ def save(world, path: str | Path) -> Path:
         for key, value in world.bodies.state().items():
             entries[f"bodies/{key}"] = value
     for name, array in _device_arrays(world).items():
-        entries[f"device/{name}"] = array.numpy().T if name in _TRANSPOSED else array.numpy()
+        entries[f"device/{name}"] = np.ascontiguousarray(array.numpy().T) if name in _TRANSPOSED else array.numpy()
     for name in ("x", "q", "v", "w", "taken", "last_wrench"):
         entries[f"colliders/{name}"] = host[name]
     fd, tmp = tempfile.mkstemp(dir=target.parent, prefix=f".{target.name}.", suffix=".tmp")
