@@ -130,3 +130,24 @@ def test_the_table_s_command_names_every_deme_file_after_one_flag(tmp_path):
     text = (tmp_path / "wheel_rolling_cpu.md").read_text()
     assert "`python -m impetus_ros.bench.peers.wheel_rolling --deme d0.json d1.json --slips 0.1`" in text
     assert "DEME, Crr 0 (GPU 0)" in text and "DEME, Crr 1 (GPU 1)" in text
+
+
+def test_a_dt_of_its_own_runs_and_is_named(tmp_path):
+    """--dt: every variant's scene steps at it, the table says so and takes a name of its own,
+    and rows of two dts do not make one table."""
+    assert all(wr.variant_scene(v, 2.5e-5)["world"]["dt"] == 2.5e-5 for v in wr.VARIANTS)
+    assert wr.variant_scene("none")["world"]["dt"] == wr.scene_dt()
+    row = {"variant": "none", "slip": 0.1, "dt": 2.5e-5, "drawbar_pull": -1.0, "torque": 0.05, "sinkage": 0.01,
+           "sinkage_static": 0.011, "rtf": 0.01}
+    rows_file = tmp_path / "rows.json"
+    rows_file.write_text(json.dumps({"card": "cpu", "device": "cpu", "commit": "abc1234", "rows": [row]}))
+    assert wr.main(["--from-rows", "--rows", str(rows_file), "--out", str(tmp_path)]) == 0
+    text = (tmp_path / "wheel_rolling_cpu_dt2.5e-05.md").read_text()
+    assert f"on CPU, dt 2.5e-05 s (the scene's: {wr.scene_dt():g} s)" in text
+    assert "wheel_rolling --dt 2.5e-05 --slips 0.1`" in text
+    old = dict(row, slip=0.3)
+    del old["dt"]  # a row from before --dt: the scene's
+    with pytest.raises(ValueError, match="rows from more than one dt"):
+        wr.report([row, old], [], "CPU", "cmd")
+    with pytest.raises(SystemExit):
+        wr.main(["--dt", "0", "--out", str(tmp_path)])

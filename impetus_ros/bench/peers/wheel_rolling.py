@@ -2,7 +2,7 @@
 five rolling-resistance settings, beside DEME's runs of the same scene.
 
     python -m impetus_ros.bench.peers.wheel_rolling [--deme results/terramechanics_deme_<card>.json]
-                                                     [--slips 0.1 0.5] [--device cpu] [--out DIR]
+                                                     [--slips 0.1 0.5] [--dt S] [--device cpu] [--out DIR]
 
 Ours and DEME differ in the wheel's drawbar pull and sinkage beyond what ours differs from itself
 (terra_compare). The peer's docstring (deme_terramechanics.py) names the rolling laws as a known
@@ -34,6 +34,7 @@ from __future__ import annotations
 import argparse
 import copy
 import json
+import math
 import sys
 from pathlib import Path
 
@@ -43,10 +44,13 @@ from .terra_compare import GOAL, measure_difference
 VARIANTS = ("as_shipped", "deme_lever", "tools_only", "walls_only", "none")
 
 
-def variant_scene(name: str) -> dict:
-    """The wheel scene's mapping for one variant, from the bed's grains (no saved history)."""
+def variant_scene(name: str, dt: float | None = None) -> dict:
+    """The wheel scene's mapping for one variant, from the bed's grains (no saved history);
+    ``dt``: instead of the scene's."""
     raw = copy.deepcopy(tm.read_scene(tm.WHEEL_SCENE))
     raw["world"].pop("initial_state", None)
+    if dt is not None:
+        raw["world"]["dt"] = float(dt)
     raw["particles"] = []
     mu_r = float(raw["material"]["rolling_friction"])
     if name == "deme_lever":  # a tool material, so that the pair rule can name it
@@ -70,20 +74,22 @@ def variant_scene(name: str) -> dict:
     return raw
 
 
-def make_world(name: str, device: str):
+def make_world(name: str, device: str, dt: float | None = None):
     from impetus_ros.physics import World
     x, r = tm.bed_grains(tm.BED_FILE)
-    return World.from_scene(tm._loaded(variant_scene(name), tm.CONFIG).with_particles(x, r), device=device)
+    return World.from_scene(tm._loaded(variant_scene(name, dt), tm.CONFIG).with_particles(x, r), device=device)
 
 
-def run(name: str, slips, device: str, log=print) -> list[dict]:
-    world = make_world(name, device)
+def run(name: str, slips, device: str, dt: float | None = None, log=print) -> list[dict]:
+    """Ours' rows of one variant; ``dt``: instead of the scene's, with the wheel's control
+    period kept in time (tm.control_steps_for)."""
+    world = make_world(name, device, dt)
     world.step(1)
     rows = []
     for s in slips:
         world.reset()
-        r = tm.drive_wheel(world, s)
-        rows.append({"variant": name, "slip": s, "drawbar_pull": r.drawbar_pull, "torque": r.torque,
+        r = tm.drive_wheel(world, s, control_steps=tm.control_steps_for(world.dt))
+        rows.append({"variant": name, "slip": s, "dt": world.dt, "drawbar_pull": r.drawbar_pull, "torque": r.torque,
                      "sinkage": r.sinkage, "sinkage_static": r.sinkage_static, "rtf": r.rtf})
         log(f"  {name} slip {s:g}: DP {r.drawbar_pull:.3g} N, torque {r.torque:.3g} N m, sinkage "
             f"{1e3 * r.sinkage:.2f} mm (static {1e3 * r.sinkage_static:.2f}), RTF {r.rtf:.3g}", flush=True)
@@ -97,14 +103,29 @@ def deme_label(d: dict) -> str:
     return f"DEME, {', '.join(parts)} ({d['card']})" if parts else f"DEME ({d['card']})"
 
 
+def scene_dt() -> float:
+    return float(tm.read_scene(tm.WHEEL_SCENE)["world"]["dt"])
+
+
+def rows_dt(rows: list[dict]) -> float:
+    """The dt ours' rows ran at (rows from before the --dt option ran at the scene's); ValueError
+    for rows of more than one."""
+    dts = {float(r.get("dt", scene_dt())) for r in rows}
+    if len(dts) != 1:
+        raise ValueError(f"rows from more than one dt ({', '.join(f'{d:g}' for d in sorted(dts))} s)")
+    return dts.pop()
+
+
 def report(rows: list[dict], demes: list[dict], card: str, command: str, commit: str | None = None) -> str:
+    dt = rows_dt(rows)
     d_at = [{w["slip"]: w for w in d.get("wheels", [])} for d in demes]
     names = [v for v in VARIANTS if any(r["variant"] == v for r in rows)]
     by = {(r["variant"], r["slip"]): r for r in rows}
     slips = sorted({r["slip"] for r in rows})
     head = ["slip", *(f"{v}" for v in names)] + [deme_label(d) for d in demes]
     out = [f"# The wheel against the rolling-resistance law, {card}", "",
-           f"Ours at impetus_ros {commit} on {card}; each DEME column from its own run, on the card it names.", "",
+           f"Ours at impetus_ros {commit} on {card}, dt {dt:g} s (the scene's: {scene_dt():g} s); each DEME "
+           f"column from its own run, on the card it names.", "",
            f"`{command}` (`bench/peers/wheel_rolling.py`: its docstring has the variants). Ours from the shipped "
            f"bed's grains at rest, no history; each cell drawbar pull (N) / driving torque (N m) / sinkage (mm), "
            f"static sinkage below.", "",
@@ -157,12 +178,17 @@ def main(argv=None) -> int:
     ap.add_argument("--rows", type=Path, nargs="+", default=[],
                     help="write ours' rows to this JSON; with --from-rows, read these (one device) instead")
     ap.add_argument("--from-rows", action="store_true", help="only rewrite the table from --rows")
+    ap.add_argument("--dt", type=float, default=None, help="ours' step instead of the scene's")
     ap.add_argument("--device", default="cpu")
     ap.add_argument("--out", type=Path, default=tm.RESULTS)
     args = ap.parse_args(argv)
     for s in args.slips:
         if not 0.0 <= s < 1.0:
             ap.error(f"--slips: each must be in [0, 1), got {s:g}")
+    if args.dt is not None and not (math.isfinite(args.dt) and args.dt > 0):
+        ap.error(f"--dt must be a finite step > 0 s, got {args.dt:g}")
+    if args.dt is not None and args.from_rows:
+        ap.error("--dt runs ours; with --from-rows the rows give it")
     if not args.out.is_dir():
         ap.error(f"--out {args.out}: not a directory")
     demes = []
@@ -189,21 +215,27 @@ def main(argv=None) -> int:
         if len({(d["card"], d["commit"]) for d in saved}) != 1:
             ap.error("--rows: files from more than one device or commit")
         rows = [r for d in saved for r in d["rows"]]
+        try:
+            rows_dt(rows)
+        except ValueError as exc:
+            ap.error(f"--rows: {exc}")
         card, device, commit = saved[0]["card"], saved[0]["device"], saved[0]["commit"]
     else:
         rows = []
         for v in args.variants:
-            rows += run(v, args.slips, device)
+            rows += run(v, args.slips, device, args.dt)
         if args.rows:
             args.rows[0].write_text(json.dumps({"card": card, "device": device, "commit": commit, "rows": rows},
                                                indent=1))
     slips_run = sorted({r["slip"] for r in rows})
+    dt = rows_dt(rows)
     command = ("python -m impetus_ros.bench.peers.wheel_rolling"
                + (" --deme " + " ".join(p.name for p in args.deme) if args.deme else "")
                + (f" --device {args.device}" if device != "cpu" else "")
+               + (f" --dt {dt:g}" if dt != scene_dt() else "")
                + (f" --slips {' '.join(f'{s:g}' for s in slips_run)}" if slips_run != sorted(tm.SLIPS) else ""))
     text = report(rows, demes, "CPU" if card == "cpu" else card, command, commit)
-    path = args.out / f"wheel_rolling_{device_tag(device, card)}.md"
+    path = args.out / f"wheel_rolling_{device_tag(device, card)}{f'_dt{dt:g}' if dt != scene_dt() else ''}.md"
     path.write_text(text)
     print(text + f"wrote {path}")
     return 0
