@@ -193,3 +193,21 @@ def test_settle_that_ends_before_rest_refuses_and_saves_nothing(tmp_path, capsys
     assert not br.bed_file(tmp_path, 64).exists()
     with pytest.raises(SystemExit):
         br.main(["--engine", "settle", "--sizes", "64", "--settle", "0", "--out", str(tmp_path)])
+
+
+def test_ours_launch_settings_come_from_the_flags_and_go_with_ours_only(tmp_path):
+    out = ["--out", str(tmp_path)]
+    assert br.launch_settings(br.parse(["--engine", "ours", *out])) is None  # the World's own
+    got = br.launch_settings(br.parse(["--engine", "ours", "--max-registers", "72", "--block-dim", "64", *out]))
+    assert (got.max_registers, got.block_dim) == (72, 64)
+    assert br.launch_settings(br.parse(["--engine", "ours", "--max-registers", "0", *out])).max_registers is None
+    for bad in (["--engine", "deme", "--max-registers", "64"], ["--engine", "settle", "--block-dim", "64"],
+                ["--engine", "ours", "--max-registers", "300"], ["--engine", "ours", "--block-dim", "100"]):
+        with pytest.raises(SystemExit):
+            br.parse([*bad, *out])
+    assert br.main(["--engine", "ours", "--sizes", "64", "--cases", "resting", "--steps", "64", "--settle", "0",
+                    "--device", "cpu", "--max-registers", "72", *out]) == 0
+    (saved,) = tmp_path.glob("bed_rate_ours_*.json")
+    doc = json.loads(saved.read_text())
+    assert doc["launch"] == {"max_registers": 72, "block_dim": None} and doc["rows"][0]["steps_done"] == 64
+    assert doc["code"].endswith(", --max-registers 72)")  # what --compare's table names ours by

@@ -4,7 +4,7 @@ same physics:
 
     python -m impetus_ros.bench.peers.bed_rate --engine ours|deme --sizes 10000 100000 1000000
         --cases resting stirred [--dt 2e-5] [--steps 2048] [--settle 0.02] [--device cuda:0]
-        [--gpu 0] --out DIR
+        [--gpu 0] [--max-registers R] [--block-dim B] --out DIR
     python -m impetus_ros.bench.peers.bed_rate --compare DIR
 
 A bed at rest: `--engine settle --sizes ... --out BEDS` has our World settle each lattice until
@@ -292,7 +292,8 @@ def step_chunks(world, steps: int, sync):
     sync()
 
 
-def run_ours(b: Bed, device: str) -> dict:
+def run_ours(b: Bed, device: str, launch=None) -> dict:
+    """Our row of bed ``b``; ``launch``: the World's LaunchSettings (None: its defaults)."""
     import warp as wp
 
     from impetus_ros.bench.commit_rate import arrays_bytes
@@ -304,7 +305,7 @@ def run_ours(b: Bed, device: str) -> dict:
     cuda = device != "cpu"
     pool = wp.get_mempool_used_mem_current(device) if cuda else 0
     t0 = time.perf_counter()
-    w = World.from_scene(ours_scene(b, device))
+    w = World.from_scene(ours_scene(b, device), launch=launch)
     sync()
     setup = time.perf_counter() - t0
     held = wp.get_mempool_used_mem_current(device) - pool if cuda else 0
@@ -603,6 +604,10 @@ def parse(argv):
                     help="start from the settled beds --engine settle saved in DIR (both engines alike)")
     ap.add_argument("--device", default=None, help="ours: a Warp device (default cuda:0 if there is one)")
     ap.add_argument("--gpu", type=int, default=0, help="DEME: the CUDA device")
+    ap.add_argument("--max-registers", type=int, default=None, metavar="R",
+                    help="ours: the step kernel's register cap on CUDA (0: none; default: chosen per launch)")
+    ap.add_argument("--block-dim", type=int, default=None, metavar="B",
+                    help="ours: the step kernel's threads a block on CUDA (default: the World's)")
     ap.add_argument("--out", type=Path, default=None)
     ap.add_argument("--compare", type=Path, default=None, metavar="DIR")
     ap.add_argument("--row-to", type=Path, default=None, help=argparse.SUPPRESS)  # a DEME row's own process
@@ -619,9 +624,29 @@ def parse(argv):
         ap.error(f"--beds {args.beds}: no such directory (make the beds with --engine settle --out DIR)")
     if not (math.isfinite(args.dt) and math.isfinite(args.settle) and args.dt > 0 and args.settle >= 0):
         ap.error("--dt must be finite and positive, --settle finite and not negative")
+    if args.engine != "ours" and (args.max_registers is not None or args.block_dim is not None):
+        ap.error("--max-registers and --block-dim set ours' launch: they go with --engine ours")
+    if args.max_registers is not None and not 0 <= args.max_registers <= 255:
+        ap.error(f"--max-registers: 0 (no cap) to 255, got {args.max_registers}")
+    if args.block_dim is not None and not (32 <= args.block_dim <= 1024 and args.block_dim % 32 == 0):
+        ap.error(f"--block-dim: a multiple of 32 from 32 to 1024, got {args.block_dim}")
     if args.engine == "settle" and not args.settle > 0:
         ap.error("--engine settle: --settle (the most it settles for) must be positive")
     return args
+
+
+def launch_settings(args):
+    """Ours' LaunchSettings from --max-registers and --block-dim (None: the World's own)."""
+    if args.max_registers is None and args.block_dim is None:
+        return None
+    from impetus_ros.physics.world import LaunchSettings
+
+    given = {}
+    if args.max_registers is not None:
+        given["max_registers"] = args.max_registers or None  # 0: no cap
+    if args.block_dim is not None:
+        given["block_dim"] = args.block_dim
+    return LaunchSettings(**given)
 
 
 def ours_rows(args, device: str) -> list[dict]:
@@ -629,7 +654,7 @@ def ours_rows(args, device: str) -> list[dict]:
     for n in args.sizes:
         for case in args.cases:
             b = bed(n, case, args.dt, args.steps, args.settle, start=load_start(args.beds, n))
-            rows.append(run_ours(b, device))
+            rows.append(run_ours(b, device, launch_settings(args)))
             print(row_line("ours", rows[-1]), flush=True)
     return rows
 
@@ -710,7 +735,12 @@ def main(argv=None) -> int:
 
         device = bench_device(args.device)
         meta |= {"card": wp.get_device(device).name, "device": device,
-                 "code": f"impetus_ros {source_commit() or '?'} (warp {wp.__version__})"}
+                 "code": f"impetus_ros {source_commit() or '?'} (warp {wp.__version__}"
+                         + "".join(f", --{k.replace('_', '-')} {v}" for k, v in
+                                   (("max_registers", args.max_registers), ("block_dim", args.block_dim))
+                                   if v is not None) + ")",
+                 "launch": {"max_registers": "auto" if args.max_registers is None else args.max_registers or None,
+                            "block_dim": args.block_dim}}
         rows = ours_rows(args, device)
     print(f"wrote {write_rows(args.out, meta, rows)}")
     return 0
