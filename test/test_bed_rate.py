@@ -211,3 +211,46 @@ def test_ours_launch_settings_come_from_the_flags_and_go_with_ours_only(tmp_path
     doc = json.loads(saved.read_text())
     assert doc["launch"] == {"max_registers": 72, "block_dim": None} and doc["rows"][0]["steps_done"] == 64
     assert doc["code"].endswith(", --max-registers 72)")  # what --compare's table names ours by
+
+
+def test_a_refused_settle_leaves_no_older_bed_and_the_other_sizes_go_on(tmp_path, capsys, monkeypatch):
+    n = 64
+    assert br.main(["--engine", "settle", "--sizes", str(n), "--device", "cpu", "--out", str(tmp_path)]) == 0
+    assert br.main(["--engine", "settle", "--sizes", str(n), "--settle", "0.01", "--device", "cpu",
+                    "--out", str(tmp_path)]) == 2
+    assert not br.bed_file(tmp_path, n).exists()  # the older bed is not left to start from
+    done = []
+
+    def settle(size, *args):
+        if size == 27:
+            raise br.NotAtRest(f"N={size}: not at rest")
+        done.append(size)
+        return f"settled N={size}"
+
+    monkeypatch.setattr(br, "settle_ours", settle)
+    assert br.main(["--engine", "settle", "--sizes", "8", "27", "64", "--device", "cpu", "--out", str(tmp_path)]) == 2
+    assert done == [8, 64] and "N=27: not at rest" in capsys.readouterr().err
+
+
+def test_beds_missing_or_still_moving_are_refused_before_any_work(tmp_path, capsys):
+    args = ["--engine", "ours", "--sizes", "64", "--device", "cpu", "--beds", str(tmp_path), "--out", str(tmp_path)]
+    assert br.main(args) == 2
+    assert "no settled bed of 64 grains" in capsys.readouterr().err
+    np.savez(br.bed_file(tmp_path, 64), positions=br.bed(64, "resting").positions, kinetic_energy_per_grain=1e-5)
+    assert br.main(args) == 2
+    assert "saved still moving (kinetic energy 1e-05 J a grain" in capsys.readouterr().err
+    assert not list(tmp_path.glob("bed_rate_ours_*.json"))
+    for bad in (["--settle", "1e-6"], ["--settle", "1e308", "--dt", "1e-5"]):  # under a step, or no end
+        with pytest.raises(SystemExit):
+            br.parse(["--engine", "settle", *bad, "--out", str(tmp_path)])
+
+
+def test_a_launch_sweep_keeps_a_file_a_setting_and_compare_takes_one_at_a_time(tmp_path, capsys):
+    run = ["--engine", "ours", "--sizes", "8", "--cases", "resting", "--steps", "64", "--settle", "0",
+           "--device", "cpu", "--out", str(tmp_path)]
+    assert br.main([*run, "--max-registers", "64"]) == 0 and br.main([*run, "--max-registers", "96"]) == 0
+    assert br.main(run) == 0
+    assert sorted(p.name for p in tmp_path.glob("bed_rate_ours_*.json")) == [
+        "bed_rate_ours_CPU.json", "bed_rate_ours_CPU_regs64.json", "bed_rate_ours_CPU_regs96.json"]
+    assert br.main(["--compare", str(tmp_path)]) == 2
+    assert "more than one launch setting" in capsys.readouterr().err

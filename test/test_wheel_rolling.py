@@ -151,3 +151,16 @@ def test_a_dt_of_its_own_runs_and_is_named(tmp_path):
         wr.report([row, old], [], "CPU", "cmd")
     with pytest.raises(SystemExit):
         wr.main(["--dt", "0", "--out", str(tmp_path)])
+
+
+def test_rows_with_a_dt_that_is_no_number_are_refused(tmp_path):
+    row = {"variant": "none", "slip": 0.1, "dt": None, "drawbar_pull": -1.0, "torque": 0.05, "sinkage": 0.01,
+           "sinkage_static": 0.011, "rtf": 0.01}
+    rows_file = tmp_path / "rows.json"
+    rows_file.write_text(json.dumps({"card": "cpu", "device": "cpu", "commit": "abc1234", "rows": [row]}))
+    with pytest.raises(SystemExit):
+        wr.main(["--from-rows", "--rows", str(rows_file), "--out", str(tmp_path)])
+    near = dict(row, dt=wr.scene_dt() * (1 + 1e-12))  # the scene's, as a sum may give it
+    rows_file.write_text(json.dumps({"card": "cpu", "device": "cpu", "commit": "abc1234", "rows": [near]}))
+    assert wr.main(["--from-rows", "--rows", str(rows_file), "--out", str(tmp_path)]) == 0
+    assert (tmp_path / "wheel_rolling_cpu.md").is_file() and not list(tmp_path.glob("*_dt*"))

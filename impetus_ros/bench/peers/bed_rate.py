@@ -104,6 +104,7 @@ DT, STEPS, SETTLE = 2e-5, 2048, 0.02  # s, timed steps, s
 # --engine settle: at rest below this kinetic energy a grain (a mean speed of ~4 mm/s), checked
 # every REST_CHECK s, for at most SETTLE_MAX s unless --settle says otherwise
 REST_KE, REST_CHECK, SETTLE_MAX = 1.0e-8, 0.02, 3.0  # J, s, s
+MAX_SETTLE_STEPS = 1e9  # a settle longer than this is a typo
 CHUNK = 64  # steps per timed call (ours: one recorded graph; DEME: one DoDynamicsThenSync)
 # Untimed steps once the stirrer moves: ours runs a new variant's first chunks plainly and records
 # its graph on the third (Stepper._replay), so the timed chunks are all replays, as in a long run.
@@ -232,14 +233,23 @@ def bed_file(folder: Path, n: int) -> Path:
     return Path(folder) / f"bed_rate_bed_{n}.npz"
 
 
+class BedError(ValueError):
+    """A saved bed that is no start for a resting row: it was saved still moving."""
+
+
 def load_start(folder: Path | None, n: int) -> np.ndarray | None:
-    """The settled grains of the ``n``-grain lattice in ``folder`` (None: no folder; the lattice)."""
+    """The settled grains of the ``n``-grain lattice in ``folder`` (None: no folder; the lattice).
+    FileNotFoundError where there is none; BedError for one saved still moving (KE past REST_KE)."""
     if folder is None:
         return None
     path = bed_file(folder, n)
     if not path.is_file():
         raise FileNotFoundError(f"{path}: no settled bed of {n} grains (make it with --engine settle)")
     with np.load(path, allow_pickle=False) as data:
+        ke = float(data["kinetic_energy_per_grain"]) if "kinetic_energy_per_grain" in data.files else 0.0
+        if not ke < REST_KE:
+            raise BedError(f"{path}: saved still moving (kinetic energy {ke:.3g} J a grain, rest is below "
+                           f"{REST_KE:g}); settle it again with --engine settle")
         return np.asarray(data["positions"], dtype=np.float64)
 
 
@@ -353,9 +363,10 @@ def settle_ours(n: int, most: float, dt: float, device: str, folder: Path) -> st
 
     from impetus_ros.physics import World
 
+    bed_file(folder, n).unlink(missing_ok=True)  # a refusal must not leave an older bed to start from
     b = bed(n, "resting", dt, CHUNK, 0.0)
     w = World.from_scene(ours_scene(b, device))
-    check, limit = max(1, round(REST_CHECK / dt)), max(1, round(most / dt))
+    check, limit = max(1, round(REST_CHECK / dt)), math.floor(most / dt * (1.0 + 1e-12))  # never past ``most``
     t0, done = time.perf_counter(), 0
     while True:
         steps = min(check, limit - done)
@@ -487,9 +498,21 @@ def row_line(engine: str, r: dict) -> str:
             + ("" if r.get("list_rebuilds") is None else f", list rebuilt {r['list_rebuilds']} times"))
 
 
+DEFAULT_LAUNCH = {"max_registers": "auto", "block_dim": None}
+
+
+def launch_tag(launch: dict | None) -> str:
+    """The file name's mark of ours' launch flags ('' for the World's own), so a sweep's runs
+    each keep a file."""
+    given = {**DEFAULT_LAUNCH, **(launch or {})}
+    parts = ([f"regs{given['max_registers'] or 'none'}"] if given["max_registers"] != "auto" else []) + (
+        [f"block{given['block_dim']}"] if given["block_dim"] is not None else [])
+    return "".join(f"_{p}" for p in parts)
+
+
 def write_rows(out: Path, meta: dict, rows: list[dict]) -> Path:
     out.mkdir(parents=True, exist_ok=True)
-    path = out / f"bed_rate_{meta['engine']}_{card_tag(meta['card'])}.json"
+    path = out / f"bed_rate_{meta['engine']}_{card_tag(meta['card'])}{launch_tag(meta.get('launch'))}.json"
     path.write_text(json.dumps({**meta, "rows": rows}, indent=1))
     return path
 
@@ -514,6 +537,11 @@ def read_results(folder: Path) -> tuple[str, dict]:
         except (json.JSONDecodeError, TypeError, UnicodeDecodeError) as exc:
             raise CompareError(f"{f}: not a bed_rate result ({exc})") from None
     docs.sort(key=lambda d: d.get("date", ""))
+    launches = {launch_tag(d.get("launch")) for d in docs if d.get("engine") == "ours"}
+    if len(launches) > 1:
+        raise CompareError("ours files of more than one launch setting (a sweep): "
+                           + "; ".join(f"{d['file']}: {d.get('code', '?')}" for d in docs if d.get("engine") == "ours")
+                           + "; compare one setting at a time")
     cards = {card_tag(d["card"]): d["card"] for d in docs}
     if len(cards) > 1:
         raise CompareError("refusing to compare rows from different cards: "
@@ -630,8 +658,10 @@ def parse(argv):
         ap.error(f"--max-registers: 0 (no cap) to 255, got {args.max_registers}")
     if args.block_dim is not None and not (32 <= args.block_dim <= 1024 and args.block_dim % 32 == 0):
         ap.error(f"--block-dim: a multiple of 32 from 32 to 1024, got {args.block_dim}")
-    if args.engine == "settle" and not args.settle > 0:
-        ap.error("--engine settle: --settle (the most it settles for) must be positive")
+    if args.engine == "settle" and not args.settle >= args.dt:
+        ap.error(f"--engine settle: --settle (the most it settles for) must be at least one step, {args.dt:g} s")
+    if args.settle / args.dt > MAX_SETTLE_STEPS:
+        ap.error(f"--settle / --dt: more than {MAX_SETTLE_STEPS:.0e} steps")
     return args
 
 
@@ -706,16 +736,24 @@ def main(argv=None) -> int:
     meta = {"engine": args.engine, "date": time.strftime("%Y-%m-%d %H:%M:%S"),
             "command": "python -m impetus_ros.bench.peers.bed_rate " + " ".join(sys.argv[1:] if argv is None else argv),
             "start": "lattice" if args.beds is None else f"settled beds of {args.beds}"}
+    if args.engine in ("ours", "deme") and args.beds is not None and args.row_to is None:
+        for n in args.sizes:  # a missing bed, or one saved still moving, is said before any work
+            try:
+                load_start(args.beds, n)
+            except (FileNotFoundError, BedError) as exc:
+                print(f"bed_rate --beds: {exc}", file=sys.stderr)
+                return 2
     if args.engine == "settle":
         from ..results_files import bench_device
         device = bench_device(args.device)
-        for n in args.sizes:
+        refused = 0
+        for n in args.sizes:  # each size on its own: one still moving does not stop the others
             try:
                 print(settle_ours(n, args.settle, args.dt, device, args.out), flush=True)
             except NotAtRest as exc:
                 print(f"bed_rate --engine settle: {exc}", file=sys.stderr)
-                return 2
-        return 0
+                refused += 1
+        return 2 if refused else 0
     if args.engine == "deme":
         try:
             import deme

@@ -107,10 +107,17 @@ def scene_dt() -> float:
     return float(tm.read_scene(tm.WHEEL_SCENE)["world"]["dt"])
 
 
+def is_scene_dt(dt: float) -> bool:
+    return math.isclose(dt, scene_dt(), rel_tol=1e-9)
+
+
 def rows_dt(rows: list[dict]) -> float:
     """The dt ours' rows ran at (rows from before the --dt option ran at the scene's); ValueError
     for rows of more than one."""
-    dts = {float(r.get("dt", scene_dt())) for r in rows}
+    try:
+        dts = {float(r.get("dt", scene_dt())) for r in rows}
+    except (TypeError, ValueError):
+        raise ValueError("a row whose dt is not a number") from None
     if len(dts) != 1:
         raise ValueError(f"rows from more than one dt ({', '.join(f'{d:g}' for d in sorted(dts))} s)")
     return dts.pop()
@@ -232,10 +239,10 @@ def main(argv=None) -> int:
     command = ("python -m impetus_ros.bench.peers.wheel_rolling"
                + (" --deme " + " ".join(p.name for p in args.deme) if args.deme else "")
                + (f" --device {args.device}" if device != "cpu" else "")
-               + (f" --dt {dt:g}" if dt != scene_dt() else "")
+               + (f" --dt {dt!r}" if not is_scene_dt(dt) else "")
                + (f" --slips {' '.join(f'{s:g}' for s in slips_run)}" if slips_run != sorted(tm.SLIPS) else ""))
     text = report(rows, demes, "CPU" if card == "cpu" else card, command, commit)
-    path = args.out / f"wheel_rolling_{device_tag(device, card)}{f'_dt{dt:g}' if dt != scene_dt() else ''}.md"
+    path = args.out / f"wheel_rolling_{device_tag(device, card)}{'' if is_scene_dt(dt) else f'_dt{dt!r}'}.md"
     path.write_text(text)
     print(text + f"wrote {path}")
     return 0
