@@ -237,19 +237,26 @@ class BedError(ValueError):
     """A saved bed that is no start for a resting row: it was saved still moving."""
 
 
-def load_start(folder: Path | None, n: int) -> np.ndarray | None:
-    """The settled grains of the ``n``-grain lattice in ``folder`` (None: no folder; the lattice).
+def checked_bed(folder: Path, n: int) -> Path:
+    """The file of the ``n``-grain lattice's settled bed in ``folder``, its grains not read:
     FileNotFoundError where there is none; BedError for one saved still moving (KE past REST_KE)."""
-    if folder is None:
-        return None
     path = bed_file(folder, n)
     if not path.is_file():
         raise FileNotFoundError(f"{path}: no settled bed of {n} grains (make it with --engine settle)")
     with np.load(path, allow_pickle=False) as data:
         ke = float(data["kinetic_energy_per_grain"]) if "kinetic_energy_per_grain" in data.files else 0.0
-        if not ke < REST_KE:
-            raise BedError(f"{path}: saved still moving (kinetic energy {ke:.3g} J a grain, rest is below "
-                           f"{REST_KE:g}); settle it again with --engine settle")
+    if not ke < REST_KE:
+        raise BedError(f"{path}: saved still moving (kinetic energy {ke:.3g} J a grain, rest is below "
+                       f"{REST_KE:g}); settle it again with --engine settle")
+    return path
+
+
+def load_start(folder: Path | None, n: int) -> np.ndarray | None:
+    """The settled grains of the ``n``-grain lattice in ``folder`` (None: no folder; the lattice),
+    refused as checked_bed says."""
+    if folder is None:
+        return None
+    with np.load(checked_bed(folder, n), allow_pickle=False) as data:
         return np.asarray(data["positions"], dtype=np.float64)
 
 
@@ -665,17 +672,23 @@ def parse(argv):
     return args
 
 
+def launch_given(args) -> dict:
+    """The LaunchSettings fields --max-registers and --block-dim give (0 registers: no cap)."""
+    given = {}
+    if args.max_registers is not None:
+        given["max_registers"] = args.max_registers or None
+    if args.block_dim is not None:
+        given["block_dim"] = args.block_dim
+    return given
+
+
 def launch_settings(args):
     """Ours' LaunchSettings from --max-registers and --block-dim (None: the World's own)."""
-    if args.max_registers is None and args.block_dim is None:
+    given = launch_given(args)
+    if not given:
         return None
     from impetus_ros.physics.world import LaunchSettings
 
-    given = {}
-    if args.max_registers is not None:
-        given["max_registers"] = args.max_registers or None  # 0: no cap
-    if args.block_dim is not None:
-        given["block_dim"] = args.block_dim
     return LaunchSettings(**given)
 
 
@@ -739,7 +752,7 @@ def main(argv=None) -> int:
     if args.engine in ("ours", "deme") and args.beds is not None and args.row_to is None:
         for n in args.sizes:  # a missing bed, or one saved still moving, is said before any work
             try:
-                load_start(args.beds, n)
+                checked_bed(args.beds, n)
             except (FileNotFoundError, BedError) as exc:
                 print(f"bed_rate --beds: {exc}", file=sys.stderr)
                 return 2
@@ -777,8 +790,7 @@ def main(argv=None) -> int:
                          + "".join(f", --{k.replace('_', '-')} {v}" for k, v in
                                    (("max_registers", args.max_registers), ("block_dim", args.block_dim))
                                    if v is not None) + ")",
-                 "launch": {"max_registers": "auto" if args.max_registers is None else args.max_registers or None,
-                            "block_dim": args.block_dim}}
+                 "launch": DEFAULT_LAUNCH | launch_given(args)}
         rows = ours_rows(args, device)
     print(f"wrote {write_rows(args.out, meta, rows)}")
     return 0

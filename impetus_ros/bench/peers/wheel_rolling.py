@@ -114,8 +114,9 @@ def is_scene_dt(dt: float) -> bool:
 def rows_dt(rows: list[dict]) -> float:
     """The dt ours' rows ran at (rows from before the --dt option ran at the scene's); ValueError
     for rows of more than one."""
+    own = scene_dt()
     try:
-        dts = {float(r.get("dt", scene_dt())) for r in rows}
+        dts = {float(r.get("dt", own)) for r in rows}
     except (TypeError, ValueError):
         raise ValueError("a row whose dt is not a number") from None
     if len(dts) != 1:
@@ -222,10 +223,6 @@ def main(argv=None) -> int:
         if len({(d["card"], d["commit"]) for d in saved}) != 1:
             ap.error("--rows: files from more than one device or commit")
         rows = [r for d in saved for r in d["rows"]]
-        try:
-            rows_dt(rows)
-        except ValueError as exc:
-            ap.error(f"--rows: {exc}")
         card, device, commit = saved[0]["card"], saved[0]["device"], saved[0]["commit"]
     else:
         rows = []
@@ -235,7 +232,10 @@ def main(argv=None) -> int:
             args.rows[0].write_text(json.dumps({"card": card, "device": device, "commit": commit, "rows": rows},
                                                indent=1))
     slips_run = sorted({r["slip"] for r in rows})
-    dt = rows_dt(rows)
+    try:
+        dt = rows_dt(rows)  # (ours' own run has one)
+    except ValueError as exc:
+        ap.error(f"--rows: {exc}")
     command = ("python -m impetus_ros.bench.peers.wheel_rolling"
                + (" --deme " + " ".join(p.name for p in args.deme) if args.deme else "")
                + (f" --device {args.device}" if device != "cpu" else "")
