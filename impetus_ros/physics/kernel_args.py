@@ -36,6 +36,7 @@ class ArgStructs:
 def arg_structs(precision: str) -> ArgStructs:
     scalar = scalar_type(precision)
     vec3 = wp.types.vector(3, scalar)
+    vec4 = wp.types.vector(4, scalar)
     quat = wp.types.quaternion(scalar)
 
     @wp.struct
@@ -152,6 +153,8 @@ def arg_structs(precision: str) -> ArgStructs:
         table: wp.array(dtype=Material)  # material_table.py: row (particle's material) x column
         columns: int  # entries a row: materials, then the planes, then each collider
         plane_column: int
+        grain: vec4  # every particle's radius, inverse mass, inverse inertia, tangential inverse
+        #  mass, where all have the same (Variant.uniform; else unused)
 
     @wp.struct
     class Particle:

@@ -86,6 +86,18 @@ class ParticleConstants:
         self.initial_material = (np.zeros(1, np.int32) if material is None else material.astype(np.int32))
         self.material = wp.array(self.initial_material, dtype=wp.int32, device=device)
         self.per_particle_material = material is not None
+        self.uniform_row = self._uniform(self.initial_rows)
+
+    @staticmethod
+    def _uniform(rows: np.ndarray):
+        """The one row every particle has (the step kernel then reads none), else None."""
+        if len(rows) and (rows == rows[0]).all():
+            return tuple(rows[0].tolist())
+        return None
+
+    def rows_written(self, rows: np.ndarray):
+        """The rows were written from outside (a saved world): whether they are all one again."""
+        self.uniform_row = self._uniform(np.asarray(rows))
 
     @property
     def arrays(self) -> list:
@@ -100,6 +112,7 @@ class ParticleConstants:
     def reset(self):
         self.packed.assign(self.initial_rows)
         self.material.assign(self.initial_material)
+        self.uniform_row = self._uniform(self.initial_rows)
 
 
 class Model:

@@ -121,7 +121,14 @@ class Solver:
             record_pairs=record_pairs, bodies=model.bodies is not None,
             materials=settings.table is not None,
             hertz=model.scene.solver == "dem" and settings.contact_model == "hertz_mindlin",
-            rolling=self.history.rolling)
+            rolling=self.history.rolling, uniform=self.uniform_grain() is not None)
+
+    def uniform_grain(self):
+        """The (radius, inverse mass, inverse inertia, tangential inverse mass) every particle
+        has, where all have the same (the step kernel then takes it as an argument instead of
+        reading each neighbour's); None otherwise, and always with bodies (the body pass
+        rewrites its spheres' masses every substep)."""
+        return self.model.constants.uniform_row if self.model.bodies is None else None
 
     @property
     def stages(self) -> list[str]:
@@ -218,11 +225,12 @@ class Solver:
         # A resting contact's approach speed is what gravity adds in one step: no bounce from it.
         v_rest = 2.0 * float(np.linalg.norm(s.gravity)) * dt
         moduli = {name: S(value) for name, value in s.moduli.items()}
+        grain = model.vec4(*(self.uniform_grain() or (0.0, 0.0, 0.0, 0.0)))
         law = fill(arg_structs(model.precision).law, k=S(s.stiffness), kt_ratio=S(s.kt_ratio),
                    mu_roll=S(s.rolling_friction), zeta=S(s.zeta()), e=S(s.restitution),
                    mu=S(s.friction), gravity=model.vec3(*s.gravity), dt=S(dt), v_cap=S(s.v_cap),
                    v_rest=S(v_rest), bounce=s.bounce, table=self._table, columns=s.columns,
-                   plane_column=s.columns - 1 - model.colliders.count, **moduli)
+                   plane_column=s.columns - 1 - model.colliders.count, grain=grain, **moduli)
         return {"law": law}
 
     def _fixed_args(self, src: State, dst: State, update: bool = True) -> dict:

@@ -292,8 +292,9 @@ class Stepper:
         """``steps`` steps from a recorded graph: run plainly the first RECORD_AFTER times, then
         recorded (recording runs nothing) and launched. Everything a step reads that may change
         between calls (collider poses, the bounce tables, body states) lives in device arrays the
-        graph reads; the kernels' scalar arguments are part of the key."""
-        key = (var, moving, steps, self.substeps, id(self.a), self.settings.key(self.dt_sub))
+        graph reads; the kernels' scalar arguments (the uniform grain's too) are part of the key."""
+        key = (var, moving, steps, self.substeps, id(self.a), self.settings.key(self.dt_sub),
+               self.solver.uniform_grain())
         graph = self._graphs.pop(key, None)
         if graph is None and self._runs.get(key, 0) < RECORD_AFTER:
             self._runs[key] = self._runs.get(key, 0) + 1

@@ -35,13 +35,14 @@ ROLLING_STIFFNESS = 2.25
 
 @functools.lru_cache(maxsize=None)
 def make_contact_funcs(precision: str, dem: bool, friction: bool, materials: bool,
-                       hertz: bool = False, rolling: bool = False):
+                       hertz: bool = False, rolling: bool = False, uniform: bool = False):
     """The contact functions of one solver (dem or impulse), with or without friction, rolling
     resistance and a material table (material_table.needs_table), with the linear
-    or the Hertz normal law (what is off is not compiled)."""
+    or the Hertz normal law (what is off is not compiled); ``uniform``: every particle's radius
+    and masses are the law's ``grain`` (model.ParticleConstants.uniform_row)."""
     scalar = scalar_type(precision)
     vec3 = wp.types.vector(3, scalar)
-    DEM, FRICTION, MATERIALS = dem, friction, materials
+    DEM, FRICTION, MATERIALS, UNIFORM = dem, friction, materials, uniform
     HERTZ = dem and hertz
     ROLLING = dem and rolling
     HISTORY = dem and (friction or rolling)
@@ -219,6 +220,21 @@ def make_contact_funcs(precision: str, dem: bool, friction: bool, materials: boo
         return one / inv_inertia + r * r / inv_mass
 
     @wp.func
+    def grain_radius(src: ParticleArgs, law: ContactLaw, j: int):
+        """Particle j's radius. Where every particle has the same radius and masses
+        (``uniform``), they come with the launch's arguments and no neighbour reads its row."""
+        if wp.static(UNIFORM):
+            return law.grain[0]
+        return src.radius[j]
+
+    @wp.func
+    def grain_masses(src: ParticleArgs, law: ContactLaw, j: int):
+        """(inverse mass, inverse inertia, tangential inverse mass) of particle j."""
+        if wp.static(UNIFORM):
+            return law.grain[1], law.grain[2], law.grain[3]
+        return src.inv_mass[j], src.inv_inertia[j], src.inv_mass_t[j]
+
+    @wp.func
     def pair_contact(me: Particle, j: int, src: ParticleArgs, law: ContactLaw, h: HistoryArgs,
                      used: int, entry: int, kept_spring: vec3, kept_roll: vec3):
         """Contact of particle ``me`` with particle j: (force or impulse, torque, overlap, flags,
@@ -230,7 +246,7 @@ def make_contact_funcs(precision: str, dem: bool, friction: bool, materials: boo
         ri = me.r
         d = xi - src.x[j]
         dist = wp.length(d)
-        rj = src.radius[j]
+        rj = grain_radius(src, law, j)
         delta = ri + rj - dist
         fz = vec3(zero, zero, zero)
         if delta <= zero:
@@ -241,7 +257,7 @@ def make_contact_funcs(precision: str, dem: bool, friction: bool, materials: boo
         else:  # (a branch, not a select: the random normal's work is then done only here)
             c.n = coincident_normal(i, j)
         n = c.n
-        jm = src.inv_mass[j]
+        jm, ji, jm_t = grain_masses(src, law, j)
         vj = src.v[j]
         if wp.static(not DEM):
             vj = vj + law.gravity * law.dt
@@ -255,11 +271,11 @@ def make_contact_funcs(precision: str, dem: bool, friction: bool, materials: boo
         c.delta = delta
         c.delta_max = HARD_CORE * wp.min(ri, rj)
         c.m_eff = one / (me.inv_mass + jm)
-        c.mt_eff = one / (me.inv_mass_t + src.inv_mass_t[j])
+        c.mt_eff = one / (me.inv_mass_t + jm_t)
         c.r_eff = ri * rj / (ri + rj)
         c.key = j
         if wp.static(ROLLING):
-            c.i_roll = one / (one / me.roll_inertia + one / rolling_inertia(jm, src.inv_inertia[j], rj))
+            c.i_roll = one / (one / me.roll_inertia + one / rolling_inertia(jm, ji, rj))
         nci = src.ncontact[i]
         ncj = src.ncontact[j]
         share = scalar(wp.max(wp.max(nci & COUNT_MASK, ncj & COUNT_MASK), 1))
@@ -299,4 +315,5 @@ def make_contact_funcs(precision: str, dem: bool, friction: bool, materials: boo
         return fn + ft, wp.cross(n * (-ri), ft) + mr, flags, used
 
     return SimpleNamespace(pair_contact=pair_contact, fixed_body_contact=fixed_body_contact,
+                           grain_radius=grain_radius, grain_masses=grain_masses,
                            material=material, rolling_inertia=rolling_inertia, HISTORY=HISTORY)

@@ -52,6 +52,7 @@ class Variant:
     materials: bool = False  # contacts look their law up in a table (material_table.needs_table)
     hertz: bool = False  # dem: Hertz-Mindlin normal and tangential laws (else linear)
     rolling: bool = False  # dem: rolling resistance
+    uniform: bool = False  # every particle has the same radius and masses: read from the law
 
     @property
     def history(self) -> bool:
@@ -115,8 +116,10 @@ def make_step_kernel(var: Variant, max_registers: int | None = MAX_REGISTERS, fa
     HistoryArgs = structs.history
     HISTORY = var.history
     cell_of, _, bucket_around = make_bucket_funcs(var.precision)[:3]
-    contact = make_contact_funcs(var.precision, DEM, var.friction, var.materials, var.hertz, var.rolling)
+    contact = make_contact_funcs(var.precision, DEM, var.friction, var.materials, var.hertz, var.rolling,
+                                 var.uniform)
     pair_contact, fixed_body_contact = contact.pair_contact, contact.fixed_body_contact
+    grain_radius, grain_masses = contact.grain_radius, contact.grain_masses
     material, rolling_inertia = contact.material, contact.rolling_inertia
     forget_open, held_slots = make_history_funcs(var.precision)[3:5]
     collider_distance = make_collider_distance(var.precision, var.colliders)
@@ -176,10 +179,11 @@ def make_step_kernel(var: Variant, max_registers: int | None = MAX_REGISTERS, fa
         me.x = src.x[i]
         me.v = src.v[i]
         me.w = src.w[i]
-        me.r = src.radius[i]
-        me.inv_mass = src.inv_mass[i]
-        me.inv_mass_t = src.inv_mass_t[i]  # the contact point's tangential inverse mass
-        me.inv_inertia = src.inv_inertia[i]
+        me.r = grain_radius(src, law, i)
+        im, ii, im_t = grain_masses(src, law, i)
+        me.inv_mass = im
+        me.inv_inertia = ii
+        me.inv_mass_t = im_t  # the contact point's tangential inverse mass
         me.roll_inertia = scalar(0.0)
         if wp.static(DEM and var.rolling):  # each of its contacts' rolling inertia needs it
             me.roll_inertia = rolling_inertia(me.inv_mass, me.inv_inertia, me.r)
@@ -440,7 +444,7 @@ def make_step_kernel(var: Variant, max_registers: int | None = MAX_REGISTERS, fa
         dt = law.dt
         vi = me.v
         wi = me.w
-        ii = src.inv_inertia[i]
+        ii = me.inv_inertia
         # Symplectic Euler: velocities first, then positions with the new velocities.
         if wp.static(DEM):
             v_new = vi + (f * im + law.gravity) * dt
