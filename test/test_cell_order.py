@@ -98,3 +98,20 @@ def test_a_fault_names_the_particle_not_its_slot(make_world):
     with pytest.raises(RunawayStateError, match=r"at step 0 \(particle 77,"):
         w.step(1)  # the first step call sorts the slots, then steps
     assert not np.array_equal(w.storage_order, np.arange(w.count))
+
+
+def test_a_reorder_keeps_the_current_buffer(make_world):
+    """The cell order is written back into the buffer the steps read, so the step graphs
+    recorded for it keep serving (on CUDA a swapped buffer would run plainly and record anew);
+    the steps after it are the ones a world not sorted again takes."""
+    w, twin = scattered(make_world), scattered(make_world)
+    w.step(1)  # the first step sorts
+    twin.step(1)
+    current, twins, ids = w.stepper.a, twin.stepper.a, w.solver.cell_order.ids.numpy().copy()
+    w.stepper.reorder_due = True
+    w.step(5)
+    twin.step(5)
+    assert not np.array_equal(w.solver.cell_order.ids.numpy(), ids)  # sorted again: they moved
+    assert (w.stepper.a is current) == (twin.stepper.a is twins)  # the buffer the steps left current
+    np.testing.assert_array_equal(w.positions(), twin.positions())
+    np.testing.assert_array_equal(w.velocities(), twin.velocities())

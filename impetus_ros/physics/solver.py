@@ -267,18 +267,21 @@ class Solver:
                     dims=g.dims_vec, per_cell=g.slots_per_cell)
 
     # ---- cell order ---------------------------------------------------------------------------
-    def reorder(self, src: State, dst: State):
-        """Write the loose particles' state (and their constants) in the grid's cell order into
-        ``dst``, which the caller then makes the current buffer; the list is rebuilt next."""
-        self.neighbours.fit(src.x, self.model.n_all)  # the table to where the particles are now
-        self.cell_order.apply(self.neighbours.grid, src, dst,
+    def reorder(self, state: State, scratch: State):
+        """Put the loose particles' state (and their constants) in the grid's cell order, in
+        place: through ``scratch``, then back, so the current buffer stays the current one and
+        the graphs recorded for it still serve (a swap would have the next calls run plainly and
+        record again). The list is rebuilt next."""
+        self.neighbours.fit(state.x, self.model.n_all)  # the table to where the particles are now
+        self.cell_order.apply(self.neighbours.grid, state, scratch,
                               self.model.constants.arrays + self.model.constants.int_arrays)
         renamed = self.cell_order.new_of_old
         self.neighbours.permute(self.cell_order.order, renamed, self.model.count)
         if self.history.total:
             self.history.permute(self.cell_order.order, renamed, self.model.count)
-        wp.copy(dst.clock, src.clock)  # the step count travels with the state
-        dst.stale.fill_(1)
+        for name in ("x", "v", "w", "q", "ncontact"):
+            wp.copy(getattr(state, name), getattr(scratch, name))
+        state.stale.fill_(1)
 
     def slot_ids(self) -> np.ndarray | None:
         """Which loose particle each storage slot holds; None while in particle order."""

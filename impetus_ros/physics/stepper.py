@@ -258,7 +258,6 @@ class Stepper:
         solver = self.solver
         if solver.cell_order is not None and self.reorder_due:  # nothing pending: settle_before_launch
             solver.reorder(self.a, self.b)
-            self.a, self.b = self.b, self.a
             self.reorder_due = False
         solver.travel.zero_()
         self.model.colliders.upload()
