@@ -102,7 +102,6 @@ def arg_structs(precision: str) -> ArgStructs:
         mask: wp.array(dtype=wp.vec3i)  # each axis' mask of the grid's table
         x_built: wp.array(dtype=vec3)  # where the list saw each particle
         half_skin: scalar
-        near_tile: wp.array(dtype=wp.int32)  # collider_tiles.py: tile t's slots are near a collider
 
     @wp.struct
     class ParticleArgs:

@@ -14,8 +14,7 @@ from .neighbours.cell_order import CellOrder
 from .faults import NO_FAULT
 from .neighbours.slots import SlotsGrid
 from .kernel_args import arg_structs, fill
-from . import collider_calls, collider_tiles, register_cap
-from .collider_tiles import ColliderTiles
+from . import collider_calls, register_cap
 from .neighbours.verlet import SKIN_FRACTION, NeighbourList, capacity_for
 from .scene import SceneError
 from .state import State
@@ -77,13 +76,6 @@ class Solver:
                                       entries=self.neighbours.capacity if dem and self.neighbours else 0)
         if self.history.entries:
             self.neighbours.carry_with(self._carry_launch)
-        # the step split by collider_tiles.py (with the list: its rebuilds bound the tiles)
-        self.tiles = None
-        if self.neighbours is not None and model.colliders.count and collider_tiles.wanted(
-                launch.collider_tiles, model.n_all):
-            self.tiles = ColliderTiles(model.n_all, 0.5 * self.neighbours.skin, model.r_max,
-                                       model.precision, dev)
-            self.neighbours.bound_with(self.tiles.bound_launch(self.neighbours.x_built))
         self.penetration = wp.zeros(max(model.n_all, 1), dtype=model.scalar, device=dev)
         self.bad = wp.array(list(NO_FAULT), dtype=wp.int32, device=dev)  # step, particle, kind
         self.travel = wp.zeros(1, dtype=model.scalar, device=dev)
@@ -147,8 +139,6 @@ class Solver:
             stages = [self.neighbours.name]
         else:
             stages = [self.grid.name] if self.grid is not None else []
-        if self.tiles is not None:
-            stages.append(self.tiles.name)
         stages.append(self.variant().name)
         if self.model.bodies is not None:
             stages += ["integrate_bodies", "place_body_spheres"]
@@ -180,34 +170,28 @@ class Solver:
             self.grid.build(src.x)
         varying = self._varying_args(dt)
         varying["tick"] = int(tick)
-        parts = ("all",)
-        if self.tiles is not None:
-            self.tiles.mark(self.model.colliders.kernel_args(arg_structs(self.model.precision).colliders))
-            parts = ("far", "near")
-        for part in parts:
-            key = (var, id(src), id(dst), update, part)
-            cmd = self._launches.get(key) if cache else None
-            if cmd is None:
-                args = self._fixed_args(src, dst, update)
-                args.update(varying)
-                kernel = self.step_kernel(var, src, part)
-                names = [a.label for a in kernel.adj.args]
-                cmd = wp.launch(kernel, dim=self.model.n_all, device=self.model.device,
-                                inputs=[args[n] for n in names], record_cmd=True,
-                                block_dim=self.launch.block_dim)
-                cmd.index = {n: names.index(n) for n in self.VARYING}
-                if cache:
-                    self._launches[key] = cmd
-            else:  # replay the recorded launch: re-pack only what may have changed (cheaper)
-                for name, value in varying.items():
-                    cmd.set_param_at_index(cmd.index[name], value)
-            cmd.launch()
+        key = (var, id(src), id(dst), update)
+        cmd = self._launches.get(key) if cache else None
+        if cmd is None:
+            args = self._fixed_args(src, dst, update)
+            args.update(varying)
+            kernel = self.step_kernel(var, src)
+            names = [a.label for a in kernel.adj.args]
+            cmd = wp.launch(kernel, dim=self.model.n_all, device=self.model.device,
+                            inputs=[args[n] for n in names], record_cmd=True,
+                            block_dim=self.launch.block_dim)
+            cmd.index = {n: names.index(n) for n in self.VARYING}
+            if cache:
+                self._launches[key] = cmd
+        else:  # replay the recorded launch: re-pack only what may have changed (cheaper)
+            for name, value in varying.items():
+                cmd.set_param_at_index(cmd.index[name], value)
+        cmd.launch()
 
-    def step_kernel(self, var: Variant, src: State, part: str = "all"):
-        """The step kernel this world launches for ``var`` (src: see colliders_out_of_line;
-        part: see collider_tiles.py)."""
+    def step_kernel(self, var: Variant, src: State):
+        """The step kernel this world launches for ``var`` (src: see colliders_out_of_line)."""
         return make_step_kernel(var, self.max_registers, self.launch.fast_math,
-                                self.colliders_out_of_line(src), part)
+                                self.colliders_out_of_line(src))
 
     def colliders_out_of_line(self, src: State) -> bool:
         """Whether the step kernel calls its collider code out of line (collider_calls.py):
@@ -264,11 +248,10 @@ class Solver:
             "col": model.colliders.kernel_args(structs.colliders),
             "slots": self._slot_args(structs.slots),
             "bod": self.body_args,
-            "nbr": (self.neighbours.kernel_args(structs.neighbours, self.tiles.near_tile if self.tiles
-                                                else self.dummy_i32) if self.neighbours else fill(
+            "nbr": (self.neighbours.kernel_args(structs.neighbours) if self.neighbours else fill(
                 structs.neighbours, count=self.dummy_i32, items=self._dummy_2d, capacity=0,
                 head=self.dummy_i32, next_of=self.dummy_i32, inv_cell=S(1.0), mask=self._dummy_dims,
-                x_built=self._dummy_vec3, half_skin=S(0.0), near_tile=self.dummy_i32)),
+                x_built=self._dummy_vec3, half_skin=S(0.0))),
             "rec": fill(structs.pairs, pairs=self.pairs, count=self.pair_count),
             "hist": self.history.kernel_args(structs.history, update),
         }

@@ -10,7 +10,7 @@ from dataclasses import dataclass
 import numpy as np
 import warp as wp
 
-from . import collider_calls, collider_tiles, limits
+from . import collider_calls, limits
 from .contact_law import critical_dt
 from .faults import NO_FAULT
 from .neighbours.slots import SlotsGrid
@@ -55,19 +55,15 @@ class LaunchSettings:
     block on CUDA; fast_math: CUDA's fast division and square root in the step kernel, a few ulp
     from IEEE's (see kernels/step.py; the CPU ignores all three). colliders_out_of_line: the
     step kernel's collider code called out of line or inlined (True, False, or AUTO: chosen for the
-    scene, see collider_calls.py; on CUDA the two may round differently). collider_tiles: the
-    step split in two launches, the particles near no collider stepped without the collider code
-    (True, False, or AUTO: from collider_tiles.TILED_FROM particles; see collider_tiles.py)."""
+    scene, see collider_calls.py; on CUDA the two may round differently)."""
     graphs: bool | None = None
     max_registers: int | str | None = AUTO
     block_dim: int = BLOCK_DIM
     fast_math: bool = FAST_MATH
     colliders_out_of_line: bool | str = AUTO
-    collider_tiles: bool | str = AUTO
 
     def __post_init__(self):
         collider_calls.checked(self.colliders_out_of_line)  # a wrong value is refused here, with why
-        collider_tiles.checked(self.collider_tiles)
 
 
 class Stepper:

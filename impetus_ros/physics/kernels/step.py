@@ -23,7 +23,6 @@ from .flags import COUNT_MASK, RELEASE_BIT
 from .seed import make_slots_walk
 from .shapes import make_collider_distance
 from .status import FAULT_NON_FINITE, FAULT_RUNAWAY
-from ..collider_tiles import TILE_SHIFT
 
 # CUDA: the fused kernel of a scene with friction and colliders needs ~150 registers a thread,
 # which leaves room for one 256-thread block per SM; capped in blocks of 128 it runs faster (the
@@ -93,20 +92,16 @@ def make_half_turn(precision: str):
 
 @functools.lru_cache(maxsize=None)
 def make_step_kernel(var: Variant, max_registers: int | None = MAX_REGISTERS, fast_math: bool = FAST_MATH,
-                     colliders_out_of_line: bool = True, part: str = "all"):
+                     colliders_out_of_line: bool = True):
     """The step kernel of a scene variant; ``colliders_out_of_line``: its collider contacts and
-    hard stop called as functions of their own (collider_calls.py), else inlined. ``part``
-    (collider_tiles.py): "all" particles, or those of the tiles near no collider ("far": no
-    collider code at all) or of the others ("near"), one launch each."""
+    hard stop called as functions of their own (collider_calls.py), else inlined."""
     scalar = scalar_type(var.precision)
     vec3 = wp.types.vector(3, scalar)
     vec4 = wp.types.vector(4, scalar)
     quat = wp.types.quaternion(scalar)
     DEM = var.solver == "dem"
     PLANES, PAIRS = var.planes, var.particles
-    COLLIDERS = len(var.colliders) > 0 and part != "far"
-    TILED = part != "all"
-    NEAR_PART = part == "near"
+    COLLIDERS = len(var.colliders) > 0
     LIST = var.neighbours == "verlet_list"
     RECORD = var.record_pairs
     BODIES = var.bodies
@@ -375,19 +370,11 @@ def make_step_kernel(var: Variant, max_registers: int | None = MAX_REGISTERS, fa
              num_planes: int, col: ColliderArgs, nbr: NeighbourArgs, slots: SlotArgs, bod: BodyArgs,
              rec: PairRecord, hist: HistoryArgs, tick: int):
         tid = wp.tid()
-        if wp.static(not NEAR_PART):
-            if tid == 0:
-                # The steps done, counted on the device with the state (so a recorded graph of
-                # steps needs no step number from the host): the source's count names a fault's
-                # step; the last substep of a step adds one.
-                dst.clock[0] = src.clock[0] + tick
-        if wp.static(TILED):  # only this launch's tiles (collider_tiles.py)
-            tile_near = nbr.near_tile[tid >> TILE_SHIFT] != 0
-            if wp.static(NEAR_PART):
-                if not tile_near:
-                    return
-            elif tile_near:
-                return
+        if tid == 0:
+            # The steps done, counted on the device with the state (so a recorded graph of steps
+            # needs no step number from the host): the source's count names a fault's step;
+            # the last substep of a step adds one.
+            dst.clock[0] = src.clock[0] + tick
         i = tid  # with the list the state itself is in cell order (cell_order.py): coherent reads
         me = own_particle(i, src, law, bod)
         xi = me.x

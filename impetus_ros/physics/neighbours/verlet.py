@@ -175,7 +175,6 @@ class NeighbourList:
         self.conditional = self._device.is_cuda
         self._launches = {}  # recorded launches per (positions, flag, next flag) arrays
         self._carry = None  # see carry_with
-        self._bound = None  # see bound_with
 
     def carry_with(self, carry):
         """Keep the contacts' histories at their partners' entries: ``carry(stale)`` is the
@@ -184,12 +183,6 @@ class NeighbourList:
         self.fresh_count = wp.zeros_like(self.count)
         self.fresh_items = wp.zeros_like(self.items)
         self._carry = carry
-        self._launches.clear()
-
-    def bound_with(self, bound):
-        """At every rebuild also run ``bound(stale)``'s recorded launch, once the list has been
-        built (collider_tiles.py boxes its tiles from where the list saw the particles)."""
-        self._bound = bound
         self._launches.clear()
 
     def permute(self, order: wp.array, new_of_old: wp.array, count: int):
@@ -223,8 +216,6 @@ class NeighbourList:
                     device=self.device, record_cmd=True)]
             if self._carry is not None:
                 rebuild.append(self._carry(stale))
-            if self._bound is not None:
-                rebuild.append(self._bound(stale))
             rebuild.append(wp.launch(lower, dim=1, inputs=[stale, stale_next], device=self.device,
                                      record_cmd=True))
             if cache:
@@ -258,12 +249,11 @@ class NeighbourList:
                         "kernels run every substep and return at once when nothing moved", why)
         self.conditional = False
 
-    def kernel_args(self, struct_type, near_tile: wp.array):
-        """The step's NeighbourArgs (``near_tile``: collider_tiles.py's marks, or a placeholder)."""
+    def kernel_args(self, struct_type):
         g = self.grid
         return fill(struct_type, count=self.count, items=self.items, capacity=self.capacity,
                     head=g.head, next_of=g.next_of, inv_cell=g.inv_cell, mask=g.dims,
-                    x_built=self.x_built, half_skin=self._half_skin, near_tile=near_tile)
+                    x_built=self.x_built, half_skin=self._half_skin)
 
     def fit(self, x: wp.array, count: int):
         """Fit the grid's table to where the first ``count`` of ``x`` are; the list must then be
