@@ -333,3 +333,18 @@ def test_an_ascii_stl_that_is_not_utf8_loads(world, tmp_path):
     w = world(particles=[], colliders=[{"name": "m", "shape": {"mesh": {"file": str(tmp_path / "latin1.stl")}},
                                         "position": [0, 0, 0]}])
     assert len(w.collider_specs[0].triangles) == 12 and w.collider_specs[0].closed
+
+
+def test_the_status_kernels_wrench_sums_are_the_lanes_added_in_order(make_world):
+    """The status kernel (a thread per collider) adds each collider's wrench lanes in lane order:
+    the same bits as the host adding the lanes it reads back."""
+    from test_collider_calls import FLOOR, TOOL, bed
+    w = make_world(bed([FLOOR, TOOL, dict(TOOL, name="tool2", position=[0.03, 0.03, 0.03])], planes=False))
+    w.set_collider_pose("tool", (0.06, 0.06, 0.04), velocity=(0.3, 0.0, -0.4), angular_velocity=(0.0, 0.0, 20.0))
+    w.set_collider_pose("tool2", (0.03, 0.03, 0.03), velocity=(0.0, 0.2, -0.3), angular_velocity=(5.0, 0.0, 0.0))
+    w.step(60)
+    cols = w.model.colliders
+    from_status = cols._sums.copy()
+    cols.forget_sums()
+    assert np.array_equal(from_status, cols._summed())
+    assert np.all(np.abs(from_status[:, 0]).max(axis=1) > 0.0)  # every collider was pushed

@@ -342,7 +342,7 @@ class Stepper:
             dropped = solver.grid.dropped_arr if slots else solver.dummy_i32
             builds = solver.neighbours.builds if solver.neighbours is not None else solver.dummy_i32
             self._status_launch = wp.launch(
-                make_status_kernel(model.precision), dim=1, device=model.device, record_cmd=True,
+                make_status_kernel(model.precision), dim=max(1, cols.count), device=model.device, record_cmd=True,
                 inputs=[solver.bad, solver.travel, dropped, builds, cols.count, cols.impulse_d, cols.moment_d,
                         self._status])
         self._status_launch.launch()
