@@ -95,9 +95,10 @@ class ParticleConstants:
             return tuple(rows[0].tolist())
         return None
 
-    def rows_written(self, rows: np.ndarray):
-        """The rows were written from outside (a saved world): whether they are all one again."""
-        self.uniform_row = self._uniform(np.asarray(rows))
+    def rows_written(self):
+        """The rows were written from outside (a saved world): whether they are all one again,
+        from what the device now holds."""
+        self.uniform_row = self._uniform(self.packed.numpy())
 
     @property
     def arrays(self) -> list:

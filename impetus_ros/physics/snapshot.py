@@ -399,7 +399,7 @@ def apply(world, data: dict, path: str | Path, whole: bool = True):
             raise SnapshotError(f"{path}: device/{name} is missing or has another shape "
                                 f"({None if saved is None else saved.shape} for {want})")
         array.assign(np.ascontiguousarray(saved.T) if name in _TRANSPOSED else saved)
-    world.model.constants.rows_written(world.model.constants.packed.numpy())
+    world.model.constants.rows_written()
     world.colliders.forget_sums()
     if not whole:
         _forget_colliders(world, data)
